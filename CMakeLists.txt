@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled because idlc emits C sources for the DDS topic types.
+project(flotilla VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(FLOTILLA_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(FLOTILLA_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(FlotillaWarnings)
+
+if(FLOTILLA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CycloneDDS REQUIRED)
+
+# Dependencies point one way: synth <- agent <- world <- monitor/deploy.
+add_subdirectory(idl)
+add_subdirectory(synth)
+add_subdirectory(agent)
+add_subdirectory(world)
+add_subdirectory(monitor)
+# add_subdirectory(deploy)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

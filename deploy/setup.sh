@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs everything flotilla needs on Debian 12, idempotently: a second run
+# finds every package present, skips apt entirely, and takes seconds.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  cyclonedds-dev cyclonedds-tools
+  libprotobuf-dev protobuf-compiler
+  libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
+  libbullet-dev
+  libgtest-dev libgmock-dev googletest libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q '^install ok installed$'; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all ${#packages[@]} Debian packages present"
+fi
+
+# Node packages for the browser tests live inside the repository (no global installs).
+# nodejs and npm come with the base image; Debian's npm package conflicts with it.
+if command -v npm >/dev/null 2>&1; then
+  cd "$here/tests/e2e"
+  if [ ! -d node_modules/playwright-core ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
+    npm ci --no-audit --no-fund --loglevel=error
+  else
+    echo "setup: node packages present"
+  fi
+else
+  echo "setup: npm not found; browser tests will be skipped" >&2
+fi

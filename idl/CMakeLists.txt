@@ -1,0 +1,12 @@
+# Generated schema code. Compiled without flotilla's -Werror: it is not ours.
+
+# Protobuf: targets, rulesets, scenarios, recordings (files people write and runs record).
+add_library(flotilla_proto STATIC)
+protobuf_generate(TARGET flotilla_proto LANGUAGE cpp PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/flotilla.proto
+                  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(flotilla_proto PUBLIC protobuf::libprotobuf)
+target_include_directories(flotilla_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+
+# DDS topic types, for the DDS adapters only.
+idlc_generate(TARGET flotilla_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/flotilla.idl
+              WARNINGS no-implicit-extensibility)
