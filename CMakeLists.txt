@@ -31,7 +31,7 @@ add_subdirectory(synth)
 add_subdirectory(agent)
 add_subdirectory(world)
 add_subdirectory(monitor)
-# add_subdirectory(deploy)
+add_subdirectory(deploy)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -19,6 +19,7 @@ add_library(flotilla_synth STATIC
   synthesis.cc
   target.cc
   target_state.cc
+  verify.cc
 )
 target_include_directories(flotilla_synth PUBLIC ${PROJECT_SOURCE_DIR})
 flotilla_warnings(flotilla_synth)

@@ -51,6 +51,16 @@ std::multiset<RuleKey> KeysOf(const Ruleset& rs) {
 
 }  // namespace
 
+Ruleset Mirrored(const Ruleset& rs) {
+  std::vector<Rule> rules = rs.rules();
+  for (Rule& r : rules) {
+    for (RelLabel* l : {&r.lhs[0], &r.lhs[1], &r.rhs[0], &r.rhs[1]}) {
+      if (l->h >= 2) l->h = static_cast<uint16_t>(rs.connectors() + 2 - l->h);
+    }
+  }
+  return Ruleset(rs.connectors(), std::move(rules));
+}
+
 bool Equal(const Ruleset& a, const Ruleset& b) {
   return a.connectors() == b.connectors() && KeysOf(a) == KeysOf(b);
 }

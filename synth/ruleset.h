@@ -60,6 +60,10 @@ struct RuleCounts {
 };
 RuleCounts CountRules(const Ruleset& rs);
 
+// The mirror-image ruleset: every hop h >= 2 becomes N + 2 - h (spec 7.9.3).
+// It builds the mirror images of what `rs` builds.
+Ruleset Mirrored(const Ruleset& rs);
+
 // Equal as multisets of rules (spec 1.3).
 bool Equal(const Ruleset& a, const Ruleset& b);
 

@@ -8,7 +8,8 @@ function(flotilla_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   flotilla_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "FLOTILLA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 flotilla_test(synth_tests
@@ -19,4 +20,19 @@ flotilla_test(synth_tests
     synth/label_test.cc
     synth/rule_matching_test.cc
     synth/shape_id_test.cc
+    synth/verify_test.cc
   LIBS flotilla_synth)
+
+flotilla_test(idl_tests
+  SOURCES idl/proto_roundtrip_test.cc idl/dds_roundtrip_test.cc
+  LIBS flotilla_proto flotilla_idl CycloneDDS::ddsc)
+
+flotilla_test(deploy_tests
+  SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc
+  LIBS flotilla_deploy)
+target_compile_definitions(deploy_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(deploy_tests flotilla)
+
+if(FLOTILLA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -40,6 +40,8 @@ const Row kRows[] = {
     {"plus9", 3, 8, 5, 5, 6, 4, 5, 5, 8, 7, 5, 8, 8},
 };
 
+void PrintTo(const Row& r, std::ostream* os) { *os << r.target << " S_max " << r.smax; }
+
 class CountsTest : public ::testing::TestWithParam<Row> {};
 
 Synthesis Synth(const Target& t, Algorithm a, int smax) {

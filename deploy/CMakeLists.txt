@@ -1,0 +1,18 @@
+# Launching: file formats as the user writes them, and the `flotilla` command.
+add_library(flotilla_deploy STATIC
+  atomic_file.cc
+  ruleset_io.cc
+  synth_command.cc
+  synth_report.cc
+  target_io.cc
+  textproto.cc
+)
+target_include_directories(flotilla_deploy PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_deploy PUBLIC
+  flotilla_monitor flotilla_world flotilla_synth flotilla_proto
+  spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
+flotilla_warnings(flotilla_deploy)
+
+add_executable(flotilla main.cc)
+target_link_libraries(flotilla PRIVATE flotilla_deploy)
+flotilla_warnings(flotilla)

@@ -1,0 +1,43 @@
+// flotilla: one command line for synthesis (and, as they arrive, simulation,
+// swarms of processes, replay). Exit codes: deploy/exit_code.h.
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+
+#include "deploy/exit_code.h"
+#include "deploy/synth_command.h"
+
+int main(int argc, char** argv) {
+  using namespace flotilla::deploy;
+  CLI::App app{"flotilla: programmable stochastic self-assembly of floating robotic modules"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "flotilla 0.1.0");
+  std::string log_level = "warn";
+  app.add_option("--log-level", log_level, "Log level (stderr)")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+
+  SynthArgs synth_args;
+  CLI::App* synth = AddSynthCommand(app, synth_args);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitBadInput;
+  }
+  auto logger = spdlog::stderr_color_mt("flotilla");
+  logger->set_level(spdlog::level::from_str(log_level));
+  spdlog::set_default_logger(logger);
+
+  if (*synth) return RunSynth(synth_args, std::cout, std::cerr);
+  return kExitBadInput;
+}

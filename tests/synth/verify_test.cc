@@ -1,0 +1,110 @@
+#include "synth/verify.h"
+
+#include <gtest/gtest.h>
+
+#include "synth/random_tree.h"
+#include "synth/synthesis.h"
+#include "tests/synth/test_targets.h"
+
+namespace flotilla::synth {
+namespace {
+
+Ruleset Synth(const Target& t, Algorithm a, int smax = 2) {
+  SynthOptions o;
+  o.algorithm = a;
+  o.smax = smax;
+  auto s = Synthesize(t, o);
+  EXPECT_TRUE(s.ok()) << s.status();
+  return s->ruleset;
+}
+
+VerifyReport Check(const Ruleset& rs, const Target& t, int modules) {
+  auto r = Verify(rs, t, {modules});
+  EXPECT_TRUE(r.ok()) << r.status();
+  return *r;
+}
+
+TEST(VerifyTest, ChainRgsReachesMaximumYieldFromEveryState) {
+  const Target t = testing::Named("chain6");
+  const VerifyReport r = Check(Synth(t, Algorithm::kRgs), t, 12);
+  EXPECT_TRUE(r.ok()) << r.example_deadlock;
+  EXPECT_EQ(r.max_yield, 2);
+  EXPECT_GT(r.states, 10u);
+  EXPECT_TRUE(r.stable_wrong.empty());
+  EXPECT_TRUE(r.target_absorbing);
+}
+
+TEST(VerifyTest, CrossRgsReachesMaximumYieldFromEveryState) {
+  const Target t = testing::Named("cross6");
+  const VerifyReport r = Check(Synth(t, Algorithm::kRgs), t, 12);
+  EXPECT_TRUE(r.ok()) << r.example_deadlock;
+}
+
+TEST(VerifyTest, PrintedCrossReverseRuleDeadlocks) {  // spec 4.2: (5,3) instead of (5,2)
+  const Target t = testing::Named("cross6");
+  const Ruleset broken = testing::Rules(
+      4,
+      {"(0,0) (0,0) -> (1,1)-(2,1)", "(0,0) (2,4) -> (4,1)-(3,1)", "(0,0) (5,2) -> (8,1)-(7,1)",
+       "(1,3) (7,2) -> (10,1)-(9,1)"},
+      {"(1,1)-(3,2) -> (6,1)-(5,1)", "(2,1)-(10,3) -> (12,1)-(11,1)"},
+      {"(1,1)-(2,1) -> (0,0) (0,0)", "(4,1)-(5,4) -> (0,0) (3,1)", "(3,2)-(6,1) -> (2,1)-(1,1)",
+       "(7,1)-(8,1) -> (5,3) (0,0)"});
+  const VerifyReport r = Check(broken, t, 12);
+  EXPECT_TRUE(r.complete);
+  EXPECT_GT(r.deadlocked_states, 0u);
+  EXPECT_FALSE(r.ok());
+  EXPECT_FALSE(r.example_deadlock.empty());
+}
+
+TEST(VerifyTest, GsWithoutReverseRulesDeadlocks) {
+  const Target t = testing::Named("chain6");
+  const VerifyReport r = Check(Synth(t, Algorithm::kGs), t, 12);
+  EXPECT_GT(r.deadlocked_states, 0u);  // dimers of distinct labels that never pair up
+}
+
+TEST(VerifyTest, MirroredRulesetBuildsStableWrongStructures) {  // spec 7.9.3
+  const Target l4 = testing::Named("L4");
+  const VerifyReport r = Check(Mirrored(Synth(l4, Algorithm::kRgs)), l4, 8);
+  EXPECT_FALSE(r.stable_wrong.empty());  // the J tetromino
+  EXPECT_GT(r.deadlocked_states, 0u);
+  const VerifyReport own = Check(Synth(l4, Algorithm::kRgs), l4, 8);
+  EXPECT_TRUE(own.ok()) << own.example_deadlock;
+}
+
+TEST(VerifyTest, AbstractRulesetsCannotBeVerified) {
+  const Target t = testing::Named("abs6");
+  EXPECT_FALSE(Verify(Synth(t, Algorithm::kRgs), t, {12}).ok());
+}
+
+}  // namespace
+}  // namespace flotilla::synth
+
+namespace flotilla::synth {
+namespace {
+
+TEST(VerifyTest, EveryLatticeTargetUnderRgsAndLinchpin) {
+  for (const char* name : {"chain4", "chain6", "cross6", "L4", "L5", "tripod7", "plus9"}) {
+    const Target t = testing::Named(name);
+    for (Algorithm a : {Algorithm::kRgs, Algorithm::kLinchpin}) {
+      // Linchpin on plus9 explores ~2,000 states and takes seconds; RGS covers it.
+      if (a == Algorithm::kLinchpin && std::string(name) == "plus9") continue;
+      for (int smax : {2, 3}) {
+        const VerifyReport r = Check(Synth(t, a, smax), t, 2 * t.size());
+        EXPECT_TRUE(r.ok()) << name << " " << NameOf(a) << " smax " << smax << ": " << r.example_deadlock;
+      }
+    }
+  }
+}
+
+TEST(VerifyTest, RandomTreesUnderRgs) {
+  for (uint64_t seed = 1; seed <= 40; ++seed) {
+    const Target t = RandomTree(4 + static_cast<int>(seed % 5), seed);
+    for (int smax : {2, 3}) {
+      const VerifyReport r = Check(Synth(t, Algorithm::kRgs, smax), t, 2 * t.size());
+      EXPECT_TRUE(r.ok()) << t.name() << " smax " << smax << ": " << r.example_deadlock;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace flotilla::synth
