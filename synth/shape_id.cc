@@ -22,32 +22,31 @@ void Append(std::string& out, int64_t v) {
 }
 
 std::string LatticeKey(const Structure& s, int rho) {
-  std::vector<Point> pts = Embed(s, 0, rho);
-  int64_t min_x = std::numeric_limits<int64_t>::max(), min_y = min_x;
-  for (const Point& p : pts) {
-    min_x = std::min(min_x, p.x);
-    min_y = std::min(min_y, p.y);
+  std::vector<std::vector<int64_t>> pts = ExactEmbed(s, 0, rho);
+  // Translate so that every coordinate's minimum is 0 (the paper's "all
+  // coordinates positive"); canonical under translation.
+  const size_t dims = pts.empty() ? 0 : pts[0].size();
+  for (size_t d = 0; d < dims; ++d) {
+    int64_t lo = std::numeric_limits<int64_t>::max();
+    for (const auto& p : pts) lo = std::min(lo, p[d]);
+    for (auto& p : pts) p[d] -= lo;
   }
-  for (Point& p : pts) p = {p.x - min_x, p.y - min_y};
-  std::vector<Point> cells = pts;
+  std::vector<std::vector<int64_t>> cells = pts;
   std::sort(cells.begin(), cells.end());
-  std::vector<std::pair<Point, Point>> bonds;
+  std::vector<std::pair<std::vector<int64_t>, std::vector<int64_t>>> bonds;
   bonds.reserve(s.bonds.size());
   for (const StructBond& b : s.bonds) bonds.push_back(std::minmax(pts[b.u], pts[b.v]));
   std::sort(bonds.begin(), bonds.end());
   std::string key;
-  key.reserve(8 * (2 + 2 * cells.size() + 4 * bonds.size()));
+  key.reserve(8 * (2 + dims * (cells.size() + 2 * bonds.size())));
   Append(key, s.connectors);
   Append(key, s.size);
-  for (const Point& p : cells) {
-    Append(key, p.x);
-    Append(key, p.y);
+  for (const auto& p : cells) {
+    for (int64_t v : p) Append(key, v);
   }
   for (const auto& [p, q] : bonds) {
-    Append(key, p.x);
-    Append(key, p.y);
-    Append(key, q.x);
-    Append(key, q.y);
+    for (int64_t v : p) Append(key, v);
+    for (int64_t v : q) Append(key, v);
   }
   return key;
 }

@@ -83,4 +83,95 @@ std::vector<Point> Embed(const Structure& s, int root, int rho, std::vector<int>
   return pos;
 }
 
+namespace {
+
+using Poly = std::vector<int64_t>;  // coefficient of x^i at index i
+
+// Phi_m(x) = (x^m - 1) / prod_{d | m, d < m} Phi_d(x), exact integer division.
+Poly Cyclotomic(int m) {
+  Poly num(m + 1, 0);
+  num[0] = -1;
+  num[m] = 1;
+  for (int d = 1; d < m; ++d) {
+    if (m % d != 0) continue;
+    const Poly den = Cyclotomic(d);
+    Poly q(num.size() - den.size() + 1, 0);
+    for (int i = static_cast<int>(num.size()) - 1; i >= static_cast<int>(den.size()) - 1; --i) {
+      const int64_t c = num[i];  // den is monic
+      const int shift = i - static_cast<int>(den.size()) + 1;
+      q[shift] = c;
+      for (size_t j = 0; j < den.size(); ++j) num[shift + j] -= c * den[j];
+    }
+    num = q;
+  }
+  return num;
+}
+
+// zeta^k for k = 0..2N-1, each reduced to degree < phi(2N).
+std::vector<Poly> RootPowers(int n) {
+  const Poly phi = Cyclotomic(2 * n);
+  const size_t deg = phi.size() - 1;
+  std::vector<Poly> out;
+  Poly cur(deg, 0);
+  cur[0] = 1;
+  for (int k = 0; k < 2 * n; ++k) {
+    out.push_back(cur);
+    // multiply by zeta: shift up, then reduce x^deg = -(phi[0] + ... + phi[deg-1] x^(deg-1))
+    const int64_t top = cur[deg - 1];
+    for (size_t i = deg - 1; i > 0; --i) cur[i] = cur[i - 1];
+    cur[0] = 0;
+    for (size_t i = 0; i < deg; ++i) cur[i] -= top * phi[i];
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::vector<int64_t>> ExactEmbed(const Structure& s, int root, int rho, std::vector<int>* orientation) {
+  std::vector<int> orient;
+  const std::vector<Point> pts = Embed(s, root, rho, &orient);
+  std::vector<std::vector<int64_t>> out(s.size);
+  if (ExactLattice(s.connectors)) {
+    for (int i = 0; i < s.size; ++i) out[i] = {pts[i].x, pts[i].y};
+  } else {
+    // Walk the same breadth-first tree again, summing exact unit steps.
+    const int n = s.connectors;
+    // Immutable once built: zeta^k for every N that Target accepts (2..64).
+    static const std::vector<std::vector<Poly>> kPowers = [] {
+      std::vector<std::vector<Poly>> all(65);
+      for (int k = 2; k <= 64; ++k) {
+        if (!ExactLattice(k)) all[k] = RootPowers(k);
+      }
+      return all;
+    }();
+    const std::vector<Poly>& unit = kPowers.at(n);
+    std::vector<std::vector<StructBond>> adj(s.size);
+    for (const StructBond& b : s.bonds) {
+      adj[b.u].push_back(b);
+      adj[b.v].push_back({b.v, b.sv, b.u, b.su});
+    }
+    std::vector<char> seen(s.size, 0);
+    std::deque<int> queue{root};
+    seen[root] = 1;
+    out[root] = Poly(unit[0].size(), 0);
+    while (!queue.empty()) {
+      const int m = queue.front();
+      queue.pop_front();
+      for (const StructBond& b : adj[m]) {
+        if (seen[b.v]) continue;
+        seen[b.v] = 1;
+        const Poly& u = unit[Mod(orient[m] + 2 * (b.su - 1), 2 * n)];
+        out[b.v] = out[m];
+        for (size_t i = 0; i < u.size(); ++i) out[b.v][i] += u[i];
+        queue.push_back(b.v);
+      }
+    }
+    for (auto& p : out) {
+      if (p.empty()) p = Poly(unit[0].size(), 0);
+    }
+  }
+  if (orientation) *orientation = std::move(orient);
+  return out;
+}
+
 }  // namespace flotilla::synth

@@ -156,36 +156,36 @@ class Explorer {
     std::string best;
     for (int rho = 0; rho < 2 * n_; rho += step) {
       std::vector<int> orient;
-      std::vector<Point> pts = Embed(s, 0, rho, &orient);
-      int64_t mx = std::numeric_limits<int64_t>::max(), my = mx;
-      for (const Point& p : pts) {
-        mx = std::min(mx, p.x);
-        my = std::min(my, p.y);
+      std::vector<std::vector<int64_t>> pts = ExactEmbed(s, 0, rho, &orient);
+      const size_t dims = pts[0].size();
+      for (size_t d = 0; d < dims; ++d) {
+        int64_t lo = std::numeric_limits<int64_t>::max();
+        for (const auto& p : pts) lo = std::min(lo, p[d]);
+        for (auto& p : pts) p[d] -= lo;
       }
-      // A module is (cell, l_a, direction of its most recent connector): its
-      // connectors are identical, so only where l_n points matters, not which
-      // number the slot has. An isolated module can turn freely.
-      std::vector<std::tuple<int64_t, int64_t, uint32_t, int>> mods;
+      // A module is (position, l_a, direction of its most recent connector):
+      // its connectors are identical, so only where l_n points matters, not
+      // which number the slot has. An isolated module can turn freely.
+      std::vector<std::tuple<std::vector<int64_t>, uint32_t, int>> mods;
       for (int i = 0; i < c.size(); ++i) {
-        pts[i] = {pts[i].x - mx, pts[i].y - my};
         const int ln = c.label[i].n;
         const int dir = ln == 0 ? -1 : c.bonds.empty() ? 0 : (orient[i] + 2 * (ln - 1)) % (2 * n_);
-        mods.push_back({pts[i].x, pts[i].y, c.label[i].a, dir});
+        mods.push_back({pts[i], c.label[i].a, dir});
       }
       std::sort(mods.begin(), mods.end());
-      std::vector<std::pair<Point, Point>> bonds;
+      std::vector<std::pair<std::vector<int64_t>, std::vector<int64_t>>> bonds;
       for (const StructBond& b : c.bonds) bonds.push_back(std::minmax(pts[b.u], pts[b.v]));
       std::sort(bonds.begin(), bonds.end());
       std::string key;
-      for (const auto& [x, y, a, dir] : mods) {
-        Append(key, x);
-        Append(key, y);
+      for (const auto& [p, a, dir] : mods) {
+        for (int64_t v : p) Append(key, v);
         Append(key, a);
         Append(key, dir);
       }
       Append(key, -1);
       for (const auto& [p, q] : bonds) {
-        for (int64_t v : {p.x, p.y, q.x, q.y}) Append(key, v);
+        for (int64_t v : p) Append(key, v);
+        for (int64_t v : q) Append(key, v);
       }
       if (best.empty() || key < best) best = std::move(key);
       if (c.bonds.empty()) break;  // one module: all rotations are alike

@@ -16,6 +16,7 @@ flotilla_test(synth_tests
   SOURCES
     synth/algorithms_test.cc
     synth/counts_test.cc
+    synth/general_n_test.cc
     synth/invariants_test.cc
     synth/label_test.cc
     synth/rule_matching_test.cc

@@ -85,11 +85,15 @@ TEST(ShapeIdTest, HexagonalModulesUseExactEisensteinCoordinates) {
   EXPECT_NE(ShapeIdOf(straight), ShapeIdOf(bent));
 }
 
-TEST(ShapeIdTest, OtherConnectorCountsUseRoundedCoordinates) {
+TEST(ShapeIdTest, OtherConnectorCountsUseExactCyclotomicCoordinates) {
   // N = 5: a dimer through slots 1-1 equals one through slots 3-2 (both straight pairs).
   EXPECT_EQ(ShapeIdOf({5, 2, {{0, 1, 1, 1}}}), ShapeIdOf({5, 2, {{0, 3, 1, 2}}}));
   const Structure a{5, 3, {{0, 1, 1, 1}, {1, 2, 2, 1}}}, b{5, 3, {{0, 1, 1, 1}, {1, 5, 2, 1}}};
   EXPECT_NE(ShapeIdOf(a), ShapeIdOf(b));  // mirror images
+  // The same bent trimer reached along different paths has the same id: no
+  // rounding differences (positions are exact in Z[e^{i pi/5}]).
+  const Structure c{5, 3, {{1, 1, 0, 1}, {2, 1, 1, 2}}};
+  EXPECT_EQ(ShapeIdOf(a), ShapeIdOf(c));
 }
 
 TEST(CongruenceTest, ChainHasTwoCongruencesOntoItself) {
