@@ -88,8 +88,12 @@ TEST(ShapeIdTest, HexagonalModulesUseExactEisensteinCoordinates) {
 TEST(ShapeIdTest, OtherConnectorCountsUseExactCyclotomicCoordinates) {
   // N = 5: a dimer through slots 1-1 equals one through slots 3-2 (both straight pairs).
   EXPECT_EQ(ShapeIdOf({5, 2, {{0, 1, 1, 1}}}), ShapeIdOf({5, 2, {{0, 3, 1, 2}}}));
+  // A bent trimer is mirror-symmetric; a bent four-chain is chiral.
   const Structure a{5, 3, {{0, 1, 1, 1}, {1, 2, 2, 1}}}, b{5, 3, {{0, 1, 1, 1}, {1, 5, 2, 1}}};
-  EXPECT_NE(ShapeIdOf(a), ShapeIdOf(b));  // mirror images
+  EXPECT_EQ(ShapeIdOf(a), ShapeIdOf(b));
+  const Structure z{5, 4, {{0, 1, 1, 1}, {1, 2, 2, 1}, {2, 3, 3, 1}}};
+  const Structure s_mirror{5, 4, {{0, 1, 1, 1}, {1, 5, 2, 1}, {2, 4, 3, 1}}};
+  EXPECT_NE(ShapeIdOf(z), ShapeIdOf(s_mirror));
   // The same bent trimer reached along different paths has the same id: no
   // rounding differences (positions are exact in Z[e^{i pi/5}]).
   const Structure c{5, 3, {{1, 1, 0, 1}, {2, 1, 1, 2}}};
