@@ -12,16 +12,44 @@ namespace flotilla::synth {
 namespace {
 
 void Append(std::string& out, int64_t v) {
-  char buf[sizeof v];
   // Big-endian with the sign bit flipped, so byte order equals numeric order.
-  uint64_t u = static_cast<uint64_t>(v) ^ (1ull << 63);
-  for (int i = 7; i >= 0; --i) {
-    buf[7 - i] = static_cast<char>((u >> (8 * i)) & 0xff);
+  const uint64_t u = static_cast<uint64_t>(v) ^ (1ull << 63);
+  char buf[8];
+  for (int i = 0; i < 8; ++i) buf[i] = static_cast<char>((u >> (56 - 8 * i)) & 0xff);
+  out.append(buf, 8);
+}
+
+// The key for lattice N, on Points (no per-module allocation).
+std::string PointKey(const Structure& s, int rho) {
+  std::vector<Point> pts = Embed(s, 0, rho);
+  int64_t min_x = std::numeric_limits<int64_t>::max(), min_y = min_x;
+  for (const Point& p : pts) {
+    min_x = std::min(min_x, p.x);
+    min_y = std::min(min_y, p.y);
   }
-  out.append(buf, sizeof buf);
+  for (Point& p : pts) p = {p.x - min_x, p.y - min_y};
+  std::vector<Point> cells = pts;
+  std::sort(cells.begin(), cells.end());
+  std::vector<std::pair<Point, Point>> bonds;
+  bonds.reserve(s.bonds.size());
+  for (const StructBond& b : s.bonds) bonds.push_back(std::minmax(pts[b.u], pts[b.v]));
+  std::sort(bonds.begin(), bonds.end());
+  std::string key;
+  key.reserve(8 * (2 + 2 * cells.size() + 4 * bonds.size()));
+  Append(key, s.connectors);
+  Append(key, s.size);
+  for (const Point& p : cells) {
+    Append(key, p.x);
+    Append(key, p.y);
+  }
+  for (const auto& [p, q] : bonds) {
+    for (int64_t v : {p.x, p.y, q.x, q.y}) Append(key, v);
+  }
+  return key;
 }
 
 std::string LatticeKey(const Structure& s, int rho) {
+  if (ExactLattice(s.connectors)) return PointKey(s, rho);
   std::vector<std::vector<int64_t>> pts = ExactEmbed(s, 0, rho);
   // Translate so that every coordinate's minimum is 0 (the paper's "all
   // coordinates positive"); canonical under translation.

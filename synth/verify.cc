@@ -29,8 +29,11 @@ struct State {
 };
 
 void Append(std::string& out, int64_t v) {
+  // Big-endian with the sign bit flipped, so byte order equals numeric order.
   const uint64_t u = static_cast<uint64_t>(v) ^ (1ull << 63);
-  for (int i = 7; i >= 0; --i) out.push_back(static_cast<char>((u >> (8 * i)) & 0xff));
+  char buf[8];
+  for (int i = 0; i < 8; ++i) buf[i] = static_cast<char>((u >> (56 - 8 * i)) & 0xff);
+  out.append(buf, 8);
 }
 
 class Explorer {
@@ -156,7 +159,14 @@ class Explorer {
     std::string best;
     for (int rho = 0; rho < 2 * n_; rho += step) {
       std::vector<int> orient;
-      std::vector<std::vector<int64_t>> pts = ExactEmbed(s, 0, rho, &orient);
+      std::vector<std::vector<int64_t>> pts;
+      if (ExactLattice(n_)) {  // two coordinates, without a vector per module
+        const std::vector<Point> p = Embed(s, 0, rho, &orient);
+        pts.reserve(p.size());
+        for (const Point& q : p) pts.push_back({q.x, q.y});
+      } else {
+        pts = ExactEmbed(s, 0, rho, &orient);
+      }
       const size_t dims = pts[0].size();
       for (size_t d = 0; d < dims; ++d) {
         int64_t lo = std::numeric_limits<int64_t>::max();
@@ -167,6 +177,7 @@ class Explorer {
       // its connectors are identical, so only where l_n points matters, not
       // which number the slot has. An isolated module can turn freely.
       std::vector<std::tuple<std::vector<int64_t>, uint32_t, int>> mods;
+      mods.reserve(c.size());
       for (int i = 0; i < c.size(); ++i) {
         const int ln = c.label[i].n;
         const int dir = ln == 0 ? -1 : c.bonds.empty() ? 0 : (orient[i] + 2 * (ln - 1)) % (2 * n_);
@@ -285,13 +296,24 @@ class Explorer {
     return out;
   }
 
+  // The state with components `drop` replaced by `add`; only the new
+  // components need their keys computed.
   State Replace(const State& s, std::initializer_list<size_t> drop, std::vector<Comp> add) const {
-    State ns;
+    std::vector<std::pair<std::string, Comp>> items;
+    items.reserve(s.comps.size() + add.size());
     for (size_t i = 0; i < s.comps.size(); ++i) {
-      if (std::find(drop.begin(), drop.end(), i) == drop.end()) ns.comps.push_back(s.comps[i]);
+      if (std::find(drop.begin(), drop.end(), i) == drop.end()) items.push_back({s.keys[i], s.comps[i]});
     }
-    for (Comp& c : add) ns.comps.push_back(std::move(c));
-    Normalize(ns);
+    for (Comp& c : add) {
+      std::string k = Key(c);
+      items.push_back({std::move(k), std::move(c)});
+    }
+    std::sort(items.begin(), items.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    State ns;
+    for (auto& [k, c] : items) {
+      ns.keys.push_back(std::move(k));
+      ns.comps.push_back(std::move(c));
+    }
     return ns;
   }
 
