@@ -1,7 +1,11 @@
 # Launching: file formats as the user writes them, and the `flotilla` command.
 add_library(flotilla_deploy STATIC
   atomic_file.cc
+  interrupt.cc
+  progress_bar.cc
   ruleset_io.cc
+  scenario_io.cc
+  sim_command.cc
   synth_command.cc
   synth_report.cc
   target_io.cc

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "deploy/exit_code.h"
+#include "deploy/sim_command.h"
 #include "deploy/synth_command.h"
 
 int main(int argc, char** argv) {
@@ -21,6 +22,8 @@ int main(int argc, char** argv) {
 
   SynthArgs synth_args;
   CLI::App* synth = AddSynthCommand(app, synth_args);
+  SimArgs sim_args;
+  CLI::App* sim = AddSimCommand(app, sim_args);
 
   try {
     app.parse(argc, argv);
@@ -39,5 +42,6 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(logger);
 
   if (*synth) return RunSynth(synth_args, std::cout, std::cerr);
+  if (*sim) return RunSim(sim_args, std::cout, std::cerr);
   return kExitBadInput;
 }

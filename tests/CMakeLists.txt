@@ -37,3 +37,7 @@ add_dependencies(deploy_tests flotilla)
 if(FLOTILLA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+flotilla_test(world_tests
+  SOURCES world/microscopic_test.cc
+  LIBS flotilla_world)

@@ -1,4 +1,12 @@
-# Environments and time: the well-mixed and tank world models, the in-process
-# discrete-event simulation, and later the flotilla-world DDS adapter.
-add_library(flotilla_world INTERFACE)
-target_link_libraries(flotilla_world INTERFACE flotilla_agent)
+# Environments and time: the well-mixed microscopic model and its ensembles;
+# later the tank model, the discrete-event simulation and the flotilla-world
+# DDS adapter. Knows nothing of DDS.
+add_library(flotilla_world STATIC
+  ensemble.cc
+  microscopic.cc
+  swarm_state.cc
+  yield_stats.cc
+)
+target_include_directories(flotilla_world PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_world PUBLIC flotilla_agent flotilla_synth Threads::Threads)
+flotilla_warnings(flotilla_world)

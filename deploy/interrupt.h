@@ -1,0 +1,26 @@
+// Turns SIGINT and SIGTERM into a flag, without a global: while an
+// InterruptWatcher lives, the signals are blocked in every thread started
+// after it and a watcher thread takes them with sigtimedwait.
+#pragma once
+
+#include <atomic>
+#include <thread>
+
+namespace flotilla::deploy {
+
+class InterruptWatcher {
+ public:
+  InterruptWatcher();
+  ~InterruptWatcher();
+  InterruptWatcher(const InterruptWatcher&) = delete;
+  InterruptWatcher& operator=(const InterruptWatcher&) = delete;
+
+  const std::atomic<bool>& interrupted() const { return interrupted_; }
+
+ private:
+  std::atomic<bool> interrupted_{false};
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
+}  // namespace flotilla::deploy

@@ -1,0 +1,148 @@
+#include "deploy/scenario_io.h"
+
+#include <filesystem>
+
+#include "deploy/ruleset_io.h"
+#include "deploy/target_io.h"
+#include "deploy/textproto.h"
+#include "synth/synthesis.h"
+
+namespace flotilla::deploy {
+
+namespace {
+
+std::string Resolve(const std::string& scenario_path, const std::string& file) {
+  if (scenario_path.empty() || std::filesystem::path(file).is_absolute()) return file;
+  return (std::filesystem::path(scenario_path).parent_path() / file).string();
+}
+
+StatusOr<NamedRuleset> Synthesized(const synth::Target& t, const std::string& algorithm, int smax,
+                                   const std::string& where) {
+  auto algo = synth::ParseAlgorithm(algorithm);
+  if (!algo) {
+    return Status::InvalidArgument(where + ": unknown algorithm \"" + algorithm +
+                                   "\" (singleton, linchpin, gs or rgs)");
+  }
+  synth::SynthOptions o;
+  o.algorithm = *algo;
+  o.smax = smax;
+  auto s = synth::Synthesize(t, o);
+  if (!s.ok()) return s.status().WithPrefix(where);
+  std::string name = algorithm;
+  if (*algo == synth::Algorithm::kRgs || *algo == synth::Algorithm::kGs) name += " S_max " + std::to_string(smax);
+  return NamedRuleset{name, std::move(s->ruleset)};
+}
+
+}  // namespace
+
+StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverrides& ov) {
+  pb::Scenario sc;
+  std::optional<Parsed<pb::Scenario>> parsed;
+  if (!scenario_path.empty()) {
+    auto p = LoadTextproto<pb::Scenario>(scenario_path);
+    if (!p.ok()) return p.status();
+    parsed = std::move(p).value();
+    sc = parsed->message;
+  }
+  const SourceMap map = parsed ? parsed->map() : SourceMap("command line", nullptr, nullptr);
+  SimSetup setup;
+  setup.name = sc.name();
+
+  // The target: a flag, inline, or a file named by the scenario. A ruleset
+  // file carries its own, used when no other is given.
+  std::optional<StatusOr<synth::Target>> target;
+  if (!ov.target_path.empty()) {
+    target = LoadTarget(ov.target_path);
+  } else if (sc.has_target()) {
+    target = TargetFromProto(sc.target(), map.Nested("target"));
+  } else if (!sc.target_file().empty()) {
+    target = LoadTarget(Resolve(scenario_path, sc.target_file()));
+  }
+  if (target && !target->ok()) return target->status();
+
+  // The rulesets: a file, a list to compare, or one synthesis.
+  const bool algo_flags = !ov.compare.empty() || ov.algorithm.has_value();
+  const std::string ruleset_path = !ov.ruleset_path.empty()              ? ov.ruleset_path
+                                   : (!algo_flags && !sc.ruleset_file().empty()) ? Resolve(scenario_path, sc.ruleset_file())
+                                                                          : std::string();
+  if (!ruleset_path.empty()) {
+    auto f = LoadRuleset(ruleset_path);
+    if (!f.ok()) return f.status();
+    if (!target) target = f->target;
+    setup.rulesets.push_back({std::filesystem::path(ruleset_path).stem().string(), std::move(f->ruleset)});
+  } else {
+    if (!target) {
+      return Status::InvalidArgument((scenario_path.empty() ? std::string("flotilla sim") : scenario_path) +
+                                     ": no target: give --target FILE, or target_file or target in the scenario");
+    }
+    const synth::Target& t = **target;
+    auto add = [&](const std::string& algo, int smax, const std::string& where) -> Status {
+      auto r = Synthesized(t, algo, smax, where);
+      if (!r.ok()) return r.status();
+      setup.rulesets.push_back(std::move(r).value());
+      return Status::Ok();
+    };
+    if (!ov.compare.empty()) {
+      for (const std::string& a : ov.compare) {
+        if (Status st = add(a, ov.smax.value_or(2), "--compare"); !st.ok()) return st;
+      }
+    } else if (!ov.algorithm && sc.compare_size() > 0) {
+      for (int i = 0; i < sc.compare_size(); ++i) {
+        const pb::Synthesis& c = sc.compare(i);
+        const int smax = ov.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : 2);
+        if (Status st = add(c.algorithm().empty() ? "rgs" : c.algorithm(), smax, map.At("compare", i)); !st.ok()) {
+          return st;
+        }
+      }
+    } else {
+      const pb::Synthesis& c = sc.synthesis();
+      const std::string algo = ov.algorithm.value_or(c.algorithm().empty() ? "rgs" : c.algorithm());
+      const int smax = ov.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : 2);
+      if (Status st = add(algo, smax, ov.algorithm ? std::string("--algo") : map.At("synthesis")); !st.ok()) return st;
+    }
+  }
+  setup.target = std::move(*target).value();
+  if (setup.target.abstract()) {
+    return Status::InvalidArgument("the microscopic model needs modules with connectors, not an abstract target");
+  }
+  for (const NamedRuleset& r : setup.rulesets) {
+    if (r.ruleset.connectors() != setup.target.connectors()) {
+      return Status::InvalidArgument("ruleset " + r.name + " is for N = " + std::to_string(r.ruleset.connectors()) +
+                                     " but the target has N = " + std::to_string(setup.target.connectors()));
+    }
+  }
+
+  // The model and the ensemble.
+  auto bad = [](const std::string& where, const std::string& what) {
+    return Status::InvalidArgument(where + ": " + what);
+  };
+  const pb::Microscopic& m = sc.microscopic();
+  setup.micro.modules = ov.modules.value_or(sc.modules() ? static_cast<int>(sc.modules()) : 24);
+  if (setup.micro.modules < 2) return bad(ov.modules ? "--modules" : map.At("modules"), "a swarm needs at least 2 modules");
+  setup.ensemble.runs = ov.runs.value_or(sc.runs() ? static_cast<int>(sc.runs()) : 100);
+  if (setup.ensemble.runs < 1) return bad(ov.runs ? "--runs" : map.At("runs"), "at least one run");
+  setup.ensemble.seed = ov.seed.value_or(sc.has_seed() ? sc.seed() : 1);
+  setup.ensemble.threads = ov.threads.value_or(0);
+  if (setup.ensemble.threads < 0) return bad("--threads", "must be >= 0 (0: every core)");
+  setup.micro.steps = ov.steps.value_or(m.steps() ? m.steps() : 100000);
+  setup.micro.sample_every = ov.sample_every.value_or(m.sample_every() ? m.sample_every() : 0);
+  if (setup.micro.sample_every == 0) setup.micro.sample_every = std::max<uint64_t>(1, setup.micro.steps / 200);
+  setup.micro.p_rev = ov.p_rev.value_or(m.has_p_rev() ? m.p_rev() : 0.01);
+  if (!(setup.micro.p_rev >= 0 && setup.micro.p_rev <= 1)) {
+    return bad(ov.p_rev ? "--p-rev" : map.At("microscopic"), "p_rev must lie in [0, 1]");
+  }
+  if (ov.mode) {
+    auto mode = world::ParseMicroMode(*ov.mode);
+    if (!mode) return bad("--mode", "unknown mode \"" + *ov.mode + "\" (pair, pw-edge, pw-sweep)");
+    setup.micro.mode = *mode;
+  } else {
+    switch (m.mode()) {
+      case pb::Microscopic::PW_EDGE: setup.micro.mode = world::MicroMode::kPwEdge; break;
+      case pb::Microscopic::PW_SWEEP: setup.micro.mode = world::MicroMode::kPwSweep; break;
+      default: setup.micro.mode = world::MicroMode::kPair; break;
+    }
+  }
+  return setup;
+}
+
+}  // namespace flotilla::deploy

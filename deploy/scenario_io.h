@@ -1,0 +1,47 @@
+// Scenario files (idl/flotilla.proto Scenario) and command-line overrides,
+// resolved into what a simulation needs: the target, the rulesets, the model
+// and ensemble options. Every bad value is reported with its position.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "flotilla.pb.h"
+#include "synth/ruleset.h"
+#include "synth/target.h"
+#include "world/ensemble.h"
+
+namespace flotilla::deploy {
+
+// One ruleset of a simulation, with the name it is reported under.
+struct NamedRuleset {
+  std::string name;  // e.g. "rgs" or "linchpin", or the file's name
+  synth::Ruleset ruleset;
+};
+
+struct SimSetup {
+  std::string name;
+  synth::Target target;
+  std::vector<NamedRuleset> rulesets;
+  world::MicroOptions micro;
+  world::EnsembleOptions ensemble;
+};
+
+// Command-line values that override (or stand in for) the scenario file.
+struct SimOverrides {
+  std::string target_path;
+  std::string ruleset_path;
+  std::vector<std::string> compare;  // algorithm names
+  std::optional<std::string> algorithm;
+  std::optional<int> smax;
+  std::optional<int> modules, runs, threads;
+  std::optional<uint64_t> steps, sample_every, seed;
+  std::optional<std::string> mode;
+  std::optional<double> p_rev;
+};
+
+// Loads `scenario_path` (may be empty: flags only) and applies `overrides`.
+StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverrides& overrides);
+
+}  // namespace flotilla::deploy

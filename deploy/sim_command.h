@@ -1,0 +1,25 @@
+// `flotilla sim`: ensembles of the microscopic model from a scenario file or
+// flags, with CSV, summary, SVG and JSON outputs.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <ostream>
+#include <string>
+
+#include "deploy/scenario_io.h"
+
+namespace flotilla::deploy {
+
+struct SimArgs {
+  std::string scenario_path;
+  SimOverrides overrides;
+  std::string csv_path;
+  std::string svg_path;
+  std::string format = "text";
+};
+
+CLI::App* AddSimCommand(CLI::App& app, SimArgs& args);
+int RunSim(const SimArgs& args, std::ostream& out, std::ostream& err);
+
+}  // namespace flotilla::deploy

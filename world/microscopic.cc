@@ -1,0 +1,149 @@
+#include "world/microscopic.h"
+
+#include "world/rng.h"
+
+namespace flotilla::world {
+
+std::string_view NameOf(MicroMode m) {
+  switch (m) {
+    case MicroMode::kPair: return "pair";
+    case MicroMode::kPwEdge: return "pw-edge";
+    case MicroMode::kPwSweep: return "pw-sweep";
+  }
+  return "?";
+}
+
+std::optional<MicroMode> ParseMicroMode(std::string_view name) {
+  for (MicroMode m : {MicroMode::kPair, MicroMode::kPwEdge, MicroMode::kPwSweep}) {
+    if (NameOf(m) == name) return m;
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+class Model {
+ public:
+  Model(const synth::Ruleset& rules, const synth::Target& target, const MicroOptions& o, uint64_t seed,
+        uint64_t run)
+      : rules_(rules), o_(o), state_(rules, target, o.modules), rng_(seed, run) {}
+
+  SwarmState& state() { return state_; }
+
+  // One encounter; returns whether anything changed.
+  StatusOr<bool> Step() {
+    switch (o_.mode) {
+      case MicroMode::kPair: {
+        const int n = state_.modules();
+        const int x = static_cast<int>(rng_.Below(n));
+        int y = static_cast<int>(rng_.Below(n - 1));
+        if (y >= x) ++y;
+        if (state_.component(x) != state_.component(y)) return TryLink(x, y);
+        for (int s = 1; s <= state_.connectors(); ++s) {
+          if (state_.partner(x, s) == y) return TryUnlink(x, s);
+        }
+        return false;
+      }
+      case MicroMode::kPwEdge: {
+        bool changed = false;
+        if (auto l = LinkAcross(); !l.ok()) return l; else changed = *l;
+        const auto& bonds = state_.bonds();
+        if (!bonds.empty()) {
+          const auto b = bonds[rng_.Below(static_cast<uint32_t>(bonds.size()))];
+          auto u = TryUnlink(b.m, b.s);
+          if (!u.ok()) return u;
+          changed |= *u;
+        }
+        return changed;
+      }
+      case MicroMode::kPwSweep: {
+        bool changed = false;
+        if (auto l = LinkAcross(); !l.ok()) return l; else changed = *l;
+        const std::vector<SwarmState::BondRef> snapshot = state_.bonds();
+        for (const auto& b : snapshot) {
+          if (state_.partner(b.m, b.s) < 0) continue;  // gone with an earlier unlink's updates
+          auto u = TryUnlink(b.m, b.s);
+          if (!u.ok()) return u;
+          changed |= *u;
+        }
+        return changed;
+      }
+    }
+    return false;
+  }
+
+ private:
+  // A uniform pair of modules in different components (PW(G)), if any.
+  StatusOr<bool> LinkAcross() {
+    if (state_.component_count() < 2) return false;
+    const int n = state_.modules();
+    for (;;) {
+      const int x = static_cast<int>(rng_.Below(n));
+      int y = static_cast<int>(rng_.Below(n - 1));
+      if (y >= x) ++y;
+      if (state_.component(x) != state_.component(y)) return TryLink(x, y);
+    }
+  }
+
+  StatusOr<bool> TryLink(int x, int y) {
+    if (state_.free_slots(x) == 0 || state_.free_slots(y) == 0) return false;
+    const int cx = state_.FreeSlot(x, static_cast<int>(rng_.Below(state_.free_slots(x))));
+    const int cy = state_.FreeSlot(y, static_cast<int>(rng_.Below(state_.free_slots(y))));
+    const auto matches = rules_.Find(synth::RuleKind::kLink, state_.Rel(x, cx), state_.Rel(y, cy));
+    if (matches.empty()) return false;
+    const synth::Match m = matches[rng_.Below(static_cast<uint32_t>(matches.size()))];
+    if (!rng_.Bernoulli(rules_.rule(m.rule).p.value_or(1.0))) return false;
+    return state_.Link(x, cx, y, cy, m.rule, m.swapped);
+  }
+
+  StatusOr<bool> TryUnlink(int x, int cx) {
+    const int y = state_.partner(x, cx), cy = state_.partner_slot(x, cx);
+    const auto matches = rules_.Find(synth::RuleKind::kUnlink, state_.Rel(x, cx), state_.Rel(y, cy));
+    if (matches.empty()) return false;
+    const synth::Match m = matches[rng_.Below(static_cast<uint32_t>(matches.size()))];
+    if (!rng_.Bernoulli(rules_.rule(m.rule).p.value_or(o_.p_rev))) return false;
+    if (Status s = state_.Unlink(x, cx, m.rule, m.swapped); !s.ok()) return s;
+    return true;
+  }
+
+  const synth::Ruleset& rules_;
+  const MicroOptions& o_;
+  SwarmState state_;
+  Rng rng_;
+};
+
+}  // namespace
+
+RunResult RunMicroscopic(const synth::Ruleset& rules, const synth::Target& target, const MicroOptions& o,
+                         uint64_t seed, uint64_t run_index, const std::atomic<bool>* stop) {
+  RunResult r;
+  Model model(rules, target, o, seed, run_index);
+  const int max_yield = o.modules / target.size();
+  const uint64_t every = o.sample_every == 0 ? o.steps : o.sample_every;
+  auto observe = [&](uint64_t step) {
+    const int y = model.state().yield();
+    if (y > 0 && r.first_target_step < 0) r.first_target_step = static_cast<int64_t>(step);
+    if (y == max_yield && max_yield > 0 && r.max_yield_step < 0) r.max_yield_step = static_cast<int64_t>(step);
+  };
+  r.yield.push_back(static_cast<uint16_t>(model.state().yield()));
+  observe(0);
+  for (uint64_t step = 1; step <= o.steps; ++step) {
+    if (stop && (step & 1023) == 0 && stop->load(std::memory_order_relaxed)) {
+      r.interrupted = true;
+      break;
+    }
+    auto changed = model.Step();
+    if (!changed.ok()) {
+      r.status = changed.status();
+      break;
+    }
+    if (!*changed) ++r.null_steps;
+    r.steps = step;
+    observe(step);
+    if (step % every == 0) r.yield.push_back(static_cast<uint16_t>(model.state().yield()));
+  }
+  r.counters = model.state().counters();
+  return r;
+}
+
+}  // namespace flotilla::world

@@ -1,0 +1,63 @@
+// A small, fast, seedable random number generator with portable draws, so
+// that a simulation is a pure function of its seed on every platform
+// (std::uniform_int_distribution is implementation-defined).
+#pragma once
+
+#include <cstdint>
+
+namespace flotilla::world {
+
+// SplitMix64: turns (seed, stream) into well-spread generator state.
+inline uint64_t SplitMix64(uint64_t& x) {
+  uint64_t z = (x += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// xoshiro256** (Blackman & Vigna). A value type: copy it to fork a stream.
+class Rng {
+ public:
+  // Independent streams for (seed, stream), e.g. one per run.
+  explicit Rng(uint64_t seed, uint64_t stream = 0) {
+    uint64_t x = seed ^ (stream * 0xD1B54A32D192ED03ull);
+    for (uint64_t& w : s_) w = SplitMix64(x);
+  }
+
+  uint64_t Next() {
+    const uint64_t result = Rotl(s_[1] * 5, 7) * 9;
+    const uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = Rotl(s_[3], 45);
+    return result;
+  }
+
+  // Uniform in [0, n), n >= 1 (Lemire's nearly divisionless method).
+  uint32_t Below(uint32_t n) {
+    uint64_t m = (Next() >> 32) * n;
+    uint32_t low = static_cast<uint32_t>(m);
+    if (low < n) {
+      const uint32_t threshold = static_cast<uint32_t>(-n) % n;
+      while (low < threshold) {
+        m = (Next() >> 32) * n;
+        low = static_cast<uint32_t>(m);
+      }
+    }
+    return static_cast<uint32_t>(m >> 32);
+  }
+
+  // Uniform in [0, 1).
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
+
+  bool Bernoulli(double p) { return p >= 1.0 || (p > 0.0 && Uniform() < p); }
+
+ private:
+  static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  uint64_t s_[4];
+};
+
+}  // namespace flotilla::world
