@@ -1,49 +1,12 @@
 // The `flotilla` command as a user runs it: a real process, its output and
 // its exit code (0 done, 1 the run failed, 2 bad input or usage).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
-#include <string>
+#include "tests/deploy/flotilla_process.h"
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string Source(const std::string& rel) { return std::string(FLOTILLA_SOURCE_DIR) + "/" + rel; }
-
-std::string TempDir() {
-  static std::string dir = [] {
-    char tmpl[] = "/tmp/flotilla-cli-XXXXXX";
-    return std::string(mkdtemp(tmpl));
-  }();
-  return dir;
-}
-
-Result Flotilla(const std::string& args) {
-  const std::string out = TempDir() + "/out", err = TempDir() + "/err";
-  const std::string cmd = std::string(FLOTILLA_BIN) + " " + args + " >" + out + " 2>" + err;
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
-}
-
-std::string Write(const std::string& name, const std::string& text) {
-  const std::string path = TempDir() + "/" + name;
-  std::ofstream(path) << text;
-  return path;
-}
+using namespace flotilla::testing;
 
 TEST(CliTest, SynthPrintsTheChainRulesetAndItsAnalysis) {
   const Result r = Flotilla("synth " + Source("deploy/targets/chain6.textproto") + " --algo rgs --smax 2");

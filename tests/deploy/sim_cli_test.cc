@@ -1,0 +1,93 @@
+// `flotilla sim` as a user runs it.
+#include <gtest/gtest.h>
+
+#include "tests/deploy/flotilla_process.h"
+
+namespace {
+
+using namespace flotilla::testing;
+
+const std::string kChain = Source("deploy/targets/chain6.textproto");
+
+TEST(SimCliTest, CompareWritesCsvAndSvg) {
+  const std::string csv = TempDir() + "/y.csv", svg = TempDir() + "/y.svg";
+  const Result r = Flotilla("sim --target " + kChain + " --compare rgs,linchpin --runs 8 --steps 20000 --csv " + csv +
+                            " --svg " + svg);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("rgs S_max 2: 8 runs"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("linchpin: 8 runs"), std::string::npos) << r.out;
+  const std::string table = Slurp(csv);
+  EXPECT_EQ(table.rfind("ruleset,step,runs,mean,sd,q10,q50,q90\n", 0), 0u);
+  EXPECT_NE(table.find("\nlinchpin,20000,8,"), std::string::npos);
+  const std::string plot = Slurp(svg);
+  EXPECT_EQ(plot.rfind("<svg", 0), 0u);
+  EXPECT_NE(plot.find("linchpin (mean, 10-90 %)"), std::string::npos);
+  EXPECT_TRUE(r.err.empty()) << "no progress bar when stderr is not a terminal: " << r.err;
+}
+
+TEST(SimCliTest, SameSeedSameCsvWhateverTheThreads) {
+  const std::string one = TempDir() + "/t1.csv", two = TempDir() + "/t2.csv";
+  const std::string common = "sim " + Source("deploy/scenarios/paper_cross.textproto") + " --runs 10 --steps 20000 ";
+  ASSERT_EQ(Flotilla(common + "--threads 1 --csv " + one).code, 0);
+  ASSERT_EQ(Flotilla(common + "--threads 2 --csv " + two).code, 0);
+  EXPECT_EQ(Slurp(one), Slurp(two));
+  EXPECT_FALSE(Slurp(one).empty());
+}
+
+TEST(SimCliTest, JsonSummary) {
+  const Result r = Flotilla("sim --target " + kChain + " --runs 4 --steps 5000 --format json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"format\": \"flotilla.sim.v1\""), std::string::npos);
+  EXPECT_NE(r.out.find("\"reached_max_fraction\""), std::string::npos);
+}
+
+TEST(SimCliTest, ScenarioErrorsNameTheirPlace) {
+  const std::string bad = Write("bad_scenario.textproto", "target_file: \"" + kChain + "\"\nmodules: 1\n");
+  Result r = Flotilla("sim " + bad);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(bad + ":2:1: a swarm needs at least 2 modules"), std::string::npos) << r.err;
+  const std::string unknown = Write("unknown.textproto", "target_file: \"x\"\nrobots: 24\n");
+  r = Flotilla("sim " + unknown);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(unknown + ":2:"), std::string::npos) << r.err;
+  r = Flotilla("sim --target " + kChain + " --mode stirred");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown mode \"stirred\""), std::string::npos) << r.err;
+  r = Flotilla("sim --runs 3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("no target"), std::string::npos) << r.err;
+}
+
+TEST(SimCliTest, RulesetFileIsCheckedBeforeRunning) {
+  const std::string rs = Write("never.textproto",
+                               "connectors: 4\ntarget { connectors: 4 module { x: 0 y: 0 } module { x: 1 y: 0 } "
+                               "bond { a: 0 b: 1 } }\nrule { kind: LINK l1 { a: 0 h: 0 } l2 { a: 9 h: 1 } "
+                               "r1 { a: 1 h: 1 } r2 { a: 2 h: 1 } }\n");
+  const Result r = Flotilla("sim --ruleset " + rs + " --runs 2 --steps 100");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(rs + ":3:1: rule 0 reads label 9, which no rule ever produces"), std::string::npos) << r.err;
+}
+
+TEST(SimCliTest, RulesetFileFromSynth) {
+  const std::string rs = TempDir() + "/chain_rgs.textproto";
+  ASSERT_EQ(Flotilla("synth " + kChain + " -o " + rs).code, 0);
+  const Result r = Flotilla("sim --ruleset " + rs + " --runs 4 --steps 30000");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("chain_rgs: 4 runs"), std::string::npos) << r.out;
+}
+
+TEST(SimCliTest, CtrlCKeepsWhatFinished) {
+  const std::string csv = TempDir() + "/int.csv";
+  // A long ensemble, interrupted after a moment: the command stops cleanly and
+  // reports the runs that finished.
+  const std::string cmd = std::string("( ") + FLOTILLA_BIN + " sim --target " + kChain +
+                          " --runs 400 --steps 2000000 --threads 1 --csv " + csv + " > " + TempDir() +
+                          "/int.out 2> " + TempDir() + "/int.err & pid=$!; sleep 1; kill -INT $pid; wait $pid; echo $? > " +
+                          TempDir() + "/int.code )";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_EQ(Slurp(TempDir() + "/int.code"), "1\n");
+  EXPECT_NE(Slurp(TempDir() + "/int.err").find("interrupted"), std::string::npos);
+  EXPECT_EQ(Slurp(csv).rfind("ruleset,step", 0), 0u);
+}
+
+}  // namespace
