@@ -141,8 +141,10 @@ RunResult RunMicroscopic(const synth::Ruleset& rules, const synth::Target& targe
     r.steps = step;
     observe(step);
     if (step % every == 0) r.yield.push_back(static_cast<uint16_t>(model.state().yield()));
+    if (o.stop_at_yield > 0 && model.state().yield() >= o.stop_at_yield) break;
   }
   r.counters = model.state().counters();
+  r.final_yield = model.state().yield();
   return r;
 }
 

@@ -30,6 +30,7 @@ struct MicroOptions {
   double p_rev = 0.01;            // probability of an unlink rule without its own p
   uint64_t steps = 100000;        // encounters per run
   uint64_t sample_every = 500;    // steps between yield samples (step 0 included)
+  int stop_at_yield = 0;          // end a run once its yield reaches this (0: run all steps)
 };
 
 struct RunResult {
@@ -39,6 +40,7 @@ struct RunResult {
   int64_t max_yield_step = -1;         // first step at the maximum yield, -1: never
   uint64_t steps = 0;                  // steps run (less than asked if stopped)
   uint64_t null_steps = 0;
+  int final_yield = 0;                 // yield when the run ended
   SwarmCounters counters;
   bool interrupted = false;
 };
