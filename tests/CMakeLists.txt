@@ -41,3 +41,7 @@ endif()
 flotilla_test(world_tests
   SOURCES world/microscopic_test.cc
   LIBS flotilla_world)
+
+flotilla_test(agent_tests
+  SOURCES agent/link_model_test.cc
+  LIBS flotilla_agent)

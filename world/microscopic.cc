@@ -1,6 +1,6 @@
 #include "world/microscopic.h"
 
-#include "world/rng.h"
+#include "agent/rng.h"
 
 namespace flotilla::world {
 

@@ -14,7 +14,7 @@
 #include "synth/random_tree.h"
 #include "synth/synthesis.h"
 #include "world/ensemble.h"
-#include "world/rng.h"
+#include "agent/rng.h"
 #include "world/swarm_state.h"
 
 namespace {
@@ -55,7 +55,7 @@ int main() {
     const double model = static_cast<double>(r.steps) / Since(t0);
     // The floor: the same pair draws and component lookups, nothing else.
     world::SwarmState state(chain_rgs, chain, modules);
-    world::Rng rng(1);
+    Rng rng(1);
     uint64_t same = 0;
     t0 = Clock::now();
     for (uint64_t i = 0; i < steps; ++i) {

@@ -5,7 +5,7 @@
 
 #include <cstdint>
 
-namespace flotilla::world {
+namespace flotilla {
 
 // SplitMix64: turns (seed, stream) into well-spread generator state.
 inline uint64_t SplitMix64(uint64_t& x) {
@@ -60,4 +60,4 @@ class Rng {
   uint64_t s_[4];
 };
 
-}  // namespace flotilla::world
+}  // namespace flotilla

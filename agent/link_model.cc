@@ -1,0 +1,112 @@
+#include "agent/link_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace flotilla::agent {
+
+double DelaySpec::Draw(Rng& rng) const {
+  double d = a;
+  switch (kind) {
+    case Kind::kConstant: break;
+    case Kind::kUniform: d = a + (b - a) * rng.Uniform(); break;
+    case Kind::kNormal: {  // Box-Muller, one draw
+      const double u1 = 1.0 - rng.Uniform(), u2 = rng.Uniform();
+      d = a + b * std::sqrt(-2.0 * std::log(u1)) * std::cos(2 * 3.14159265358979323846 * u2);
+      break;
+    }
+    case Kind::kExponential: d = -a * std::log(1.0 - rng.Uniform()); break;
+    case Kind::kSamples: d = samples[rng.Below(static_cast<uint32_t>(samples.size()))]; break;
+  }
+  return std::max(0.0, d);
+}
+
+double DelaySpec::Mean() const {
+  switch (kind) {
+    case Kind::kUniform: return (a + b) / 2;
+    case Kind::kSamples: {
+      double s = 0;
+      for (double v : samples) s += v;
+      return samples.empty() ? 0 : s / static_cast<double>(samples.size());
+    }
+    default: return a;
+  }
+}
+
+StatusOr<DelaySpec> ParseDelay(const std::string& text) {
+  auto bad = [&](const std::string& what) {
+    return Status::InvalidArgument("delay \"" + text + "\": " + what +
+                                   " (const:S, uniform:LO,HI, normal:MEAN,SD, exp:MEAN or samples:FILE)");
+  };
+  DelaySpec d;
+  const size_t colon = text.find(':');
+  const std::string kind = colon == std::string::npos ? "const" : text.substr(0, colon);
+  const std::string args = colon == std::string::npos ? text : text.substr(colon + 1);
+  if (kind == "samples") {
+    std::ifstream in(args);
+    if (!in) return Status::NotFound(args + ": cannot open the delay samples");
+    std::string line;
+    for (int n = 1; std::getline(in, line); ++n) {
+      line = line.substr(0, line.find('#'));
+      std::istringstream ls(line);
+      double v;
+      if (!(ls >> v)) {
+        if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+        return Status::InvalidArgument(args + ":" + std::to_string(n) + ": not a delay in seconds: \"" + line + "\"");
+      }
+      if (v < 0) return Status::InvalidArgument(args + ":" + std::to_string(n) + ": a delay cannot be negative");
+      d.samples.push_back(v);
+    }
+    if (d.samples.empty()) return Status::InvalidArgument(args + ": no delay samples in the file");
+    d.kind = DelaySpec::Kind::kSamples;
+    return d;
+  }
+  std::vector<double> v;
+  std::istringstream ss(args);
+  for (std::string part; std::getline(ss, part, ',');) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(part, &used));
+      if (used != part.size()) return bad("\"" + part + "\" is not a number");
+    } catch (const std::exception&) {
+      return bad("\"" + part + "\" is not a number");
+    }
+  }
+  auto need = [&](size_t n) { return v.size() == n; };
+  if (kind == "const" && need(1)) {
+    d = {DelaySpec::Kind::kConstant, v[0], 0, {}};
+  } else if (kind == "uniform" && need(2)) {
+    if (v[1] < v[0]) return bad("high below low");
+    d = {DelaySpec::Kind::kUniform, v[0], v[1], {}};
+  } else if (kind == "normal" && need(2)) {
+    if (v[1] < 0) return bad("negative standard deviation");
+    d = {DelaySpec::Kind::kNormal, v[0], v[1], {}};
+  } else if (kind == "exp" && need(1)) {
+    d = {DelaySpec::Kind::kExponential, v[0], 0, {}};
+  } else {
+    return bad("unknown form");
+  }
+  if (d.a < 0) return bad("a delay cannot be negative");
+  return d;
+}
+
+std::vector<double> LinkDirection::Send(double now, Rng& rng) {
+  std::vector<double> out;
+  double depart = now;
+  if (o_->rate_hz > 0) {  // queue behind the messages already waiting to go
+    depart = std::max(now, next_free_);
+    next_free_ = depart + 1.0 / o_->rate_hz;
+  }
+  if (rng.Bernoulli(o_->loss)) return out;
+  const int copies = rng.Bernoulli(o_->duplication) ? 2 : 1;
+  for (int i = 0; i < copies; ++i) {
+    double t = depart + o_->delay.Draw(rng);
+    if (rng.Bernoulli(o_->reordering)) t += o_->delay.Draw(rng) + 1e-9;  // overtaken by later messages
+    out.push_back(t);
+  }
+  return out;
+}
+
+}  // namespace flotilla::agent
