@@ -2,6 +2,7 @@
 # later the tank model, the discrete-event simulation and the flotilla-world
 # DDS adapter. Knows nothing of DDS.
 add_library(flotilla_world STATIC
+  assemblies.cc
   ensemble.cc
   microscopic.cc
   swarm_state.cc

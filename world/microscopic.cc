@@ -59,7 +59,7 @@ class Model {
       case MicroMode::kPwSweep: {
         bool changed = false;
         if (auto l = LinkAcross(); !l.ok()) return l; else changed = *l;
-        const std::vector<SwarmState::BondRef> snapshot = state_.bonds();
+        const std::vector<Assemblies::BondRef> snapshot = state_.bonds();
         for (const auto& b : snapshot) {
           if (state_.partner(b.m, b.s) < 0) continue;  // gone with an earlier unlink's updates
           auto u = TryUnlink(b.m, b.s);
