@@ -39,9 +39,9 @@ if(FLOTILLA_BUILD_BENCH)
 endif()
 
 flotilla_test(world_tests
-  SOURCES world/microscopic_test.cc
+  SOURCES world/microscopic_test.cc world/agent_world_test.cc
   LIBS flotilla_world)
 
 flotilla_test(agent_tests
-  SOURCES agent/link_model_test.cc
+  SOURCES agent/link_model_test.cc agent/controller_test.cc
   LIBS flotilla_agent)

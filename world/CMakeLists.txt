@@ -2,7 +2,9 @@
 # later the tank model, the discrete-event simulation and the flotilla-world
 # DDS adapter. Knows nothing of DDS.
 add_library(flotilla_world STATIC
+  agent_world.cc
   assemblies.cc
+  history.cc
   ensemble.cc
   microscopic.cc
   swarm_state.cc

@@ -10,6 +10,12 @@ namespace flotilla::world {
 
 Ensemble RunEnsemble(const synth::Ruleset& rules, const synth::Target& target, const MicroOptions& micro,
                      const EnsembleOptions& o, const std::atomic<bool>* stop, const Progress& progress) {
+  return RunEnsemble(
+      [&](uint64_t i) { return RunMicroscopic(rules, target, micro, o.seed, i, stop); }, o, stop, progress);
+}
+
+Ensemble RunEnsemble(const RunFunction& run, const EnsembleOptions& o, const std::atomic<bool>* stop,
+                     const Progress& progress) {
   const int threads = std::max(1, std::min(o.runs, o.threads > 0 ? o.threads
                                                                  : static_cast<int>(std::thread::hardware_concurrency())));
   std::vector<std::optional<RunResult>> slots(o.runs);
@@ -19,7 +25,7 @@ Ensemble RunEnsemble(const synth::Ruleset& rules, const synth::Target& target, c
   auto worker = [&] {
     for (int i; (i = next.fetch_add(1)) < o.runs;) {
       if (stop && stop->load()) break;
-      RunResult r = RunMicroscopic(rules, target, micro, o.seed, static_cast<uint64_t>(i), stop);
+      RunResult r = run(static_cast<uint64_t>(i));
       if (!r.interrupted) slots[i] = std::move(r);
       done.fetch_add(1);
       cv.notify_one();

@@ -30,4 +30,10 @@ Ensemble RunEnsemble(const synth::Ruleset& rules, const synth::Target& target, c
                      const EnsembleOptions& options, const std::atomic<bool>* stop = nullptr,
                      const Progress& progress = {});
 
+// The same for any kind of run: `run(i)` must be a pure function of i (and
+// may watch `stop`).
+using RunFunction = std::function<RunResult(uint64_t run_index)>;
+Ensemble RunEnsemble(const RunFunction& run, const EnsembleOptions& options, const std::atomic<bool>* stop = nullptr,
+                     const Progress& progress = {});
+
 }  // namespace flotilla::world

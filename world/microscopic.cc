@@ -123,7 +123,10 @@ RunResult RunMicroscopic(const synth::Ruleset& rules, const synth::Target& targe
   auto observe = [&](uint64_t step) {
     const int y = model.state().yield();
     if (y > 0 && r.first_target_step < 0) r.first_target_step = static_cast<int64_t>(step);
-    if (y == max_yield && max_yield > 0 && r.max_yield_step < 0) r.max_yield_step = static_cast<int64_t>(step);
+    if (y == max_yield && max_yield > 0 && r.max_yield_step < 0) {
+      r.max_yield_step = static_cast<int64_t>(step);
+      r.links_at_max_yield = static_cast<int64_t>(model.state().counters().links);
+    }
   };
   r.yield.push_back(static_cast<uint16_t>(model.state().yield()));
   observe(0);

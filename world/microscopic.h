@@ -41,6 +41,7 @@ struct RunResult {
   uint64_t steps = 0;                  // steps run (less than asked if stopped)
   uint64_t null_steps = 0;
   int final_yield = 0;                 // yield when the run ended
+  int64_t links_at_max_yield = -1;     // formation events until the maximum yield, -1: never
   SwarmCounters counters;
   bool interrupted = false;
 };

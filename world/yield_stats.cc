@@ -30,6 +30,37 @@ Distribution Describe(std::vector<double> values) {
   return d;
 }
 
+KsResult KolmogorovSmirnov(std::vector<double> a, std::vector<double> b) {
+  KsResult r;
+  if (a.empty() || b.empty()) return r;
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  size_t i = 0, j = 0;
+  const double na = static_cast<double>(a.size()), nb = static_cast<double>(b.size());
+  while (i < a.size() && j < b.size()) {
+    const double x = std::min(a[i], b[j]);
+    while (i < a.size() && a[i] <= x) ++i;
+    while (j < b.size() && b[j] <= x) ++j;
+    r.d = std::max(r.d, std::abs(static_cast<double>(i) / na - static_cast<double>(j) / nb));
+  }
+  const double en = std::sqrt(na * nb / (na + nb));
+  const double lambda = (en + 0.12 + 0.11 / en) * r.d;
+  double sum = 0, sign = 1, previous = 0;
+  r.p_value = 1;
+  for (int k = 1; k <= 100; ++k) {
+    const double term = sign * 2 * std::exp(-2 * k * k * lambda * lambda);
+    sum += term;
+    if (std::abs(term) <= 1e-3 * previous || std::abs(term) <= 1e-8 * sum) {
+      r.p_value = std::clamp(sum, 0.0, 1.0);
+      return r;
+    }
+    sign = -sign;
+    previous = std::abs(term);
+  }
+  r.p_value = 1;  // no convergence: lambda is tiny, the samples agree
+  return r;
+}
+
 EnsembleSummary Summarize(const Ensemble& e, const MicroOptions& micro, int target_size) {
   EnsembleSummary s;
   s.runs = static_cast<int>(e.runs.size());

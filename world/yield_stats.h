@@ -38,6 +38,15 @@ struct EnsembleSummary {
   uint64_t targets_broken = 0;
 };
 
+// Two-sample Kolmogorov-Smirnov test: the largest distance between the two
+// empirical distribution functions, and its asymptotic p-value (Numerical
+// Recipes' probks; with ties, as for counts, it is conservative).
+struct KsResult {
+  double d = 0;
+  double p_value = 1;
+};
+KsResult KolmogorovSmirnov(std::vector<double> a, std::vector<double> b);
+
 EnsembleSummary Summarize(const Ensemble& e, const MicroOptions& micro, int target_size);
 
 }  // namespace flotilla::world

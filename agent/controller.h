@@ -1,0 +1,174 @@
+// The robot controller core: a transport-free, clock-free state machine that
+// runs the two-party rule transactions of agent/PROTOCOL.md. Events go in
+// (contact, release, message, timer); effects come out (messages to send on
+// a connector, latch decisions, timers to set, halves of rules applied). The
+// same core runs in the in-process simulation and in the flotilla-agent
+// process. One controller per robot; not thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <set>
+#include <unordered_map>
+#include <vector>
+
+#include "agent/rng.h"
+#include "synth/ruleset.h"
+
+namespace flotilla::agent {
+
+enum class TxnKind : uint8_t { kLink, kUpdate, kUnlink };
+enum class MsgType : uint8_t { kOffer, kAccept, kReject, kCommit, kDone };
+enum class RejectReason : uint8_t { kBusy, kNoRule, kDeclined, kAbort };
+
+// What crosses a latched connector.
+struct Message {
+  MsgType type = MsgType::kOffer;
+  TxnKind kind = TxnKind::kLink;
+  uint64_t txn = 0;
+  synth::RelLabel label;  // Offer: the coordinator's label across the connector; Accept: the participant's
+  uint32_t rule = 0;      // Accept: the rule chosen
+  bool swapped = false;   // Accept: its orientation, the coordinator taken as x
+  RejectReason reason = RejectReason::kBusy;
+};
+
+struct ControllerOptions {
+  double retry_s = 0.5;           // retransmission interval of every wait
+  int max_tries = 8;              // offers sent before giving up on a silent peer
+  // Accepts and commits sent before giving up: a half may already be applied,
+  // so the in-doubt phases wait longer (a silent peer is dead; the world also
+  // notices through liveliness). max_commit_tries * retry_s bounds how long the
+  // two ends of a bond can disagree.
+  int max_commit_tries = 40;
+  double contact_timeout_s = 5;   // a participant waits this long for the offer after a contact
+  double unlink_rate_hz = 0;      // Poisson rate of unlink attempts per bond (the lower id keeps it)
+  double p_rev = 0.01;            // probability of an unlink rule without its own p
+  double backoff_s = 0.1;         // a busy-rejected update is retried after up to this long
+  // TEST HOOK: a deliberately broken coordinator that applies its half of a
+  // link before the participant has accepted. For checker tests only.
+  bool test_apply_without_acceptance = false;
+};
+
+// Effects of one event, in the order they were produced.
+struct Effects {
+  struct Send {
+    int slot;
+    Message msg;
+  };
+  struct Latch {
+    int slot;
+    bool keep;
+  };
+  struct Timer {
+    uint64_t id;
+    double delay_s;
+  };
+  // One robot's half of a committed rule application.
+  struct Applied {
+    uint64_t txn;
+    TxnKind kind;
+    uint32_t rule;
+    bool swapped;  // the coordinator matched lhs[1]
+    bool coordinator;
+    int slot;
+    synth::Label before, after;
+  };
+  std::vector<Send> sends;
+  std::vector<Latch> latches;
+  std::vector<Timer> timers;
+  std::vector<Applied> applied;
+  void Clear() {
+    sends.clear();
+    latches.clear();
+    timers.clear();
+    applied.clear();
+  }
+};
+
+struct ControllerCounters {
+  uint64_t offers = 0;             // transactions started as coordinator
+  uint64_t committed = 0;          // halves applied
+  uint64_t aborted = 0;            // transactions cut short (busy peer, timeout, lost latch)
+  uint64_t no_rule = 0;            // offers that found no rule to apply (or declined by p)
+  uint64_t busy_rejects = 0;       // offers refused because this robot was busy
+  uint64_t timeout_releases = 0;   // latches given up because the peer went silent
+  uint64_t lost_latches = 0;       // latches released while a committed half waited for the other
+};
+
+class Controller {
+ public:
+  Controller(uint32_t id, const synth::Ruleset& rules, const ControllerOptions& options, uint64_t seed);
+
+  // The world latched `slot` to `peer_slot` of robot `peer`.
+  void OnContact(int slot, uint32_t peer, int peer_slot, Effects& out);
+  // The world released the latch at `slot`.
+  void OnReleased(int slot, Effects& out);
+  void OnMessage(int slot, const Message& m, Effects& out);
+  void OnTimer(uint64_t id, Effects& out);
+
+  uint32_t id() const { return id_; }
+  synth::Label label() const { return label_; }
+  bool busy() const { return txn_.has_value(); }
+  bool bonded(int slot) const { return ports_[slot].state == Port::kBonded; }
+  const ControllerCounters& counters() const { return counters_; }
+
+ private:
+  struct Port {
+    enum State { kFree, kContact, kBonded } state = kFree;
+    uint32_t peer = 0;
+    uint64_t unlink_timer = 0;
+    uint64_t contact_timer = 0;
+    uint64_t last_done = 0;  // the last transaction completed here as participant
+  };
+  struct Txn {
+    uint64_t id;
+    TxnKind kind;
+    int slot;
+    bool coordinator;
+    enum Phase { kOffered, kAccepted, kCommitted } phase;
+    int tries = 1;
+    uint64_t timer = 0;
+    uint32_t rule = 0;
+    bool swapped = false;
+    bool applied_early = false;  // test hook
+    Message last;                // what to retransmit
+  };
+  enum class Purpose { kRetry, kContact, kUnlink, kBackoff };
+  struct TimerInfo {
+    Purpose purpose;
+    int slot;
+  };
+
+  uint64_t SetTimer(Purpose p, int slot, double delay, Effects& out);
+  void Send(int slot, const Message& m, Effects& out) { out.sends.push_back({slot, m}); }
+  void Start(TxnKind kind, int slot, Effects& out);
+  void TryStartWork(Effects& out);
+  void Finish(Effects& out);  // unlocks and starts what waits
+  void ApplyHalf(bool coordinator, Effects& out);
+  void QueueUpdates(int except_slot);
+  void StartUnlinkClock(int slot, Effects& out);
+  void Release(int slot, Effects& out);
+  synth::RuleKind RuleKindOf(TxnKind k) const;
+
+  const uint32_t id_;
+  const synth::Ruleset& rules_;
+  const ControllerOptions o_;
+  const int n_;
+  Rng rng_;
+  synth::Label label_;
+  std::vector<Port> ports_;  // by slot, 1..N
+  std::optional<Txn> txn_;
+  struct Work {
+    TxnKind kind;
+    int slot;
+  };
+  std::deque<Work> work_;
+  std::set<int> update_pending_;
+  std::unordered_map<uint64_t, TimerInfo> timers_;
+  uint64_t next_timer_ = 1;
+  uint64_t next_txn_ = 1;
+  ControllerCounters counters_;
+};
+
+}  // namespace flotilla::agent

@@ -1,0 +1,133 @@
+// The agent level (controllers on virtual time) against the microscopic
+// model, under loss, with a broken controller, and for determinism.
+#include "world/agent_world.h"
+
+#include <gtest/gtest.h>
+
+#include "synth/synthesis.h"
+#include "tests/synth/test_targets.h"
+#include "world/ensemble.h"
+#include "world/history.h"
+#include "world/yield_stats.h"
+
+namespace flotilla::world {
+namespace {
+
+synth::Ruleset Rgs(const synth::Target& t) {
+  synth::SynthOptions o;
+  auto s = synth::Synthesize(t, o);
+  EXPECT_TRUE(s.ok());
+  return s->ruleset;
+}
+
+// With zero delay and no loss the agent level is the microscopic model: the
+// number of formation events needed to reach the maximum yield has the same
+// distribution (two-sample KS at the 1 % level, 200 runs each, fixed seeds).
+TEST(AgentWorldTest, ZeroDelayMatchesTheMicroscopicModel) {
+  for (const char* name : {"chain6", "cross6"}) {
+    const synth::Target t = synth::testing::Named(name);
+    const synth::Ruleset rs = Rgs(t);
+    MicroOptions m;
+    m.steps = 400000;
+    m.sample_every = 1000;
+    m.stop_at_yield = 4;
+    AgentOptions a;
+    a.steps = m.steps;
+    a.sample_every = m.sample_every;
+    a.stop_at_yield = 4;
+    const Ensemble micro = RunEnsemble(rs, t, m, {200, 0, 11});
+    const Ensemble agents = RunEnsemble([&](uint64_t i) { return RunAgents(rs, t, a, 12, i).run; }, {200, 0, 12});
+    std::vector<double> lm, la, sm, sa;
+    for (const RunResult& r : micro.runs) {
+      if (r.links_at_max_yield >= 0) lm.push_back(static_cast<double>(r.links_at_max_yield));
+      if (r.max_yield_step >= 0) sm.push_back(static_cast<double>(r.max_yield_step));
+    }
+    for (const RunResult& r : agents.runs) {
+      if (r.links_at_max_yield >= 0) la.push_back(static_cast<double>(r.links_at_max_yield));
+      if (r.max_yield_step >= 0) sa.push_back(static_cast<double>(r.max_yield_step));
+    }
+    ASSERT_GE(lm.size(), 190u) << name;
+    ASSERT_GE(la.size(), 190u) << name;
+    const KsResult links = KolmogorovSmirnov(lm, la), steps = KolmogorovSmirnov(sm, sa);
+    EXPECT_GT(links.p_value, 0.01) << name << ": formation events to maximum yield, D = " << links.d;
+    EXPECT_GT(steps.p_value, 0.01) << name << ": encounters to maximum yield, D = " << steps.d;
+  }
+}
+
+// With 20 % loss, duplication and reordering, every run still reaches the
+// maximum yield and its history is a valid sequence of grammar steps.
+TEST(AgentWorldTest, LossyLinksStillAssembleAndTheHistoryChecks) {
+  const synth::Target t = synth::testing::Named("chain6");
+  const synth::Ruleset rs = Rgs(t);
+  AgentOptions a;
+  a.steps = 300000;
+  a.sample_every = 10000;
+  a.stop_at_yield = 4;
+  a.record_history = true;
+  // Each robot meets another every two minutes or so; updates take well
+  // under a second. (Faster meetings make propagation-delay faults likely:
+  // that is what the delay sweep measures.)
+  a.encounter_rate_hz = 0.1;
+  a.controller.retry_s = 0.25;
+  a.link.delay = *agent::ParseDelay("uniform:0.05,0.2");
+  a.link.loss = a.link.duplication = a.link.reordering = 0.2;
+  int reached = 0;
+  for (uint64_t run = 0; run < 100; ++run) {
+    const AgentRunResult r = RunAgents(rs, t, a, 5, run);
+    reached += r.run.final_yield == 4;
+    const CheckReport rep = CheckHistory(r.history, rs, 10.0);
+    EXPECT_TRUE(rep.ok()) << "run " << run << ": " << rep.problems.front();
+    EXPECT_GT(rep.applications, 20u);
+    EXPECT_EQ(r.faults.wrong_structures, 0u);
+  }
+  EXPECT_EQ(reached, 100);
+}
+
+TEST(AgentWorldTest, TheCheckerCatchesABrokenController) {
+  const synth::Target t = synth::testing::Named("chain6");
+  const synth::Ruleset rs = Rgs(t);
+  AgentOptions a;
+  a.steps = 20000;
+  a.record_history = true;
+  a.controller.test_apply_without_acceptance = true;
+  const AgentRunResult r = RunAgents(rs, t, a, 1, 0);
+  const CheckReport rep = CheckHistory(r.history, rs, 10.0);
+  ASSERT_FALSE(rep.ok());
+  EXPECT_NE(rep.problems.front().find("application"), std::string::npos);
+}
+
+TEST(AgentWorldTest, SameSeedSameHistory) {
+  const synth::Target t = synth::testing::Named("cross6");
+  const synth::Ruleset rs = Rgs(t);
+  AgentOptions a;
+  a.steps = 30000;
+  a.record_history = true;
+  a.link.delay = *agent::ParseDelay("exp:0.2");
+  a.link.loss = 0.1;
+  const AgentRunResult x = RunAgents(rs, t, a, 9, 3), y = RunAgents(rs, t, a, 9, 3), z = RunAgents(rs, t, a, 9, 4);
+  ASSERT_EQ(x.history.applications.size(), y.history.applications.size());
+  for (size_t i = 0; i < x.history.applications.size(); ++i) {
+    const Application &p = x.history.applications[i], &q = y.history.applications[i];
+    EXPECT_EQ(p.txn, q.txn);
+    EXPECT_EQ(p.t_c, q.t_c);
+    EXPECT_EQ(p.after_p, q.after_p);
+  }
+  EXPECT_NE(x.history.applications.size() == z.history.applications.size() &&
+                x.history.applications.back().t_c == z.history.applications.back().t_c,
+            true);
+}
+
+TEST(KsTest, DistinguishesAndAgrees) {
+  std::vector<double> a, b, c;
+  for (int i = 0; i < 200; ++i) {
+    a.push_back(i);
+    b.push_back(i + 0.5);
+    c.push_back(i + 80);
+  }
+  EXPECT_GT(KolmogorovSmirnov(a, b).p_value, 0.5);
+  EXPECT_LT(KolmogorovSmirnov(a, c).p_value, 1e-6);
+  EXPECT_NEAR(KolmogorovSmirnov(a, c).d, 0.4, 1e-12);
+}
+
+}  // namespace
+}  // namespace flotilla::world

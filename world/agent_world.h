@@ -1,0 +1,56 @@
+// The agent level on virtual time: one controller per robot (agent/), the
+// emulated link between latched connectors, and a well-mixed world that
+// brings robots into contact and keeps or releases latches on their word.
+// A discrete-event simulation: a run is a pure function of its seed.
+#pragma once
+
+#include <atomic>
+#include <optional>
+
+#include "agent/controller.h"
+#include "agent/link_model.h"
+#include "synth/ruleset.h"
+#include "synth/target.h"
+#include "world/history.h"
+#include "world/microscopic.h"
+
+namespace flotilla::world {
+
+struct AgentOptions {
+  int modules = 24;
+  double encounter_rate_hz = 1.0;   // encounters per simulated second, whole swarm
+  uint64_t steps = 100000;          // encounters per run
+  uint64_t sample_every = 500;      // encounters between yield samples
+  double latch_timeout_s = 30;      // a contact not kept by both robots by then is released
+  // Unlink attempts per bond per second. Unset: the microscopic pair mode's
+  // rate, encounter_rate / (n (n - 1) / 2), so that the two levels agree.
+  std::optional<double> unlink_rate_hz;
+  agent::LinkOptions link;
+  agent::ControllerOptions controller;
+  bool record_history = false;
+  int stop_at_yield = 0;            // end a run once its yield reaches this (0: never)
+};
+
+// What went wrong in a run, by kind (the propagation-delay study counts them).
+struct AgentFaults {
+  uint64_t wrong_structures = 0;    // components not of the target's shape at its size, or larger
+  uint64_t aborted = 0;             // transactions that ended without a rule applied
+  uint64_t timeout_releases = 0;    // latches released because a contact or a peer timed out
+  uint64_t lost_latches = 0;        // latches lost while one half waited for the other
+  uint64_t stale_firings = 0;       // link rules fired while an update was still due in a sub-assembly
+  uint64_t bonds_lost = 0;          // bonds released without an unlink rule
+  uint64_t messages = 0;            // messages sent over links
+};
+
+struct AgentRunResult {
+  RunResult run;                    // yield samples by encounter, as the microscopic model
+  std::vector<double> sample_time_s;  // simulated time of each sample
+  double first_target_time_s = -1, max_yield_time_s = -1, end_time_s = 0;
+  AgentFaults faults;
+  History history;                  // if record_history
+};
+
+AgentRunResult RunAgents(const synth::Ruleset& rules, const synth::Target& target, const AgentOptions& options,
+                         uint64_t seed, uint64_t run_index, const std::atomic<bool>* stop = nullptr);
+
+}  // namespace flotilla::world

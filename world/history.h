@@ -1,0 +1,53 @@
+// The history of a run at the agent level: every committed rule application
+// with its two robots, their labels before and after, and when each half was
+// applied; and the checker that replays it through the grammar.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "synth/ruleset.h"
+#include "synth/target.h"
+
+namespace flotilla::world {
+
+enum class AppKind : uint8_t { kLink, kUpdate, kUnlink };
+
+struct Application {
+  uint64_t txn = 0;
+  AppKind kind = AppKind::kLink;
+  uint32_t rule = 0;
+  bool swapped = false;       // the coordinator matched lhs[1]
+  int robot_c = -1, slot_c = 0;  // coordinator
+  int robot_p = -1, slot_p = 0;  // participant (-1: its half never came)
+  synth::Label before_c, after_c, before_p, after_p;
+  double t_c = -1, t_p = -1;  // simulated seconds of each half (-1: never)
+};
+
+// A latch the world released while it was a bond, for a reason other than
+// an unlink rule (a robot gave up on a silent peer, or lost its latch).
+struct BondLoss {
+  double t = 0;
+  int robot_a = -1, slot_a = 0, robot_b = -1, slot_b = 0;
+};
+
+struct History {
+  int modules = 0;
+  std::vector<Application> applications;  // in order of t_c
+  std::vector<BondLoss> losses;           // in order of t
+};
+
+struct CheckReport {
+  std::vector<std::string> problems;  // one line each
+  size_t applications = 0;
+  bool ok() const { return problems.empty(); }
+};
+
+// Replays the history from isolated modules: every application must be a
+// valid grammar step on the labels both robots held (rule, orientation and
+// slots; bonds free for a link, present for an update or unlink); no robot may
+// be in two applications at once; and the ends of a bond may not disagree
+// (one half applied, the other not) for longer than `max_disagreement_s`.
+CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double max_disagreement_s);
+
+}  // namespace flotilla::world
