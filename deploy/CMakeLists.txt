@@ -1,6 +1,8 @@
 # Launching: file formats as the user writes them, and the `flotilla` command.
 add_library(flotilla_deploy STATIC
   atomic_file.cc
+  check_command.cc
+  history_io.cc
   interrupt.cc
   progress_bar.cc
   ruleset_io.cc

@@ -6,6 +6,7 @@
 
 #include <iostream>
 
+#include "deploy/check_command.h"
 #include "deploy/exit_code.h"
 #include "deploy/sim_command.h"
 #include "deploy/synth_command.h"
@@ -24,6 +25,8 @@ int main(int argc, char** argv) {
   CLI::App* synth = AddSynthCommand(app, synth_args);
   SimArgs sim_args;
   CLI::App* sim = AddSimCommand(app, sim_args);
+  CheckArgs check_args;
+  CLI::App* check = AddCheckCommand(app, check_args);
 
   try {
     app.parse(argc, argv);
@@ -43,5 +46,6 @@ int main(int argc, char** argv) {
 
   if (*synth) return RunSynth(synth_args, std::cout, std::cerr);
   if (*sim) return RunSim(sim_args, std::cout, std::cerr);
+  if (*check) return RunCheck(check_args, std::cout, std::cerr);
   return kExitBadInput;
 }

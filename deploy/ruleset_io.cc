@@ -26,14 +26,14 @@ pb::Rule::Kind ToProto(synth::RuleKind k) {
 
 }  // namespace
 
-pb::Ruleset RulesetToProto(const synth::Synthesis& s, const synth::Target& t) {
+pb::Ruleset RulesetToProto(const synth::Synthesis& s, const synth::Target& t, bool canonical) {
   pb::Ruleset msg;
   msg.set_name(t.name());
   msg.set_connectors(static_cast<uint32_t>(t.connectors()));
   msg.set_algorithm(std::string(synth::NameOf(s.options.algorithm)));
   msg.set_smax(static_cast<uint32_t>(s.options.smax));
   for (const synth::Rule& r : s.ruleset.rules()) {
-    const synth::Rule c = synth::Canonical(r);
+    const synth::Rule c = canonical ? synth::Canonical(r) : r;
     pb::Rule* m = msg.add_rule();
     m->set_kind(ToProto(c.kind));
     *m->mutable_l1() = ToProto(c.lhs[0]);

@@ -21,7 +21,9 @@ struct RulesetFile {
   synth::Target target;
 };
 
-pb::Ruleset RulesetToProto(const synth::Synthesis& s, const synth::Target& t);
+// `canonical` sorts each rule's transitions as the paper prints them; a
+// history keeps the rules exactly as run, since it refers to their sides.
+pb::Ruleset RulesetToProto(const synth::Synthesis& s, const synth::Target& t, bool canonical = true);
 
 // Checks and converts: every rule has a kind; hops lie in 0..N (0 only with
 // label 0 unless abstract); N matches the target's; every label a rule reads

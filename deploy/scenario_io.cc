@@ -102,6 +102,12 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
     }
   }
   setup.target = std::move(*target).value();
+  {
+    synth::Synthesis syn;
+    syn.ruleset = setup.rulesets.front().ruleset;
+    setup.ruleset_proto = RulesetToProto(syn, setup.target, /*canonical=*/false);
+    setup.ruleset_proto.set_algorithm(setup.rulesets.front().name);
+  }
   if (setup.target.abstract()) {
     return Status::InvalidArgument("the microscopic model needs modules with connectors, not an abstract target");
   }
@@ -141,6 +147,46 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
       case pb::Microscopic::PW_SWEEP: setup.micro.mode = world::MicroMode::kPwSweep; break;
       default: setup.micro.mode = world::MicroMode::kPair; break;
     }
+  }
+  // The agent level.
+  const std::string level = ov.level.value_or(sc.level().empty() ? "micro" : sc.level());
+  if (level != "micro" && level != "agents") {
+    return bad(ov.level ? "--level" : map.At("level"), "unknown level \"" + level + "\" (micro or agents)");
+  }
+  setup.agents = level == "agents";
+  const pb::AgentLevel& al = sc.agents();
+  world::AgentOptions& ag = setup.agent;
+  ag.modules = setup.micro.modules;
+  ag.steps = setup.micro.steps;
+  ag.sample_every = setup.micro.sample_every;
+  ag.controller.p_rev = setup.micro.p_rev;
+  ag.encounter_rate_hz = ov.encounter_rate_hz.value_or(al.encounter_rate_hz() > 0 ? al.encounter_rate_hz() : 1.0);
+  if (!(ag.encounter_rate_hz > 0)) return bad("--encounter-rate", "must be > 0");
+  const std::string delay = ov.link_delay.value_or(al.link().delay().empty() ? "0" : al.link().delay());
+  auto d = agent::ParseDelay(delay);
+  if (!d.ok()) return d.status().WithPrefix(ov.link_delay ? "--link-delay" : map.At("agents"));
+  ag.link.delay = *d;
+  struct Prob {
+    std::optional<double> flag;
+    double file;
+    double* out;
+    const char* name;
+  };
+  for (const Prob& p : {Prob{ov.loss, al.link().loss(), &ag.link.loss, "--loss"},
+                        Prob{ov.duplication, al.link().duplication(), &ag.link.duplication, "--duplication"},
+                        Prob{ov.reordering, al.link().reordering(), &ag.link.reordering, "--reordering"}}) {
+    *p.out = p.flag.value_or(p.file);
+    if (!(*p.out >= 0 && *p.out <= 1)) return bad(p.name, "a probability must lie in [0, 1]");
+  }
+  ag.link.rate_hz = ov.link_rate_hz.value_or(al.link().rate_hz());
+  if (ag.link.rate_hz < 0) return bad("--link-rate", "must be >= 0 (0: no limit)");
+  ag.controller.retry_s = ov.retry_s.value_or(al.retry_s() > 0 ? al.retry_s() : 0.5);
+  if (!(ag.controller.retry_s > 0)) return bad("--retry", "must be > 0");
+  ag.latch_timeout_s = ov.latch_timeout_s.value_or(al.latch_timeout_s() > 0 ? al.latch_timeout_s() : 30.0);
+  if (ov.unlink_rate_hz) {
+    ag.unlink_rate_hz = *ov.unlink_rate_hz;
+  } else if (al.has_unlink_rate_hz()) {
+    ag.unlink_rate_hz = al.unlink_rate_hz();
   }
   return setup;
 }

@@ -10,6 +10,7 @@
 #include "flotilla.pb.h"
 #include "synth/ruleset.h"
 #include "synth/target.h"
+#include "world/agent_world.h"
 #include "world/ensemble.h"
 
 namespace flotilla::deploy {
@@ -26,6 +27,9 @@ struct SimSetup {
   std::vector<NamedRuleset> rulesets;
   world::MicroOptions micro;
   world::EnsembleOptions ensemble;
+  bool agents = false;              // level "agents": robot controllers on virtual time
+  world::AgentOptions agent;        // for the agent level (modules, steps, sampling as `micro`)
+  pb::Ruleset ruleset_proto;        // the first ruleset, as written into history files
 };
 
 // Command-line values that override (or stand in for) the scenario file.
@@ -39,6 +43,11 @@ struct SimOverrides {
   std::optional<uint64_t> steps, sample_every, seed;
   std::optional<std::string> mode;
   std::optional<double> p_rev;
+  // The agent level.
+  std::optional<std::string> level;  // micro | agents
+  std::optional<double> encounter_rate_hz, loss, duplication, reordering, link_rate_hz, retry_s, latch_timeout_s,
+      unlink_rate_hz;
+  std::optional<std::string> link_delay;
 };
 
 // Loads `scenario_path` (may be empty: flags only) and applies `overrides`.

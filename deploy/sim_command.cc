@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -9,8 +10,10 @@
 
 #include "deploy/atomic_file.h"
 #include "deploy/exit_code.h"
+#include "deploy/history_io.h"
 #include "deploy/interrupt.h"
 #include "deploy/progress_bar.h"
+#include "monitor/line_plot.h"
 #include "monitor/yield_plot.h"
 #include "world/yield_stats.h"
 
@@ -38,7 +41,143 @@ struct Result {
   std::string name;
   world::EnsembleSummary summary;
   double seconds = 0;
+  bool agents = false;
+  // Agent level only.
+  world::Distribution max_yield_time_s, first_target_time_s;
+  std::vector<double> sample_time_s;  // mean simulated time at each sample
+  world::AgentFaults faults;          // summed over runs
+  std::vector<HistoryRun> histories;
 };
+
+// One ensemble of one ruleset under one setup.
+StatusOr<Result> RunOne(const SimSetup& s, const NamedRuleset& r, const InterruptWatcher& interrupt,
+                        const std::string& label, bool keep_history, bool& interrupted) {
+  Result res;
+  res.name = r.name;
+  res.agents = s.agents;
+  const auto start = std::chrono::steady_clock::now();
+  world::Ensemble e;
+  std::vector<world::AgentRunResult> extras;
+  {
+    ProgressBar bar(stderr, label);
+    auto progress = [&bar](int done, int total) { bar.Update(done, total); };
+    if (s.agents) {
+      extras.resize(static_cast<size_t>(s.ensemble.runs));
+      world::AgentOptions ao = s.agent;
+      ao.record_history = keep_history;
+      e = world::RunEnsemble(
+          [&](uint64_t i) {
+            extras[i] = world::RunAgents(r.ruleset, s.target, ao, s.ensemble.seed, i, &interrupt.interrupted());
+            world::RunResult run = extras[i].run;
+            return run;
+          },
+          s.ensemble, &interrupt.interrupted(), progress);
+    } else {
+      e = world::RunEnsemble(r.ruleset, s.target, s.micro, s.ensemble, &interrupt.interrupted(), progress);
+    }
+  }
+  for (const world::RunResult& run : e.runs) {
+    if (!run.status.ok()) return run.status.WithPrefix("ruleset " + r.name);
+  }
+  interrupted |= e.interrupted;
+  res.summary = world::Summarize(e, s.micro, s.target.size());
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (s.agents) {
+    std::vector<double> tmax, tfirst;
+    std::vector<double> tsum;
+    std::vector<int> tcount;
+    for (size_t i = 0; i < extras.size(); ++i) {
+      const world::AgentRunResult& x = extras[i];
+      if (x.run.interrupted || x.sample_time_s.empty()) continue;
+      if (x.max_yield_time_s >= 0) tmax.push_back(x.max_yield_time_s);
+      if (x.first_target_time_s >= 0) tfirst.push_back(x.first_target_time_s);
+      for (size_t k = 0; k < x.sample_time_s.size(); ++k) {
+        if (tsum.size() <= k) {
+          tsum.push_back(0);
+          tcount.push_back(0);
+        }
+        tsum[k] += x.sample_time_s[k];
+        ++tcount[k];
+      }
+      world::AgentFaults& f = res.faults;
+      f.wrong_structures += x.faults.wrong_structures;
+      f.aborted += x.faults.aborted;
+      f.timeout_releases += x.faults.timeout_releases;
+      f.lost_latches += x.faults.lost_latches;
+      f.stale_firings += x.faults.stale_firings;
+      f.bonds_lost += x.faults.bonds_lost;
+      f.messages += x.faults.messages;
+      if (keep_history) res.histories.push_back({static_cast<uint32_t>(i), x.history});
+    }
+    res.max_yield_time_s = world::Describe(tmax);
+    res.first_target_time_s = world::Describe(tfirst);
+    for (size_t k = 0; k < tsum.size(); ++k) res.sample_time_s.push_back(tsum[k] / tcount[k]);
+  }
+  return res;
+}
+
+std::string FaultText(const world::AgentFaults& f, int runs) {
+  auto per = [runs](uint64_t v) { return Fixed(runs ? static_cast<double>(v) / runs : 0, 2); };
+  return "wrong structures " + per(f.wrong_structures) + ", transactions aborted " + per(f.aborted) +
+         ", latches released by timeout " + per(f.timeout_releases) + ", stale-label firings " +
+         per(f.stale_firings) + ", bonds lost " + per(f.bonds_lost) + " (per run)";
+}
+
+// "key=v1,v2,...": which agent parameter to sweep, and its values.
+struct Sweep {
+  std::string key;
+  std::vector<double> values;
+};
+
+StatusOr<Sweep> ParseSweep(const std::string& text) {
+  const size_t eq = text.find('=');
+  const auto bad = [&](const std::string& what) {
+    return Status::InvalidArgument("--sweep \"" + text + "\": " + what);
+  };
+  if (eq == std::string::npos) return bad("expected KEY=V1,V2,...");
+  Sweep sw{text.substr(0, eq), {}};
+  static const char* kKeys[] = {"link.delay", "link.loss", "link.duplication", "link.reordering", "link.rate",
+                                "encounter_rate"};
+  if (std::find(std::begin(kKeys), std::end(kKeys), sw.key) == std::end(kKeys)) {
+    return bad("unknown key \"" + sw.key +
+               "\" (link.delay, link.loss, link.duplication, link.reordering, link.rate, encounter_rate)");
+  }
+  std::stringstream ss(text.substr(eq + 1));
+  for (std::string v; std::getline(ss, v, ',');) {
+    try {
+      size_t used = 0;
+      sw.values.push_back(std::stod(v, &used));
+      if (used != v.size()) return bad("\"" + v + "\" is not a number");
+    } catch (const std::exception&) {
+      return bad("\"" + v + "\" is not a number");
+    }
+    if (sw.values.back() < 0) return bad("values must be >= 0");
+  }
+  if (sw.values.empty()) return bad("no values");
+  return sw;
+}
+
+Status Apply(const Sweep& sw, double v, SimSetup& s) {
+  world::AgentOptions& a = s.agent;
+  if (sw.key == "link.delay") {
+    a.link.delay = {agent::DelaySpec::Kind::kConstant, v, 0, {}};
+  } else if (sw.key == "link.loss") {
+    a.link.loss = v;
+  } else if (sw.key == "link.duplication") {
+    a.link.duplication = v;
+  } else if (sw.key == "link.reordering") {
+    a.link.reordering = v;
+  } else if (sw.key == "link.rate") {
+    a.link.rate_hz = v;
+  } else if (sw.key == "encounter_rate") {
+    if (v <= 0) return Status::InvalidArgument("--sweep: encounter_rate must be > 0");
+    a.encounter_rate_hz = v;
+  }
+  if ((sw.key == "link.loss" || sw.key == "link.duplication" || sw.key == "link.reordering") && v > 1) {
+    return Status::InvalidArgument("--sweep: a probability must lie in [0, 1]");
+  }
+  return Status::Ok();
+}
 
 }  // namespace
 
@@ -59,6 +198,20 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--p-rev", o.p_rev, "Probability of an unlink rule (default 0.01)");
   cmd->add_option("--seed", o.seed, "Seed: the same seed gives the same results, whatever --threads");
   cmd->add_option("--threads", o.threads, "Worker threads (default: every core)");
+  cmd->add_option("--level", o.level, "micro (the well-mixed model, default) or agents (robot controllers, virtual time)");
+  cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Agents: encounters per simulated second, whole swarm (default 1)");
+  cmd->add_option("--link-delay", o.link_delay, "Agents: per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
+  cmd->add_option("--loss", o.loss, "Agents: probability a link message is lost");
+  cmd->add_option("--duplication", o.duplication, "Agents: probability a link message arrives twice");
+  cmd->add_option("--reordering", o.reordering, "Agents: probability a link message is overtaken");
+  cmd->add_option("--link-rate", o.link_rate_hz, "Agents: messages per second per connector (0: no limit)");
+  cmd->add_option("--retry", o.retry_s, "Agents: retransmission interval, seconds (default 0.5)");
+  cmd->add_option("--latch-timeout", o.latch_timeout_s, "Agents: seconds a contact may wait for both robots (default 30)");
+  cmd->add_option("--unlink-rate", o.unlink_rate_hz, "Agents: unlink attempts per bond per second (default: as pair mode)");
+  cmd->add_option("--history", a.history_path, "Agents: write every run's rule applications (for flotilla check)");
+  cmd->add_option("--sweep", a.sweep,
+                  "Agents: repeat for each value, e.g. link.delay=0,0.1,0.5,1,2 (also link.loss, link.duplication, "
+                  "link.reordering, link.rate, encounter_rate)");
   cmd->add_option("--csv", a.csv_path, "Write the yield curve (mean, sd, 10/50/90 % quantiles) as CSV");
   cmd->add_option("--svg", a.svg_path, "Plot yield against step as SVG");
   cmd->add_option("--format", a.format, "What to print")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
@@ -73,35 +226,91 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
   auto setup = LoadSimSetup(a.scenario_path, a.overrides);
   if (!setup.ok()) return fail(setup.status());
   const SimSetup& s = *setup;
+  if (!s.agents && (!a.history_path.empty() || !a.sweep.empty())) {
+    return fail(Status::InvalidArgument(std::string(a.sweep.empty() ? "--history" : "--sweep") +
+                                        " needs the agent level (--level agents)"));
+  }
 
   InterruptWatcher interrupt;
-  std::vector<Result> results;
   bool interrupted = false;
+  if (!a.sweep.empty()) {
+    auto sw = ParseSweep(a.sweep);
+    if (!sw.ok()) return fail(sw.status());
+    std::string csv =
+        "ruleset," + sw->key +
+        ",runs,reached_max_fraction,final_yield_mean,max_yield_time_mean_s,max_yield_time_q50_s,"
+        "wrong_structures_per_run,aborted_per_run,timeout_releases_per_run,stale_firings_per_run,bonds_lost_per_run\n";
+    std::vector<monitor::Panel> panels(2);
+    panels[0].y_label = "final mean yield";
+    panels[1].y_label = "mean time to maximum yield (s)";
+    out << "sweep of " << sw->key << " (" << s.ensemble.runs << " runs each)\n";
+    for (const NamedRuleset& r : s.rulesets) {
+      monitor::Panel::Series ys{r.name, {}}, ts{r.name, {}};
+      for (double v : sw->values) {
+        if (interrupt.interrupted().load()) break;
+        SimSetup at = s;
+        if (Status st = Apply(*sw, v, at); !st.ok()) return fail(st);
+        auto res = RunOne(at, r, interrupt, r.name + " " + sw->key + "=" + Fixed(v, 3), false, interrupted);
+        if (!res.ok()) return fail(res.status());
+        const world::EnsembleSummary& m = res->summary;
+        const double per = m.runs ? 1.0 / m.runs : 0;
+        const double final_yield = m.curve.empty() ? 0 : m.curve.back().yield.mean;
+        csv += r.name + "," + Fixed(v, 4) + "," + std::to_string(m.runs) + "," + Fixed(m.reached_max_fraction, 4) + "," +
+               Fixed(final_yield, 4) + "," + Fixed(res->max_yield_time_s.mean, 2) + "," +
+               Fixed(res->max_yield_time_s.q50, 2) + "," + Fixed(res->faults.wrong_structures * per, 4) + "," +
+               Fixed(res->faults.aborted * per, 4) + "," + Fixed(res->faults.timeout_releases * per, 4) + "," +
+               Fixed(res->faults.stale_firings * per, 4) + "," + Fixed(res->faults.bonds_lost * per, 4) + "\n";
+        out << r.name << " " << sw->key << " = " << v << ": final yield " << Fixed(final_yield, 2) << ", reached "
+            << Fixed(100 * m.reached_max_fraction, 0) << " %, time to maximum yield "
+            << (res->max_yield_time_s.count ? Fixed(res->max_yield_time_s.mean, 0) + " s" : std::string("never"))
+            << "\n  " << FaultText(res->faults, m.runs) << "\n";
+        ys.points.push_back({v, final_yield});
+        if (res->max_yield_time_s.count) ts.points.push_back({v, res->max_yield_time_s.mean});
+      }
+      panels[0].series.push_back(ys);
+      panels[1].series.push_back(ts);
+    }
+    if (!a.csv_path.empty()) {
+      if (Status st = WriteFileAtomically(a.csv_path, csv); !st.ok()) return fail(st);
+    }
+    if (!a.svg_path.empty()) {
+      const std::string title = s.target.name() + ", " + std::to_string(s.micro.modules) + " robots, " +
+                                std::to_string(s.ensemble.runs) + " runs per point";
+      if (Status st = WriteFileAtomically(a.svg_path, monitor::LinePlotSvg(title, sw->key, panels)); !st.ok()) {
+        return fail(st);
+      }
+    }
+    if (interrupted || interrupt.interrupted().load()) {
+      err << "flotilla sim: interrupted; the results above cover what finished\n";
+      return kExitRunFailed;
+    }
+    return kExitDone;
+  }
+
+  std::vector<Result> results;
   for (const NamedRuleset& r : s.rulesets) {
     if (interrupt.interrupted().load()) break;
     spdlog::info("{}: {} runs of {} steps, {} modules", r.name, s.ensemble.runs, s.micro.steps, s.micro.modules);
-    const auto start = std::chrono::steady_clock::now();
-    world::Ensemble e;
-    {
-      ProgressBar bar(stderr, r.name);
-      e = world::RunEnsemble(r.ruleset, s.target, s.micro, s.ensemble, &interrupt.interrupted(),
-                             [&bar](int done, int total) { bar.Update(done, total); });
+    auto res = RunOne(s, r, interrupt, r.name, !a.history_path.empty() && results.empty(), interrupted);
+    if (!res.ok()) return fail(res.status());
+    results.push_back(std::move(res).value());
+  }
+  if (!a.history_path.empty() && !results.empty()) {
+    if (Status st = WriteHistoryFile(a.history_path, s.ruleset_proto, results.front().histories); !st.ok()) {
+      return fail(st);
     }
-    for (const world::RunResult& run : e.runs) {
-      if (!run.status.ok()) return fail(run.status.WithPrefix("ruleset " + r.name));
-    }
-    interrupted |= e.interrupted;
-    results.push_back({r.name, world::Summarize(e, s.micro, s.target.size()),
-                       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
   }
 
   if (!a.csv_path.empty()) {
-    std::string csv = "ruleset,step,runs,mean,sd,q10,q50,q90\n";
+    const bool agents = s.agents;
+    std::string csv = std::string("ruleset,step,") + (agents ? "time_s," : "") + "runs,mean,sd,q10,q50,q90\n";
     for (const Result& r : results) {
-      for (const world::YieldPoint& p : r.summary.curve) {
-        csv += r.name + "," + std::to_string(p.step) + "," + std::to_string(p.yield.count) + "," +
-               Fixed(p.yield.mean, 4) + "," + Fixed(p.yield.sd, 4) + "," + Fixed(p.yield.q10, 2) + "," +
-               Fixed(p.yield.q50, 2) + "," + Fixed(p.yield.q90, 2) + "\n";
+      for (size_t k = 0; k < r.summary.curve.size(); ++k) {
+        const world::YieldPoint& p = r.summary.curve[k];
+        csv += r.name + "," + std::to_string(p.step) + "," +
+               (agents ? Fixed(k < r.sample_time_s.size() ? r.sample_time_s[k] : 0, 2) + "," : std::string()) +
+               std::to_string(p.yield.count) + "," + Fixed(p.yield.mean, 4) + "," + Fixed(p.yield.sd, 4) + "," +
+               Fixed(p.yield.q10, 2) + "," + Fixed(p.yield.q50, 2) + "," + Fixed(p.yield.q90, 2) + "\n";
       }
     }
     if (Status st = WriteFileAtomically(a.csv_path, csv); !st.ok()) return fail(st);
@@ -145,8 +354,14 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
     }
     out << doc.dump(2) << "\n";
   } else {
-    out << "target " << s.target.name() << ": " << s.micro.modules << " modules, " << world::NameOf(s.micro.mode)
-        << " mode, p_rev " << s.micro.p_rev << ", " << s.micro.steps << " steps, seed " << s.ensemble.seed << "\n";
+    if (s.agents) {
+      out << "target " << s.target.name() << ": " << s.micro.modules << " robots (agent level), "
+          << s.agent.encounter_rate_hz << " encounters/s, link delay mean " << s.agent.link.delay.Mean() << " s, loss "
+          << s.agent.link.loss << ", " << s.micro.steps << " encounters, seed " << s.ensemble.seed << "\n";
+    } else {
+      out << "target " << s.target.name() << ": " << s.micro.modules << " modules, " << world::NameOf(s.micro.mode)
+          << " mode, p_rev " << s.micro.p_rev << ", " << s.micro.steps << " steps, seed " << s.ensemble.seed << "\n";
+    }
     for (const Result& r : results) {
       const world::EnsembleSummary& m = r.summary;
       const world::Distribution& last = m.curve.back().yield;
@@ -159,7 +374,16 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
           << "  steps to the maximum yield: " << DistText(m.max_yield_step) << "\n"
           << "  formation events per run: mean " << Fixed(m.formation_events.mean, 1) << "; unlinks "
           << Fixed(m.unlink_events.mean, 1) << "\n";
-      if (m.wrong_structures) out << "  WRONG STRUCTURES formed: " << m.wrong_structures << "\n";
+      if (r.agents) {
+        out << "  simulated time to the maximum yield: "
+            << (r.max_yield_time_s.count ? "mean " + Fixed(r.max_yield_time_s.mean, 0) + " s, 10/50/90 % " +
+                                               Fixed(r.max_yield_time_s.q10, 0) + " / " + Fixed(r.max_yield_time_s.q50, 0) +
+                                               " / " + Fixed(r.max_yield_time_s.q90, 0) + " s"
+                                         : std::string("never"))
+            << "\n  faults: " << FaultText(r.faults, m.runs) << "\n";
+      } else if (m.wrong_structures) {
+        out << "  WRONG STRUCTURES formed: " << m.wrong_structures << "\n";
+      }
     }
   }
   if (interrupted) {

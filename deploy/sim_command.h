@@ -16,6 +16,8 @@ struct SimArgs {
   SimOverrides overrides;
   std::string csv_path;
   std::string svg_path;
+  std::string history_path;  // agent level: write every run's history here
+  std::string sweep;         // agent level: "link.delay=0,0.1,0.5" and the like
   std::string format = "text";
 };
 

@@ -91,3 +91,62 @@ TEST(SimCliTest, CtrlCKeepsWhatFinished) {
 }
 
 }  // namespace
+
+namespace {
+
+using namespace flotilla::testing;
+
+TEST(AgentsCliTest, HistoryWrittenAndChecked) {
+  const std::string h = TempDir() + "/hist.pb";
+  Result r = Flotilla("sim --target " + Source("deploy/targets/cross6.textproto") +
+                      " --level agents --runs 4 --steps 20000 --encounter-rate 0.2 --link-delay uniform:0.05,0.2"
+                      " --loss 0.2 --duplication 0.2 --reordering 0.2 --retry 0.25 --history " + h);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("robots (agent level)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("simulated time to the maximum yield"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("stale-label firings"), std::string::npos) << r.out;
+  r = Flotilla("check " + h);
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("checked 4 run(s)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("every one a valid step"), std::string::npos) << r.out;
+}
+
+TEST(AgentsCliTest, CheckRejectsWhatIsNotAHistory) {
+  const std::string bad = Write("not_history.pb", "hello");
+  const Result r = Flotilla("check " + bad);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not a flotilla history file"), std::string::npos) << r.err;
+  EXPECT_EQ(Flotilla("check /nonexistent.pb").code, 2);
+}
+
+TEST(AgentsCliTest, SweepWritesOneRowPerValue) {
+  const std::string csv = TempDir() + "/sweep.csv", svg = TempDir() + "/sweep.svg";
+  const Result r = Flotilla("sim --target " + Source("deploy/targets/chain6.textproto") +
+                            " --level agents --runs 4 --steps 20000 --encounter-rate 0.4 --sweep link.delay=0,0.5,2"
+                            " --csv " + csv + " --svg " + svg);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string table = Slurp(csv);
+  EXPECT_EQ(table.rfind("ruleset,link.delay,runs,reached_max_fraction,final_yield_mean,max_yield_time_mean_s", 0), 0u)
+      << table;
+  EXPECT_NE(table.find("\nrgs S_max 2,2.0000,4,"), std::string::npos) << table;
+  EXPECT_EQ(Slurp(svg).rfind("<svg", 0), 0u);
+}
+
+TEST(AgentsCliTest, AgentOptionsAreChecked) {
+  const std::string chain = Source("deploy/targets/chain6.textproto");
+  Result r = Flotilla("sim --target " + chain + " --level agents --link-delay fast");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("delay \"fast\""), std::string::npos) << r.err;
+  r = Flotilla("sim --target " + chain + " --level agents --loss 1.5");
+  EXPECT_EQ(r.code, 2);
+  r = Flotilla("sim --target " + chain + " --level robots");
+  EXPECT_EQ(r.code, 2);
+  r = Flotilla("sim --target " + chain + " --sweep link.delay=0,1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("needs the agent level"), std::string::npos) << r.err;
+  r = Flotilla("sim --target " + chain + " --level agents --sweep link.colour=1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown key"), std::string::npos) << r.err;
+}
+
+}  // namespace
