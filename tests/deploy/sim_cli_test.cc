@@ -77,16 +77,17 @@ TEST(SimCliTest, RulesetFileFromSynth) {
 }
 
 TEST(SimCliTest, CtrlCKeepsWhatFinished) {
-  const std::string csv = TempDir() + "/int.csv";
-  // A long ensemble, interrupted after a moment: the command stops cleanly and
-  // reports the runs that finished.
-  const std::string cmd = std::string("( ") + FLOTILLA_BIN + " sim --target " + kChain +
+  const std::string csv = TempDir() + "/int.csv", err = TempDir() + "/int.err";
+  // A long ensemble, interrupted once it has started (its first log line is
+  // on stderr): the command stops cleanly and reports what finished.
+  const std::string cmd = std::string("( ") + FLOTILLA_BIN + " --log-level info sim --target " + kChain +
                           " --runs 400 --steps 2000000 --threads 1 --csv " + csv + " > " + TempDir() +
-                          "/int.out 2> " + TempDir() + "/int.err & pid=$!; sleep 1; kill -INT $pid; wait $pid; echo $? > " +
+                          "/int.out 2> " + err + " & pid=$!; for i in $(seq 600); do grep -q runs " + err +
+                          " 2>/dev/null && break; sleep 0.05; done; sleep 0.3; kill -INT $pid; wait $pid; echo $? > " +
                           TempDir() + "/int.code )";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
-  EXPECT_EQ(Slurp(TempDir() + "/int.code"), "1\n");
-  EXPECT_NE(Slurp(TempDir() + "/int.err").find("interrupted"), std::string::npos);
+  EXPECT_EQ(Slurp(TempDir() + "/int.code"), "1\n") << Slurp(err);
+  EXPECT_NE(Slurp(err).find("interrupted"), std::string::npos) << Slurp(err);
   EXPECT_EQ(Slurp(csv).rfind("ruleset,step", 0), 0u);
 }
 
