@@ -329,6 +329,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
 
   if (a.format == "json") {
     nlohmann::json doc = {{"format", "flotilla.sim.v1"},
+                          {"level", s.agents ? "agents" : "micro"},
                           {"target", s.target.name()},
                           {"modules", s.micro.modules},
                           {"mode", world::NameOf(s.micro.mode)},
@@ -351,6 +352,19 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
                                  {"wrong_structures", r.summary.wrong_structures},
                                  {"seconds", r.seconds},
                                  {"curve", std::move(curve)}});
+      if (r.agents) {
+        nlohmann::json& j = doc["rulesets"].back();
+        j["max_yield_time_s"] = DistJson(r.max_yield_time_s);
+        j["first_target_time_s"] = DistJson(r.first_target_time_s);
+        j["sample_time_s"] = r.sample_time_s;
+        j["faults"] = {{"wrong_structures", r.faults.wrong_structures},
+                       {"aborted", r.faults.aborted},
+                       {"timeout_releases", r.faults.timeout_releases},
+                       {"lost_latches", r.faults.lost_latches},
+                       {"stale_firings", r.faults.stale_firings},
+                       {"bonds_lost", r.faults.bonds_lost},
+                       {"messages", r.faults.messages}};
+      }
     }
     out << doc.dump(2) << "\n";
   } else {
@@ -364,6 +378,10 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
     }
     for (const Result& r : results) {
       const world::EnsembleSummary& m = r.summary;
+      if (m.runs == 0 || m.curve.empty()) {
+        out << r.name << ": no run finished\n";
+        continue;
+      }
       const world::Distribution& last = m.curve.back().yield;
       out << r.name << ": " << m.runs << " runs in " << Fixed(r.seconds, 2) << " s\n"
           << "  final yield: mean " << Fixed(last.mean, 2) << " of " << m.max_yield << " (sd " << Fixed(last.sd, 2)
