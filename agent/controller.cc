@@ -1,5 +1,6 @@
 #include "agent/controller.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace flotilla::agent {
@@ -24,6 +25,12 @@ uint64_t Controller::SetTimer(Purpose p, int slot, double delay, Effects& out) {
 }
 
 void Controller::Release(int slot, Effects& out) { out.latches.push_back({slot, false}); }
+
+double Controller::RetryInterval(int tries) const {
+  // Quick retries first (a lost message on a fast link), then doubling (a
+  // slow link): after 8 offers about 17 retry intervals have passed.
+  return std::min(o_.retry_max_s, o_.retry_s * std::ldexp(1.0, std::clamp(tries - 4, 0, 30)));
+}
 
 void Controller::StartUnlinkClock(int slot, Effects& out) {
   Port& p = ports_[slot];
@@ -249,7 +256,7 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
       if (txn_->tries < (txn_->phase == Txn::kOffered ? o_.max_tries : o_.max_commit_tries)) {
         ++txn_->tries;
         Send(txn_->slot, txn_->last, out);
-        txn_->timer = SetTimer(Purpose::kRetry, txn_->slot, o_.retry_s, out);
+        txn_->timer = SetTimer(Purpose::kRetry, txn_->slot, RetryInterval(txn_->tries), out);
         return;
       }
       // The peer went silent.

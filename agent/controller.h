@@ -34,14 +34,15 @@ struct Message {
 };
 
 struct ControllerOptions {
-  double retry_s = 0.5;           // retransmission interval of every wait
+  double retry_s = 0.5;           // retransmission interval of every wait; after 4 tries it doubles
+  double retry_max_s = 8;         // ... up to this (so that slow links are waited for, fast ones not)
   int max_tries = 8;              // offers sent before giving up on a silent peer
   // Accepts and commits sent before giving up: a half may already be applied,
   // so the in-doubt phases wait longer (a silent peer is dead; the world also
-  // notices through liveliness). max_commit_tries * retry_s bounds how long the
-  // two ends of a bond can disagree.
+  // notices through liveliness). The schedule of these tries bounds how long
+  // the two ends of a bond can disagree.
   int max_commit_tries = 40;
-  double contact_timeout_s = 5;   // a participant waits this long for the offer after a contact
+  double contact_timeout_s = 30;  // a participant waits this long for the offer after a contact
   double unlink_rate_hz = 0;      // Poisson rate of unlink attempts per bond (the lower id keeps it)
   double p_rev = 0.01;            // probability of an unlink rule without its own p
   double backoff_s = 0.1;         // a busy-rejected update is retried after up to this long
@@ -141,6 +142,7 @@ class Controller {
   };
 
   uint64_t SetTimer(Purpose p, int slot, double delay, Effects& out);
+  double RetryInterval(int tries) const;  // after `tries` sends
   void Send(int slot, const Message& m, Effects& out) { out.sends.push_back({slot, m}); }
   void Start(TxnKind kind, int slot, Effects& out);
   void TryStartWork(Effects& out);
