@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "monitor/svg.h"
+
 namespace flotilla::monitor {
 
 namespace {
@@ -11,36 +13,19 @@ namespace {
 constexpr double kPanelW = 440, kPanelH = 340, kLeft = 84, kRight = 20, kTop = 40, kBottom = 56;
 constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
-}
-
 std::string Label(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);
   return buf;
 }
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
-  }
-  return out;
-}
-
 }  // namespace
 
 std::string LinePlotSvg(const std::string& title, const std::string& x_label, const std::vector<Panel>& panels) {
   const double width = kPanelW * std::max<size_t>(1, panels.size());
-  std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + Num(width) + "\" height=\"" +
-                    Num(kPanelH) + "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  svg += "<text x=\"" + Num(width / 2) + "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" + Escape(title) + "</text>\n";
+  std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + SvgNum(width) + "\" height=\"" +
+                    SvgNum(kPanelH) + "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  svg += "<text x=\"" + SvgNum(width / 2) + "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" + SvgEscape(title) + "</text>\n";
   for (size_t p = 0; p < panels.size(); ++p) {
     const Panel& panel = panels[p];
     double x0 = 1e300, x1 = -1e300, y1 = 0;
@@ -70,28 +55,28 @@ std::string LinePlotSvg(const std::string& title, const std::string& x_label, co
     auto Y = [&](double v) { return kTop + ph * (1 - v / y1); };
     for (int i = 0; i <= std::max(5, ticks); ++i) {
       const double xv = x0 + (x1 - x0) * std::min(i, 5) / 5, yv = step * std::min(i, ticks);
-      svg += "<line x1=\"" + Num(X(xv)) + "\" y1=\"" + Num(kTop) + "\" x2=\"" + Num(X(xv)) + "\" y2=\"" + Num(kTop + ph) +
-             "\" stroke=\"#eee\"/>\n<text x=\"" + Num(X(xv)) + "\" y=\"" + Num(kTop + ph + 18) +
+      svg += "<line x1=\"" + SvgNum(X(xv)) + "\" y1=\"" + SvgNum(kTop) + "\" x2=\"" + SvgNum(X(xv)) + "\" y2=\"" + SvgNum(kTop + ph) +
+             "\" stroke=\"#eee\"/>\n<text x=\"" + SvgNum(X(xv)) + "\" y=\"" + SvgNum(kTop + ph + 18) +
              "\" text-anchor=\"middle\">" + Label(std::round(xv * 1000) / 1000) + "</text>\n";
-      svg += "<line x1=\"" + Num(ox) + "\" y1=\"" + Num(Y(yv)) + "\" x2=\"" + Num(ox + pw) + "\" y2=\"" + Num(Y(yv)) +
-             "\" stroke=\"#eee\"/>\n<text x=\"" + Num(ox - 6) + "\" y=\"" + Num(Y(yv) + 4) + "\" text-anchor=\"end\">" +
+      svg += "<line x1=\"" + SvgNum(ox) + "\" y1=\"" + SvgNum(Y(yv)) + "\" x2=\"" + SvgNum(ox + pw) + "\" y2=\"" + SvgNum(Y(yv)) +
+             "\" stroke=\"#eee\"/>\n<text x=\"" + SvgNum(ox - 6) + "\" y=\"" + SvgNum(Y(yv) + 4) + "\" text-anchor=\"end\">" +
              Label(yv) + "</text>\n";
     }
-    svg += "<rect x=\"" + Num(ox) + "\" y=\"" + Num(kTop) + "\" width=\"" + Num(pw) + "\" height=\"" + Num(ph) +
+    svg += "<rect x=\"" + SvgNum(ox) + "\" y=\"" + SvgNum(kTop) + "\" width=\"" + SvgNum(pw) + "\" height=\"" + SvgNum(ph) +
            "\" fill=\"none\" stroke=\"#444\"/>\n";
-    svg += "<text x=\"" + Num(ox + pw / 2) + "\" y=\"" + Num(kPanelH - 14) + "\" text-anchor=\"middle\">" + Escape(x_label) +
-           "</text>\n<text transform=\"translate(" + Num(ox - 66) + "," + Num(kTop + ph / 2) +
-           ") rotate(-90)\" text-anchor=\"middle\">" + Escape(panel.y_label) + "</text>\n";
+    svg += "<text x=\"" + SvgNum(ox + pw / 2) + "\" y=\"" + SvgNum(kPanelH - 14) + "\" text-anchor=\"middle\">" + SvgEscape(x_label) +
+           "</text>\n<text transform=\"translate(" + SvgNum(ox - 66) + "," + SvgNum(kTop + ph / 2) +
+           ") rotate(-90)\" text-anchor=\"middle\">" + SvgEscape(panel.y_label) + "</text>\n";
     for (size_t i = 0; i < panel.series.size(); ++i) {
       const auto& s = panel.series[i];
       std::string line = "<polyline fill=\"none\" stroke=\"" + std::string(kColours[i % 6]) + "\" stroke-width=\"2\" points=\"";
-      for (auto [x, y] : s.points) line += Num(X(x)) + "," + Num(Y(y)) + " ";
+      for (auto [x, y] : s.points) line += SvgNum(X(x)) + "," + SvgNum(Y(y)) + " ";
       svg += line + "\"/>\n";
       for (auto [x, y] : s.points) {
-        svg += "<circle cx=\"" + Num(X(x)) + "\" cy=\"" + Num(Y(y)) + "\" r=\"3\" fill=\"" + kColours[i % 6] + "\"/>\n";
+        svg += "<circle cx=\"" + SvgNum(X(x)) + "\" cy=\"" + SvgNum(Y(y)) + "\" r=\"3\" fill=\"" + kColours[i % 6] + "\"/>\n";
       }
-      svg += "<text x=\"" + Num(ox + 8) + "\" y=\"" + Num(kTop + 16 + 16 * static_cast<double>(i)) + "\" fill=\"" +
-             kColours[i % 6] + "\">" + Escape(s.name) + "</text>\n";
+      svg += "<text x=\"" + SvgNum(ox + 8) + "\" y=\"" + SvgNum(kTop + 16 + 16 * static_cast<double>(i)) + "\" fill=\"" +
+             kColours[i % 6] + "\">" + SvgEscape(s.name) + "</text>\n";
     }
   }
   return svg + "</svg>\n";

@@ -215,6 +215,21 @@ class World {
     return false;
   }
 
+  // A history entry holding one robot's half.
+  Application FirstHalf(int robot, const agent::Effects::Applied& ap) const {
+    Application a;
+    a.txn = ap.txn;
+    a.kind = static_cast<AppKind>(ap.kind);
+    a.rule = ap.rule;
+    a.swapped = ap.swapped;
+    a.robot_c = robot;
+    a.slot_c = ap.slot;
+    a.before_c = ap.before;
+    a.after_c = ap.after;
+    a.t_c = now_;
+    return a;
+  }
+
   void Record(int robot, const agent::Effects::Applied& ap) {
     if (ap.coordinator) {
       if (ap.kind == agent::TxnKind::kLink) {
@@ -225,31 +240,12 @@ class World {
         }
       }
       if (!o_.record_history) return;
-      Application a;
-      a.txn = ap.txn;
-      a.kind = static_cast<AppKind>(ap.kind);
-      a.rule = ap.rule;
-      a.swapped = ap.swapped;
-      a.robot_c = robot;
-      a.slot_c = ap.slot;
-      a.before_c = ap.before;
-      a.after_c = ap.after;
-      a.t_c = now_;
       txn_index_[ap.txn] = history_.size();
-      history_.push_back(a);
+      history_.push_back(FirstHalf(robot, ap));
     } else if (o_.record_history) {
       auto it = txn_index_.find(ap.txn);
       if (it == txn_index_.end()) {  // a participant half with no coordinator half
-        Application a;
-        a.txn = ap.txn;
-        a.kind = static_cast<AppKind>(ap.kind);
-        a.rule = ap.rule;
-        a.robot_c = robot;
-        a.slot_c = ap.slot;
-        a.before_c = ap.before;
-        a.after_c = ap.after;
-        a.t_c = now_;
-        history_.push_back(a);
+        history_.push_back(FirstHalf(robot, ap));
         return;
       }
       Application& a = history_[it->second];
