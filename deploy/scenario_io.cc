@@ -137,6 +137,7 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   if (!(setup.micro.p_rev >= 0 && setup.micro.p_rev <= 1)) {
     return bad(ov.p_rev ? "--p-rev" : map.At("microscopic"), "p_rev must lie in [0, 1]");
   }
+  setup.micro.reverse_updates_with_p_rev = ov.reverse_p_rev || m.reverse_updates_with_p_rev();
   if (ov.mode) {
     auto mode = world::ParseMicroMode(*ov.mode);
     if (!mode) return bad("--mode", "unknown mode \"" + *ov.mode + "\" (pair, pw-edge, pw-sweep)");

@@ -43,6 +43,7 @@ struct SimOverrides {
   std::optional<uint64_t> steps, sample_every, seed;
   std::optional<std::string> mode;
   std::optional<double> p_rev;
+  bool reverse_p_rev = false;
   // The agent level.
   std::optional<std::string> level;  // micro | agents
   std::optional<double> encounter_rate_hz, loss, duplication, reordering, link_rate_hz, retry_s, latch_timeout_s,

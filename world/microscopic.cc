@@ -1,5 +1,7 @@
 #include "world/microscopic.h"
 
+#include <span>
+
 #include "agent/rng.h"
 
 namespace flotilla::world {
@@ -26,7 +28,7 @@ class Model {
  public:
   Model(const synth::Ruleset& rules, const synth::Target& target, const MicroOptions& o, uint64_t seed,
         uint64_t run)
-      : rules_(rules), o_(o), state_(rules, target, o.modules), rng_(seed, run) {}
+      : rules_(rules), o_(o), state_(rules, target, o.modules, !o.reverse_updates_with_p_rev), rng_(seed, run) {}
 
   SwarmState& state() { return state_; }
 
@@ -96,13 +98,25 @@ class Model {
     return state_.Link(x, cx, y, cy, m.rule, m.swapped);
   }
 
+  // A reverse rule on the bond at (x, cx): an unlink, or (when reverse updates
+  // are not instant) a reverse update, chosen uniformly, fired with p_rev.
   StatusOr<bool> TryUnlink(int x, int cx) {
     const int y = state_.partner(x, cx), cy = state_.partner_slot(x, cx);
-    const auto matches = rules_.Find(synth::RuleKind::kUnlink, state_.Rel(x, cx), state_.Rel(y, cy));
-    if (matches.empty()) return false;
-    const synth::Match m = matches[rng_.Below(static_cast<uint32_t>(matches.size()))];
+    const synth::RelLabel rx = state_.Rel(x, cx), ry = state_.Rel(y, cy);
+    const auto unlinks = rules_.Find(synth::RuleKind::kUnlink, rx, ry);
+    std::span<const synth::Match> reverse;
+    if (o_.reverse_updates_with_p_rev) {
+      const auto updates = rules_.Find(synth::RuleKind::kUpdate, rx, ry);
+      if (!updates.empty() && rules_.rule(updates[0].rule).reverse) reverse = updates;
+    }
+    const size_t total = unlinks.size() + reverse.size();
+    if (total == 0) return false;
+    const size_t pick = rng_.Below(static_cast<uint32_t>(total));
+    const synth::Match m = pick < unlinks.size() ? unlinks[pick] : reverse[pick - unlinks.size()];
     if (!rng_.Bernoulli(rules_.rule(m.rule).p.value_or(o_.p_rev))) return false;
-    if (Status s = state_.Unlink(x, cx, m.rule, m.swapped); !s.ok()) return s;
+    const Status s = pick < unlinks.size() ? state_.Unlink(x, cx, m.rule, m.swapped)
+                                           : state_.Update(x, cx, m.rule, m.swapped);
+    if (!s.ok()) return s;
     return true;
   }
 

@@ -31,6 +31,9 @@ struct MicroOptions {
   uint64_t steps = 100000;        // encounters per run
   uint64_t sample_every = 500;    // steps between yield samples (step 0 included)
   int stop_at_yield = 0;          // end a run once its yield reaches this (0: run all steps)
+  // Spec 1.6's alternative: reverse updates are not instant but fire, like
+  // unlinks, when their bond is drawn, with p_rev.
+  bool reverse_updates_with_p_rev = false;
 };
 
 struct RunResult {

@@ -6,8 +6,18 @@ namespace {
 constexpr int kClosureLimit = 100000;
 }  // namespace
 
-SwarmState::SwarmState(const synth::Ruleset& rules, const synth::Target& target, int modules)
-    : rules_(rules), a_(target, modules), label_(modules) {}
+SwarmState::SwarmState(const synth::Ruleset& rules, const synth::Target& target, int modules,
+                       bool instant_reverse_updates)
+    : rules_(rules), instant_reverse_(instant_reverse_updates), a_(target, modules), label_(modules) {}
+
+Status SwarmState::Update(int x, int cx, uint32_t rule, bool swapped) {
+  const synth::Rule& r = rules_.rule(rule);
+  const int y = a_.partner(x, cx), cy = a_.partner_slot(x, cx);
+  Write(x, cx, r.rhs[swapped ? 1 : 0]);
+  Write(y, cy, r.rhs[swapped ? 0 : 1]);
+  ++counters_.updates;
+  return Closure({x, y});
+}
 
 SwarmCounters SwarmState::counters() const {
   SwarmCounters c = counters_;
@@ -50,7 +60,7 @@ Status SwarmState::Closure(std::vector<int> work) {
       if (p < 0) continue;
       const int ps = a_.partner_slot(m, s);
       const auto matches = rules_.Find(synth::RuleKind::kUpdate, Rel(m, s), Rel(p, ps));
-      if (matches.empty()) continue;
+      if (matches.empty() || (!instant_reverse_ && rules_.rule(matches[0].rule).reverse)) continue;
       for (const synth::Match& mt : matches) {
         if (mt.rule != matches[0].rule) {
           return Status::InvalidArgument("two update rules match one bond: " +

@@ -26,8 +26,11 @@ struct SwarmCounters {
 
 class SwarmState {
  public:
-  // `modules` isolated modules labelled (0,0).
-  SwarmState(const synth::Ruleset& rules, const synth::Target& target, int modules);
+  // `modules` isolated modules labelled (0,0). With `instant_reverse_updates`
+  // false, reverse updates are left out of the update closure (they then
+  // fire at encounters, with p_rev: spec 1.6's alternative).
+  SwarmState(const synth::Ruleset& rules, const synth::Target& target, int modules,
+             bool instant_reverse_updates = true);
 
   const Assemblies& assemblies() const { return a_; }
   int modules() const { return a_.modules(); }
@@ -51,12 +54,15 @@ class SwarmState {
   // Unlinks the bond at (x, cx) with unlink rule `rule`, then runs the
   // update closure on both parts.
   [[nodiscard]] Status Unlink(int x, int cx, uint32_t rule, bool swapped);
+  // Applies update rule `rule` on the bond at (x, cx), then the closure.
+  [[nodiscard]] Status Update(int x, int cx, uint32_t rule, bool swapped);
 
  private:
   Status Closure(std::vector<int> work);
   void Write(int m, int s, synth::RelLabel g) { label_[m] = synth::WriteBack(g, s, a_.connectors()); }
 
   const synth::Ruleset& rules_;
+  const bool instant_reverse_;
   Assemblies a_;
   std::vector<synth::Label> label_;
   SwarmCounters counters_;

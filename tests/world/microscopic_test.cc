@@ -182,3 +182,26 @@ TEST(YieldStatsTest, QuantilesInterpolate) {
 
 }  // namespace
 }  // namespace flotilla::world
+
+namespace flotilla::world {
+namespace {
+
+// Spec 1.6's alternative: reverse updates at p_rev instead of instantly only
+// lengthens transients: still no wrong structure, still assembling.
+TEST(MicroscopicTest, ReverseUpdatesAtPRevOnlySlowThingsDown) {
+  const synth::Target t = synth::testing::Named("chain6");
+  synth::SynthOptions so;
+  const synth::Ruleset rs = synth::Synthesize(t, so)->ruleset;
+  MicroOptions m;
+  m.steps = 400000;
+  m.sample_every = 100000;
+  m.reverse_updates_with_p_rev = true;
+  const EnsembleSummary s = Summarize(RunEnsemble(rs, t, m, {20, 0, 3}), m, t.size());
+  EXPECT_EQ(s.wrong_structures, 0u);
+  EXPECT_EQ(s.targets_broken, 0u);
+  EXPECT_GE(s.curve.back().yield.mean, 3.0);
+  EXPECT_GT(s.curve.back().yield.mean, s.curve[1].yield.mean);  // still assembling
+}
+
+}  // namespace
+}  // namespace flotilla::world
