@@ -186,9 +186,13 @@ TEST(YieldStatsTest, QuantilesInterpolate) {
 namespace flotilla::world {
 namespace {
 
-// Spec 1.6's alternative: reverse updates at p_rev instead of instantly only
-// lengthens transients: still no wrong structure, still assembling.
-TEST(MicroscopicTest, ReverseUpdatesAtPRevOnlySlowThingsDown) {
+// Spec 1.6's alternative, reverse updates at p_rev instead of instantly, is
+// claimed to only lengthen transients. It does more: between an unlink and
+// its reverse updates a forward rule can fire on the half-reverted piece (on
+// the chain, the finishing join on a 4-chain whose far end still carries its
+// final label), stranding a piece that no rule can change. Still never a
+// wrong structure.
+TEST(MicroscopicTest, ReverseUpdatesAtPRevCanStrandPieces) {
   const synth::Target t = synth::testing::Named("chain6");
   synth::SynthOptions so;
   const synth::Ruleset rs = synth::Synthesize(t, so)->ruleset;
@@ -196,11 +200,16 @@ TEST(MicroscopicTest, ReverseUpdatesAtPRevOnlySlowThingsDown) {
   m.steps = 400000;
   m.sample_every = 100000;
   m.reverse_updates_with_p_rev = true;
-  const EnsembleSummary s = Summarize(RunEnsemble(rs, t, m, {20, 0, 3}), m, t.size());
-  EXPECT_EQ(s.wrong_structures, 0u);
-  EXPECT_EQ(s.targets_broken, 0u);
-  EXPECT_GE(s.curve.back().yield.mean, 3.0);
-  EXPECT_GT(s.curve.back().yield.mean, s.curve[1].yield.mean);  // still assembling
+  const Ensemble e = RunEnsemble(rs, t, m, {20, 0, 3});
+  int stranded = 0;
+  for (const RunResult& r : e.runs) {
+    EXPECT_EQ(r.counters.wrong_structures, 0u);
+    EXPECT_EQ(r.counters.targets_broken, 0u);
+    stranded += r.final_yield < 4 && r.yield[1] == r.yield.back();  // no progress in 300,000 steps
+  }
+  EXPECT_GT(stranded, 0);
+  m.reverse_updates_with_p_rev = false;  // instant reverse updates: every run completes
+  for (const RunResult& r : RunEnsemble(rs, t, m, {20, 0, 3}).runs) EXPECT_EQ(r.final_yield, 4);
 }
 
 }  // namespace
