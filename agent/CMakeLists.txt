@@ -1,5 +1,5 @@
-# The robot: the transport-free controller core (next) and the emulated link,
-# and later the flotilla-agent DDS adapter. Depends on synth only; knows
+# The robot: the transport-free controller core and the emulated link, and
+# later the flotilla-agent DDS adapter. Depends on synth only; knows
 # nothing of DDS outside the adapter.
 add_library(flotilla_agent STATIC controller.cc link_model.cc)
 target_include_directories(flotilla_agent PUBLIC ${PROJECT_SOURCE_DIR})
