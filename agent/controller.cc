@@ -61,21 +61,20 @@ void Controller::Start(TxnKind kind, int slot, Effects& out) {
   t.phase = Txn::kOffered;
   const synth::RelLabel mine = synth::Rel(label_, slot, n_);
   t.last = {MsgType::kOffer, kind, t.id, mine, 0, false, RejectReason::kBusy};
+  txn_ = t;
   if (o_.test_apply_without_acceptance && kind == TxnKind::kLink) {
     // Broken on purpose: take the first link rule with our label on one side
     // and apply our half now, without waiting for the peer.
     for (uint32_t i = 0; i < rules_.rules().size(); ++i) {
       const synth::Rule& r = rules_.rule(i);
       if (r.kind != synth::RuleKind::kLink || (r.lhs[0] != mine && r.lhs[1] != mine)) continue;
-      t.rule = i;
-      t.swapped = r.lhs[0] != mine;
-      t.applied_early = true;
-      txn_ = t;
+      txn_->rule = i;
+      txn_->swapped = r.lhs[0] != mine;
+      txn_->applied_early = true;
       ApplyHalf(true, out);
       break;
     }
   }
-  if (!t.applied_early) txn_ = t;
   ++counters_.offers;
   Send(slot, txn_->last, out);
   txn_->timer = SetTimer(Purpose::kRetry, slot, o_.retry_s, out);

@@ -89,11 +89,19 @@ TEST(AgentWorldTest, TheCheckerCatchesABrokenController) {
   AgentOptions a;
   a.steps = 20000;
   a.record_history = true;
+  ASSERT_TRUE(CheckHistory(RunAgents(rs, t, a, 1, 0).history, rs, 10.0).ok());  // the same run, sound
   a.controller.test_apply_without_acceptance = true;
-  const AgentRunResult r = RunAgents(rs, t, a, 1, 0);
-  const CheckReport rep = CheckHistory(r.history, rs, 10.0);
+  const CheckReport rep = CheckHistory(RunAgents(rs, t, a, 1, 0).history, rs, 10.0);
   ASSERT_FALSE(rep.ok());
-  EXPECT_NE(rep.problems.front().find("application"), std::string::npos);
+  // Halves applied on a guessed rule: the labels do not follow the rule
+  // agreed with the peer, or the peer never applied its half at all.
+  bool guessed = false, one_sided = false;
+  for (const std::string& p : rep.problems) {
+    guessed |= p.find("are not the rule's") != std::string::npos;
+    one_sided |= p.find("but its peer never did") != std::string::npos;
+  }
+  EXPECT_TRUE(guessed) << rep.problems.front();
+  EXPECT_TRUE(one_sided) << rep.problems.front();
 }
 
 TEST(AgentWorldTest, SameSeedSameHistory) {
@@ -112,9 +120,10 @@ TEST(AgentWorldTest, SameSeedSameHistory) {
     EXPECT_EQ(p.t_c, q.t_c);
     EXPECT_EQ(p.after_p, q.after_p);
   }
-  EXPECT_NE(x.history.applications.size() == z.history.applications.size() &&
-                x.history.applications.back().t_c == z.history.applications.back().t_c,
-            true);
+  // Another run index is another random stream: another history.
+  const bool same_as_other = x.history.applications.size() == z.history.applications.size() &&
+                             x.history.applications.back().t_c == z.history.applications.back().t_c;
+  EXPECT_FALSE(same_as_other);
 }
 
 TEST(KsTest, DistinguishesAndAgrees) {
