@@ -5,6 +5,9 @@ add_library(flotilla_world STATIC
   agent_world.cc
   assemblies.cc
   history.cc
+  latch_table.cc
+  run_recorder.cc
+  well_mixed.cc
   ensemble.cc
   microscopic.cc
   swarm_state.cc
