@@ -5,3 +5,8 @@ add_library(flotilla_agent STATIC controller.cc link_model.cc)
 target_include_directories(flotilla_agent PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_agent PUBLIC flotilla_synth)
 flotilla_warnings(flotilla_agent)
+
+# The flotilla-agent DDS adapter: hosts controllers on the bus.
+add_library(flotilla_agent_dds STATIC robot_host.cc)
+target_link_libraries(flotilla_agent_dds PUBLIC flotilla_agent flotilla_bus spdlog::spdlog)
+flotilla_warnings(flotilla_agent_dds)

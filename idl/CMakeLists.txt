@@ -10,3 +10,9 @@ target_include_directories(flotilla_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 # DDS topic types, for the DDS adapters only.
 idlc_generate(TARGET flotilla_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/flotilla.idl
               WARNINGS no-implicit-extensibility)
+
+# The DDS adapters' common layer: participant, topics with their QoS, partitions.
+add_library(flotilla_bus STATIC bus.cc host_clock.cc)
+target_include_directories(flotilla_bus PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_bus PUBLIC flotilla_idl CycloneDDS::ddsc flotilla_synth)
+flotilla_warnings(flotilla_bus)

@@ -16,3 +16,8 @@ add_library(flotilla_world STATIC
 target_include_directories(flotilla_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_world PUBLIC flotilla_agent flotilla_synth Threads::Threads)
 flotilla_warnings(flotilla_world)
+
+# The flotilla-world DDS adapter.
+add_library(flotilla_world_dds STATIC world_host.cc)
+target_link_libraries(flotilla_world_dds PUBLIC flotilla_world flotilla_bus spdlog::spdlog)
+flotilla_warnings(flotilla_world_dds)

@@ -1,0 +1,428 @@
+#include "agent/robot_host.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+#include <unordered_map>
+
+#include "agent/sim_clock.h"
+#include "idl/bus.h"
+#include "idl/host_clock.h"
+
+namespace flotilla::agent {
+
+namespace {
+
+int64_t WallNs() { return bus::MonotonicNs(); }
+int64_t ToNs(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
+double ToS(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
+
+constexpr int64_t kIdleWaitNs = 20'000'000;  // the longest wait between looks at the bus
+constexpr size_t kLinkWriterCache = 32;      // writers to peer hosts kept open
+constexpr size_t kMaxSamples = 1'000'000;    // latency samples kept
+
+class Host final : public RobotHost {
+ public:
+  Host(const HostConfig& c, bus::Participant pp) : c_(c), pp_(std::move(pp)) {
+    first_ = c.host * c.robots_per_host;
+    count_ = std::min(c.robots_per_host, c.modules - first_);
+    robots_.reserve(count_);
+    for (int i = 0; i < count_; ++i) {
+      const uint32_t id = static_cast<uint32_t>(first_ + i);
+      robots_.push_back(Robot{Controller(id, *c.rules, c.controller, c.seed), {}, Rng(c.seed ^ kLinkSeed, id)});
+      robots_.back().ports.assign(c.rules->connectors() + 1, Port{});
+    }
+  }
+
+  Status Init() {
+    const std::vector<std::string> mine = {bus::HostPartition(c_.host)};
+    const std::vector<std::string> world = {bus::kWorldPartition};
+    struct Want {
+      bus::Entity* e;
+      bus::Topic t;
+      bool writer;
+      const std::vector<std::string>* parts;
+    };
+    const std::vector<std::string> none;
+    for (const Want& w : {Want{&clock_r_, bus::Topic::kClock, false, &none},
+                          Want{&latch_r_, bus::Topic::kLatchState, false, &mine},
+                          Want{&link_r_, bus::Topic::kLink, false, &mine},
+                          Want{&status_w_, bus::Topic::kRobotStatus, true, &none},
+                          Want{&request_w_, bus::Topic::kLatchRequest, true, &world},
+                          Want{&event_w_, bus::Topic::kRuleEvent, true, &world}}) {
+      auto e = w.writer ? pp_.Writer(w.t, *w.parts) : pp_.Reader(w.t, *w.parts);
+      if (!e.ok()) return e.status();
+      *w.e = std::move(e).value();
+    }
+    ws_ = bus::Entity(dds_create_waitset(pp_.get()));
+    for (const bus::Entity* r : {&clock_r_, &latch_r_, &link_r_}) {
+      const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
+      if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
+        return Status::Unavailable("cannot wait on the bus");
+      }
+    }
+    return Status::Ok();
+  }
+
+  HostEnd Run(const std::atomic<bool>& stop) override {
+    const int64_t start = WallNs();
+    for (int i = 0; i < count_; ++i) PublishStatus(i);
+    bool world_seen = false;
+    while (!stop.load(std::memory_order_relaxed)) {
+      int64_t timeout = kIdleWaitNs;
+      if (running_) {
+        const int64_t wall = WallNs();
+        if (!deliveries_.empty()) timeout = std::min(timeout, clock_.WallUntil(deliveries_.top().at, wall));
+        if (!timers_.empty()) timeout = std::min(timeout, clock_.WallUntil(timers_.top().at, wall));
+      }
+      if (timeout > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout);
+      bool stopped = false;
+      bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
+        if (!info.valid_data || s.run_id != c_.run_id) return;
+        if (s.state == 1 && s.boot_id_hi == boot_.first && s.boot_id_lo == boot_.second && boot_.first != 0) {
+          clock_.SetExact(s.epoch_wall_ns, s.real_time_factor);
+        } else {
+          clock_.Update(s.sim_time_ns, s.real_time_factor, WallNs());
+        }
+        if (s.state == 1 && !running_) {
+          running_ = true;
+          stats_.discovered_after_s = ToS(WallNs() - start);
+          spdlog::info("clock running after {:.2f} s", stats_.discovered_after_s);
+        }
+        if (s.state == 2) stopped = true;
+      });
+      if (stopped) {
+        Finish();
+        return HostEnd::kStopped;
+      }
+      dds_subscription_matched_status_t ms{};
+      dds_get_subscription_matched_status(clock_r_.get(), &ms);
+      if (ms.current_count > 0) {
+        world_seen = true;
+      } else if (world_seen) {
+        spdlog::warn("the world's clock is gone");
+        Finish();
+        return HostEnd::kWorldGone;
+      }
+      bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(),
+                                            [&](const flotilla_dds_LatchState& s, const dds_sample_info_t& info) {
+                                              if (info.valid_data) OnLatchState(s);
+                                            });
+      bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(),
+                                             [&](const flotilla_dds_LinkMessage& s, const dds_sample_info_t& info) {
+                                               if (info.valid_data) OnLink(s);
+                                             });
+      if (running_) ProcessDue();
+      for (int i = 0; i < count_; ++i) {
+        if (robots_[i].dirty) PublishStatus(i);
+      }
+    }
+    Finish();
+    return HostEnd::kInterrupted;
+  }
+
+  const HostStats& stats() const override { return stats_; }
+  int first_robot() const override { return first_; }
+  int robot_count() const override { return count_; }
+
+ private:
+  static constexpr uint64_t kLinkSeed = 0x11A4'5EED'0000'0003ull;
+  struct Port {
+    uint64_t contact = 0;  // the current latch here, 0 for none
+    uint32_t peer = 0;
+    int peer_slot = 0;
+    LinkDirection dir{nullptr};
+    uint64_t seen = 0;     // the newest contact id this port has heard of
+  };
+  struct Robot {
+    Controller c;
+    std::vector<Port> ports;
+    Rng rng;
+    uint64_t status_seq = 0;
+    bool dirty = true;
+  };
+  struct Delivery {
+    int64_t at;
+    uint64_t seq;
+    int robot, slot;
+    uint64_t contact;
+    Message msg;
+    int64_t sent_wall, delay_ns;
+    bool operator>(const Delivery& o) const { return at != o.at ? at > o.at : seq > o.seq; }
+  };
+  struct TimerEv {
+    int64_t at;
+    uint64_t seq;
+    int robot;
+    uint64_t id;
+    bool operator>(const TimerEv& o) const { return at != o.at ? at > o.at : seq > o.seq; }
+  };
+
+  int64_t Now() { return clock_.Now(WallNs()); }
+
+  void OnLatchState(const flotilla_dds_LatchState& s) {
+    const int r = static_cast<int>(s.robot) - first_;
+    if (r < 0 || r >= count_ || s.slot < 1 || s.slot >= robots_[r].ports.size()) return;
+    Port& p = robots_[r].ports[s.slot];
+    p.seen = std::max(p.seen, s.contact);
+    if (s.state == 1) {
+      if (p.contact != 0) Handle(r, [&](Controller& c, Effects& out) { c.OnReleased(s.slot, out); });
+      p.contact = s.contact;
+      p.peer = s.peer;
+      p.peer_slot = s.peer_slot;
+      p.dir = LinkDirection(&c_.link);
+      ++stats_.contacts;
+      Handle(r, [&](Controller& c, Effects& out) { c.OnContact(s.slot, s.peer, s.peer_slot, out); });
+      // Messages that outran the world's notice of this contact.
+      for (size_t i = 0; i < early_.size();) {
+        Delivery& d = early_[i];
+        if (d.robot == r && d.slot == s.slot && d.contact <= p.seen) {
+          if (d.contact == p.contact) {
+            deliveries_.push(d);
+          } else {
+            ++stats_.messages_dropped;
+          }
+          early_[i] = early_.back();
+          early_.pop_back();
+        } else {
+          ++i;
+        }
+      }
+    } else if (s.state == 3 && p.contact == s.contact) {
+      p.contact = 0;
+      ++stats_.releases;
+      Handle(r, [&](Controller& c, Effects& out) { c.OnReleased(s.slot, out); });
+    }
+  }
+
+  void OnLink(const flotilla_dds_LinkMessage& s) {
+    const int r = static_cast<int>(s.dst) - first_;
+    if (r < 0 || r >= count_ || s.dst_slot < 1 || s.dst_slot >= robots_[r].ports.size()) return;
+    Message m;
+    m.type = static_cast<MsgType>(s.type);
+    m.kind = static_cast<TxnKind>(s.kind);
+    m.txn = s.txn;
+    m.label = {s.label_a, s.label_h};
+    m.rule = s.rule;
+    m.swapped = s.swapped;
+    m.reason = static_cast<RejectReason>(s.reason);
+    Delivery d{s.deliver_ns, seq_++, r, s.dst_slot, s.contact, m, s.sent_wall_ns, s.delay_ns};
+    const Port& p = robots_[r].ports[s.dst_slot];
+    if (s.contact > p.seen) {
+      early_.push_back(d);
+    } else if (s.contact == p.contact) {
+      deliveries_.push(d);
+    } else {
+      ++stats_.messages_dropped;
+    }
+  }
+
+  void ProcessDue() {
+    for (;;) {
+      const int64_t now = Now();
+      const bool d = !deliveries_.empty() && deliveries_.top().at <= now;
+      const bool t = !timers_.empty() && timers_.top().at <= now;
+      if (!d && !t) return;
+      if (d && (!t || deliveries_.top().at <= timers_.top().at)) {
+        const Delivery x = deliveries_.top();
+        deliveries_.pop();
+        const Port& p = robots_[x.robot].ports[x.slot];
+        if (p.contact != x.contact) {
+          ++stats_.messages_dropped;
+          continue;
+        }
+        ++stats_.messages_delivered;
+        if (stats_.hop_excess_s.size() < kMaxSamples) {
+          stats_.hop_excess_s.push_back(ToS(WallNs() - x.sent_wall) - ToS(x.delay_ns) / clock_.rtf());
+          stats_.delay_error_s.push_back(std::abs(ToS(now - x.at)));
+        }
+        Handle(x.robot, [&](Controller& c, Effects& out) { c.OnMessage(x.slot, x.msg, out); });
+      } else {
+        const TimerEv x = timers_.top();
+        timers_.pop();
+        Handle(x.robot, [&](Controller& c, Effects& out) { c.OnTimer(x.id, out); });
+      }
+    }
+  }
+
+  dds_entity_t LinkWriter(int host) {
+    auto it = link_w_.find(host);
+    if (it != link_w_.end()) {
+      it->second.last_use = ++use_;
+      return it->second.w.get();
+    }
+    if (link_w_.size() >= kLinkWriterCache) {
+      // Evict the least recently used writer no current contact needs.
+      auto victim = link_w_.end();
+      for (auto i = link_w_.begin(); i != link_w_.end(); ++i) {
+        if (!InUse(i->first) && (victim == link_w_.end() || i->second.last_use < victim->second.last_use)) victim = i;
+      }
+      if (victim != link_w_.end()) link_w_.erase(victim);
+    }
+    auto w = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(host)});
+    if (!w.ok()) {
+      spdlog::error("{}", w.status().ToString());
+      return 0;
+    }
+    auto& slot = link_w_[host];
+    slot.w = std::move(w).value();
+    slot.last_use = ++use_;
+    return slot.w.get();
+  }
+  bool InUse(int host) const {
+    for (const Robot& r : robots_) {
+      for (const Port& p : r.ports) {
+        if (p.contact != 0 && static_cast<int>(p.peer) / c_.robots_per_host == host) return true;
+      }
+    }
+    return false;
+  }
+
+  template <typename F>
+  void Handle(int r, F&& f) {
+    Robot& robot = robots_[r];
+    Effects out;
+    f(robot.c, out);
+    const int64_t now = Now();
+    const uint32_t id = robot.c.id();
+    for (const Effects::Applied& ap : out.applied) {
+      flotilla_dds_RuleEvent e{};
+      e.robot = id;
+      e.txn = ap.txn;
+      e.kind = static_cast<uint8_t>(ap.kind);
+      e.rule = ap.rule;
+      e.swapped = ap.swapped;
+      e.coordinator = ap.coordinator;
+      e.slot = static_cast<uint8_t>(ap.slot);
+      e.peer = robot.ports[ap.slot].peer;
+      e.before_a = ap.before.a;
+      e.before_n = ap.before.n;
+      e.after_a = ap.after.a;
+      e.after_n = ap.after.n;
+      e.sim_time_ns = now;
+      e.seq = ++event_seq_;
+      ++stats_.halves;
+      Write(event_w_.get(), &e, "rule event");
+    }
+    for (const Effects::Send& s : out.sends) {
+      Port& p = robot.ports[s.slot];
+      if (p.contact == 0) continue;  // no latch: the message goes nowhere
+      ++stats_.messages_sent;
+      for (double t : p.dir.Send(ToS(now), robot.rng)) {
+        flotilla_dds_LinkMessage m{};
+        m.dst = p.peer;
+        m.dst_slot = static_cast<uint8_t>(p.peer_slot);
+        m.src = id;
+        m.src_slot = static_cast<uint8_t>(s.slot);
+        m.contact = p.contact;
+        m.deliver_ns = ToNs(t);
+        m.delay_ns = m.deliver_ns - now;
+        m.seq = ++link_seq_;
+        m.type = static_cast<uint8_t>(s.msg.type);
+        m.kind = static_cast<uint8_t>(s.msg.kind);
+        m.txn = s.msg.txn;
+        m.label_a = s.msg.label.a;
+        m.label_h = s.msg.label.h;
+        m.rule = s.msg.rule;
+        m.swapped = s.msg.swapped;
+        m.reason = static_cast<uint8_t>(s.msg.reason);
+        const dds_entity_t w = LinkWriter(static_cast<int>(p.peer) / c_.robots_per_host);
+        m.sent_wall_ns = WallNs();
+        if (w > 0) Write(w, &m, "link message");
+      }
+    }
+    const bool unlink_done = std::any_of(out.applied.begin(), out.applied.end(), [](const Effects::Applied& ap) {
+      return ap.kind == TxnKind::kUnlink && !ap.coordinator;
+    });
+    for (const Effects::Latch& l : out.latches) {
+      const Port& p = robot.ports[l.slot];
+      if (p.contact == 0) continue;
+      flotilla_dds_LatchRequest q{};
+      q.robot = id;
+      q.slot = static_cast<uint8_t>(l.slot);
+      q.contact = p.contact;
+      q.keep = l.keep;
+      q.reason = l.keep ? 0 : (unlink_done ? 1 : 2);
+      q.sim_time_ns = now;
+      Write(request_w_.get(), &q, "latch request");
+    }
+    for (const Effects::Timer& t : out.timers) timers_.push({now + ToNs(t.delay_s), seq_++, r, t.id});
+    robot.dirty = true;
+  }
+
+  void PublishStatus(int r) {
+    Robot& robot = robots_[r];
+    flotilla_dds_RobotStatus s{};
+    s.robot_id = robot.c.id();
+    s.label_a = robot.c.label().a;
+    s.label_n = static_cast<uint8_t>(robot.c.label().n);
+    for (size_t k = 1; k < robot.ports.size(); ++k) {
+      if (robot.ports[k].contact != 0) s.latched_mask = static_cast<uint8_t>(s.latched_mask | (1u << (k - 1)));
+    }
+    s.connectors = static_cast<uint16_t>(robot.ports.size() - 1);
+    s.sim_time_ns = Now();
+    s.seq = ++robot.status_seq;
+    s.busy = robot.c.busy();
+    s.committed = static_cast<uint32_t>(robot.c.counters().committed);
+    s.aborted = static_cast<uint32_t>(robot.c.counters().aborted);
+    Write(status_w_.get(), &s, "robot status");
+    robot.dirty = false;
+  }
+
+  void Write(dds_entity_t w, const void* sample, const char* what) {
+    const dds_return_t rc = dds_write(w, sample);
+    if (rc != DDS_RETCODE_OK) spdlog::warn("cannot write a {}: {}", what, dds_strretcode(rc));
+  }
+
+  void Finish() {
+    for (const Robot& r : robots_) {
+      const ControllerCounters& k = r.c.counters();
+      stats_.counters.offers += k.offers;
+      stats_.counters.committed += k.committed;
+      stats_.counters.aborted += k.aborted;
+      stats_.counters.no_rule += k.no_rule;
+      stats_.counters.busy_rejects += k.busy_rejects;
+      stats_.counters.timeout_releases += k.timeout_releases;
+      stats_.counters.lost_latches += k.lost_latches;
+    }
+  }
+
+  const HostConfig c_;
+  bus::Participant pp_;
+  int first_ = 0, count_ = 0;
+  std::vector<Robot> robots_;
+  bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, ws_;
+  struct CachedWriter {
+    bus::Entity w;
+    uint64_t last_use = 0;
+  };
+  std::unordered_map<int, CachedWriter> link_w_;
+  uint64_t use_ = 0;
+  SimClock clock_;
+  const std::pair<uint64_t, uint64_t> boot_ = bus::BootId();
+  bool running_ = false;
+  std::priority_queue<Delivery, std::vector<Delivery>, std::greater<Delivery>> deliveries_;
+  std::vector<Delivery> early_;
+  std::priority_queue<TimerEv, std::vector<TimerEv>, std::greater<TimerEv>> timers_;
+  uint64_t seq_ = 0, event_seq_ = 0, link_seq_ = 0;
+  HostStats stats_;
+};
+
+}  // namespace
+
+StatusOr<std::unique_ptr<RobotHost>> RobotHost::Create(const HostConfig& config) {
+  if (!config.rules || config.modules <= 0 || config.robots_per_host <= 0 ||
+      config.host * config.robots_per_host >= config.modules) {
+    return Status::InvalidArgument("host " + std::to_string(config.host) + " holds no robot of a swarm of " +
+                                   std::to_string(config.modules));
+  }
+  auto pp = bus::Participant::Create(config.domain, {config.liveliness_lease_s});
+  if (!pp.ok()) return pp.status();
+  auto host = std::make_unique<Host>(config, std::move(pp).value());
+  if (Status st = host->Init(); !st.ok()) return st;
+  return std::unique_ptr<RobotHost>(std::move(host));
+}
+
+}  // namespace flotilla::agent

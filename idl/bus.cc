@@ -1,0 +1,137 @@
+#include "idl/bus.h"
+
+namespace flotilla::bus {
+
+namespace {
+
+const dds_topic_descriptor_t* Descriptor(Topic t) {
+  switch (t) {
+    case Topic::kRobotStatus: return &flotilla_dds_RobotStatus_desc;
+    case Topic::kClock: return &flotilla_dds_Clock_desc;
+    case Topic::kLatchState: return &flotilla_dds_LatchState_desc;
+    case Topic::kLatchRequest: return &flotilla_dds_LatchRequest_desc;
+    case Topic::kLink: return &flotilla_dds_LinkMessage_desc;
+    case Topic::kRuleEvent: return &flotilla_dds_RuleEvent_desc;
+    case Topic::kPose: return &flotilla_dds_Pose_desc;
+    case Topic::kWorldStatus: return &flotilla_dds_WorldStatus_desc;
+    case Topic::kRunControl: return &flotilla_dds_RunControl_desc;
+  }
+  return nullptr;
+}
+
+constexpr int kTopics = 9;
+
+}  // namespace
+
+const char* TopicName(Topic t) {
+  switch (t) {
+    case Topic::kRobotStatus: return "flotilla_robot_status";
+    case Topic::kClock: return "flotilla_clock";
+    case Topic::kLatchState: return "flotilla_latch_state";
+    case Topic::kLatchRequest: return "flotilla_latch_request";
+    case Topic::kLink: return "flotilla_link";
+    case Topic::kRuleEvent: return "flotilla_rule_event";
+    case Topic::kPose: return "flotilla_pose";
+    case Topic::kWorldStatus: return "flotilla_world_status";
+    case Topic::kRunControl: return "flotilla_run_control";
+  }
+  return "";
+}
+
+std::string HostPartition(int host) { return "h" + std::to_string(host); }
+
+StatusOr<Participant> Participant::Create(uint32_t domain, BusOptions options) {
+  Participant p;
+  const dds_entity_t pp = dds_create_participant(domain, nullptr, nullptr);
+  if (pp < 0) {
+    return Status::Unavailable("cannot create a DDS participant on domain " + std::to_string(domain) + ": " +
+                            dds_strretcode(pp) + " (is CYCLONEDDS_URI a valid configuration?)");
+  }
+  p.pp_ = Entity(pp);
+  p.o_ = options;
+  p.topics_.assign(kTopics, 0);
+  return p;
+}
+
+dds_entity_t Participant::TopicEntity(Topic t) {
+  dds_entity_t& e = topics_[static_cast<int>(t)];
+  if (e <= 0) e = dds_create_topic(pp_.get(), Descriptor(t), TopicName(t), nullptr, nullptr);
+  return e;
+}
+
+// The QoS table of idl/README.md.
+dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>& partitions) const {
+  dds_qos_t* q = dds_create_qos();
+  const dds_duration_t block = DDS_SECS(1);
+  switch (t) {
+    case Topic::kRobotStatus:
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC,
+                          static_cast<dds_duration_t>(o_.liveliness_lease_s * 1e9));
+      break;
+    case Topic::kClock:
+    case Topic::kWorldStatus:
+    case Topic::kRunControl:
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+    case Topic::kLatchState:
+    case Topic::kLatchRequest:
+    case Topic::kRuleEvent:
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+      break;
+    case Topic::kLink:
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 64);
+      break;
+    case Topic::kPose:
+      dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+  }
+  if (!writer && t == Topic::kRobotStatus) {
+    // Readers accept any lease up to the writers' (requested <= offered).
+    dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_INFINITY);
+  }
+  if (!partitions.empty()) {
+    std::vector<const char*> names;
+    for (const std::string& p : partitions) names.push_back(p.c_str());
+    dds_qset_partition(q, static_cast<uint32_t>(names.size()), names.data());
+  }
+  return q;
+}
+
+StatusOr<Entity> Participant::Reader(Topic t, const std::vector<std::string>& partitions) {
+  const dds_entity_t topic = TopicEntity(t);
+  if (topic < 0) return Status::Unavailable(std::string("cannot create topic ") + TopicName(t) + ": " + dds_strretcode(topic));
+  dds_qos_t* q = Qos(t, false, partitions);
+  const dds_entity_t r = dds_create_reader(pp_.get(), topic, q, nullptr);
+  dds_delete_qos(q);
+  if (r < 0) return Status::Unavailable(std::string("cannot create a reader of ") + TopicName(t) + ": " + dds_strretcode(r));
+  return Entity(r);
+}
+
+StatusOr<Entity> Participant::Writer(Topic t, const std::vector<std::string>& partitions) {
+  const dds_entity_t topic = TopicEntity(t);
+  if (topic < 0) return Status::Unavailable(std::string("cannot create topic ") + TopicName(t) + ": " + dds_strretcode(topic));
+  dds_qos_t* q = Qos(t, true, partitions);
+  const dds_entity_t w = dds_create_writer(pp_.get(), topic, q, nullptr);
+  dds_delete_qos(q);
+  if (w < 0) return Status::Unavailable(std::string("cannot create a writer of ") + TopicName(t) + ": " + dds_strretcode(w));
+  return Entity(w);
+}
+
+int MatchedReaders(dds_entity_t writer) {
+  dds_publication_matched_status_t s{};
+  if (dds_get_publication_matched_status(writer, &s) != DDS_RETCODE_OK) return 0;
+  return static_cast<int>(s.current_count);
+}
+
+}  // namespace flotilla::bus

@@ -1,0 +1,100 @@
+// A thin RAII layer over Cyclone DDS's C API for flotilla's processes: a
+// participant on the run's domain, the topics of idl/flotilla.idl with the
+// QoS that idl/README.md gives (and why), readers and writers in
+// partitions, and a take loop. For the DDS adapters only.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "flotilla.h"
+#include "synth/status.h"
+
+namespace flotilla::bus {
+
+enum class Topic { kRobotStatus, kClock, kLatchState, kLatchRequest, kLink, kRuleEvent, kPose, kWorldStatus, kRunControl };
+const char* TopicName(Topic t);
+
+// The partition of everything addressed to the robots of host (process) k:
+// latch states and link messages. Writer-side selection: a writer in "h7"
+// sends only to the process that reads "h7".
+std::string HostPartition(int host);
+inline constexpr const char* kWorldPartition = "world";  // what only the world reads
+
+// Owns one DDS entity (deleted with its children).
+class Entity {
+ public:
+  Entity() = default;
+  explicit Entity(dds_entity_t e) : e_(e) {}
+  ~Entity() { Reset(); }
+  Entity(Entity&& o) noexcept : e_(std::exchange(o.e_, 0)) {}
+  Entity& operator=(Entity&& o) noexcept {
+    if (this != &o) {
+      Reset();
+      e_ = std::exchange(o.e_, 0);
+    }
+    return *this;
+  }
+  Entity(const Entity&) = delete;
+  Entity& operator=(const Entity&) = delete;
+  dds_entity_t get() const { return e_; }
+  explicit operator bool() const { return e_ > 0; }
+  void Reset() {
+    if (e_ > 0) dds_delete(e_);
+    e_ = 0;
+  }
+
+ private:
+  dds_entity_t e_ = 0;
+};
+
+struct BusOptions {
+  double liveliness_lease_s = 1.0;  // robot status writers: a dead robot is noticed this long after
+};
+
+class Participant {
+ public:
+  // On `domain`, configured by CYCLONEDDS_URI (deploy/cyclonedds.xml).
+  static StatusOr<Participant> Create(uint32_t domain, BusOptions options = {});
+
+  dds_entity_t get() const { return pp_.get(); }
+  StatusOr<Entity> Reader(Topic t, const std::vector<std::string>& partitions);
+  StatusOr<Entity> Writer(Topic t, const std::vector<std::string>& partitions);
+
+ private:
+  Participant() = default;
+  dds_entity_t TopicEntity(Topic t);
+  dds_qos_t* Qos(Topic t, bool writer, const std::vector<std::string>& partitions) const;
+
+  Entity pp_;
+  BusOptions o_;
+  std::vector<dds_entity_t> topics_;  // by Topic; children of the participant
+};
+
+// Takes every available sample of type T from `reader`, calling f(sample,
+// info) for each (valid or not: info.valid_data tells), and returns how many.
+template <typename T, typename F>
+int TakeAll(dds_entity_t reader, F&& f) {
+  constexpr int kBatch = 64;
+  T samples[kBatch];
+  void* ptrs[kBatch];
+  dds_sample_info_t info[kBatch];
+  for (int i = 0; i < kBatch; ++i) ptrs[i] = &samples[i];
+  int total = 0;
+  for (;;) {
+    const dds_return_t n = dds_take(reader, ptrs, info, kBatch, kBatch);
+    if (n <= 0) break;
+    for (int i = 0; i < n; ++i) f(samples[i], info[i]);
+    total += n;
+    if (n < kBatch) break;
+  }
+  return total;
+}
+
+// Whether the writer has matched at least `count` readers.
+int MatchedReaders(dds_entity_t writer);
+
+}  // namespace flotilla::bus

@@ -1,0 +1,415 @@
+#include "world/world_host.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+
+#include "idl/bus.h"
+#include "idl/host_clock.h"
+#include "world/latch_table.h"
+#include "world/run_recorder.h"
+
+namespace flotilla::world {
+
+const char* WorldEndName(WorldEnd e) {
+  switch (e) {
+    case WorldEnd::kTargetYield: return "target_yield";
+    case WorldEnd::kTimeLimit: return "time_limit";
+    case WorldEnd::kStopped: return "stopped";
+    case WorldEnd::kNotDiscovered: return "not_discovered";
+    case WorldEnd::kFailed: return "failed";
+  }
+  return "failed";
+}
+
+namespace {
+
+constexpr int64_t kClockPeriodNs = 10'000'000;    // clock samples, wall
+constexpr int64_t kStatusPeriodNs = 200'000'000;  // world status, wall
+constexpr int64_t kMaxWaitNs = 10'000'000;
+
+int64_t ToNs(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
+double ToS(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
+
+class Host final : public WorldHost {
+ public:
+  Host(const WorldConfig& c, bus::Participant pp, std::unique_ptr<Environment> env)
+      : c_(c), pp_(std::move(pp)), env_(std::move(env)), table_(*c.target, c.modules),
+        recorder_(*c.rules, c.modules, true), hosts_((c.modules + c.robots_per_host - 1) / c.robots_per_host),
+        seen_(c.modules, 0) {}
+
+  Status Init() {
+    const std::vector<std::string> none, world = {bus::kWorldPartition};
+    struct Want {
+      bus::Entity* e;
+      bus::Topic t;
+      bool writer;
+      const std::vector<std::string>* parts;
+    };
+    for (const Want& w : {Want{&clock_w_, bus::Topic::kClock, true, &none},
+                          Want{&wstatus_w_, bus::Topic::kWorldStatus, true, &none},
+                          Want{&status_r_, bus::Topic::kRobotStatus, false, &none},
+                          Want{&control_r_, bus::Topic::kRunControl, false, &none},
+                          Want{&request_r_, bus::Topic::kLatchRequest, false, &world},
+                          Want{&event_r_, bus::Topic::kRuleEvent, false, &world}}) {
+      auto e = w.writer ? pp_.Writer(w.t, *w.parts) : pp_.Reader(w.t, *w.parts);
+      if (!e.ok()) return e.status();
+      *w.e = std::move(e).value();
+    }
+    for (int h = 0; h < hosts_; ++h) {
+      auto w = pp_.Writer(bus::Topic::kLatchState, {bus::HostPartition(h)});
+      if (!w.ok()) return w.status();
+      latch_w_.push_back(std::move(w).value());
+    }
+    ws_ = bus::Entity(dds_create_waitset(pp_.get()));
+    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_}) {
+      const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
+      if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
+        return Status::Unavailable("cannot wait on the bus");
+      }
+    }
+    return Status::Ok();
+  }
+
+  WorldReport Run(const std::atomic<bool>& stop) override {
+    const int64_t start = bus::MonotonicNs();
+    // Discovery: every robot's status seen, and every endpoint matched both ways.
+    int64_t last_clock = 0, last_status = 0;
+    for (;;) {
+      if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
+      dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
+      TakeStatus();
+      TakeControl();
+      const int64_t wall = bus::MonotonicNs();
+      if (Discovered()) break;
+      if (wall - last_clock > 10 * kClockPeriodNs) {
+        PublishClock(0, 0);
+        last_clock = wall;
+      }
+      if (wall - last_status > kStatusPeriodNs) {
+        PublishWorldStatus(0, 0);
+        last_status = wall;
+      }
+      if (ToS(wall - start) > c_.discovery_timeout_s) {
+        for (int i = 0; i < c_.modules; ++i) {
+          if (!seen_[i]) r_.undiscovered.push_back(i);
+        }
+        spdlog::error("{} of {} robots discovered in {:.0f} s", discovered_, c_.modules, c_.discovery_timeout_s);
+        return Finish(WorldEnd::kNotDiscovered);
+      }
+    }
+    r_.discovery_wall_s = ToS(bus::MonotonicNs() - start);
+    spdlog::info("{} robots discovered in {:.2f} s; clock starts at {}x", c_.modules, r_.discovery_wall_s,
+                 c_.real_time_factor);
+
+    // Running.
+    epoch_ = bus::MonotonicNs();
+    running_ = true;
+    const double every = c_.sample_every_s > 0 ? c_.sample_every_s : (c_.time_limit_s > 0 ? c_.time_limit_s / 200 : 10);
+    double next_sample = 0;
+    std::vector<Touch> touches;
+    for (;;) {
+      const int64_t wall = bus::MonotonicNs();
+      const int64_t now = Now(wall);
+      // The environment's events and the latch deadlines due, in time order.
+      for (;;) {
+        const int64_t te = ToNs(env_->next_time());
+        const int64_t td = deadlines_.empty() ? INT64_MAX : deadlines_.top().first;
+        const int64_t t = std::min(te, td);
+        if (t > now) break;
+        sim_ = t;
+        if (te <= td) {
+          touches.clear();
+          if (env_->Step(table_, touches)) ++r_.encounters;
+          for (const Touch& x : touches) OpenContact(x);
+        } else {
+          const uint64_t id = deadlines_.top().second;
+          deadlines_.pop();
+          const LatchTable::Latch* L = table_.Find(id);
+          if (L && !L->bonded) {
+            ++r_.timeout_releases;
+            ReleaseLatch(id, false);
+          }
+        }
+        Track();
+      }
+      sim_ = now;
+      TakeRequests();
+      TakeEvents();
+      TakeStatus();
+      TakeControl();
+      Track();
+      while (ToS(sim_) >= next_sample) {
+        r_.sample_time_s.push_back(next_sample);
+        r_.sample_yield.push_back(table_.assemblies().yield());
+        next_sample += every;
+      }
+      const int target = TargetYield();
+      if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
+      if (c_.time_limit_s > 0 && ToS(sim_) >= c_.time_limit_s) return Finish(WorldEnd::kTimeLimit);
+      if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
+      if (wall - last_clock >= kClockPeriodNs) {
+        PublishClock(1, 0);
+        last_clock = wall;
+      }
+      if (wall - last_status >= kStatusPeriodNs) {
+        PublishWorldStatus(1, 0);
+        last_status = wall;
+      }
+      // Sleep until the next event is due, or the bus has something.
+      const int64_t next = std::min(ToNs(env_->next_time()), deadlines_.empty() ? INT64_MAX : deadlines_.top().first);
+      int64_t wait = kMaxWaitNs;
+      if (next != INT64_MAX) {
+        wait = std::min<int64_t>(wait, static_cast<int64_t>(static_cast<double>(next - Now(bus::MonotonicNs())) /
+                                                            c_.real_time_factor));
+      }
+      if (wait > 0) dds_waitset_wait(ws_.get(), nullptr, 0, wait);
+    }
+  }
+
+ private:
+  int64_t Now(int64_t wall) const {
+    return static_cast<int64_t>(static_cast<double>(wall - epoch_) * c_.real_time_factor);
+  }
+  int TargetYield() const {
+    const int most = table_.alive_count() / c_.target->size();
+    return c_.target_yield > 0 ? c_.target_yield : most;
+  }
+
+  bool Discovered() {
+    if (discovered_ < c_.modules) return false;
+    for (const bus::Entity& w : latch_w_) {
+      if (bus::MatchedReaders(w.get()) < 1) return false;
+    }
+    dds_subscription_matched_status_t a{}, b{};
+    dds_get_subscription_matched_status(request_r_.get(), &a);
+    dds_get_subscription_matched_status(event_r_.get(), &b);
+    return static_cast<int>(a.current_count) >= hosts_ && static_cast<int>(b.current_count) >= hosts_ &&
+           bus::MatchedReaders(clock_w_.get()) >= hosts_;
+  }
+
+  void OpenContact(const Touch& t) {
+    const uint64_t id = table_.Open(t.a, t.sa, t.b, t.sb);
+    deadlines_.push({sim_ + ToNs(c_.latch_timeout_s), id});
+    SendLatch(t.a, t.sa, t.b, t.sb, id, 1);
+    SendLatch(t.b, t.sb, t.a, t.sa, id, 1);
+  }
+
+  void ReleaseLatch(uint64_t id, bool unlink) {
+    auto L = table_.Release(id);
+    if (!L) return;
+    if (L->bonded) {
+      env_->OnReleased(*L);
+      if (!unlink) recorder_.OnBondLost(ToS(sim_), L->a, L->sa, L->b, L->sb);
+    }
+    SendLatch(L->a, L->sa, L->b, L->sb, id, 3);
+    SendLatch(L->b, L->sb, L->a, L->sa, id, 3);
+  }
+
+  void SendLatch(int robot, int slot, int peer, int peer_slot, uint64_t id, uint8_t state) {
+    if (!table_.alive(robot) && state != 3) return;
+    flotilla_dds_LatchState s{};
+    s.robot = static_cast<uint32_t>(robot);
+    s.slot = static_cast<uint8_t>(slot);
+    s.peer = static_cast<uint32_t>(peer);
+    s.peer_slot = static_cast<uint8_t>(peer_slot);
+    s.contact = id;
+    s.state = state;
+    s.sim_time_ns = sim_;
+    const dds_return_t rc = dds_write(latch_w_[robot / c_.robots_per_host].get(), &s);
+    if (rc != DDS_RETCODE_OK && table_.alive(robot)) {
+      spdlog::warn("cannot write a latch state to robot {}: {}", robot, dds_strretcode(rc));
+    }
+  }
+
+  bool ValidRobot(uint32_t r) const { return r < static_cast<uint32_t>(c_.modules); }
+
+  void TakeRequests() {
+    bus::TakeAll<flotilla_dds_LatchRequest>(
+        request_r_.get(), [&](const flotilla_dds_LatchRequest& q, const dds_sample_info_t& info) {
+          if (!info.valid_data || !ValidRobot(q.robot) || !table_.alive(static_cast<int>(q.robot))) return;
+          const int robot = static_cast<int>(q.robot);
+          const LatchTable::Latch* L = table_.At(robot, q.slot);
+          if (!L || L->id != q.contact) return;  // an old contact's word
+          if (!q.keep) {
+            ReleaseLatch(q.contact, q.reason == 1);
+            return;
+          }
+          switch (table_.Keep(robot, q.slot, q.contact)) {
+            case LatchTable::KeepResult::kBonded: {
+              const LatchTable::Latch B = *table_.Find(q.contact);
+              env_->OnBonded(B);
+              SendLatch(B.a, B.sa, B.b, B.sb, B.id, 2);
+              SendLatch(B.b, B.sb, B.a, B.sa, B.id, 2);
+              break;
+            }
+            case LatchTable::KeepResult::kCannotBond: ReleaseLatch(q.contact, false); break;
+            default: break;
+          }
+        });
+  }
+
+  void TakeEvents() {
+    bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
+                                                             const dds_sample_info_t& info) {
+      if (!info.valid_data || !ValidRobot(e.robot)) return;
+      agent::Effects::Applied ap;
+      ap.txn = e.txn;
+      ap.kind = static_cast<agent::TxnKind>(e.kind);
+      ap.rule = e.rule;
+      ap.swapped = e.swapped;
+      ap.coordinator = e.coordinator;
+      ap.slot = e.slot;
+      ap.before = {e.before_a, e.before_n};
+      ap.after = {e.after_a, e.after_n};
+      const int peer = ValidRobot(e.peer) ? static_cast<int>(e.peer) : -1;
+      recorder_.OnApplied(static_cast<int>(e.robot), peer, ap, ToS(e.sim_time_ns), table_.assemblies());
+    });
+  }
+
+  void TakeStatus() {
+    bus::TakeAll<flotilla_dds_RobotStatus>(status_r_.get(), [&](const flotilla_dds_RobotStatus& s,
+                                                                const dds_sample_info_t& info) {
+      if (!ValidRobot(s.robot_id)) return;
+      const int robot = static_cast<int>(s.robot_id);
+      if (info.valid_data) {
+        if (!seen_[robot]) {
+          seen_[robot] = 1;
+          ++discovered_;
+        }
+        return;
+      }
+      if (info.instance_state != DDS_IST_ALIVE && seen_[robot] && table_.alive(robot)) {
+        // Liveliness lost (the process died) or the robot left.
+        spdlog::warn("robot {} is gone: its latches are released", robot);
+        r_.dead.push_back(robot);
+        for (const LatchTable::Latch& L : table_.Kill(robot)) {
+          if (L.bonded) {
+            env_->OnReleased(L);
+            recorder_.OnBondLost(ToS(sim_), L.a, L.sa, L.b, L.sb);
+          }
+          SendLatch(L.a, L.sa, L.b, L.sb, L.id, 3);
+          SendLatch(L.b, L.sb, L.a, L.sa, L.id, 3);
+        }
+      }
+    });
+  }
+
+  void TakeControl() {
+    bus::TakeAll<flotilla_dds_RunControl>(control_r_.get(), [&](const flotilla_dds_RunControl& s,
+                                                                const dds_sample_info_t& info) {
+      if (info.valid_data && s.run_id == c_.run_id && s.command == 1) stop_requested_ = true;
+    });
+  }
+
+  void Track() {
+    const int y = table_.assemblies().yield();
+    if (y > 0 && r_.first_target_time_s < 0) r_.first_target_time_s = ToS(sim_);
+    const int most = table_.alive_count() / c_.target->size();
+    if (most > 0 && y >= most && r_.max_yield_time_s < 0) r_.max_yield_time_s = ToS(sim_);
+  }
+
+  void PublishClock(uint8_t state, uint8_t reason) {
+    flotilla_dds_Clock k{};
+    k.run_id = c_.run_id;
+    k.sim_time_ns = running_ ? Now(bus::MonotonicNs()) : 0;
+    k.real_time_factor = c_.real_time_factor;
+    k.epoch_wall_ns = epoch_;
+    k.boot_id_hi = boot_.first;
+    k.boot_id_lo = boot_.second;
+    k.state = state;
+    k.reason = reason;
+    k.robots_alive = static_cast<uint32_t>(table_.alive_count());
+    dds_write(clock_w_.get(), &k);
+  }
+
+  void PublishWorldStatus(uint8_t state, uint8_t reason) {
+    flotilla_dds_WorldStatus s{};
+    s.run_id = c_.run_id;
+    s.sim_time_ns = sim_;
+    s.state = state;
+    s.reason = reason;
+    s.robots_expected = static_cast<uint32_t>(c_.modules);
+    s.robots_discovered = static_cast<uint32_t>(discovered_);
+    s.robots_alive = static_cast<uint32_t>(table_.alive_count());
+    s.yield = static_cast<uint32_t>(table_.assemblies().yield());
+    s.max_yield = static_cast<uint32_t>(TargetYield());
+    s.encounters = r_.encounters;
+    s.contacts = table_.contacts();
+    s.links = table_.links();
+    s.unlinks = table_.unlinks();
+    s.wrong_structures = table_.assemblies().wrong_structures();
+    s.bonds_lost = recorder_.bonds_lost();
+    s.timeout_releases = r_.timeout_releases;
+    s.stale_firings = recorder_.stale_firings();
+    dds_write(wstatus_w_.get(), &s);
+  }
+
+  WorldReport Finish(WorldEnd end) {
+    if (running_) {
+      // Rule events already on their way belong to the run.
+      TakeEvents();
+      r_.wall_s = ToS(bus::MonotonicNs() - epoch_);
+    }
+    r_.end = end;
+    r_.sim_s = ToS(sim_);
+    r_.final_yield = table_.assemblies().yield();
+    r_.max_yield = table_.alive_count() / c_.target->size();
+    r_.target_yield = TargetYield();
+    r_.contacts = table_.contacts();
+    r_.links = table_.links();
+    r_.unlinks = table_.unlinks();
+    r_.wrong_structures = table_.assemblies().wrong_structures();
+    r_.bonds_lost = recorder_.bonds_lost();
+    r_.stale_firings = recorder_.stale_firings();
+    r_.halves = recorder_.halves();
+    r_.sample_time_s.push_back(ToS(sim_));
+    r_.sample_yield.push_back(r_.final_yield);
+    PublishClock(2, static_cast<uint8_t>(end));
+    PublishWorldStatus(2, static_cast<uint8_t>(end));
+    // Let the stop reach every robot before the participant goes.
+    dds_wait_for_acks(clock_w_.get(), DDS_SECS(2));
+    dds_wait_for_acks(wstatus_w_.get(), DDS_SECS(1));
+    r_.history = recorder_.TakeHistory();
+    // Robots on one host share one clock, so coordinator time orders the
+    // applications as they happened.
+    std::stable_sort(r_.history.applications.begin(), r_.history.applications.end(),
+                     [](const Application& a, const Application& b) { return a.t_c < b.t_c; });
+    return std::move(r_);
+  }
+
+  const WorldConfig c_;
+  bus::Participant pp_;
+  std::unique_ptr<Environment> env_;
+  LatchTable table_;
+  RunRecorder recorder_;
+  const int hosts_;
+  bus::Entity clock_w_, wstatus_w_, status_r_, control_r_, request_r_, event_r_, ws_;
+  std::vector<bus::Entity> latch_w_;  // by host
+  std::vector<char> seen_;
+  int discovered_ = 0;
+  bool running_ = false, stop_requested_ = false;
+  int64_t epoch_ = 0, sim_ = 0;
+  const std::pair<uint64_t, uint64_t> boot_ = bus::BootId();
+  std::priority_queue<std::pair<int64_t, uint64_t>, std::vector<std::pair<int64_t, uint64_t>>, std::greater<>>
+      deadlines_;
+  WorldReport r_;
+};
+
+}  // namespace
+
+StatusOr<std::unique_ptr<WorldHost>> WorldHost::Create(const WorldConfig& config, std::unique_ptr<Environment> env) {
+  if (!config.rules || !config.target || config.modules < 2 || config.robots_per_host < 1 || !env ||
+      !(config.real_time_factor > 0)) {
+    return Status::InvalidArgument("a world needs a ruleset, a target, at least 2 robots and a positive time factor");
+  }
+  auto pp = bus::Participant::Create(config.domain, {config.liveliness_lease_s});
+  if (!pp.ok()) return pp.status();
+  auto host = std::make_unique<Host>(config, std::move(pp).value(), std::move(env));
+  if (Status st = host->Init(); !st.ok()) return st;
+  return std::unique_ptr<WorldHost>(std::move(host));
+}
+
+}  // namespace flotilla::world

@@ -1,0 +1,71 @@
+// The flotilla-world DDS adapter: owns simulated time (a real-time factor
+// on CLOCK_MONOTONIC, published as the clock topic), drives an Environment
+// (well-mixed, or the tank) and the LatchTable, tells robots of contacts and
+// releases, takes their latch requests and rule events, and notices robots
+// whose liveliness is lost and releases their latches. It waits until every
+// robot is discovered before starting the clock.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "synth/ruleset.h"
+#include "synth/status.h"
+#include "synth/target.h"
+#include "world/environment.h"
+#include "world/history.h"
+
+namespace flotilla::world {
+
+struct WorldConfig {
+  uint32_t domain = 0;
+  uint32_t run_id = 0;
+  int modules = 0;
+  int robots_per_host = 1;
+  const synth::Ruleset* rules = nullptr;
+  const synth::Target* target = nullptr;
+  double real_time_factor = 50;
+  double latch_timeout_s = 30;
+  int target_yield = 0;            // stop at this yield; 0: the most the living robots allow
+  double time_limit_s = 0;         // simulated; 0: none
+  double discovery_timeout_s = 60; // wall
+  double liveliness_lease_s = 1;
+  double sample_every_s = 0;       // simulated seconds between yield samples; 0: time_limit / 200 or 10 s
+};
+
+// How a run ended (the Clock topic's reason codes).
+enum class WorldEnd : uint8_t {
+  kTargetYield = 1,
+  kTimeLimit = 2,
+  kStopped = 3,
+  kNotDiscovered = 4,
+  kFailed = 5,
+};
+const char* WorldEndName(WorldEnd e);
+
+struct WorldReport {
+  WorldEnd end = WorldEnd::kFailed;
+  double discovery_wall_s = -1;  // until every robot was seen
+  double wall_s = 0;             // running
+  double sim_s = 0;
+  double first_target_time_s = -1, max_yield_time_s = -1;
+  int final_yield = 0, max_yield = 0, target_yield = 0;
+  std::vector<double> sample_time_s;
+  std::vector<int> sample_yield;
+  uint64_t encounters = 0, contacts = 0, links = 0, unlinks = 0;
+  uint64_t wrong_structures = 0, bonds_lost = 0, timeout_releases = 0, stale_firings = 0, halves = 0;
+  std::vector<int> dead;         // robots whose liveliness was lost, in order
+  std::vector<int> undiscovered; // robots never seen (if the discovery timed out)
+  History history;               // sorted by coordinator time
+};
+
+class WorldHost {
+ public:
+  static StatusOr<std::unique_ptr<WorldHost>> Create(const WorldConfig& config, std::unique_ptr<Environment> env);
+  virtual ~WorldHost() = default;
+  virtual WorldReport Run(const std::atomic<bool>& stop) = 0;
+};
+
+}  // namespace flotilla::world
