@@ -21,7 +21,7 @@ double ToS(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 constexpr int64_t kIdleWaitNs = 20'000'000;  // the longest wait between looks at the bus
 constexpr size_t kLinkWriterCache = 32;      // writers to peer hosts kept open
-constexpr size_t kMaxSamples = 1'000'000;    // latency samples kept
+constexpr size_t kMaxSamples = 4096;  // latency samples kept (a reservoir)
 
 class Host final : public RobotHost {
  public:
@@ -234,9 +234,16 @@ class Host final : public RobotHost {
           continue;
         }
         ++stats_.messages_delivered;
+        // Reservoir of latency samples (a uniform subset of all deliveries).
+        const double excess = ToS(WallNs() - x.sent_wall) - ToS(x.delay_ns) / clock_.rtf();
+        const double error = std::abs(ToS(now - x.at));
+        const uint64_t k = stats_.hop_samples_seen++;
         if (stats_.hop_excess_s.size() < kMaxSamples) {
-          stats_.hop_excess_s.push_back(ToS(WallNs() - x.sent_wall) - ToS(x.delay_ns) / clock_.rtf());
-          stats_.delay_error_s.push_back(std::abs(ToS(now - x.at)));
+          stats_.hop_excess_s.push_back(excess);
+          stats_.delay_error_s.push_back(error);
+        } else if (const uint64_t j = sample_rng_.Next() % (k + 1); j < kMaxSamples) {
+          stats_.hop_excess_s[j] = excess;
+          stats_.delay_error_s[j] = error;
         }
         Handle(x.robot, [&](Controller& c, Effects& out) { c.OnMessage(x.slot, x.msg, out); });
       } else {
@@ -408,6 +415,7 @@ class Host final : public RobotHost {
   std::priority_queue<TimerEv, std::vector<TimerEv>, std::greater<TimerEv>> timers_;
   uint64_t seq_ = 0, event_seq_ = 0, link_seq_ = 0;
   HostStats stats_;
+  Rng sample_rng_{0x5A3B1E5, 0};
 };
 
 }  // namespace

@@ -42,6 +42,7 @@ struct HostStats {
   std::vector<double> hop_excess_s;
   // |arrival in simulated time - the deliver time the sender chose|.
   std::vector<double> delay_error_s;
+  uint64_t hop_samples_seen = 0;   // every delivered message, kept or not
   double discovered_after_s = -1;  // wall seconds from start until the clock ran
   ControllerCounters counters;     // summed over the hosted robots
 };

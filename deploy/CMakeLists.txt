@@ -2,23 +2,39 @@
 add_library(flotilla_deploy STATIC
   atomic_file.cc
   check_command.cc
+  domain_lease.cc
   history_io.cc
   interrupt.cc
+  process_group.cc
+  process_main.cc
   progress_bar.cc
+  run_command.cc
+  run_plan.cc
   ruleset_io.cc
   scenario_io.cc
   sim_command.cc
   synth_command.cc
+  swarm_json.cc
   synth_report.cc
   target_io.cc
   textproto.cc
 )
 target_include_directories(flotilla_deploy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_deploy PUBLIC
-  flotilla_monitor flotilla_world flotilla_synth flotilla_proto
+  flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
   spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
 flotilla_warnings(flotilla_deploy)
 
+# The three programs sit side by side in bin/, with the DDS configuration,
+# so that `flotilla run` finds the others next to itself.
 add_executable(flotilla main.cc)
 target_link_libraries(flotilla PRIVATE flotilla_deploy)
 flotilla_warnings(flotilla)
+add_executable(flotilla-agent agent_main.cc)
+target_link_libraries(flotilla-agent PRIVATE flotilla_deploy)
+flotilla_warnings(flotilla-agent)
+add_executable(flotilla-world world_main.cc)
+target_link_libraries(flotilla-world PRIVATE flotilla_deploy)
+flotilla_warnings(flotilla-world)
+set_target_properties(flotilla flotilla-agent flotilla-world PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+configure_file(cyclonedds.xml ${CMAKE_BINARY_DIR}/bin/cyclonedds.xml COPYONLY)

@@ -9,6 +9,9 @@ enum ExitCode : int {
   kExitDone = 0,       // the command did what was asked, and it held
   kExitRunFailed = 1,  // it ran, and the run failed (a check or verification did not hold)
   kExitBadInput = 2,   // bad input or usage: nothing was run
+  // flotilla run and its processes:
+  kExitInterrupted = 3,  // stopped by Ctrl-C, SIGTERM or a stop request before the run's condition
+  kExitSwarmFailed = 4,  // the swarm never ran: robots not discovered in time, or a process failed to start
 };
 
 inline int ExitCodeFor(const Status& s) {

@@ -1,5 +1,5 @@
-// flotilla: one command line for synthesis (and, as they arrive, simulation,
-// swarms of processes, replay). Exit codes: deploy/exit_code.h.
+// flotilla: one command line for synthesis, simulation, checking histories
+// and swarms of processes. Exit codes: deploy/exit_code.h.
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -8,6 +8,7 @@
 
 #include "deploy/check_command.h"
 #include "deploy/exit_code.h"
+#include "deploy/run_command.h"
 #include "deploy/sim_command.h"
 #include "deploy/synth_command.h"
 
@@ -27,6 +28,8 @@ int main(int argc, char** argv) {
   CLI::App* sim = AddSimCommand(app, sim_args);
   CheckArgs check_args;
   CLI::App* check = AddCheckCommand(app, check_args);
+  RunArgs run_args;
+  CLI::App* run = AddRunCommand(app, run_args);
 
   try {
     app.parse(argc, argv);
@@ -47,5 +50,6 @@ int main(int argc, char** argv) {
   if (*synth) return RunSynth(synth_args, std::cout, std::cerr);
   if (*sim) return RunSim(sim_args, std::cout, std::cerr);
   if (*check) return RunCheck(check_args, std::cout, std::cerr);
+  if (*run) return RunRun(run_args, std::cout, std::cerr);
   return kExitBadInput;
 }

@@ -189,6 +189,27 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   } else if (al.has_unlink_rate_hz()) {
     ag.unlink_rate_hz = al.unlink_rate_hz();
   }
+  // The process swarm and the stop condition.
+  const pb::Swarm& sw = sc.swarm();
+  SwarmOptions& so = setup.swarm;
+  so.real_time_factor = ov.real_time_factor.value_or(sw.real_time_factor() > 0 ? sw.real_time_factor() : 50.0);
+  if (!(so.real_time_factor > 0)) return bad(ov.real_time_factor ? "--rtf" : map.At("swarm"), "the real-time factor must be > 0");
+  so.robots_per_process = ov.robots_per_process.value_or(sw.robots_per_process() ? static_cast<int>(sw.robots_per_process()) : 1);
+  if (so.robots_per_process < 1) return bad("--robots-per-process", "must be >= 1");
+  so.discovery_timeout_s = sw.discovery_timeout_s() > 0 ? sw.discovery_timeout_s() : 60.0;
+  so.liveliness_lease_s = sw.liveliness_lease_s() > 0 ? sw.liveliness_lease_s() : 1.0;
+  so.domain_id = ov.domain_id.value_or(sw.domain_id());
+  if (so.domain_id > 232) return bad(ov.domain_id ? "--domain" : map.At("swarm"), "a DDS domain id lies in 0..232");
+  so.target_yield = ov.target_yield.value_or(static_cast<int>(sc.stop().target_yield()));
+  const int most = setup.micro.modules / setup.target.size();
+  if (so.target_yield < 0 || so.target_yield > most) {
+    return bad(ov.target_yield ? "--target-yield" : map.At("stop"),
+               "target yield " + std::to_string(so.target_yield) + " is more than " +
+                   std::to_string(setup.micro.modules) + " modules allow (" + std::to_string(most) + ")");
+  }
+  so.time_limit_s = ov.time_limit_s.value_or(sc.stop().time_limit_s());
+  if (so.time_limit_s < 0) return bad(ov.time_limit_s ? "--time-limit" : map.At("stop"), "must be >= 0 (0: none)");
+  setup.scenario_path = scenario_path;
   return setup;
 }
 

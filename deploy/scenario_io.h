@@ -21,6 +21,17 @@ struct NamedRuleset {
   synth::Ruleset ruleset;
 };
 
+// How the scenario runs as processes (`flotilla run`).
+struct SwarmOptions {
+  double real_time_factor = 50;
+  int robots_per_process = 1;     // more than 1: the scaling mode
+  double discovery_timeout_s = 60;
+  double liveliness_lease_s = 1;
+  uint32_t domain_id = 0;         // 0: lease a free one
+  int target_yield = 0;           // the stop condition; 0: the most the living robots allow
+  double time_limit_s = 0;        // simulated; 0: none
+};
+
 struct SimSetup {
   std::string name;
   synth::Target target;
@@ -30,6 +41,8 @@ struct SimSetup {
   bool agents = false;              // level "agents": robot controllers on virtual time
   world::AgentOptions agent;        // for the agent level (modules, steps, sampling as `micro`)
   pb::Ruleset ruleset_proto;        // the first ruleset, as written into history files
+  SwarmOptions swarm;
+  std::string scenario_path;        // as given (may be empty)
 };
 
 // Command-line values that override (or stand in for) the scenario file.
@@ -49,6 +62,10 @@ struct SimOverrides {
   std::optional<double> encounter_rate_hz, loss, duplication, reordering, link_rate_hz, retry_s, latch_timeout_s,
       unlink_rate_hz;
   std::optional<std::string> link_delay;
+  // The process swarm.
+  std::optional<double> real_time_factor, time_limit_s;
+  std::optional<int> robots_per_process, target_yield;
+  std::optional<uint32_t> domain_id;
 };
 
 // Loads `scenario_path` (may be empty: flags only) and applies `overrides`.

@@ -1,0 +1,29 @@
+// `flotilla run`: a scenario as a swarm of processes. Resolves the scenario
+// into a plan, leases a DDS domain, makes a run folder, starts flotilla-world
+// and the flotilla-agent processes, shows progress, stops every process
+// cleanly (also on Ctrl-C or SIGTERM), and writes summary.json.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <ostream>
+#include <string>
+
+#include "deploy/scenario_io.h"
+
+namespace flotilla::deploy {
+
+struct RunArgs {
+  std::string scenario_path;
+  SimOverrides overrides;
+  std::string out_dir;       // the run folder; default runs/<name>-<time>
+  std::string dds_config;    // default: cyclonedds.xml beside the programs
+  std::string log_level = "info";  // of the world and agent processes
+  std::string format = "text";
+  double wall_limit_s = 0;   // stop the run after this many wall seconds (0: none)
+};
+
+CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);
+int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err);
+
+}  // namespace flotilla::deploy

@@ -1,0 +1,33 @@
+// The plan of a process swarm (idl/flotilla.proto RunPlan): a scenario
+// resolved by `flotilla run` and written into the run folder; flotilla-world
+// and every flotilla-agent read it, so that they agree on the ruleset, the
+// link, the clock and the seed.
+#pragma once
+
+#include <string>
+
+#include "agent/controller.h"
+#include "agent/link_model.h"
+#include "deploy/ruleset_io.h"
+#include "deploy/scenario_io.h"
+#include "flotilla.pb.h"
+
+namespace flotilla::deploy {
+
+pb::RunPlan MakeRunPlan(const SimSetup& setup, uint32_t run_id, uint32_t domain, const std::string& run_dir);
+
+// A loaded plan, checked, with the values the processes use.
+struct LoadedPlan {
+  pb::RunPlan proto;
+  RulesetFile ruleset;  // with the target
+  agent::ControllerOptions controller;
+  agent::LinkOptions link;
+  int hosts() const {
+    const int k = static_cast<int>(proto.robots_per_process());
+    return (static_cast<int>(proto.modules()) + k - 1) / k;
+  }
+};
+
+StatusOr<LoadedPlan> LoadRunPlan(const std::string& path);
+
+}  // namespace flotilla::deploy
