@@ -21,6 +21,7 @@ double ToS(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 constexpr int64_t kIdleWaitNs = 20'000'000;  // the longest wait between looks at the bus
 constexpr size_t kLinkWriterCache = 32;      // writers to peer hosts kept open
+constexpr uint8_t kProbe = 255;            // a LinkMessage type: a new writer's hello, not for a controller
 constexpr size_t kMaxSamples = 4096;  // latency samples kept (a reservoir)
 
 class Host final : public RobotHost {
@@ -51,7 +52,8 @@ class Host final : public RobotHost {
                           Want{&link_r_, bus::Topic::kLink, false, &mine},
                           Want{&status_w_, bus::Topic::kRobotStatus, true, &none},
                           Want{&request_w_, bus::Topic::kLatchRequest, true, &world},
-                          Want{&event_w_, bus::Topic::kRuleEvent, true, &world}}) {
+                          Want{&event_w_, bus::Topic::kRuleEvent, true, &world},
+                          Want{&relay_w_, bus::Topic::kLink, true, &world}}) {
       auto e = w.writer ? pp_.Writer(w.t, *w.parts) : pp_.Reader(w.t, *w.parts);
       if (!e.ok()) return e.status();
       *w.e = std::move(e).value();
@@ -68,6 +70,12 @@ class Host final : public RobotHost {
 
   HostEnd Run(const std::atomic<bool>& stop) override {
     const int64_t start = WallNs();
+    // A small swarm opens its writers to every process now, while the world
+    // waits for discovery, so that no endpoint is discovered mid-run.
+    const int hosts = (c_.modules + c_.robots_per_host - 1) / c_.robots_per_host;
+    if (static_cast<size_t>(hosts) <= kLinkWriterCache) {
+      for (int h = 0; h < hosts; ++h) LinkWriter(h);
+    }
     for (int i = 0; i < count_; ++i) PublishStatus(i);
     bool world_seen = false;
     while (!stop.load(std::memory_order_relaxed)) {
@@ -198,6 +206,7 @@ class Host final : public RobotHost {
   }
 
   void OnLink(const flotilla_dds_LinkMessage& s) {
+    if (s.type == kProbe) return;
     const int r = static_cast<int>(s.dst) - first_;
     if (r < 0 || r >= count_ || s.dst_slot < 1 || s.dst_slot >= robots_[r].ports.size()) return;
     Message m;
@@ -254,29 +263,44 @@ class Host final : public RobotHost {
     }
   }
 
+  // The writer for a message to `host`: a direct one (robot to robot) once
+  // that process's reader is known to have matched it; until then it would
+  // hold the message for the whole discovery of a new endpoint (tens of
+  // milliseconds, i.e. simulated seconds), so it goes through the world's
+  // relay, whose endpoints were matched before the clock started.
   dds_entity_t LinkWriter(int host) {
     auto it = link_w_.find(host);
-    if (it != link_w_.end()) {
-      it->second.last_use = ++use_;
-      return it->second.w.get();
-    }
-    if (link_w_.size() >= kLinkWriterCache) {
-      // Evict the least recently used writer no current contact needs.
-      auto victim = link_w_.end();
-      for (auto i = link_w_.begin(); i != link_w_.end(); ++i) {
-        if (!InUse(i->first) && (victim == link_w_.end() || i->second.last_use < victim->second.last_use)) victim = i;
+    if (it == link_w_.end()) {
+      if (link_w_.size() >= kLinkWriterCache) Evict();
+      auto w = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(host)});
+      if (!w.ok()) {
+        spdlog::error("{}", w.status().ToString());
+        return relay_w_.get();
       }
-      if (victim != link_w_.end()) link_w_.erase(victim);
+      it = link_w_.emplace(host, CachedWriter{std::move(w).value(), 0, false}).first;
+      // A writer matches the readers it knows at once, but a reader drops
+      // data from a writer it has not discovered yet. A probe, acknowledged,
+      // shows that the peer's reader knows this writer.
+      flotilla_dds_LinkMessage probe{};
+      probe.dst = static_cast<uint32_t>(host * c_.robots_per_host);
+      probe.type = kProbe;
+      probe.sent_wall_ns = WallNs();
+      Write(it->second.w.get(), &probe, "link probe");
     }
-    auto w = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(host)});
-    if (!w.ok()) {
-      spdlog::error("{}", w.status().ToString());
-      return 0;
+    CachedWriter& c = it->second;
+    c.last_use = ++use_;
+    if (!c.matched) {
+      c.matched = bus::MatchedReaders(c.w.get()) > 0 && dds_wait_for_acks(c.w.get(), 0) == DDS_RETCODE_OK;
     }
-    auto& slot = link_w_[host];
-    slot.w = std::move(w).value();
-    slot.last_use = ++use_;
-    return slot.w.get();
+    return c.matched ? c.w.get() : relay_w_.get();
+  }
+  // Drops the least recently used writer that no current contact needs.
+  void Evict() {
+    auto victim = link_w_.end();
+    for (auto i = link_w_.begin(); i != link_w_.end(); ++i) {
+      if (!InUse(i->first) && (victim == link_w_.end() || i->second.last_use < victim->second.last_use)) victim = i;
+    }
+    if (victim != link_w_.end()) link_w_.erase(victim);
   }
   bool InUse(int host) const {
     for (const Robot& r : robots_) {
@@ -337,7 +361,8 @@ class Host final : public RobotHost {
         m.reason = static_cast<uint8_t>(s.msg.reason);
         const dds_entity_t w = LinkWriter(static_cast<int>(p.peer) / c_.robots_per_host);
         m.sent_wall_ns = WallNs();
-        if (w > 0) Write(w, &m, "link message");
+        if (w == relay_w_.get()) ++stats_.relayed;
+        Write(w, &m, "link message");
       }
     }
     const bool unlink_done = std::any_of(out.applied.begin(), out.applied.end(), [](const Effects::Applied& ap) {
@@ -400,10 +425,11 @@ class Host final : public RobotHost {
   bus::Participant pp_;
   int first_ = 0, count_ = 0;
   std::vector<Robot> robots_;
-  bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, ws_;
+  bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, relay_w_, ws_;
   struct CachedWriter {
     bus::Entity w;
     uint64_t last_use = 0;
+    bool matched = false;
   };
   std::unordered_map<int, CachedWriter> link_w_;
   uint64_t use_ = 0;

@@ -36,6 +36,7 @@ struct HostConfig {
 // What a host measured, for the run folder and the benchmark.
 struct HostStats {
   uint64_t messages_sent = 0, messages_delivered = 0, messages_dropped = 0;
+  uint64_t relayed = 0;  // sent through the world while the direct writer was not matched yet
   uint64_t contacts = 0, releases = 0, halves = 0;
   // Wall-clock hop latency of each delivered message minus its emulated
   // delay (scaled to wall time): what the bus and the host add.

@@ -22,6 +22,7 @@ Status WriteHistoryFile(const std::string& path, const pb::Ruleset& ruleset, con
     pb::RunHistory* rh = file.add_run();
     rh->set_run(r.run);
     rh->set_modules(static_cast<uint32_t>(r.history.modules));
+    rh->set_end_time_s(r.history.end_time_s);
     for (const world::Application& a : r.history.applications) {
       pb::Application* m = rh->add_application();
       m->set_txn(a.txn);
@@ -69,6 +70,7 @@ StatusOr<LoadedHistory> LoadHistoryFile(const std::string& path) {
     HistoryRun r;
     r.run = rh.run();
     r.history.modules = static_cast<int>(rh.modules());
+    r.history.end_time_s = rh.end_time_s();
     for (const pb::Application& m : rh.application()) {
       world::Application a;
       a.txn = m.txn();

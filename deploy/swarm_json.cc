@@ -34,6 +34,7 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["contacts"] = r.contacts;
   j["links"] = r.links;
   j["unlinks"] = r.unlinks;
+  j["relayed"] = r.relayed;
   j["faults"] = {{"wrong_structures", r.wrong_structures},
                  {"bonds_lost", r.bonds_lost},
                  {"timeout_releases", r.timeout_releases},
@@ -41,6 +42,7 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["halves"] = r.halves;
   j["applications"] = r.history.applications.size();
   j["dead_robots"] = r.dead;
+  j["released_on_death"] = r.released_on_death;
   j["undiscovered_robots"] = r.undiscovered;
   nlohmann::json samples = nlohmann::json::array();
   for (size_t i = 0; i < r.sample_time_s.size(); ++i) samples.push_back({r.sample_time_s[i], r.sample_yield[i]});
@@ -54,7 +56,10 @@ nlohmann::json HostStatsJson(const agent::HostStats& s, int host, int first_robo
   j["first_robot"] = first_robot;
   j["robots"] = robots;
   j["discovered_after_s"] = s.discovered_after_s;
-  j["messages"] = {{"sent", s.messages_sent}, {"delivered", s.messages_delivered}, {"dropped", s.messages_dropped}};
+  j["messages"] = {{"sent", s.messages_sent},
+                   {"delivered", s.messages_delivered},
+                   {"dropped", s.messages_dropped},
+                   {"relayed", s.relayed}};
   j["contacts"] = s.contacts;
   j["releases"] = s.releases;
   j["halves"] = s.halves;

@@ -1,15 +1,20 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# flotilla_test(<name> SOURCES ... LIBS ...): one GoogleTest binary, discovered by ctest.
+# flotilla_test(<name> SOURCES ... LIBS ... [PROPERTIES ...]): one GoogleTest
+# binary, discovered by ctest; PROPERTIES are set on each of its tests.
 function(flotilla_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   flotilla_warnings(${name})
   target_compile_definitions(${name} PRIVATE FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(T_PROPERTIES)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${T_PROPERTIES})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 flotilla_test(synth_tests
@@ -45,3 +50,12 @@ flotilla_test(world_tests
 flotilla_test(agent_tests
   SOURCES agent/link_model_test.cc agent/controller_test.cc
   LIBS flotilla_agent)
+
+# The swarm of processes end to end. Each test starts 25 processes; they run
+# one at a time (RESOURCE_LOCK), so that two swarms never share the 2 cores.
+flotilla_test(swarm_tests
+  SOURCES swarm/swarm_test.cc
+  LIBS flotilla_deploy flotilla_bus
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
+target_compile_definitions(swarm_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world)

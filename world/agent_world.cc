@@ -122,6 +122,7 @@ class World {
       f.lost_latches += c.counters().lost_latches;
     }
     r.history = recorder_.TakeHistory();
+    r.history.end_time_s = now_;
     return r;
   }
 

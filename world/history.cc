@@ -77,6 +77,10 @@ CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double m
       continue;
     }
     if (a.robot_p < 0 || a.t_p < 0) {
+      if (h.end_time_s > 0 && a.t_c >= h.end_time_s - max_disagreement_s) {  // in flight at the end
+        label[a.robot_c] = a.after_c;
+        continue;
+      }
       problem("robot " + std::to_string(a.robot_c) + " applied its half of " +
               synth::ToString(rules.rule(a.rule), n) + " but its peer never did");
       label[a.robot_c] = a.after_c;  // keep replaying what the robot holds

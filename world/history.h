@@ -35,6 +35,7 @@ struct History {
   int modules = 0;
   std::vector<Application> applications;  // in order of t_c
   std::vector<BondLoss> losses;           // in order of t
+  double end_time_s = 0;                  // when the run ended (0: unknown)
 };
 
 struct CheckReport {
@@ -48,6 +49,8 @@ struct CheckReport {
 // slots; bonds free for a link, present for an update or unlink); no robot may
 // be in two applications at once; and the ends of a bond may not disagree
 // (one half applied, the other not) for longer than `max_disagreement_s`.
+// A half with no peer half is a problem unless the run ended within
+// `max_disagreement_s` of it (the peer's half was still on its way).
 CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double max_disagreement_s);
 
 }  // namespace flotilla::world

@@ -20,47 +20,46 @@ bool RunRecorder::UpdateDue(int m, synth::Label as, const Assemblies& a) const {
   return false;
 }
 
-Application RunRecorder::FirstHalf(int robot, const agent::Effects::Applied& ap, double t) const {
-  Application a;
-  a.txn = ap.txn;
-  a.kind = static_cast<AppKind>(ap.kind);
-  a.rule = ap.rule;
-  a.swapped = ap.swapped;
-  a.robot_c = robot;
-  a.slot_c = ap.slot;
-  a.before_c = ap.before;
-  a.after_c = ap.after;
-  a.t_c = t;
-  return a;
-}
-
 void RunRecorder::OnApplied(int robot, int peer, const agent::Effects::Applied& ap, double t, const Assemblies& as) {
   ++halves_;
-  if (ap.coordinator) {
-    if (ap.kind == agent::TxnKind::kLink &&
-        (UpdateDue(robot, ap.before, as) || (peer >= 0 && UpdateDue(peer, labels_[peer], as)))) {
-      ++stale_firings_;
-    }
-    labels_[robot] = ap.after;
-    if (!record_) return;
-    txn_index_[ap.txn] = history_.size();
-    history_.push_back(FirstHalf(robot, ap, t));
-    return;
+  if (ap.coordinator && ap.kind == agent::TxnKind::kLink &&
+      (UpdateDue(robot, ap.before, as) || (peer >= 0 && UpdateDue(peer, labels_[peer], as)))) {
+    ++stale_firings_;
   }
   labels_[robot] = ap.after;
   if (!record_) return;
+  // The halves are paired by transaction id, whichever comes first (over a
+  // bus the participant's report can overtake the coordinator's).
   auto it = txn_index_.find(ap.txn);
-  if (it == txn_index_.end()) {  // a participant half with no coordinator half
-    history_.push_back(FirstHalf(robot, ap, t));
+  if (it == txn_index_.end()) {
+    txn_index_[ap.txn] = history_.size();
+    history_.emplace_back();
+    Application& a = history_.back();
+    a.txn = ap.txn;
+    a.kind = static_cast<AppKind>(ap.kind);
+    a.rule = ap.rule;
+    a.swapped = ap.swapped;
+    Fill(a, robot, ap, t);
     return;
   }
-  Application& a = history_[it->second];
-  a.robot_p = robot;
-  a.slot_p = ap.slot;
-  a.before_p = ap.before;
-  a.after_p = ap.after;
-  a.t_p = t;
+  Fill(history_[it->second], robot, ap, t);
   txn_index_.erase(it);
+}
+
+void RunRecorder::Fill(Application& a, int robot, const agent::Effects::Applied& ap, double t) {
+  if (ap.coordinator) {
+    a.robot_c = robot;
+    a.slot_c = ap.slot;
+    a.before_c = ap.before;
+    a.after_c = ap.after;
+    a.t_c = t;
+  } else {
+    a.robot_p = robot;
+    a.slot_p = ap.slot;
+    a.before_p = ap.before;
+    a.after_p = ap.after;
+    a.t_p = t;
+  }
 }
 
 void RunRecorder::OnBondLost(double t, int a, int sa, int b, int sb) {
@@ -69,6 +68,18 @@ void RunRecorder::OnBondLost(double t, int a, int sa, int b, int sb) {
 }
 
 History RunRecorder::TakeHistory() {
+  // A participant half whose coordinator half never came stands alone, as
+  // the history's format has it: in the coordinator's place, peer missing.
+  for (Application& a : history_) {
+    if (a.robot_c >= 0) continue;
+    a.robot_c = a.robot_p;
+    a.slot_c = a.slot_p;
+    a.before_c = a.before_p;
+    a.after_c = a.after_p;
+    a.t_c = a.t_p;
+    a.robot_p = -1;
+    a.t_p = -1;
+  }
   History h;
   h.modules = modules_;
   h.applications = std::move(history_);

@@ -35,7 +35,7 @@ class RunRecorder {
 
  private:
   bool UpdateDue(int m, synth::Label as, const Assemblies& a) const;
-  Application FirstHalf(int robot, const agent::Effects::Applied& ap, double t) const;
+  static void Fill(Application& a, int robot, const agent::Effects::Applied& ap, double t);
 
   const synth::Ruleset& rules_;
   const int n_;

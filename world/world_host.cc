@@ -53,7 +53,8 @@ class Host final : public WorldHost {
                           Want{&status_r_, bus::Topic::kRobotStatus, false, &none},
                           Want{&control_r_, bus::Topic::kRunControl, false, &none},
                           Want{&request_r_, bus::Topic::kLatchRequest, false, &world},
-                          Want{&event_r_, bus::Topic::kRuleEvent, false, &world}}) {
+                          Want{&event_r_, bus::Topic::kRuleEvent, false, &world},
+                          Want{&relay_r_, bus::Topic::kLink, false, &world}}) {
       auto e = w.writer ? pp_.Writer(w.t, *w.parts) : pp_.Reader(w.t, *w.parts);
       if (!e.ok()) return e.status();
       *w.e = std::move(e).value();
@@ -62,9 +63,12 @@ class Host final : public WorldHost {
       auto w = pp_.Writer(bus::Topic::kLatchState, {bus::HostPartition(h)});
       if (!w.ok()) return w.status();
       latch_w_.push_back(std::move(w).value());
+      auto l = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(h)});
+      if (!l.ok()) return l.status();
+      relay_w_.push_back(std::move(l).value());
     }
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_}) {
+    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_, &relay_r_}) {
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
       if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
         return Status::Unavailable("cannot wait on the bus");
@@ -136,6 +140,7 @@ class Host final : public WorldHost {
         Track();
       }
       sim_ = now;
+      TakeRelay();
       TakeRequests();
       TakeEvents();
       TakeStatus();
@@ -180,14 +185,15 @@ class Host final : public WorldHost {
 
   bool Discovered() {
     if (discovered_ < c_.modules) return false;
-    for (const bus::Entity& w : latch_w_) {
-      if (bus::MatchedReaders(w.get()) < 1) return false;
+    for (int h = 0; h < hosts_; ++h) {
+      if (bus::MatchedReaders(latch_w_[h].get()) < 1 || bus::MatchedReaders(relay_w_[h].get()) < 1) return false;
     }
-    dds_subscription_matched_status_t a{}, b{};
-    dds_get_subscription_matched_status(request_r_.get(), &a);
-    dds_get_subscription_matched_status(event_r_.get(), &b);
-    return static_cast<int>(a.current_count) >= hosts_ && static_cast<int>(b.current_count) >= hosts_ &&
-           bus::MatchedReaders(clock_w_.get()) >= hosts_;
+    for (const bus::Entity* r : {&request_r_, &event_r_, &relay_r_}) {
+      dds_subscription_matched_status_t m{};
+      dds_get_subscription_matched_status(r->get(), &m);
+      if (static_cast<int>(m.current_count) < hosts_) return false;
+    }
+    return bus::MatchedReaders(clock_w_.get()) >= hosts_;
   }
 
   void OpenContact(const Touch& t) {
@@ -251,6 +257,20 @@ class Host final : public WorldHost {
         });
   }
 
+  // Link messages a robot sent before its own writer to the peer's process
+  // was matched: forwarded on the peer's partition, while their latch holds.
+  void TakeRelay() {
+    bus::TakeAll<flotilla_dds_LinkMessage>(relay_r_.get(), [&](const flotilla_dds_LinkMessage& m,
+                                                               const dds_sample_info_t& info) {
+      if (!info.valid_data || !ValidRobot(m.dst) || !table_.alive(static_cast<int>(m.dst))) return;
+      const LatchTable::Latch* L = table_.Find(m.contact);
+      if (!L) return;  // the latch is gone: so is the message
+      ++r_.relayed;
+      const dds_return_t rc = dds_write(relay_w_[m.dst / c_.robots_per_host].get(), &m);
+      if (rc != DDS_RETCODE_OK) spdlog::warn("cannot relay a link message: {}", dds_strretcode(rc));
+    });
+  }
+
   void TakeEvents() {
     bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
                                                              const dds_sample_info_t& info) {
@@ -286,6 +306,7 @@ class Host final : public WorldHost {
         spdlog::warn("robot {} is gone: its latches are released", robot);
         r_.dead.push_back(robot);
         for (const LatchTable::Latch& L : table_.Kill(robot)) {
+          ++r_.released_on_death;
           if (L.bonded) {
             env_->OnReleased(L);
             recorder_.OnBondLost(ToS(sim_), L.a, L.sa, L.b, L.sb);
@@ -373,6 +394,7 @@ class Host final : public WorldHost {
     dds_wait_for_acks(clock_w_.get(), DDS_SECS(2));
     dds_wait_for_acks(wstatus_w_.get(), DDS_SECS(1));
     r_.history = recorder_.TakeHistory();
+    r_.history.end_time_s = ToS(sim_);
     // Robots on one host share one clock, so coordinator time orders the
     // applications as they happened.
     std::stable_sort(r_.history.applications.begin(), r_.history.applications.end(),
@@ -387,7 +409,8 @@ class Host final : public WorldHost {
   RunRecorder recorder_;
   const int hosts_;
   bus::Entity clock_w_, wstatus_w_, status_r_, control_r_, request_r_, event_r_, ws_;
-  std::vector<bus::Entity> latch_w_;  // by host
+  bus::Entity relay_r_;
+  std::vector<bus::Entity> latch_w_, relay_w_;  // by host
   std::vector<char> seen_;
   int discovered_ = 0;
   bool running_ = false, stop_requested_ = false;

@@ -55,8 +55,10 @@ struct WorldReport {
   std::vector<double> sample_time_s;
   std::vector<int> sample_yield;
   uint64_t encounters = 0, contacts = 0, links = 0, unlinks = 0;
+  uint64_t relayed = 0;          // link messages forwarded for robots whose direct writer was not matched yet
   uint64_t wrong_structures = 0, bonds_lost = 0, timeout_releases = 0, stale_firings = 0, halves = 0;
   std::vector<int> dead;         // robots whose liveliness was lost, in order
+  uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died
   std::vector<int> undiscovered; // robots never seen (if the discovery timed out)
   History history;               // sorted by coordinator time
 };

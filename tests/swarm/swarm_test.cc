@@ -1,0 +1,224 @@
+// The swarm of processes, end to end: `flotilla run` starts a real
+// flotilla-world and one flotilla-agent per robot on a real Cyclone DDS
+// domain (loopback, each test its own domain id: tests/README.md). The
+// scenarios run at 1000x real time; bus latency is then a few hundred
+// microseconds of wall time, a fraction of a simulated second.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "deploy/process_group.h"
+#include "idl/bus.h"
+
+namespace flotilla {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBin = FLOTILLA_BIN;
+const std::string kSrc = FLOTILLA_SOURCE_DIR;
+// Test scenarios run faster than the demo, with timeouts long in simulated time.
+const std::vector<std::string> kFast = {"--rtf", "1000", "--retry", "5", "--latch-timeout", "300"};
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("flotilla-swarm-" + name + "-" + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+struct Outcome {
+  int code = -1;
+  std::string output;
+};
+
+Outcome Shell(const std::string& cmd) {
+  Outcome o;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return o;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) o.output.append(buf, n);
+  const int status = pclose(p);
+  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return o;
+}
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const std::string& x : v) s += " '" + x + "'";
+  return s;
+}
+
+Outcome Run(const std::string& scenario, const fs::path& out, int domain, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = kFast;
+  args.insert(args.end(), extra.begin(), extra.end());
+  return Shell(kBin + " run " + kSrc + "/" + scenario + " --out " + out.string() + " --domain " +
+               std::to_string(domain) + Join(args));
+}
+
+nlohmann::json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+std::map<std::string, pid_t> Pids(const fs::path& dir) {
+  std::map<std::string, pid_t> m;
+  std::ifstream in(dir / "processes.txt");
+  std::string name;
+  pid_t pid;
+  while (in >> name >> pid) m[name] = pid;
+  return m;
+}
+
+// Every process the run started is gone (reaped by the launcher).
+void ExpectNoneLeft(const fs::path& dir) {
+  const auto pids = Pids(dir);
+  EXPECT_FALSE(pids.empty());
+  for (const auto& [name, pid] : pids) EXPECT_NE(kill(pid, 0), 0) << name << " (pid " << pid << ") is still there";
+}
+
+void ExpectAssembles(const std::string& scenario, const std::string& tag, int domain, int robots_per_process) {
+  const fs::path dir = FreshDir(tag);
+  const Outcome o = Run(scenario, dir, domain, {"--robots-per-process", std::to_string(robots_per_process)});
+  ASSERT_EQ(o.code, 0) << o.output;
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  EXPECT_EQ(w["end"], "target_yield");
+  EXPECT_EQ(w["final_yield"], 4);
+  EXPECT_EQ(w["faults"]["wrong_structures"], 0);
+  EXPECT_GT(w["applications"].get<int>(), 20);
+  const nlohmann::json s = ReadJson(dir / "summary.json");
+  EXPECT_EQ(s["exit_code"], 0);
+  EXPECT_EQ(s["agent_processes"], (24 + robots_per_process - 1) / robots_per_process);
+  EXPECT_TRUE(s["ended_early"].empty()) << s["ended_early"].dump();
+  EXPECT_GT(s["link"]["messages"]["delivered"].get<int>(), 100);
+  for (int h = 0; h < s["agent_processes"].get<int>(); ++h) {
+    EXPECT_TRUE(fs::exists(dir / ("agent-" + std::to_string(h) + ".log"))) << h;
+  }
+  // The history the swarm wrote is a valid sequence of grammar steps.
+  const Outcome check = Shell(kBin + " check " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  EXPECT_NE(check.output.find("every one a valid step"), std::string::npos) << check.output;
+  ExpectNoneLeft(dir);
+  fs::remove_all(dir);
+}
+
+TEST(SwarmTest, TwentyFourProcessesAssembleTheChain) {
+  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "chain", 210, 1);
+}
+
+TEST(SwarmTest, TwentyFourProcessesAssembleTheCross) {
+  ExpectAssembles("deploy/scenarios/swarm_cross.textproto", "cross", 211, 1);
+}
+
+// Scaling mode: six robots per process, each still its own robot on the bus.
+TEST(SwarmTest, ScalingModeHostsSeveralRobotsPerProcess) {
+  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "scaling", 212, 6);
+}
+
+// SIGKILL one agent that holds a latch: the world notices through
+// liveliness, releases its latches, and the 23 left build the 3 chains they can.
+TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
+  const fs::path dir = FreshDir("kill");
+  constexpr int kDomain = 213;
+  deploy::ProcessGroup launcher;
+  std::vector<std::string> argv = {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
+                                   "--domain", std::to_string(kDomain)};
+  argv.insert(argv.end(), kFast.begin(), kFast.end());
+  fs::create_directories(dir);
+  ASSERT_TRUE(launcher.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok());
+
+  // Watch the robots' status on the bus for a robot latched in two samples
+  // half a second apart (a bond: contacts last milliseconds).
+  setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
+  auto pp = bus::Participant::Create(kDomain);
+  ASSERT_TRUE(pp.ok()) << pp.status().message();
+  auto reader = pp->Reader(bus::Topic::kRobotStatus, {});
+  ASSERT_TRUE(reader.ok());
+  std::map<uint32_t, std::chrono::steady_clock::time_point> latched_since;
+  int victim = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (victim < 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    bus::TakeAll<flotilla_dds_RobotStatus>(reader->get(), [&](const flotilla_dds_RobotStatus& s,
+                                                              const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (s.latched_mask == 0) {
+        latched_since.erase(s.robot_id);
+      } else if (!latched_since.count(s.robot_id)) {
+        latched_since[s.robot_id] = std::chrono::steady_clock::now();
+      }
+    });
+    for (const auto& [robot, since] : latched_since) {
+      if (std::chrono::steady_clock::now() - since > std::chrono::milliseconds(500)) {
+        victim = static_cast<int>(robot);
+        break;
+      }
+    }
+  }
+  ASSERT_GE(victim, 0) << "no robot stayed latched";
+  const auto pids = Pids(dir);
+  ASSERT_TRUE(pids.count("agent-" + std::to_string(victim)));
+  ASSERT_EQ(kill(pids.at("agent-" + std::to_string(victim)), SIGKILL), 0);
+
+  ASSERT_TRUE(launcher.WaitAll(240)) << "the run did not end";
+  const deploy::ProcessGroup::Child& c = launcher.children()[0];
+  std::ifstream log(dir / "launcher.log");
+  std::stringstream text;
+  text << log.rdbuf();
+  ASSERT_EQ(c.exit_code, 0) << text.str();
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  EXPECT_EQ(w["dead_robots"], nlohmann::json::array({victim}));
+  EXPECT_GE(w["released_on_death"].get<int>(), 1);
+  EXPECT_EQ(w["target_yield"], 3);
+  EXPECT_EQ(w["final_yield"], 3);
+  const nlohmann::json s = ReadJson(dir / "summary.json");
+  EXPECT_EQ(s["ended_early"], nlohmann::json::array({"agent-" + std::to_string(victim)}));
+  ExpectNoneLeft(dir);
+  fs::remove_all(dir);
+}
+
+// SIGTERM (as Ctrl-C) stops every process cleanly: exit 3, a summary, no process left.
+TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
+  const fs::path dir = FreshDir("term");
+  fs::create_directories(dir);
+  deploy::ProcessGroup launcher;
+  std::vector<std::string> argv = {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
+                                   "--domain", "214", "--rtf", "50"};
+  ASSERT_TRUE(launcher.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok());
+  // Until the clock runs.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::string world_log;
+  while (world_log.find("clock starts") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::ifstream in(dir / "world.log");
+    std::stringstream t;
+    t << in.rdbuf();
+    world_log = t.str();
+  }
+  ASSERT_NE(world_log.find("clock starts"), std::string::npos) << world_log;
+  launcher.Signal(0, SIGTERM);
+  ASSERT_TRUE(launcher.WaitAll(30));
+  EXPECT_EQ(launcher.children()[0].exit_code, 3);
+  const nlohmann::json s = ReadJson(dir / "summary.json");
+  EXPECT_EQ(s["exit_code"], 3);
+  EXPECT_EQ(s["world"]["end"], "stopped");
+  EXPECT_TRUE(s["ended_early"].empty()) << s["ended_early"].dump();
+  for (const auto& p : s["processes"]) {
+    EXPECT_EQ(p["signal"], 0) << p.dump();  // every one ended by itself, none killed
+  }
+  ExpectNoneLeft(dir);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace flotilla
