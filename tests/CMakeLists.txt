@@ -59,3 +59,11 @@ flotilla_test(swarm_tests
   PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
 target_compile_definitions(swarm_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world)
+
+# Processes against the in-process agent level (statistical; 30 swarm runs).
+flotilla_test(swarm_compare_tests
+  SOURCES swarm/compare_test.cc
+  LIBS flotilla_deploy
+  PROPERTIES RESOURCE_LOCK swarm LABELS "swarm;statistical" TIMEOUT 900)
+target_compile_definitions(swarm_compare_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(swarm_compare_tests flotilla flotilla-agent flotilla-world)
