@@ -43,6 +43,8 @@ StatusOr<int> ProcessGroup::Spawn(const std::string& name, const std::vector<std
     setpgid(0, 0);  // a terminal's Ctrl-C goes to the launcher, which stops the run in order
     dup2(log, STDOUT_FILENO);
     dup2(log, STDERR_FILENO);
+    // Nothing else of the launcher's (its DDS sockets above all) crosses exec.
+    close_range(3, ~0U, 0);
     execv(args[0], args.data());
     const char msg[] = "exec failed\n";
     (void)!write(STDERR_FILENO, msg, sizeof msg - 1);

@@ -11,6 +11,7 @@ packages=(
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libbullet-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
+  libfastrtps-dev fastddsgen   # the interoperability test: Fast DDS reads flotilla's bus
 )
 
 missing=()

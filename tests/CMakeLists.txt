@@ -67,3 +67,22 @@ flotilla_test(swarm_compare_tests
   PROPERTIES RESOURCE_LOCK swarm LABELS "swarm;statistical" TIMEOUT 900)
 target_compile_definitions(swarm_compare_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(swarm_compare_tests flotilla flotilla-agent flotilla-world)
+
+# Fast DDS on the bus: types from the same IDL by fastddsgen (generated code
+# is not ours: no -Werror).
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+set(FASTDDS_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/fastdds_gen)
+add_custom_command(
+  OUTPUT ${FASTDDS_GEN_DIR}/flotilla.cxx ${FASTDDS_GEN_DIR}/flotillaPubSubTypes.cxx
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${FASTDDS_GEN_DIR}
+  COMMAND ${FASTDDSGEN} -replace -d ${FASTDDS_GEN_DIR} ${PROJECT_SOURCE_DIR}/idl/flotilla.idl
+  DEPENDS ${PROJECT_SOURCE_DIR}/idl/flotilla.idl
+  COMMENT "fastddsgen idl/flotilla.idl")
+add_executable(fastdds_status_reader interop/fastdds_status_reader.cc
+  ${FASTDDS_GEN_DIR}/flotilla.cxx ${FASTDDS_GEN_DIR}/flotillaPubSubTypes.cxx)
+target_include_directories(fastdds_status_reader PRIVATE ${FASTDDS_GEN_DIR})
+target_link_libraries(fastdds_status_reader PRIVATE fastrtps fastcdr)
+target_compile_definitions(swarm_tests PRIVATE FASTDDS_READER="$<TARGET_FILE:fastdds_status_reader>")
+add_dependencies(swarm_tests fastdds_status_reader)

@@ -220,5 +220,28 @@ TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
   fs::remove_all(dir);
 }
 
+// An independent DDS implementation reads the bus: a Fast DDS subscriber
+// (types by fastddsgen from the same IDL) hears the status of all 24 robots.
+TEST(SwarmTest, FastDdsReadsTheRobotStatusOfARunningSwarm) {
+  const fs::path dir = FreshDir("fastdds");
+  fs::create_directories(dir);
+  deploy::ProcessGroup procs;
+  ASSERT_TRUE(procs
+                  .Spawn("flotilla run",
+                         {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
+                          "--domain", "216", "--rtf", "20"},
+                         (dir / "launcher.log").string())
+                  .ok());
+  const Outcome o = Shell(std::string(FASTDDS_READER) + " 216 24 60");
+  procs.Signal(0, SIGTERM);
+  ASSERT_TRUE(procs.WaitAll(30));
+  EXPECT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("type flotilla::dds::RobotStatus"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("heard 24 of 24 robots"), std::string::npos) << o.output;
+  EXPECT_EQ(procs.children()[0].exit_code, 3);
+  ExpectNoneLeft(dir);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace flotilla
