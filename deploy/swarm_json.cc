@@ -43,6 +43,7 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["applications"] = r.history.applications.size();
   j["dead_robots"] = r.dead;
   j["released_on_death"] = r.released_on_death;
+  j["revived_robots"] = r.revived;
   j["undiscovered_robots"] = r.undiscovered;
   nlohmann::json samples = nlohmann::json::array();
   for (size_t i = 0; i < r.sample_time_s.size(); ++i) samples.push_back({r.sample_time_s[i], r.sample_yield[i]});

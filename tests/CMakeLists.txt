@@ -34,7 +34,7 @@ flotilla_test(idl_tests
   LIBS flotilla_proto flotilla_idl CycloneDDS::ddsc)
 
 flotilla_test(deploy_tests
-  SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc
+  SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc deploy/run_cli_test.cc
   LIBS flotilla_deploy)
 target_compile_definitions(deploy_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(deploy_tests flotilla)
@@ -44,11 +44,11 @@ if(FLOTILLA_BUILD_BENCH)
 endif()
 
 flotilla_test(world_tests
-  SOURCES world/microscopic_test.cc world/agent_world_test.cc
+  SOURCES world/microscopic_test.cc world/agent_world_test.cc world/latch_table_test.cc
   LIBS flotilla_world)
 
 flotilla_test(agent_tests
-  SOURCES agent/link_model_test.cc agent/controller_test.cc
+  SOURCES agent/link_model_test.cc agent/controller_test.cc agent/sim_clock_test.cc
   LIBS flotilla_agent)
 
 # The swarm of processes end to end. Each test starts 25 processes; they run

@@ -76,4 +76,10 @@ std::vector<LatchTable::Latch> LatchTable::Kill(int robot) {
   return out;
 }
 
+void LatchTable::Revive(int robot) {
+  if (alive_[robot]) return;
+  alive_[robot] = 1;
+  ++alive_count_;
+}
+
 }  // namespace flotilla::world

@@ -52,6 +52,9 @@ class LatchTable {
   // The robot died: every latch of it is released (returned), and it never
   // takes part in a contact again.
   std::vector<Latch> Kill(int robot);
+  // A robot given up for dead came back (its liveliness returned): it may
+  // meet others again, with no latch (it was told of every release).
+  void Revive(int robot);
 
   bool alive(int robot) const { return alive_[robot] != 0; }
   int alive_count() const { return alive_count_; }

@@ -299,9 +299,17 @@ class Host final : public WorldHost {
           seen_[robot] = 1;
           ++discovered_;
         }
+        if (running_ && !table_.alive(robot) && info.instance_state == DDS_IST_ALIVE) {
+          // Its lease ran out (a starved process), but it lives.
+          spdlog::warn("robot {} is back", robot);
+          table_.Revive(robot);
+          r_.revived.push_back(robot);
+        }
         return;
       }
-      if (info.instance_state != DDS_IST_ALIVE && seen_[robot] && table_.alive(robot)) {
+      // Before the clock runs a robot cannot hold a latch; one that is gone
+      // for good fails the discovery instead.
+      if (running_ && info.instance_state != DDS_IST_ALIVE && seen_[robot] && table_.alive(robot)) {
         // Liveliness lost (the process died) or the robot left.
         spdlog::warn("robot {} is gone: its latches are released", robot);
         r_.dead.push_back(robot);

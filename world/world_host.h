@@ -58,6 +58,7 @@ struct WorldReport {
   uint64_t relayed = 0;          // link messages forwarded for robots whose direct writer was not matched yet
   uint64_t wrong_structures = 0, bonds_lost = 0, timeout_releases = 0, stale_firings = 0, halves = 0;
   std::vector<int> dead;         // robots whose liveliness was lost, in order
+  std::vector<int> revived;      // robots given up for dead whose liveliness returned
   uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died
   std::vector<int> undiscovered; // robots never seen (if the discovery timed out)
   History history;               // sorted by coordinator time

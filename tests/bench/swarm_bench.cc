@@ -1,0 +1,219 @@
+// The process swarm's figures. Prints; asserts nothing. Each figure is set
+// beside a baseline measured in the same command (these machines are shared):
+//   1. bus hop latency of a link message minus its emulated delay (p50,
+//      p99) in a 4-robot and a 24-robot swarm, beside ddsperf's one-way
+//      latency (ping/pong, same loopback configuration, same moment);
+//   2. error of the emulated delay (const 1 s simulated) at arrival;
+//   3. discovery time, CPU and memory of 24, 50 and 100 robot processes;
+//   4. the scaling mode: 1,000 robots in 10 processes of 100.
+//
+//   build/default/tests/bench/swarm_bench [--quick]   (--quick: skips 100 and 1,000)
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "deploy/process_group.h"
+#include "world/yield_stats.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using flotilla::deploy::ProcessGroup;
+
+const std::string kBin = FLOTILLA_BIN;
+const std::string kSrc = FLOTILLA_SOURCE_DIR;
+
+struct CpuSample {
+  unsigned long long busy = 0, total = 0;
+};
+CpuSample ReadCpu() {
+  std::ifstream in("/proc/stat");
+  std::string cpu;
+  unsigned long long v[10] = {};
+  in >> cpu;
+  for (auto& x : v) in >> x;
+  CpuSample s;
+  for (int i = 0; i < 10; ++i) s.total += v[i];
+  s.busy = s.total - v[3] - v[4];  // minus idle and iowait
+  return s;
+}
+
+// Sum of Rss and Pss (MiB) over the pids of a run folder's processes.txt.
+std::pair<double, double> Memory(const fs::path& dir) {
+  std::ifstream in(dir / "processes.txt");
+  std::string name;
+  int pid;
+  double rss = 0, pss = 0;
+  while (in >> name >> pid) {
+    std::ifstream sm("/proc/" + std::to_string(pid) + "/smaps_rollup");
+    std::string key;
+    double kb;
+    std::string unit;
+    while (sm >> key) {
+      if (key == "Rss:" && sm >> kb >> unit) rss += kb / 1024;
+      else if (key == "Pss:" && sm >> kb >> unit) pss += kb / 1024;
+    }
+  }
+  return {rss, pss};
+}
+
+nlohmann::json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) return {};
+  try {
+    return nlohmann::json::parse(in);
+  } catch (...) {
+    return {};
+  }
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// ddsperf's one-way latency (it prints RTT/2): median over its seconds of p50 and p99, in us.
+std::pair<double, double> Ddsperf(int domain, int seconds, const std::string& rate = "") {
+  const fs::path dir = fs::temp_directory_path() / ("flotilla-bench-ddsperf-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  ProcessGroup g;
+  (void)g.Spawn("pong", {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds + 2), "pong"},
+                (dir / "pong.log").string());
+  std::vector<std::string> ping = {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping"};
+  if (!rate.empty()) ping.push_back(rate);
+  ping.push_back("waitset");
+  (void)g.Spawn("ping", ping, (dir / "ping.log").string());
+  g.WaitAll(seconds + 5);
+  const std::string text = Slurp(dir / "ping.log");
+  std::vector<double> p50, p99;
+  const std::regex line(R"(50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
+  for (std::sregex_iterator it(text.begin(), text.end(), line), end; it != end; ++it) {
+    p50.push_back(std::stod((*it)[1]));
+    p99.push_back(std::stod((*it)[2]));
+  }
+  fs::remove_all(dir);
+  if (p50.size() > 1) {  // the first second includes discovery
+    p50.erase(p50.begin());
+    p99.erase(p99.begin());
+  }
+  if (p50.empty()) return {-1, -1};
+  return {flotilla::world::Quantile(p50, 0.5), flotilla::world::Quantile(p99, 0.5)};
+}
+
+struct SwarmRun {
+  nlohmann::json summary;
+  double cpu_busy = -1;  // fraction of all cores while running
+  double rss_mib = 0, pss_mib = 0;
+};
+
+// A run of `scenario` with `args`, stopped after `wall_s`; CPU and memory are
+// sampled over the middle of the running phase.
+SwarmRun Swarm(const std::string& tag, const std::vector<std::string>& args, double wall_s) {
+  const fs::path dir = fs::temp_directory_path() / ("flotilla-bench-" + tag + "-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::vector<std::string> argv = {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
+                                   "--wall-limit", std::to_string(wall_s)};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ProcessGroup g;
+  SwarmRun r;
+  if (!g.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok()) return r;
+  // Until the clock runs, then a window of CPU and a memory sample.
+  const auto start = std::chrono::steady_clock::now();
+  while (Slurp(dir / "world.log").find("clock starts") == std::string::npos &&
+         std::chrono::steady_clock::now() - start < std::chrono::duration<double>(wall_s)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  const CpuSample a = ReadCpu();
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  const CpuSample b = ReadCpu();
+  if (b.total > a.total) r.cpu_busy = static_cast<double>(b.busy - a.busy) / static_cast<double>(b.total - a.total);
+  std::tie(r.rss_mib, r.pss_mib) = Memory(dir);
+  g.WaitAll(wall_s + 60);
+  r.summary = ReadJson(dir / "summary.json");
+  fs::remove_all(dir);
+  return r;
+}
+
+double Num(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  const nlohmann::json* p = &j;
+  for (const char* k : path) {
+    if (!p->is_object() || !p->contains(k)) return -1;
+    p = &(*p)[k];
+  }
+  return p->is_number() ? p->get<double>() : -1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
+
+  std::printf("1. link hop latency beyond the emulated delay, beside ddsperf (one-way, same config)\n");
+  const auto [dp50, dp99] = Ddsperf(190, 5);
+  std::printf("   ddsperf ping/pong flat out:   p50 %7.1f us   p99 %7.1f us\n", dp50, dp99);
+  // A swarm sends a few hundred messages a second: ddsperf at that rate too
+  // (an idle receiver wakes more slowly than a busy one).
+  const auto [rp50, rp99] = Ddsperf(190, 5, "500Hz");
+  std::printf("   ddsperf ping/pong at 500 Hz:  p50 %7.1f us   p99 %7.1f us\n", rp50, rp99);
+  for (int n : {4, 24}) {
+    const SwarmRun s = Swarm("hop" + std::to_string(n), {"--modules", std::to_string(n), "--rtf", "400", "--domain", "191"}, 14);
+    const double p50 = Num(s.summary, {"link", "hop_excess_wall_s", "p50"}) * 1e6;
+    const double p99 = Num(s.summary, {"link", "hop_excess_wall_s", "p99"}) * 1e6;
+    std::printf("   %2d robots (%6.0f messages): p50 %7.1f us   p99 %7.1f us   p50 = %.1fx ddsperf flat out, %.1fx at 500 Hz\n",
+                n, Num(s.summary, {"link", "messages", "delivered"}), p50, p99, dp50 > 0 ? p50 / dp50 : -1,
+                rp50 > 0 ? p50 / rp50 : -1);
+  }
+
+  std::printf("2. error of the emulated delay (const 1 s simulated, 24 robots, 400x)\n");
+  {
+    const SwarmRun s = Swarm("delay", {"--link-delay", "const:1", "--rtf", "400", "--domain", "192"}, 14);
+    const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
+    const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
+    std::printf("   |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us wall)   of 1 s\n", e50,
+                e50 / 400 * 1e6, e99, e99 / 400 * 1e6);
+  }
+
+  std::printf("3. discovery, CPU and memory of N robot processes (+ world), 50x real time\n");
+  std::vector<int> sizes = {24, 50};
+  if (!quick) sizes.push_back(100);
+  for (int n : sizes) {
+    const SwarmRun s = Swarm("scale" + std::to_string(n),
+                             {"--modules", std::to_string(n), "--rtf", "50", "--domain", std::to_string(193 + n % 7)},
+                             n >= 100 ? 45 : 20);
+    std::printf("   %3d processes: discovered in %6.2f s   CPU %5.1f %% of 2 cores   RSS %6.0f MiB   PSS %6.0f MiB"
+                "   (%s)\n",
+                n, Num(s.summary, {"world", "discovery_wall_s"}), s.cpu_busy * 100, s.rss_mib, s.pss_mib,
+                s.summary.contains("world") ? s.summary["world"]["end"].get<std::string>().c_str() : "no summary");
+  }
+
+  if (!quick) {
+    std::printf("4. scaling mode: 1,000 robots in 10 processes of 100, 50x real time\n");
+    const SwarmRun s = Swarm("k1000", {"--modules", "1000", "--robots-per-process", "100", "--rtf", "50", "--domain",
+                                       "199", "--encounter-rate", "20"},
+                             40);
+    const nlohmann::json& w = s.summary.contains("world") ? s.summary["world"] : nlohmann::json();
+    std::printf("   discovered in %.2f s; %.0f s simulated in %.1f s wall (%.1fx); %.0f encounters, %.0f contacts, "
+                "%.0f links, yield %.0f; CPU %.1f %%; RSS %.0f MiB, PSS %.0f MiB (%.2f MiB a robot)\n",
+                Num(w, {"discovery_wall_s"}), Num(w, {"sim_s"}), Num(w, {"wall_s"}),
+                Num(w, {"sim_s"}) / std::max(1e-9, Num(w, {"wall_s"})), Num(w, {"encounters"}),
+                Num(w, {"contacts"}), Num(w, {"links"}), Num(w, {"final_yield"}), s.cpu_busy * 100, s.rss_mib,
+                s.pss_mib, s.pss_mib / 1000);
+  }
+  return 0;
+}
