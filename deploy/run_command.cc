@@ -108,6 +108,9 @@ std::string Secs(double s) {
   return buf;
 }
 
+constexpr int kSpawnWave = 10;       // agent processes started together
+constexpr int kSpawnPauseMs = 300;  // between waves
+
 int ExitForWorld(int world_code) {
   switch (world_code) {
     case kExitDone:
@@ -241,6 +244,11 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     return fail(st);
   }
   for (int h = 0; h < hosts; ++h) {
+    // Large swarms start in waves: discovery is O(N^2) packets, and a burst
+    // overflows socket buffers, after which retransmissions pin the CPU.
+    if (h > 0 && h % kSpawnWave == 0 && hosts > kSpawnWave) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
+    }
     if (Status st = spawn("agent-" + std::to_string(h), {agent_bin.string(), "--plan", plan_path.string(), "--host",
                                                           std::to_string(h), "--log-level", a.log_level});
         !st.ok()) {

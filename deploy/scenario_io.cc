@@ -197,7 +197,10 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   so.robots_per_process = ov.robots_per_process.value_or(sw.robots_per_process() ? static_cast<int>(sw.robots_per_process()) : 1);
   if (so.robots_per_process < 1) return bad("--robots-per-process", "must be >= 1");
   so.discovery_timeout_s = sw.discovery_timeout_s() > 0 ? sw.discovery_timeout_s() : 60.0;
-  so.liveliness_lease_s = sw.liveliness_lease_s() > 0 ? sw.liveliness_lease_s() : 1.0;
+  // Past a few dozen processes discovery starves the processes that assert
+  // liveliness; a short lease then declares live robots dead.
+  const int processes = (setup.micro.modules + so.robots_per_process - 1) / so.robots_per_process;
+  so.liveliness_lease_s = sw.liveliness_lease_s() > 0 ? sw.liveliness_lease_s() : (processes > 32 ? 10.0 : 1.0);
   so.domain_id = ov.domain_id.value_or(sw.domain_id());
   if (so.domain_id > 232) return bad(ov.domain_id ? "--domain" : map.At("swarm"), "a DDS domain id lies in 0..232");
   so.target_yield = ov.target_yield.value_or(static_cast<int>(sc.stop().target_yield()));

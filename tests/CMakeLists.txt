@@ -64,7 +64,7 @@ add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world)
 flotilla_test(swarm_compare_tests
   SOURCES swarm/compare_test.cc
   LIBS flotilla_deploy
-  PROPERTIES RESOURCE_LOCK swarm LABELS "swarm;statistical" TIMEOUT 900)
+  PROPERTIES RESOURCE_LOCK swarm LABELS statistical TIMEOUT 900)
 target_compile_definitions(swarm_compare_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(swarm_compare_tests flotilla flotilla-agent flotilla-world)
 

@@ -162,17 +162,18 @@ double Num(const nlohmann::json& j, std::initializer_list<const char*> path) {
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  setvbuf(stdout, nullptr, _IOLBF, 0);  // figures as they come
   setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
 
   std::printf("1. link hop latency beyond the emulated delay, beside ddsperf (one-way, same config)\n");
-  const auto [dp50, dp99] = Ddsperf(190, 5);
+  const auto [dp50, dp99] = Ddsperf(220, 5);
   std::printf("   ddsperf ping/pong flat out:   p50 %7.1f us   p99 %7.1f us\n", dp50, dp99);
   // A swarm sends a few hundred messages a second: ddsperf at that rate too
   // (an idle receiver wakes more slowly than a busy one).
-  const auto [rp50, rp99] = Ddsperf(190, 5, "500Hz");
+  const auto [rp50, rp99] = Ddsperf(221, 5, "500Hz");
   std::printf("   ddsperf ping/pong at 500 Hz:  p50 %7.1f us   p99 %7.1f us\n", rp50, rp99);
   for (int n : {4, 24}) {
-    const SwarmRun s = Swarm("hop" + std::to_string(n), {"--modules", std::to_string(n), "--rtf", "400", "--domain", "191"}, 14);
+    const SwarmRun s = Swarm("hop" + std::to_string(n), {"--modules", std::to_string(n), "--rtf", "400", "--domain", "222"}, 14);
     const double p50 = Num(s.summary, {"link", "hop_excess_wall_s", "p50"}) * 1e6;
     const double p99 = Num(s.summary, {"link", "hop_excess_wall_s", "p99"}) * 1e6;
     std::printf("   %2d robots (%6.0f messages): p50 %7.1f us   p99 %7.1f us   p50 = %.1fx ddsperf flat out, %.1fx at 500 Hz\n",
@@ -182,7 +183,7 @@ int main(int argc, char** argv) {
 
   std::printf("2. error of the emulated delay (const 1 s simulated, 24 robots, 400x)\n");
   {
-    const SwarmRun s = Swarm("delay", {"--link-delay", "const:1", "--rtf", "400", "--domain", "192"}, 14);
+    const SwarmRun s = Swarm("delay", {"--link-delay", "const:1", "--rtf", "400", "--domain", "223"}, 14);
     const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
     const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
     std::printf("   |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us wall)   of 1 s\n", e50,
@@ -194,7 +195,7 @@ int main(int argc, char** argv) {
   if (!quick) sizes.push_back(100);
   for (int n : sizes) {
     const SwarmRun s = Swarm("scale" + std::to_string(n),
-                             {"--modules", std::to_string(n), "--rtf", "50", "--domain", std::to_string(193 + n % 7)},
+                             {"--modules", std::to_string(n), "--rtf", "50", "--domain", std::to_string(224 + n % 3)},
                              n >= 100 ? 45 : 20);
     std::printf("   %3d processes: discovered in %6.2f s   CPU %5.1f %% of 2 cores   RSS %6.0f MiB   PSS %6.0f MiB"
                 "   (%s)\n",
@@ -205,7 +206,7 @@ int main(int argc, char** argv) {
   if (!quick) {
     std::printf("4. scaling mode: 1,000 robots in 10 processes of 100, 50x real time\n");
     const SwarmRun s = Swarm("k1000", {"--modules", "1000", "--robots-per-process", "100", "--rtf", "50", "--domain",
-                                       "199", "--encounter-rate", "20"},
+                                       "228", "--encounter-rate", "20"},
                              40);
     const nlohmann::json& w = s.summary.contains("world") ? s.summary["world"] : nlohmann::json();
     std::printf("   discovered in %.2f s; %.0f s simulated in %.1f s wall (%.1fx); %.0f encounters, %.0f contacts, "
