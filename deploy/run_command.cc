@@ -273,6 +273,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   uint32_t last_yield = UINT32_MAX;
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
   std::vector<std::string> early;  // processes that ended before the world
+  bool clock_ran = false, startup_failed = false;
   for (;;) {
     for (int i : group.Reap()) {
       const ProcessGroup::Child& c = group.children()[i];
@@ -281,10 +282,22 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
         early.push_back(c.name);
         spdlog::warn("{} ended early ({})", c.name,
                      c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
+        // Before the clock runs the world would wait for it until the
+        // discovery timeout: the swarm cannot start, so say so now.
+        if (!clock_ran && !stop_sent) {
+          err << "flotilla run: " << c.name << " failed before the run started; see "
+              << (run_dir / (c.name + ".log")).string() << "\n";
+          startup_failed = true;
+          observer->Stop(run_id);
+          group.Signal(0, SIGTERM);
+          stop_sent = true;
+          stop_at = std::chrono::steady_clock::now();
+        }
       }
     }
     if (group.children()[0].exited) break;
     if (auto st = observer->Poll()) {
+      if (st->state >= 1) clock_ran = true;
       if (tty) {
         out << "\r  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield "
             << st->yield << "/" << st->max_yield << "  robots " << (st->state == 0 ? st->robots_discovered : st->robots_alive)
@@ -320,6 +333,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   const ProcessGroup::Child& w = group.children()[0];
   int code = w.signal ? kExitSwarmFailed : ExitForWorld(w.exit_code);
   if (interrupt.interrupted().load() && code != kExitDone) code = kExitInterrupted;
+  if (startup_failed) code = kExitSwarmFailed;
 
   // The summary: the world's report, the processes, the link figures pooled over hosts.
   nlohmann::json sum;

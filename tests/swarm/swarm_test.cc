@@ -223,6 +223,42 @@ TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
   fs::remove_all(dir);
 }
 
+// An agent that dies before the clock starts: the swarm cannot run, and the
+// launcher says so at once (exit 4) instead of waiting out the discovery.
+TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
+  const fs::path dir = FreshDir("startup");
+  fs::create_directories(dir);
+  deploy::ProcessGroup procs;
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(procs
+                  .Spawn("flotilla run",
+                         {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
+                          "--domain", "217"},
+                         (dir / "launcher.log").string())
+                  .ok());
+  std::map<std::string, pid_t> pids;
+  while (!pids.count("agent-3") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    pids = Pids(dir);
+  }
+  ASSERT_TRUE(pids.count("agent-3"));
+  ASSERT_EQ(kill(pids.at("agent-3"), SIGKILL), 0);
+  ASSERT_TRUE(procs.WaitAll(40));
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::ifstream log(dir / "launcher.log");
+  std::stringstream text;
+  text << log.rdbuf();
+  std::ifstream wlog(dir / "world.log");
+  std::stringstream world_text;
+  world_text << wlog.rdbuf();
+  if (world_text.str().find("clock starts") != std::string::npos) GTEST_SKIP() << "the clock started before the kill";
+  EXPECT_EQ(procs.children()[0].exit_code, 4) << text.str();
+  EXPECT_NE(text.str().find("agent-3 failed before the run started"), std::string::npos) << text.str();
+  EXPECT_LT(took, 30.0) << "well before the 60 s discovery timeout";
+  ExpectNoneLeft(dir);
+  fs::remove_all(dir);
+}
+
 // An independent DDS implementation reads the bus: a Fast DDS subscriber
 // (types by fastddsgen from the same IDL) hears the status of all 24 robots.
 TEST(SwarmTest, FastDdsReadsTheRobotStatusOfARunningSwarm) {
