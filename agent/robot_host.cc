@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
+#include <thread>
 #include <queue>
 #include <unordered_map>
 
@@ -59,33 +61,55 @@ class Host final : public RobotHost {
       *w.e = std::move(e).value();
     }
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&clock_r_, &latch_r_, &link_r_}) {
+    for (const bus::Entity* r : {&clock_r_, &latch_r_}) {
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
       if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
         return Status::Unavailable("cannot wait on the bus");
       }
+    }
+    wake_ = bus::Entity(dds_create_guardcondition(pp_.get()));
+    if (!wake_ || dds_waitset_attach(ws_.get(), wake_.get(), 0) != DDS_RETCODE_OK) {
+      return Status::Unavailable("cannot wait on the bus");
     }
     return Status::Ok();
   }
 
   HostEnd Run(const std::atomic<bool>& stop) override {
     const int64_t start = WallNs();
-    // A small swarm opens its writers to every process now, while the world
-    // waits for discovery, so that no endpoint is discovered mid-run.
-    const int hosts = (c_.modules + c_.robots_per_host - 1) / c_.robots_per_host;
-    if (static_cast<size_t>(hosts) <= kLinkWriterCache) {
-      for (int h = 0; h < hosts; ++h) LinkWriter(h);
+    {
+      HostLock lock(*this);
+      // A small swarm opens its writers to every process now, while the world
+      // waits for discovery, so that no endpoint is discovered mid-run.
+      const int hosts = (c_.modules + c_.robots_per_host - 1) / c_.robots_per_host;
+      if (static_cast<size_t>(hosts) <= kLinkWriterCache) {
+        for (int h = 0; h < hosts; ++h) {
+        if (h != c_.host) LinkWriter(h);
+      }
+      }
+      for (int i = 0; i < count_; ++i) PublishStatus(i);
     }
-    for (int i = 0; i < count_; ++i) PublishStatus(i);
+    // Link messages are handled where they arrive, on Cyclone's receive
+    // thread (no hand-off to this one: the hop latency the benchmark
+    // measures); this thread keeps the clock, latch states and timers.
+    dds_listener_t* listener = dds_create_listener(this);
+    dds_lset_data_available(listener, &Host::OnLinkData);
+    dds_set_listener(link_r_.get(), listener);
+    dds_delete_listener(listener);
+    HostEnd end = HostEnd::kInterrupted;
     bool world_seen = false;
     while (!stop.load(std::memory_order_relaxed)) {
       int64_t timeout = kIdleWaitNs;
-      if (running_) {
-        const int64_t wall = WallNs();
-        if (!deliveries_.empty()) timeout = std::min(timeout, clock_.WallUntil(deliveries_.top().at, wall));
-        if (!timers_.empty()) timeout = std::min(timeout, clock_.WallUntil(timers_.top().at, wall));
+      {
+        HostLock lock(*this);
+        if (running_) {
+          const int64_t wall = WallNs();
+          if (!deliveries_.empty()) timeout = std::min(timeout, clock_.WallUntil(deliveries_.top().at, wall));
+          if (!timers_.empty()) timeout = std::min(timeout, clock_.WallUntil(timers_.top().at, wall));
+        }
       }
       if (timeout > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout);
+      dds_set_guardcondition(wake_.get(), false);
+      HostLock lock(*this);
       bool stopped = false;
       bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
         if (!info.valid_data || s.run_id != c_.run_id) return;
@@ -102,8 +126,8 @@ class Host final : public RobotHost {
         if (s.state == 2) stopped = true;
       });
       if (stopped) {
-        Finish();
-        return HostEnd::kStopped;
+        end = HostEnd::kStopped;
+        break;
       }
       dds_subscription_matched_status_t ms{};
       dds_get_subscription_matched_status(clock_r_.get(), &ms);
@@ -111,24 +135,85 @@ class Host final : public RobotHost {
         world_seen = true;
       } else if (world_seen) {
         spdlog::warn("the world's clock is gone");
-        Finish();
-        return HostEnd::kWorldGone;
+        end = HostEnd::kWorldGone;
+        break;
       }
       bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(),
                                             [&](const flotilla_dds_LatchState& s, const dds_sample_info_t& info) {
                                               if (info.valid_data) OnLatchState(s);
                                             });
-      bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(),
-                                             [&](const flotilla_dds_LinkMessage& s, const dds_sample_info_t& info) {
-                                               if (info.valid_data) OnLink(s);
-                                             });
-      if (running_) ProcessDue();
+      Pump();
       for (int i = 0; i < count_; ++i) {
         if (robots_[i].dirty) PublishStatus(i);
       }
     }
+    // No callback may run past here (it would outlive this host's state);
+    // Cyclone waits for one in progress. Not under the lock it takes.
+    dds_set_listener(link_r_.get(), nullptr);
+    HostLock lock(*this);
     Finish();
-    return HostEnd::kInterrupted;
+    return end;
+  }
+
+  static void OnLinkData(dds_entity_t, void* arg) {
+    Host* h = static_cast<Host*>(arg);
+    // A write to a robot of this same process is delivered in the writing
+    // thread, which holds the lock: it pumps the reader itself when done.
+    if (h->owner_.load() == std::this_thread::get_id()) return;
+    // Never wait here: Cyclone serializes this callback with local
+    // deliveries, which the main thread makes while it holds the lock. If
+    // the main thread is busy, it is woken to take the data itself.
+    std::unique_lock<std::mutex> held(h->mu_, std::try_to_lock);
+    if (!held.owns_lock()) {
+      dds_set_guardcondition(h->wake_.get(), true);
+      return;
+    }
+    HostLock lock(*h, std::move(held));
+    const size_t pending = h->deliveries_.size();
+    h->Pump();
+    // A message for later, or effects for the status: the main thread's wait
+    // must learn of them.
+    if (h->deliveries_.size() != pending || h->AnyDirty()) dds_set_guardcondition(h->wake_.get(), true);
+  }
+
+  // Holds the lock and marks this thread as its holder.
+  class HostLock {
+   public:
+    explicit HostLock(Host& h) : h_(h), lock_(h.mu_) { h_.owner_.store(std::this_thread::get_id()); }
+    HostLock(Host& h, std::unique_lock<std::mutex> held) : h_(h), lock_(std::move(held)) {
+      h_.owner_.store(std::this_thread::get_id());
+    }
+    ~HostLock() { h_.owner_.store(std::thread::id()); }
+    HostLock(const HostLock&) = delete;
+    HostLock& operator=(const HostLock&) = delete;
+
+   private:
+    Host& h_;
+    std::unique_lock<std::mutex> lock_;
+  };
+
+  // Takes link messages and delivers what is due, until no message is left
+  // (deliveries can write to robots of this process).
+  void Pump() {
+    for (;;) {
+      const int n = TakeLinks();
+      if (running_) ProcessDue();
+      if (n == 0) return;
+    }
+  }
+
+  bool AnyDirty() const {
+    for (const Robot& r : robots_) {
+      if (r.dirty) return true;
+    }
+    return false;
+  }
+
+  int TakeLinks() {
+    return bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(),
+                                           [&](const flotilla_dds_LinkMessage& s, const dds_sample_info_t& info) {
+                                             if (info.valid_data) OnLink(s);
+                                           });
   }
 
   const HostStats& stats() const override { return stats_; }
@@ -359,8 +444,17 @@ class Host final : public RobotHost {
         m.rule = s.msg.rule;
         m.swapped = s.msg.swapped;
         m.reason = static_cast<uint8_t>(s.msg.reason);
-        const dds_entity_t w = LinkWriter(static_cast<int>(p.peer) / c_.robots_per_host);
+        const int peer_host = static_cast<int>(p.peer) / c_.robots_per_host;
         m.sent_wall_ns = WallNs();
+        if (peer_host == c_.host) {
+          // A robot of this process (scaling mode): handed over in memory,
+          // as composable nodes do; the emulated link still sets its arrival.
+          // (Cyclone would also deadlock writing to this reader from its own
+          // listener.)
+          OnLink(m);
+          continue;
+        }
+        const dds_entity_t w = LinkWriter(peer_host);
         if (w == relay_w_.get()) ++stats_.relayed;
         Write(w, &m, "link message");
       }
@@ -425,7 +519,10 @@ class Host final : public RobotHost {
   bus::Participant pp_;
   int first_ = 0, count_ = 0;
   std::vector<Robot> robots_;
-  bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, relay_w_, ws_;
+  bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, relay_w_, ws_, wake_;
+  // The main thread and the link listener share this host's state under mu_.
+  std::mutex mu_;
+  std::atomic<std::thread::id> owner_{};
   struct CachedWriter {
     bus::Entity w;
     uint64_t last_use = 0;

@@ -357,12 +357,18 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     const ProcessGroup::Child& c = group.children()[i];
     procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}});
     if (i == 0) continue;
-    if (auto aj = ReadJson(run_dir / (c.name + ".json"))) {
-      for (double v : (*aj)["hop_excess_samples_s"]) hop.push_back(v);
-      for (double v : (*aj)["delay_error_samples_s"]) err_s.push_back(v);
-      sent += (*aj)["messages"]["sent"].get<uint64_t>();
-      delivered += (*aj)["messages"]["delivered"].get<uint64_t>();
-      dropped += (*aj)["messages"]["dropped"].get<uint64_t>();
+    if (auto aj = ReadJson(run_dir / (c.name + ".json")); aj && aj->is_object()) {
+      // What a process wrote is read defensively: the summary must come out.
+      try {
+        for (double v : aj->value("hop_excess_samples_s", std::vector<double>())) hop.push_back(v);
+        for (double v : aj->value("delay_error_samples_s", std::vector<double>())) err_s.push_back(v);
+        const nlohmann::json m = aj->value("messages", nlohmann::json::object());
+        sent += m.value("sent", uint64_t{0});
+        delivered += m.value("delivered", uint64_t{0});
+        dropped += m.value("dropped", uint64_t{0});
+      } catch (const nlohmann::json::exception& e) {
+        spdlog::warn("{}.json: {}", c.name, e.what());
+      }
     }
   }
   sum["processes"] = procs;
@@ -383,7 +389,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     return code;
   }
   out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
-  if (sum.contains("world")) {
+  if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("faults")) {
     const nlohmann::json& wj = sum["world"];
     out << "  yield " << wj["final_yield"] << "/" << wj["target_yield"] << " at "
         << Secs(wj["sim_s"].get<double>()) << " simulated, " << static_cast<int>(wall())

@@ -87,6 +87,22 @@ void ExpectNoneLeft(const fs::path& dir) {
   for (const auto& [name, pid] : pids) EXPECT_NE(kill(pid, 0), 0) << name << " (pid " << pid << ") is still there";
 }
 
+// A passed test's run folder goes; a failed one's stays, with its logs shown.
+void Done(const fs::path& dir) {
+  if (!::testing::Test::HasFailure()) {
+    fs::remove_all(dir);
+    return;
+  }
+  for (const char* name : {"launcher.log", "world.log", "agent-0.log"}) {
+    std::ifstream in(dir / name);
+    if (!in) continue;
+    std::stringstream t;
+    t << in.rdbuf();
+    std::printf("--- %s\n%s", (dir / name).c_str(), t.str().c_str());
+  }
+  std::printf("run folder kept: %s\n", dir.c_str());
+}
+
 void ExpectAssembles(const std::string& scenario, const std::string& tag, int domain, int robots_per_process) {
   const fs::path dir = FreshDir(tag);
   const Outcome o = Run(scenario, dir, domain, {"--robots-per-process", std::to_string(robots_per_process)});
@@ -112,7 +128,7 @@ void ExpectAssembles(const std::string& scenario, const std::string& tag, int do
   EXPECT_EQ(check.code, 0) << check.output;
   EXPECT_NE(check.output.find("every one a valid step"), std::string::npos) << check.output;
   ExpectNoneLeft(dir);
-  fs::remove_all(dir);
+  Done(dir);
 }
 
 TEST(SwarmTest, TwentyFourProcessesAssembleTheChain) {
@@ -187,7 +203,7 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   const nlohmann::json s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["ended_early"], nlohmann::json::array({"agent-" + std::to_string(victim)}));
   ExpectNoneLeft(dir);
-  fs::remove_all(dir);
+  Done(dir);
 }
 
 // SIGTERM (as Ctrl-C) stops every process cleanly: exit 3, a summary, no process left.
@@ -220,7 +236,7 @@ TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
     EXPECT_EQ(p["signal"], 0) << p.dump();  // every one ended by itself, none killed
   }
   ExpectNoneLeft(dir);
-  fs::remove_all(dir);
+  Done(dir);
 }
 
 // An agent that dies before the clock starts: the swarm cannot run, and the
@@ -256,7 +272,7 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
   EXPECT_NE(text.str().find("agent-3 failed before the run started"), std::string::npos) << text.str();
   EXPECT_LT(took, 30.0) << "well before the 60 s discovery timeout";
   ExpectNoneLeft(dir);
-  fs::remove_all(dir);
+  Done(dir);
 }
 
 // An independent DDS implementation reads the bus: a Fast DDS subscriber
@@ -280,9 +296,9 @@ TEST(SwarmTest, FastDdsReadsTheRobotStatusOfARunningSwarm) {
   EXPECT_EQ(o.code, 0) << o.output;
   EXPECT_NE(o.output.find("type flotilla::dds::RobotStatus"), std::string::npos) << o.output;
   EXPECT_NE(o.output.find("heard 24 of 24 robots"), std::string::npos) << o.output;
-  EXPECT_EQ(procs.children()[0].exit_code, 3);
+  EXPECT_EQ(procs.children()[0].exit_code, 3) << "signal " << procs.children()[0].signal;
   ExpectNoneLeft(dir);
-  fs::remove_all(dir);
+  Done(dir);
 }
 
 }  // namespace
