@@ -87,6 +87,22 @@ void ExpectNoneLeft(const fs::path& dir) {
   for (const auto& [name, pid] : pids) EXPECT_NE(kill(pid, 0), 0) << name << " (pid " << pid << ") is still there";
 }
 
+// Starts `flotilla run` on the demo chain in the background, into `dir`.
+bool Launch(deploy::ProcessGroup& g, const fs::path& dir, int domain, const std::vector<std::string>& extra = {}) {
+  fs::create_directories(dir);
+  std::vector<std::string> argv = {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
+                                   "--domain", std::to_string(domain)};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return g.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok();
+}
+
+std::string ReadText(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream t;
+  t << in.rdbuf();
+  return t.str();
+}
+
 // A passed test's run folder goes; a failed one's stays, with its logs shown.
 void Done(const fs::path& dir) {
   if (!::testing::Test::HasFailure()) {
@@ -94,11 +110,7 @@ void Done(const fs::path& dir) {
     return;
   }
   for (const char* name : {"launcher.log", "world.log", "agent-0.log"}) {
-    std::ifstream in(dir / name);
-    if (!in) continue;
-    std::stringstream t;
-    t << in.rdbuf();
-    std::printf("--- %s\n%s", (dir / name).c_str(), t.str().c_str());
+    std::printf("--- %s\n%s", (dir / name).c_str(), ReadText(dir / name).c_str());
   }
   std::printf("run folder kept: %s\n", dir.c_str());
 }
@@ -150,11 +162,7 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   const fs::path dir = FreshDir("kill");
   constexpr int kDomain = 213;
   deploy::ProcessGroup launcher;
-  std::vector<std::string> argv = {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
-                                   "--domain", std::to_string(kDomain)};
-  argv.insert(argv.end(), kFast.begin(), kFast.end());
-  fs::create_directories(dir);
-  ASSERT_TRUE(launcher.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok());
+  ASSERT_TRUE(Launch(launcher, dir, kDomain, kFast));
 
   // Watch the robots' status on the bus for a robot latched in two samples
   // half a second apart (a bond: contacts last milliseconds).
@@ -190,11 +198,7 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   ASSERT_EQ(kill(pids.at("agent-" + std::to_string(victim)), SIGKILL), 0);
 
   ASSERT_TRUE(launcher.WaitAll(240)) << "the run did not end";
-  const deploy::ProcessGroup::Child& c = launcher.children()[0];
-  std::ifstream log(dir / "launcher.log");
-  std::stringstream text;
-  text << log.rdbuf();
-  ASSERT_EQ(c.exit_code, 0) << text.str();
+  ASSERT_EQ(launcher.children()[0].exit_code, 0) << ReadText(dir / "launcher.log");
   const nlohmann::json w = ReadJson(dir / "world.json");
   EXPECT_EQ(w["dead_robots"], nlohmann::json::array({victim}));
   EXPECT_GE(w["released_on_death"].get<int>(), 1);
@@ -209,20 +213,14 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
 // SIGTERM (as Ctrl-C) stops every process cleanly: exit 3, a summary, no process left.
 TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
   const fs::path dir = FreshDir("term");
-  fs::create_directories(dir);
   deploy::ProcessGroup launcher;
-  std::vector<std::string> argv = {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
-                                   "--domain", "214", "--rtf", "50"};
-  ASSERT_TRUE(launcher.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok());
+  ASSERT_TRUE(Launch(launcher, dir, 214, {"--rtf", "50"}));
   // Until the clock runs.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   std::string world_log;
   while (world_log.find("clock starts") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    std::ifstream in(dir / "world.log");
-    std::stringstream t;
-    t << in.rdbuf();
-    world_log = t.str();
+    world_log = ReadText(dir / "world.log");
   }
   ASSERT_NE(world_log.find("clock starts"), std::string::npos) << world_log;
   launcher.Signal(0, SIGTERM);
@@ -243,15 +241,9 @@ TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
 // launcher says so at once (exit 4) instead of waiting out the discovery.
 TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
   const fs::path dir = FreshDir("startup");
-  fs::create_directories(dir);
   deploy::ProcessGroup procs;
   const auto t0 = std::chrono::steady_clock::now();
-  ASSERT_TRUE(procs
-                  .Spawn("flotilla run",
-                         {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
-                          "--domain", "217"},
-                         (dir / "launcher.log").string())
-                  .ok());
+  ASSERT_TRUE(Launch(procs, dir, 217));
   std::map<std::string, pid_t> pids;
   while (!pids.count("agent-3") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -261,15 +253,12 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
   ASSERT_EQ(kill(pids.at("agent-3"), SIGKILL), 0);
   ASSERT_TRUE(procs.WaitAll(40));
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::ifstream log(dir / "launcher.log");
-  std::stringstream text;
-  text << log.rdbuf();
-  std::ifstream wlog(dir / "world.log");
-  std::stringstream world_text;
-  world_text << wlog.rdbuf();
-  if (world_text.str().find("clock starts") != std::string::npos) GTEST_SKIP() << "the clock started before the kill";
-  EXPECT_EQ(procs.children()[0].exit_code, 4) << text.str();
-  EXPECT_NE(text.str().find("agent-3 failed before the run started"), std::string::npos) << text.str();
+  const std::string text = ReadText(dir / "launcher.log");
+  if (ReadText(dir / "world.log").find("clock starts") != std::string::npos) {
+    GTEST_SKIP() << "the clock started before the kill";
+  }
+  EXPECT_EQ(procs.children()[0].exit_code, 4) << text;
+  EXPECT_NE(text.find("agent-3 failed before the run started"), std::string::npos) << text;
   EXPECT_LT(took, 30.0) << "well before the 60 s discovery timeout";
   ExpectNoneLeft(dir);
   Done(dir);
@@ -279,14 +268,8 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
 // (types by fastddsgen from the same IDL) hears the status of all 24 robots.
 TEST(SwarmTest, FastDdsReadsTheRobotStatusOfARunningSwarm) {
   const fs::path dir = FreshDir("fastdds");
-  fs::create_directories(dir);
   deploy::ProcessGroup procs;
-  ASSERT_TRUE(procs
-                  .Spawn("flotilla run",
-                         {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
-                          "--domain", "216", "--rtf", "20"},
-                         (dir / "launcher.log").string())
-                  .ok());
+  ASSERT_TRUE(Launch(procs, dir, 216, {"--rtf", "20"}));
   // Debian's Fast DDS 2.9 deletes its StatisticsReaderImpl through a base of
   // another size on teardown; under the sanitizer build that one (not ours)
   // is let pass.
