@@ -44,7 +44,7 @@ if(FLOTILLA_BUILD_BENCH)
 endif()
 
 flotilla_test(world_tests
-  SOURCES world/microscopic_test.cc world/agent_world_test.cc world/latch_table_test.cc
+  SOURCES world/microscopic_test.cc world/agent_world_test.cc world/latch_table_test.cc world/tank_test.cc
   LIBS flotilla_world)
 
 flotilla_test(agent_tests

@@ -8,13 +8,22 @@ add_library(flotilla_world STATIC
   latch_table.cc
   run_recorder.cc
   well_mixed.cc
+  flow_field.cc
+  hydrodynamics.cc
+  connectors.cc
+  tank.cc
+  tank_model.cc
   ensemble.cc
   microscopic.cc
   swarm_state.cc
   yield_stats.cc
 )
 target_include_directories(flotilla_world PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(flotilla_world PUBLIC flotilla_agent flotilla_synth Threads::Threads)
+# Bullet in single precision (Debian's default build); pkg-config gives an
+# imported target with absolute paths (toolchain.md section 5).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BT REQUIRED IMPORTED_TARGET GLOBAL bullet)
+target_link_libraries(flotilla_world PUBLIC flotilla_agent flotilla_synth Threads::Threads PRIVATE PkgConfig::BT)
 flotilla_warnings(flotilla_world)
 
 # The flotilla-world DDS adapter.

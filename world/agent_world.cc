@@ -7,6 +7,7 @@
 
 #include "world/latch_table.h"
 #include "world/run_recorder.h"
+#include "world/tank.h"
 #include "world/well_mixed.h"
 
 namespace flotilla::world {
@@ -37,8 +38,15 @@ Event Make(Event::Type type, double t, int robot = -1, int slot = 0, uint64_t id
 class World {
  public:
   World(const synth::Ruleset& rules, const synth::Target& target, const AgentOptions& o, uint64_t seed, uint64_t run)
-      : target_(target), o_(o), rng_(seed, run), env_(o.encounter_rate_hz, Rng(seed ^ kEnvironmentSeed, run)),
-        table_(target, o.modules), recorder_(rules, o.modules, o.record_history) {
+      : target_(target), o_(o), rng_(seed, run), table_(target, o.modules), recorder_(rules, o.modules, o.record_history) {
+    const Rng env_rng(seed ^ kEnvironmentSeed, run);
+    if (o.world == WorldKind::kTank) {
+      tank_ = std::make_unique<Tank>(o.tank.model, o.tank.flow, o.modules, env_rng);
+      env_ = tank_.get();
+    } else {
+      well_mixed_ = std::make_unique<WellMixed>(o.encounter_rate_hz, env_rng);
+      env_ = well_mixed_.get();
+    }
     agent::ControllerOptions co = o.controller;
     const double pairs = 0.5 * o.modules * (o.modules - 1);
     co.unlink_rate_hz = o.unlink_rate_hz.value_or(o.encounter_rate_hz / pairs);
@@ -55,7 +63,7 @@ class World {
     const Assemblies& as = table_.assemblies();
     r.run.yield.push_back(static_cast<uint16_t>(as.yield()));
     r.sample_time_s.push_back(0);
-    Push(Make(Event::kEncounter, env_.next_time()));
+    Push(Make(Event::kEncounter, env_->next_time()));
     uint64_t encounters = 0;
     std::vector<Touch> touches;
     while (!queue_.empty()) {
@@ -69,10 +77,12 @@ class World {
           break;
         }
         touches.clear();
-        if (env_.Step(table_, touches)) ++encounters;
+        if (env_->Step(table_, touches)) ++encounters;
         if (touches.empty()) ++r.run.null_steps;
-        for (const Touch& t : touches) OpenContact(t);
-        Push(Make(Event::kEncounter, env_.next_time()));
+        for (const Touch& t : touches) {
+          if (table_.CanOpen(t.a, t.sa, t.b, t.sb)) OpenContact(t);
+        }
+        Push(Make(Event::kEncounter, env_->next_time()));
         if (encounters % every == 0) {
           r.run.yield.push_back(static_cast<uint16_t>(as.yield()));
           r.sample_time_s.push_back(now_);
@@ -116,6 +126,7 @@ class World {
     f.stale_firings = recorder_.stale_firings();
     f.bonds_lost = recorder_.bonds_lost();
     f.messages = messages_;
+    if (tank_) f.numerical_resets = tank_->stats().numerical_resets;
     for (const agent::Controller& c : robots_) {
       f.aborted += c.counters().aborted;
       f.timeout_releases += c.counters().timeout_releases;
@@ -141,6 +152,7 @@ class World {
   // The world latches the two connectors and tells both robots.
   void OpenContact(const Touch& t) {
     const uint64_t id = table_.Open(t.a, t.sa, t.b, t.sb);
+    env_->OnOpened(*table_.Find(id));
     links_.emplace(id, Link{agent::LinkDirection(&o_.link), agent::LinkDirection(&o_.link)});
     Push(Make(Event::kLatchDeadline, now_ + o_.latch_timeout_s, t.a, t.sa, id));
     Handle(t.a, [&](agent::Controller& c, agent::Effects& out) { c.OnContact(t.sa, static_cast<uint32_t>(t.b), t.sb, out); });
@@ -153,6 +165,7 @@ class World {
   void ReleaseLatch(uint64_t id, bool unlink) {
     auto L = table_.Release(id);
     if (!L) return;
+    env_->OnReleased(*L);
     links_.erase(id);
     if (L->bonded && !unlink) recorder_.OnBondLost(now_, L->a, L->sa, L->b, L->sb);
     Handle(L->a, [&](agent::Controller& c, agent::Effects& out) { c.OnReleased(L->sa, out); });
@@ -187,8 +200,11 @@ class World {
       if (!L) continue;
       if (!d.keep) {
         ReleaseLatch(L->id, unlink_done);
-      } else if (const uint64_t id = L->id; table_.Keep(robot, d.slot, id) == LatchTable::KeepResult::kCannotBond) {
-        ReleaseLatch(id, false);
+      } else {
+        const uint64_t id = L->id;
+        const LatchTable::KeepResult k = table_.Keep(robot, d.slot, id);
+        if (k == LatchTable::KeepResult::kCannotBond) ReleaseLatch(id, false);
+        if (k == LatchTable::KeepResult::kBonded) env_->OnBonded(*table_.Find(id));
       }
     }
   }
@@ -197,7 +213,9 @@ class World {
   const AgentOptions& o_;
   agent::ControllerOptions robot_options_;
   Rng rng_;  // the links
-  WellMixed env_;
+  std::unique_ptr<WellMixed> well_mixed_;
+  std::unique_ptr<Tank> tank_;
+  Environment* env_ = nullptr;  // one of the two
   LatchTable table_;
   RunRecorder recorder_;
   std::vector<agent::Controller> robots_;

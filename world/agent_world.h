@@ -1,26 +1,40 @@
 // The agent level on virtual time: one controller per robot (agent/), the
-// emulated link between latched connectors, and a well-mixed world that
-// brings robots into contact and keeps or releases latches on their word.
+// emulated link between latched connectors, and a world that brings robots
+// into contact and keeps or releases latches on their word: well-mixed
+// encounters, or the Bullet tank (world/tank.h).
 // A discrete-event simulation: a run is a pure function of its seed.
 #pragma once
 
 #include <atomic>
+#include <memory>
 #include <optional>
 
 #include "agent/controller.h"
 #include "agent/link_model.h"
 #include "synth/ruleset.h"
 #include "synth/target.h"
+#include "world/flow_field.h"
 #include "world/history.h"
 #include "world/microscopic.h"
+#include "world/tank_model.h"
 
 namespace flotilla::world {
 
+enum class WorldKind { kWellMixed, kTank };
+
+// The tank world of a run: its model and its (shared, const) flow field.
+struct TankSetup {
+  TankModel model;
+  std::shared_ptr<const FlowField> flow;
+};
+
 struct AgentOptions {
   int modules = 24;
-  double encounter_rate_hz = 1.0;   // encounters per simulated second, whole swarm
-  uint64_t steps = 100000;          // encounters per run
-  uint64_t sample_every = 500;      // encounters between yield samples
+  WorldKind world = WorldKind::kWellMixed;
+  TankSetup tank;                   // world kTank
+  double encounter_rate_hz = 1.0;   // encounters per simulated second, whole swarm (well-mixed)
+  uint64_t steps = 100000;          // encounters per run; in the tank, physics steps
+  uint64_t sample_every = 500;      // steps between yield samples
   double latch_timeout_s = 30;      // a contact not kept by both robots by then is released
   // Unlink attempts per bond per second. Unset: the microscopic pair mode's
   // rate, encounter_rate / (n (n - 1) / 2), so that the two levels agree.
@@ -40,6 +54,7 @@ struct AgentFaults {
   uint64_t stale_firings = 0;       // link rules fired while an update was still due in a sub-assembly
   uint64_t bonds_lost = 0;          // bonds released without an unlink rule
   uint64_t messages = 0;            // messages sent over links
+  uint64_t numerical_resets = 0;    // tank: bodies put back after a NaN
 };
 
 struct AgentRunResult {

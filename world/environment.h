@@ -23,10 +23,13 @@ class Environment {
   // Simulated time of the environment's next event (an encounter, a physics step).
   virtual double next_time() const = 0;
   // Runs the event due at next_time() and appends the contacts it proposes,
-  // each one that `latches.CanOpen`. Returns whether the event counts as an
+  // each one that `latches.CanOpen` at the time (opening one may rule out a
+  // later one: the caller checks again). Returns whether the event counts as an
   // encounter (a step of the microscopic model's clock).
   virtual bool Step(const LatchTable& latches, std::vector<Touch>& touches) = 0;
-  // The world made a bond, or released a latch (bodies join or part).
+  // The world opened a latch between two touching connectors (the bodies
+  // join), made it a bond, or released it, bond or not (they part).
+  virtual void OnOpened(const LatchTable::Latch&) {}
   virtual void OnBonded(const LatchTable::Latch&) {}
   virtual void OnReleased(const LatchTable::Latch&) {}
 };

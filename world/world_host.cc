@@ -127,7 +127,9 @@ class Host final : public WorldHost {
         if (te <= td) {
           touches.clear();
           if (env_->Step(table_, touches)) ++r_.encounters;
-          for (const Touch& x : touches) OpenContact(x);
+          for (const Touch& x : touches) {
+            if (table_.CanOpen(x.a, x.sa, x.b, x.sb)) OpenContact(x);
+          }
         } else {
           const uint64_t id = deadlines_.top().second;
           deadlines_.pop();
@@ -198,6 +200,7 @@ class Host final : public WorldHost {
 
   void OpenContact(const Touch& t) {
     const uint64_t id = table_.Open(t.a, t.sa, t.b, t.sb);
+    env_->OnOpened(*table_.Find(id));
     deadlines_.push({sim_ + ToNs(c_.latch_timeout_s), id});
     SendLatch(t.a, t.sa, t.b, t.sb, id, 1);
     SendLatch(t.b, t.sb, t.a, t.sa, id, 1);
@@ -206,10 +209,8 @@ class Host final : public WorldHost {
   void ReleaseLatch(uint64_t id, bool unlink) {
     auto L = table_.Release(id);
     if (!L) return;
-    if (L->bonded) {
-      env_->OnReleased(*L);
-      if (!unlink) recorder_.OnBondLost(ToS(sim_), L->a, L->sa, L->b, L->sb);
-    }
+    env_->OnReleased(*L);
+    if (L->bonded && !unlink) recorder_.OnBondLost(ToS(sim_), L->a, L->sa, L->b, L->sb);
     SendLatch(L->a, L->sa, L->b, L->sb, id, 3);
     SendLatch(L->b, L->sb, L->a, L->sa, id, 3);
   }
@@ -315,10 +316,8 @@ class Host final : public WorldHost {
         r_.dead.push_back(robot);
         for (const LatchTable::Latch& L : table_.Kill(robot)) {
           ++r_.released_on_death;
-          if (L.bonded) {
-            env_->OnReleased(L);
-            recorder_.OnBondLost(ToS(sim_), L.a, L.sa, L.b, L.sb);
-          }
+          env_->OnReleased(L);
+          if (L.bonded) recorder_.OnBondLost(ToS(sim_), L.a, L.sa, L.b, L.sb);
           SendLatch(L.a, L.sa, L.b, L.sb, L.id, 3);
           SendLatch(L.b, L.sb, L.a, L.sa, L.id, 3);
         }

@@ -16,3 +16,7 @@ target_link_libraries(swarm_bench PRIVATE flotilla_deploy)
 target_compile_definitions(swarm_bench PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>" FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(swarm_bench flotilla flotilla-agent flotilla-world)
 flotilla_warnings(swarm_bench)
+
+add_executable(tank_bench tank_bench.cc)
+target_link_libraries(tank_bench PRIVATE flotilla_world PkgConfig::BT)
+flotilla_warnings(tank_bench)
