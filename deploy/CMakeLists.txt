@@ -3,6 +3,8 @@ add_library(flotilla_deploy STATIC
   atomic_file.cc
   check_command.cc
   domain_lease.cc
+  flow_command.cc
+  flow_io.cc
   history_io.cc
   interrupt.cc
   process_group.cc
@@ -15,9 +17,11 @@ add_library(flotilla_deploy STATIC
   sim_command.cc
   synth_command.cc
   swarm_json.cc
+  tank_io.cc
   synth_report.cc
   target_io.cc
   textproto.cc
+  track_io.cc
 )
 target_include_directories(flotilla_deploy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_deploy PUBLIC

@@ -8,6 +8,7 @@
 
 #include "deploy/check_command.h"
 #include "deploy/exit_code.h"
+#include "deploy/flow_command.h"
 #include "deploy/run_command.h"
 #include "deploy/sim_command.h"
 #include "deploy/synth_command.h"
@@ -30,6 +31,8 @@ int main(int argc, char** argv) {
   CLI::App* check = AddCheckCommand(app, check_args);
   RunArgs run_args;
   CLI::App* run = AddRunCommand(app, run_args);
+  FlowArgs flow_args;
+  CLI::App* flow = AddFlowCommand(app, flow_args);
 
   try {
     app.parse(argc, argv);
@@ -51,5 +54,6 @@ int main(int argc, char** argv) {
   if (*sim) return RunSim(sim_args, std::cout, std::cerr);
   if (*check) return RunCheck(check_args, std::cout, std::cerr);
   if (*run) return RunRun(run_args, std::cout, std::cerr);
+  if (*flow) return RunFlow(flow_args, std::cout, std::cerr);
   return kExitBadInput;
 }

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 
 #include "deploy/atomic_file.h"
 #include "deploy/domain_lease.h"
@@ -140,17 +141,27 @@ class Observer {
     Observer o(std::move(pp).value());
     auto r = o.pp_.Reader(bus::Topic::kWorldStatus, {});
     auto w = o.pp_.Writer(bus::Topic::kRunControl, {});
-    if (!r.ok() || !w.ok()) return std::nullopt;
+    auto pr = o.pp_.Reader(bus::Topic::kPose, {});
+    if (!r.ok() || !w.ok() || !pr.ok()) return std::nullopt;
     o.status_r_ = std::move(r).value();
     o.control_w_ = std::move(w).value();
+    o.pose_r_ = std::move(pr).value();
     return o;
   }
+  // Poses a spatial world published: how many, of how many robots.
+  uint64_t pose_samples() const { return pose_samples_; }
+  size_t pose_robots() const { return pose_robots_.size(); }
   // The newest world status, if any came.
   std::optional<flotilla_dds_WorldStatus> Poll() {
     std::optional<flotilla_dds_WorldStatus> last;
     bus::TakeAll<flotilla_dds_WorldStatus>(status_r_.get(), [&](const flotilla_dds_WorldStatus& s,
                                                                 const dds_sample_info_t& info) {
       if (info.valid_data) last = s;
+    });
+    bus::TakeAll<flotilla_dds_Pose>(pose_r_.get(), [&](const flotilla_dds_Pose& p, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      ++pose_samples_;
+      pose_robots_.insert(p.robot);
     });
     return last;
   }
@@ -165,7 +176,9 @@ class Observer {
  private:
   explicit Observer(bus::Participant pp) : pp_(std::move(pp)) {}
   bus::Participant pp_;
-  bus::Entity status_r_, control_w_;
+  bus::Entity status_r_, control_w_, pose_r_;
+  uint64_t pose_samples_ = 0;
+  std::set<uint32_t> pose_robots_;
 };
 
 }  // namespace
@@ -380,6 +393,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     link["delay_error_sim_s"] = {{"p50", world::Quantile(err_s, 0.5)}, {"p99", world::Quantile(err_s, 0.99)}};
   }
   sum["link"] = link;
+  sum["poses"] = {{"samples", observer->pose_samples()}, {"robots", observer->pose_robots()}};
   if (Status st = WriteFileAtomically((run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
     err << "flotilla run: " << st.message() << "\n";
   }

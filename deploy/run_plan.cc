@@ -43,7 +43,8 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   p.set_discovery_timeout_s(s.swarm.discovery_timeout_s);
   p.set_liveliness_lease_s(s.swarm.liveliness_lease_s);
   p.set_run_dir(run_dir);
-  p.set_world("well-mixed");
+  p.set_world(s.tank ? "tank" : "well-mixed");
+  if (s.tank) *p.mutable_tank() = s.tank_config.resolved;
   return p;
 }
 

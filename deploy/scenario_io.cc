@@ -1,5 +1,6 @@
 #include "deploy/scenario_io.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include "deploy/ruleset_io.h"
@@ -188,6 +189,45 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
     ag.unlink_rate_hz = *ov.unlink_rate_hz;
   } else if (al.has_unlink_rate_hz()) {
     ag.unlink_rate_hz = al.unlink_rate_hz();
+  }
+  // The world the agents meet in.
+  const std::string world_name = ov.world.value_or(sc.world().empty() ? "well-mixed" : sc.world());
+  if (world_name != "well-mixed" && world_name != "tank") {
+    return bad(ov.world ? "--world" : map.At("world"), "unknown world \"" + world_name + "\" (well-mixed or tank)");
+  }
+  if (world_name == "tank") {
+    if (ov.level == "micro" || (!ov.level && sc.level() == "micro")) {
+      return bad(ov.level ? "--level" : map.At("level"),
+                 "the tank moves robot controllers: it needs the agent level, not \"micro\"");
+    }
+    setup.agents = true;
+    setup.tank = true;
+    pb::Tank tp = sc.tank();
+    if (!ov.flow_path.empty()) tp.set_flow_file(std::filesystem::absolute(ov.flow_path).string());
+    auto tc = TankFromProto(tp, map.Nested("tank"), scenario_path);
+    if (!tc.ok()) return tc.status();
+    setup.tank_config = std::move(tc).value();
+    if (ov.duration_s) {
+      if (!(*ov.duration_s > 0)) return bad("--duration", "must be > 0");
+      setup.tank_config.duration_s = *ov.duration_s;
+      setup.tank_config.resolved.set_duration_s(*ov.duration_s);
+    }
+    const TankConfig& t = setup.tank_config;
+    if (ag.modules > world::MaxModules(t.setup.model)) {
+      return bad(ov.modules ? "--modules" : map.At("modules"),
+                 std::to_string(ag.modules) + " modules do not fit a tank of radius " +
+                     std::to_string(t.setup.model.tank_radius_m) + " m (at most " +
+                     std::to_string(world::MaxModules(t.setup.model)) + "; make tank.radius_m larger)");
+    }
+    ag.world = world::WorldKind::kTank;
+    ag.tank = t.setup;
+    const double dt = t.setup.model.step_s;
+    ag.steps = static_cast<uint64_t>(std::llround(t.duration_s / dt));
+    ag.sample_every = std::max<uint64_t>(1, static_cast<uint64_t>(std::llround(t.sample_every_s / dt)));
+    setup.micro.steps = ag.steps;
+    setup.micro.sample_every = ag.sample_every;
+  } else if (ov.duration_s || !ov.flow_path.empty()) {
+    return bad(ov.duration_s ? "--duration" : "--flow", "only the tank world (--world tank) has a duration and a flow");
   }
   // The process swarm and the stop condition.
   const pb::Swarm& sw = sc.swarm();

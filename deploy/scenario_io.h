@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "deploy/tank_io.h"
 #include "flotilla.pb.h"
 #include "synth/ruleset.h"
 #include "synth/target.h"
@@ -40,6 +41,8 @@ struct SimSetup {
   world::EnsembleOptions ensemble;
   bool agents = false;              // level "agents": robot controllers on virtual time
   world::AgentOptions agent;        // for the agent level (modules, steps, sampling as `micro`)
+  bool tank = false;                // world "tank" (agent.world is kTank, agent.tank its setup)
+  TankConfig tank_config;           // if tank
   pb::Ruleset ruleset_proto;        // the first ruleset, as written into history files
   SwarmOptions swarm;
   std::string scenario_path;        // as given (may be empty)
@@ -59,6 +62,9 @@ struct SimOverrides {
   bool reverse_p_rev = false;
   // The agent level.
   std::optional<std::string> level;  // micro | agents
+  std::optional<std::string> world;  // well-mixed | tank
+  std::optional<double> duration_s;  // tank: simulated seconds per run
+  std::string flow_path;             // tank: a flow field CSV instead of the scenario's
   std::optional<double> encounter_rate_hz, loss, duplication, reordering, link_rate_hz, retry_s, latch_timeout_s,
       unlink_rate_hz;
   std::optional<std::string> link_delay;

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -107,6 +108,7 @@ StatusOr<Result> RunOne(const SimSetup& s, const NamedRuleset& r, const Interrup
       f.stale_firings += x.faults.stale_firings;
       f.bonds_lost += x.faults.bonds_lost;
       f.messages += x.faults.messages;
+      f.numerical_resets += x.faults.numerical_resets;
       if (keep_history) res.histories.push_back({static_cast<uint32_t>(i), x.history});
     }
     res.max_yield_time_s = world::Describe(tmax);
@@ -201,6 +203,9 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--seed", o.seed, "Seed: the same seed gives the same results, whatever --threads");
   cmd->add_option("--threads", o.threads, "Worker threads (default: every core)");
   cmd->add_option("--level", o.level, "micro (the well-mixed model, default) or agents (robot controllers, virtual time)");
+  cmd->add_option("--world", o.world, "Agents: where robots meet: well-mixed (default) or tank (the Bullet tank)");
+  cmd->add_option("--duration", o.duration_s, "Tank: simulated seconds per run (default 3600)");
+  cmd->add_option("--flow", o.flow_path, "Tank: the flow field, a CSV from flotilla flow (default: the scenario's)");
   cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Agents: encounters per simulated second, whole swarm (default 1)");
   cmd->add_option("--link-delay", o.link_delay, "Agents: per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
   cmd->add_option("--loss", o.loss, "Agents: probability a link message is lost");
@@ -319,12 +324,22 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
   }
   if (!a.svg_path.empty()) {
     std::vector<monitor::YieldSeries> series;
-    for (const Result& r : results) series.push_back({r.name, r.summary.curve});
+    for (const Result& r : results) {
+      series.push_back({r.name, r.summary.curve});
+      // In the tank a step is a physics step: plot against simulated minutes.
+      if (s.tank) {
+        for (size_t k = 0; k < series.back().curve.size(); ++k) {
+          series.back().curve[k].step = k < r.sample_time_s.size() ? static_cast<uint64_t>(std::llround(r.sample_time_s[k] / 60)) : 0;
+        }
+      }
+    }
     const std::string title = (s.target.name().empty() ? std::string("target") : s.target.name()) + ", " +
-                              std::to_string(s.micro.modules) + " modules, " + std::string(world::NameOf(s.micro.mode)) +
-                              " mode, " + std::to_string(s.ensemble.runs) + " runs";
+                              std::to_string(s.micro.modules) + " modules, " +
+                              (s.tank ? std::string("tank") : std::string(world::NameOf(s.micro.mode)) + " mode") + ", " +
+                              std::to_string(s.ensemble.runs) + " runs";
     const int max_yield = s.micro.modules / s.target.size();
-    if (Status st = WriteFileAtomically(a.svg_path, monitor::YieldPlotSvg(title, series, max_yield)); !st.ok()) {
+    const std::string x_label = s.tank ? "simulated time (min)" : "steps (encounters)";
+    if (Status st = WriteFileAtomically(a.svg_path, monitor::YieldPlotSvg(title, series, max_yield, x_label)); !st.ok()) {
       return fail(st);
     }
   }
@@ -332,6 +347,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
   if (a.format == "json") {
     nlohmann::json doc = {{"format", "flotilla.sim.v1"},
                           {"level", s.agents ? "agents" : "micro"},
+                          {"world", s.tank ? "tank" : "well-mixed"},
                           {"target", s.target.name()},
                           {"modules", s.micro.modules},
                           {"mode", world::NameOf(s.micro.mode)},
@@ -370,7 +386,13 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
     }
     out << doc.dump(2) << "\n";
   } else {
-    if (s.agents) {
+    if (s.tank) {
+      const world::TankModel& m = s.agent.tank.model;
+      out << "target " << s.target.name() << ": " << s.micro.modules << " robots in the tank (radius "
+          << m.tank_radius_m << " m, flow mean " << Fixed(s.agent.tank.flow->MeanSpeed(m.tank_radius_m), 3)
+          << " m/s), " << s.tank_config.duration_s << " s per run, step " << Fixed(m.step_s, 4) << " s, link delay mean "
+          << s.agent.link.delay.Mean() << " s, seed " << s.ensemble.seed << "\n";
+    } else if (s.agents) {
       out << "target " << s.target.name() << ": " << s.micro.modules << " robots (agent level), "
           << s.agent.encounter_rate_hz << " encounters/s, link delay mean " << s.agent.link.delay.Mean() << " s, loss "
           << s.agent.link.loss << ", " << s.micro.steps << " encounters, seed " << s.ensemble.seed << "\n";
@@ -389,10 +411,14 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
           << "  final yield: mean " << Fixed(last.mean, 2) << " of " << m.max_yield << " (sd " << Fixed(last.sd, 2)
           << ", 10/50/90 % " << Fixed(last.q10, 1) << " / " << Fixed(last.q50, 1) << " / " << Fixed(last.q90, 1)
           << ")\n"
-          << "  reached the maximum yield: " << Fixed(100 * m.reached_max_fraction, 0) << " % of runs\n"
-          << "  steps to the first target: " << DistText(m.first_target_step) << "\n"
-          << "  steps to the maximum yield: " << DistText(m.max_yield_step) << "\n"
-          << "  formation events per run: mean " << Fixed(m.formation_events.mean, 1) << "; unlinks "
+          << "  reached the maximum yield: " << Fixed(100 * m.reached_max_fraction, 0) << " % of runs\n";
+      if (s.tank) {
+        out << "  simulated time to the first target: " << DistText(r.first_target_time_s) << " (s)\n";
+      } else {
+        out << "  steps to the first target: " << DistText(m.first_target_step) << "\n"
+            << "  steps to the maximum yield: " << DistText(m.max_yield_step) << "\n";
+      }
+      out << "  formation events per run: mean " << Fixed(m.formation_events.mean, 1) << "; unlinks "
           << Fixed(m.unlink_events.mean, 1) << "\n";
       if (r.agents) {
         out << "  simulated time to the maximum yield: "
@@ -401,6 +427,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
                                                " / " + Fixed(r.max_yield_time_s.q90, 0) + " s"
                                          : std::string("never"))
             << "\n  faults: " << FaultText(r.faults, m.runs) << "\n";
+        if (r.faults.numerical_resets) out << "  NUMERICAL RESETS in the tank: " << r.faults.numerical_resets << "\n";
       } else if (m.wrong_structures) {
         out << "  WRONG STRUCTURES formed: " << m.wrong_structures << "\n";
       }

@@ -1,5 +1,6 @@
 // flotilla-world: the world of a process swarm. Owns simulated time, the
-// well-mixed encounters and the latch table; waits for every robot, runs to
+// environment (well-mixed encounters, or the Bullet tank, whose poses it
+// publishes) and the latch table; waits for every robot, runs to
 // the plan's stop condition, and writes world.json and history.pb into the
 // run folder. Exit codes: 0 target yield reached, 1 time limit reached
 // without it or the world failed, 2 bad input, 3 stopped (request, SIGINT or
@@ -16,6 +17,8 @@
 #include "deploy/process_main.h"
 #include "deploy/run_plan.h"
 #include "deploy/swarm_json.h"
+#include "deploy/tank_io.h"
+#include "world/tank.h"
 #include "world/well_mixed.h"
 #include "world/world_host.h"
 
@@ -35,8 +38,9 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
   const pb::RunPlan& p = plan->proto;
-  if (!p.world().empty() && p.world() != "well-mixed") {
-    std::cerr << "flotilla-world: " << args.plan_path << ": unknown world \"" << p.world() << "\" (well-mixed)\n";
+  const std::string world_name = args.world.empty() ? (p.world().empty() ? "well-mixed" : p.world()) : args.world;
+  if (world_name != "well-mixed" && world_name != "tank") {
+    std::cerr << "flotilla-world: unknown world \"" << world_name << "\" (well-mixed or tank)\n";
     return kExitBadInput;
   }
   world::WorldConfig c;
@@ -52,7 +56,23 @@ int main(int argc, char** argv) {
   c.time_limit_s = p.stop().time_limit_s();
   c.discovery_timeout_s = p.discovery_timeout_s() > 0 ? p.discovery_timeout_s() : 60;
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
-  auto env = std::make_unique<world::WellMixed>(p.encounter_rate_hz(), Rng(p.seed() ^ 0xE1C0'47E5'0000'0001ull, 0));
+  const Rng env_rng(p.seed() ^ 0xE1C0'47E5'0000'0001ull, 0);
+  std::unique_ptr<world::Environment> env;
+  if (world_name == "tank") {
+    // The plan's tank, resolved by flotilla run (or the defaults).
+    auto tank = TankFromProto(p.tank(), SourceMap(args.plan_path, nullptr, nullptr), args.plan_path);
+    if (!tank.ok()) {
+      std::cerr << "flotilla-world: " << tank.status().message() << "\n";
+      return kExitBadInput;
+    }
+    if (c.modules > world::MaxModules(tank->setup.model)) {
+      std::cerr << "flotilla-world: " << c.modules << " modules do not fit the tank\n";
+      return kExitBadInput;
+    }
+    env = std::make_unique<world::Tank>(tank->setup.model, tank->setup.flow, c.modules, env_rng);
+  } else {
+    env = std::make_unique<world::WellMixed>(p.encounter_rate_hz(), env_rng);
+  }
   auto host = world::WorldHost::Create(c, std::move(env));
   if (!host.ok()) {
     spdlog::error("{}", host.status().message());

@@ -9,6 +9,7 @@ add_library(flotilla_world STATIC
   run_recorder.cc
   well_mixed.cc
   flow_field.cc
+  globe_track.cc
   hydrodynamics.cc
   connectors.cc
   tank.cc

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "world/connectors.h"
 #include "world/latch_table.h"
 
 namespace flotilla::world {
@@ -32,6 +33,8 @@ class Environment {
   virtual void OnOpened(const LatchTable::Latch&) {}
   virtual void OnBonded(const LatchTable::Latch&) {}
   virtual void OnReleased(const LatchTable::Latch&) {}
+  // Spatial environments: where each robot's body is (false: no bodies).
+  virtual bool Poses(std::vector<Pose>&) const { return false; }
 };
 
 }  // namespace flotilla::world

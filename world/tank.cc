@@ -143,6 +143,12 @@ Vec2 Tank::velocity(int i) const {
 
 double Tank::spin(int i) const { return bt_->bodies[i]->getAngularVelocity().z(); }
 
+bool Tank::Poses(std::vector<Pose>& out) const {
+  out.resize(static_cast<size_t>(n_));
+  for (int i = 0; i < n_; ++i) out[i] = pose(i);
+  return true;
+}
+
 double Tank::OffPlane(int i) const {
   const btTransform& t = bt_->bodies[i]->getCenterOfMassTransform();
   btScalar yaw, pitch, roll;
@@ -165,12 +171,16 @@ void Tank::TEST_Place(int i, Pose p, Vec2 v, double w) {
   b.clearForces();
 }
 
-bool Tank::Step(const LatchTable& latches, std::vector<Touch>& touches) {
+void Tank::Advance() {
   ApplyForces();
   bt_->world.stepSimulation(static_cast<btScalar>(m_.step_s), 0);
   t_ += m_.step_s;
   ++stats_.steps;
   CheckBodies();
+}
+
+bool Tank::Step(const LatchTable& latches, std::vector<Touch>& touches) {
+  Advance();
   if (latching_) FindTouches(latches, touches);
   return true;
 }

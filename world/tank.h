@@ -43,6 +43,11 @@ class Tank : public Environment {
   bool Step(const LatchTable& latches, std::vector<Touch>& touches) override;
   void OnOpened(const LatchTable::Latch& l) override;
   void OnReleased(const LatchTable::Latch& l) override;
+  bool Poses(std::vector<Pose>& out) const override;
+
+  // Stages 1-3 alone: moves the bodies one step without proposing contacts
+  // (a lone module, a calibration).
+  void Advance();
 
   double time() const { return t_; }
   int modules() const { return n_; }

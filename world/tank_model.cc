@@ -7,7 +7,7 @@ namespace flotilla::world {
 
 Status CheckTankModel(const TankModel& m) {
   auto bad = [](const char* field, const char* what) { return Status::InvalidArgument(std::string(field) + ": " + what); };
-  if (!(m.tank_radius_m > 0)) return bad("tank_radius_m", "must be > 0");
+  if (!(m.tank_radius_m > 0)) return bad("radius_m", "must be > 0");
   if (m.wall_segments < 16) return bad("wall_segments", "must be at least 16");
   if (!(m.side_m > 0) || m.side_m * 4 > m.tank_radius_m) return bad("side_m", "must be > 0 and well inside the tank");
   if (!(m.depth_m > 0)) return bad("depth_m", "must be > 0");
@@ -22,7 +22,7 @@ Status CheckTankModel(const TankModel& m) {
   if (!(m.noise_period_s >= 0)) return bad("noise_period_s", "must be >= 0 (0: every step)");
   if (!(m.capture_distance_m > 0)) return bad("capture_distance_m", "must be > 0");
   if (!(m.capture_angle_rad > 0 && m.capture_angle_rad < M_PI / 4)) {
-    return bad("capture_angle_rad", "must lie in (0, pi/4)");
+    return bad("capture_angle_deg", "must lie in (0, 45) degrees");
   }
   if (!(m.refractory_s >= 0)) return bad("refractory_s", "must be >= 0");
   if (!(m.step_s > 0 && m.step_s <= 0.1)) return bad("step_s", "must lie in (0, 0.1] s");

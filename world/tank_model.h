@@ -47,7 +47,8 @@ struct TankModel {
   double NoisePeriod() const { return noise_period_s > 0 ? noise_period_s : step_s; }
 };
 
-// Whether every parameter is usable; the error names the field.
+// Whether every parameter is usable; the error begins with the field's name
+// in a scenario's `tank` (idl/flotilla.proto Tank), then a colon.
 Status CheckTankModel(const TankModel& m);
 
 // The most modules the tank takes: their footprints may cover 30 % of the

@@ -28,6 +28,7 @@ namespace {
 
 constexpr int64_t kClockPeriodNs = 10'000'000;    // clock samples, wall
 constexpr int64_t kStatusPeriodNs = 200'000'000;  // world status, wall
+constexpr int64_t kPosePeriodNs = 100'000'000;    // poses of spatial worlds, wall
 constexpr int64_t kMaxWaitNs = 10'000'000;
 
 int64_t ToNs(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
@@ -50,6 +51,7 @@ class Host final : public WorldHost {
     };
     for (const Want& w : {Want{&clock_w_, bus::Topic::kClock, true, &none},
                           Want{&wstatus_w_, bus::Topic::kWorldStatus, true, &none},
+                          Want{&pose_w_, bus::Topic::kPose, true, &none},
                           Want{&status_r_, bus::Topic::kRobotStatus, false, &none},
                           Want{&control_r_, bus::Topic::kRunControl, false, &none},
                           Want{&request_r_, bus::Topic::kLatchRequest, false, &world},
@@ -80,7 +82,7 @@ class Host final : public WorldHost {
   WorldReport Run(const std::atomic<bool>& stop) override {
     const int64_t start = bus::MonotonicNs();
     // Discovery: every robot's status seen, and every endpoint matched both ways.
-    int64_t last_clock = 0, last_status = 0;
+    int64_t last_clock = 0, last_status = 0, last_pose = 0;
     for (;;) {
       if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
       dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
@@ -164,6 +166,10 @@ class Host final : public WorldHost {
       if (wall - last_status >= kStatusPeriodNs) {
         PublishWorldStatus(1, 0);
         last_status = wall;
+      }
+      if (wall - last_pose >= kPosePeriodNs) {
+        PublishPoses();
+        last_pose = wall;
       }
       // Sleep until the next event is due, or the bus has something.
       const int64_t next = std::min(ToNs(env_->next_time()), deadlines_.empty() ? INT64_MAX : deadlines_.top().first);
@@ -375,6 +381,20 @@ class Host final : public WorldHost {
     dds_write(wstatus_w_.get(), &s);
   }
 
+  // Spatial worlds: every body's pose, for monitors (best effort).
+  void PublishPoses() {
+    if (!env_->Poses(poses_)) return;
+    for (size_t i = 0; i < poses_.size(); ++i) {
+      flotilla_dds_Pose p{};
+      p.robot = static_cast<uint32_t>(i);
+      p.x_m = poses_[i].x_m;
+      p.y_m = poses_[i].y_m;
+      p.yaw_rad = poses_[i].yaw_rad;
+      p.sim_time_ns = sim_;
+      dds_write(pose_w_.get(), &p);
+    }
+  }
+
   WorldReport Finish(WorldEnd end) {
     if (running_) {
       // Rule events already on their way belong to the run.
@@ -415,7 +435,8 @@ class Host final : public WorldHost {
   LatchTable table_;
   RunRecorder recorder_;
   const int hosts_;
-  bus::Entity clock_w_, wstatus_w_, status_r_, control_r_, request_r_, event_r_, ws_;
+  std::vector<Pose> poses_;
+  bus::Entity clock_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
   bus::Entity relay_r_;
   std::vector<bus::Entity> latch_w_, relay_w_;  // by host
   std::vector<char> seen_;

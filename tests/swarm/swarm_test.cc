@@ -156,6 +156,29 @@ TEST(SwarmTest, ScalingModeHostsSeveralRobotsPerProcess) {
   ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "scaling", 212, 6);
 }
 
+// The tank as the world of a process swarm: flotilla-world steps the Bullet
+// bodies, latches connectors that meet face to face, publishes every pose;
+// the robots' processes keep or release the latches over the bus.
+TEST(SwarmTest, TwentyFourProcessesAssembleInTheTank) {
+  const fs::path dir = FreshDir("tank");
+  // The tank runs a few hundred times real time on one core: 50x leaves the
+  // world time to serve the bus.
+  const Outcome o = Shell(kBin + " run " + kSrc + "/deploy/scenarios/swarm_tank.textproto --out " + dir.string() +
+                          " --domain 218 --rtf 50 --retry 5 --latch-timeout 300");
+  ASSERT_EQ(o.code, 0) << o.output;
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  EXPECT_EQ(w["end"], "target_yield");
+  EXPECT_GE(w["final_yield"].get<int>(), 1);
+  EXPECT_EQ(w["faults"]["wrong_structures"], 0);
+  const nlohmann::json s = ReadJson(dir / "summary.json");
+  EXPECT_EQ(s["poses"]["robots"], 24) << s["poses"].dump();
+  EXPECT_GT(s["poses"]["samples"].get<int>(), 24 * 10);
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
 // SIGKILL one agent that holds a latch: the world notices through
 // liveliness, releases its latches, and the 23 left build the 3 chains they can.
 TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {

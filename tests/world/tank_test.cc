@@ -10,6 +10,7 @@
 #include "synth/synthesis.h"
 #include "tests/synth/test_targets.h"
 #include "world/agent_world.h"
+#include "world/globe_track.h"
 #include "world/history.h"
 #include "world/hydrodynamics.h"
 
@@ -306,6 +307,38 @@ TEST(TankTest, TheAgentLevelAssemblesInTheTankAndItsHistoryChecks) {
   const AgentRunResult again = RunAgents(s->ruleset, t, a, 1, 0);
   EXPECT_EQ(again.run.yield, r.run.yield);
   EXPECT_EQ(again.run.counters.links, r.run.counters.links);
+}
+
+}  // namespace
+}  // namespace flotilla::world
+
+namespace flotilla::world {
+namespace {
+
+// Eq. 2 undoes Eq. 1: a globe carried by a known field without noise gives
+// back that field where it went.
+TEST(GlobeTrackTest, EquationTwoRecoversTheFieldTheGlobeWasCarriedBy) {
+  const FlowField truth = SyntheticFlow(PumpModel{}, 0.6);
+  GlobeModel g;
+  std::vector<TrackPoint> track;
+  for (int k = 0; k < 3; ++k) {
+    auto t = SimulateGlobe(truth, g, 0.6, 300, 0.05, 0, Rng(9, k), k, 1.0 / 1000);
+    track.insert(track.end(), t.begin(), t.end());
+  }
+  TrackFieldReport rep;
+  const FlowField got = FlowFromTrack(track, g, 0.6, 50, &rep);
+  EXPECT_GT(rep.cells_observed, 100);
+  double err = 0, speed = 0;
+  int n = 0;
+  for (const TrackPoint& p : track) {
+    const Vec2 a = truth.At(p.x_m, p.y_m), b = got.At(p.x_m, p.y_m);
+    err += std::hypot(a.x - b.x, a.y - b.y);
+    speed += std::hypot(a.x, a.y);
+    ++n;
+  }
+  EXPECT_LT(err / n, 0.15 * speed / n) << "mean error against mean speed along the track";
+  const StepStats st = Steps(track);
+  EXPECT_EQ(st.lengths.size(), track.size() - 3);
 }
 
 }  // namespace
