@@ -86,6 +86,10 @@ CLI::App* AddFlowCommand(CLI::App& app, FlowArgs& a) {
   a.calibrate->add_option("track", a.track_path, "Reference track CSV")->required();
   a.calibrate->add_option("scenario", a.scenario_path, "Scenario file: its tank (model and flow)");
   a.calibrate->add_option("--field", a.field_path, "A flow field CSV instead of the scenario's");
+  a.calibrate->add_option("--body", a.body, "What to simulate: lily (a module in the tank) or globe (the tracked globe)")
+      ->check(CLI::IsMember({"lily", "globe"}))
+      ->capture_default_str();
+  a.calibrate->add_option("--noise", a.noise_n, "Globe: sigma of its random force, N")->capture_default_str();
   a.calibrate->add_option("--seed", a.seed, "Seed")->capture_default_str();
   a.calibrate->add_option("--max-ks", a.max_ks, "Fail (exit 1) if a KS distance is above this")->capture_default_str();
   return cmd;
@@ -157,11 +161,17 @@ int RunFlow(const FlowArgs& a, std::ostream& out, std::ostream& err) {
     return fail(Status::InvalidArgument(a.track_path + ": positions every " + Fixed(dt, 4) +
                                         " s, finer than the tank's step " + Fixed(m.step_s, 4) + " s"));
   }
-  // A lone module per reference track, as long, sampled as often.
+  // A lone module (or globe) per reference track, as long, sampled as often.
   std::vector<world::TrackPoint> sim;
   for (const auto& [id, pts] : tracks) {
-    world::Tank t(m, tank->setup.flow, 1, Rng(a.seed, static_cast<uint64_t>(id)));
     const double duration = pts.back().t_s - pts.front().t_s;
+    const Rng rng(a.seed, static_cast<uint64_t>(id));
+    if (a.body == "globe") {
+      auto t = world::SimulateGlobe(field, world::GlobeModel{}, m.tank_radius_m, duration, dt, a.noise_n, rng, id);
+      sim.insert(sim.end(), t.begin(), t.end());
+      continue;
+    }
+    world::Tank t(m, tank->setup.flow, 1, rng);
     const int every = std::max(1, static_cast<int>(std::lround(dt / m.step_s)));
     const long steps = std::lround(duration / m.step_s);
     for (long s = 0; s <= steps; ++s) {
@@ -183,8 +193,9 @@ int RunFlow(const FlowArgs& a, std::ostream& out, std::ostream& err) {
     return v.empty() ? 0 : s / static_cast<double>(v.size());
   };
   out << "reference: " << tracks.size() << " tracks, " << ref->size() << " positions every " << Fixed(dt, 3) << " s\n"
-      << "simulated: a lone module per track in the tank (flow mean " << Fixed(field.MeanSpeed(m.tank_radius_m), 3)
-      << " m/s, noise " << m.noise_sigma_n << " N)\n"
+      << "simulated: " << (a.body == "globe" ? "a globe" : "a lone module") << " per track (flow mean "
+      << Fixed(field.MeanSpeed(m.tank_radius_m), 3) << " m/s, noise "
+      << (a.body == "globe" ? a.noise_n : m.noise_sigma_n) << " N)\n"
       << "  step length: KS distance " << Fixed(len.d, 3) << " (mean " << Fixed(1000 * mean(want.lengths), 2)
       << " mm reference, " << Fixed(1000 * mean(got.lengths), 2) << " mm simulated) "
       << (len.d <= a.max_ks ? "ok" : "ABOVE") << " (target < " << a.max_ks << ")\n"

@@ -24,6 +24,7 @@ struct FlowArgs {
   int tracks = 3;
   uint64_t seed = 1;
   double max_ks = 0.2;
+  std::string body = "lily";   // calibrate: lily or globe
   CLI::App *show = nullptr, *from = nullptr, *track = nullptr, *calibrate = nullptr;
 };
 

@@ -326,10 +326,11 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
     std::vector<monitor::YieldSeries> series;
     for (const Result& r : results) {
       series.push_back({r.name, r.summary.curve});
-      // In the tank a step is a physics step: plot against simulated minutes.
+      // In the tank a step is a physics step: plot against simulated seconds.
       if (s.tank) {
         for (size_t k = 0; k < series.back().curve.size(); ++k) {
-          series.back().curve[k].step = k < r.sample_time_s.size() ? static_cast<uint64_t>(std::llround(r.sample_time_s[k] / 60)) : 0;
+          series.back().curve[k].step =
+              k < r.sample_time_s.size() ? static_cast<uint64_t>(std::llround(r.sample_time_s[k])) : 0;
         }
       }
     }
@@ -338,7 +339,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
                               (s.tank ? std::string("tank") : std::string(world::NameOf(s.micro.mode)) + " mode") + ", " +
                               std::to_string(s.ensemble.runs) + " runs";
     const int max_yield = s.micro.modules / s.target.size();
-    const std::string x_label = s.tank ? "simulated time (min)" : "steps (encounters)";
+    const std::string x_label = s.tank ? "simulated time (s)" : "steps (encounters)";
     if (Status st = WriteFileAtomically(a.svg_path, monitor::YieldPlotSvg(title, series, max_yield, x_label)); !st.ok()) {
       return fail(st);
     }

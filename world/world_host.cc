@@ -29,6 +29,7 @@ namespace {
 constexpr int64_t kClockPeriodNs = 10'000'000;    // clock samples, wall
 constexpr int64_t kStatusPeriodNs = 200'000'000;  // world status, wall
 constexpr int64_t kPosePeriodNs = 100'000'000;    // poses of spatial worlds, wall
+constexpr int64_t kMaxCatchUpNs = 20'000'000;     // environment steps between serving the bus, wall
 constexpr int64_t kMaxWaitNs = 10'000'000;
 
 int64_t ToNs(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
@@ -119,8 +120,15 @@ class Host final : public WorldHost {
     for (;;) {
       const int64_t wall = bus::MonotonicNs();
       const int64_t now = Now(wall);
-      // The environment's events and the latch deadlines due, in time order.
-      for (;;) {
+      // The environment's events and the latch deadlines due, in time order;
+      // for at most kMaxCatchUpNs of wall time, so that the bus is served
+      // even when the environment is slower than the clock.
+      bool behind = false;
+      for (int n = 1;; ++n) {
+        if ((n & 63) == 0 && bus::MonotonicNs() - wall > kMaxCatchUpNs) {
+          behind = true;
+          break;
+        }
         const int64_t te = ToNs(env_->next_time());
         const int64_t td = deadlines_.empty() ? INT64_MAX : deadlines_.top().first;
         const int64_t t = std::min(te, td);
@@ -143,7 +151,14 @@ class Host final : public WorldHost {
         }
         Track();
       }
-      sim_ = now;
+      // An environment slower than the clock (a large tank at a high
+      // factor) falls behind it: say so once, with the cure.
+      if (behind && !lag_warned_ && sim_ < now - ToNs(1.0)) {
+        spdlog::warn("the environment runs {:.1f} s (simulated) behind the clock: lower the real-time factor",
+                     ToS(now - sim_));
+        lag_warned_ = true;
+      }
+      if (!behind) sim_ = now;
       TakeRelay();
       TakeRequests();
       TakeEvents();
@@ -436,6 +451,7 @@ class Host final : public WorldHost {
   RunRecorder recorder_;
   const int hosts_;
   std::vector<Pose> poses_;
+  bool lag_warned_ = false;
   bus::Entity clock_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
   bus::Entity relay_r_;
   std::vector<bus::Entity> latch_w_, relay_w_;  // by host
