@@ -20,14 +20,20 @@ TEST(FlowCliTest, AFieldGoesOutAndComesBackAndATrackGivesAField) {
   r = Flotilla("flow show --field " + dir + "/f.csv -o " + dir + "/g.csv");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("mean speed 0.150"), std::string::npos) << r.out;
-  r = Flotilla("flow track --field " + dir + "/f.csv -o " + dir + "/t.csv --duration 60 --tracks 2");
+  r = Flotilla("flow track --field " + dir + "/f.csv -o " + dir + "/t.csv --duration 300 --tracks 3");
   ASSERT_EQ(r.code, 0) << r.err;
   r = Flotilla("flow from-trajectory " + dir + "/t.csv -o " + dir + "/d.csv --svg " + dir + "/d.svg");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("cells observed"), std::string::npos) << r.out;
-  r = Flotilla("flow calibrate " + dir + "/t.csv --field " + dir + "/d.csv");
-  EXPECT_TRUE(r.code == 0 || r.code == 1) << r.err;
+  // The paper's check, as a round trip: a globe simulated in the field
+  // derived from the track moves as the tracked one did (KS < 0.2).
+  r = Flotilla("flow calibrate " + dir + "/t.csv --field " + dir + "/d.csv --body globe");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("step length: KS distance"), std::string::npos) << r.out;
+  // A Lily with the paper's 50 mN is livelier than a 5 mN globe: reported, and exit 1.
+  r = Flotilla("flow calibrate " + dir + "/t.csv --field " + dir + "/d.csv");
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("ABOVE"), std::string::npos) << r.out;
 }
 
 TEST(FlowCliTest, BadFieldsTracksAndTanksNameTheirPlace) {
