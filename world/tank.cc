@@ -97,7 +97,8 @@ Tank::Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int mo
   const btScalar mass = static_cast<btScalar>(m_.mass_kg);
   const btScalar inertia = static_cast<btScalar>(m_.Inertia() * kL * kL);
   const double reach = m_.tank_radius_m - m_.side_m;
-  const double apart = 1.5 * m_.side_m * std::sqrt(2.0);
+  // Centres a diagonal apart (and a little): no two bodies overlap, however turned.
+  const double apart = 1.05 * m_.side_m * std::sqrt(2.0);
   std::vector<Vec2> placed;
   for (int i = 0; i < modules; ++i) {
     Vec2 p{};

@@ -31,7 +31,7 @@ Status CheckTankModel(const TankModel& m) {
 }
 
 int MaxModules(const TankModel& m) {
-  return static_cast<int>(0.3 * M_PI * m.tank_radius_m * m.tank_radius_m / (m.side_m * m.side_m));
+  return static_cast<int>(0.2 * M_PI * m.tank_radius_m * m.tank_radius_m / (m.side_m * m.side_m));
 }
 
 }  // namespace flotilla::world

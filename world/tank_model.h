@@ -51,8 +51,9 @@ struct TankModel {
 // in a scenario's `tank` (idl/flotilla.proto Tank), then a colon.
 Status CheckTankModel(const TankModel& m);
 
-// The most modules the tank takes: their footprints may cover 30 % of the
-// water (random placement gets hard beyond, and the swarm jams).
+// The most modules the tank takes: their footprints may cover 20 % of the
+// water (random placement, bodies a diagonal apart, gets hard beyond, and
+// the swarm jams).
 int MaxModules(const TankModel& m);
 
 }  // namespace flotilla::world
