@@ -97,12 +97,15 @@ Tank::Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int mo
   const btScalar mass = static_cast<btScalar>(m_.mass_kg);
   const btScalar inertia = static_cast<btScalar>(m_.Inertia() * kL * kL);
   const double reach = m_.tank_radius_m - m_.side_m;
-  // Centres a diagonal apart (and a little): no two bodies overlap, however turned.
-  const double apart = 1.05 * m_.side_m * std::sqrt(2.0);
+  // Centres a diagonal and a half apart, so that modules start with room to
+  // move; in a crowded tank, once a place is hard to find, a diagonal (and a
+  // little): no two bodies overlap, however turned.
+  const double roomy = 1.5 * m_.side_m * std::sqrt(2.0), tight = 1.05 * m_.side_m * std::sqrt(2.0);
   std::vector<Vec2> placed;
   for (int i = 0; i < modules; ++i) {
     Vec2 p{};
-    for (int attempt = 0; attempt < 10000; ++attempt) {
+    for (int attempt = 0; attempt < 20000; ++attempt) {
+      const double apart = attempt < 1000 ? roomy : tight;
       p = {(2 * rng_.Uniform() - 1) * reach, (2 * rng_.Uniform() - 1) * reach};
       if (p.x * p.x + p.y * p.y > reach * reach) continue;
       bool clear = true;
