@@ -75,13 +75,14 @@ class Host final : public RobotHost {
   }
 
   HostEnd Run(const std::atomic<bool>& stop) override {
+    main_thread_ = std::this_thread::get_id();
     const int64_t start = WallNs();
     {
       HostLock lock(*this);
       // A small swarm opens its writers to every process now, while the world
       // waits for discovery, so that no endpoint is discovered mid-run.
       const int hosts = (c_.modules + c_.robots_per_host - 1) / c_.robots_per_host;
-      if (static_cast<size_t>(hosts) <= kLinkWriterCache) {
+      if (c_.direct_links && static_cast<size_t>(hosts) <= kLinkWriterCache) {
         for (int h = 0; h < hosts; ++h) {
         if (h != c_.host) LinkWriter(h);
       }
@@ -143,6 +144,9 @@ class Host final : public RobotHost {
                                               if (info.valid_data) OnLatchState(s);
                                             });
       Pump();
+      // Writers the listener wanted, opened here (with their probe).
+      for (int host : wanted_writers_) LinkWriter(host);
+      wanted_writers_.clear();
       for (int i = 0; i < count_; ++i) {
         if (robots_[i].dirty) PublishStatus(i);
       }
@@ -354,7 +358,16 @@ class Host final : public RobotHost {
   // milliseconds, i.e. simulated seconds), so it goes through the world's
   // relay, whose endpoints were matched before the clock started.
   dds_entity_t LinkWriter(int host) {
+    if (!c_.direct_links) return relay_w_.get();
     auto it = link_w_.find(host);
+    if (it == link_w_.end() && std::this_thread::get_id() != main_thread_) {
+      // Cyclone's receive thread (the link listener) must not create a
+      // writer: that waits on the very thread it runs in, and the process
+      // hangs. The main thread opens it; this message takes the relay.
+      wanted_writers_.push_back(host);
+      dds_set_guardcondition(wake_.get(), true);
+      return relay_w_.get();
+    }
     if (it == link_w_.end()) {
       if (link_w_.size() >= kLinkWriterCache) Evict();
       auto w = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(host)});
@@ -523,6 +536,8 @@ class Host final : public RobotHost {
   // The main thread and the link listener share this host's state under mu_.
   std::mutex mu_;
   std::atomic<std::thread::id> owner_{};
+  std::thread::id main_thread_ = std::this_thread::get_id();  // the one that may create entities
+  std::vector<int> wanted_writers_;                            // hosts whose writer the listener asked for
   struct CachedWriter {
     bus::Entity w;
     uint64_t last_use = 0;

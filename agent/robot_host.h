@@ -31,6 +31,9 @@ struct HostConfig {
   LinkOptions link;
   uint64_t seed = 1;
   double liveliness_lease_s = 1;
+  // Robot-to-robot writers (false under hub discovery, where processes never
+  // discover each other: every link message goes through the world's relay).
+  bool direct_links = true;
 };
 
 // What a host measured, for the run folder and the benchmark.

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   c.run_id = p.run_id();
   c.host = args.host;
   c.robots_per_host = static_cast<int>(p.robots_per_process());
+  c.direct_links = p.discovery() != "hub";
   c.modules = static_cast<int>(p.modules());
   c.rules = &plan->ruleset.ruleset;
   c.controller = plan->controller;

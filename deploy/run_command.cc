@@ -44,6 +44,7 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--rtf", o.real_time_factor, "Real-time factor: simulated seconds per wall second");
   cmd->add_option("--robots-per-process", o.robots_per_process, "Robots hosted by each agent process (scaling mode if > 1)");
   cmd->add_option("--domain", o.domain_id, "DDS domain id (default: a free one in 100..199 is leased)");
+  cmd->add_option("--discovery", o.discovery, "all (every process finds every other), hub (only the world; O(N)) or auto (hub above 32 processes)");
   cmd->add_option("--target-yield", o.target_yield, "Stop at this yield (default: the most the living robots allow)");
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
   cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds");
@@ -236,13 +237,37 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
 
   // Every process, and the observer, on the shipped loopback configuration.
   setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(dds_config).string()).c_str(), 1);
+  // Hub discovery (large swarms): unicast only, the world the one peer every
+  // process knows; agents never discover each other, so discovery is O(N),
+  // not O(N^2), and every link message goes through the world's relay.
+  const bool hub = s.swarm.hub;
+  std::vector<std::string> world_dds, agent_dds;
+  if (hub) {
+    const int port = 7400 + 250 * static_cast<int>(domain) + 10;  // DDSI 9.6.1: unicast meta port of index 0
+    auto config = [&](const std::string& discovery) {
+      return std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<CycloneDDS xmlns=\"https://cdds.io/config\">\n"
+                         "  <Domain Id=\"any\">\n    <General>\n      <Interfaces><NetworkInterface name=\"lo\"/></Interfaces>\n"
+                         "      <AllowMulticast>false</AllowMulticast>\n    </General>\n    <Discovery>") +
+             discovery + "</Discovery>\n  </Domain>\n</CycloneDDS>\n";
+    };
+    const fs::path wcfg = run_dir / "dds-world.xml", acfg = run_dir / "dds-agent.xml";
+    if (Status st = WriteFileAtomically(wcfg.string(), config("<ParticipantIndex>0</ParticipantIndex>")); !st.ok()) return fail(st);
+    if (Status st = WriteFileAtomically(acfg.string(), config("<ParticipantIndex>none</ParticipantIndex><Peers><Peer Address=\"127.0.0.1:" +
+                                                             std::to_string(port) + "\"/></Peers>"));
+        !st.ok()) {
+      return fail(st);
+    }
+    world_dds = {"--dds-config", wcfg.string()};
+    agent_dds = {"--dds-config", acfg.string()};
+    setenv("CYCLONEDDS_URI", ("file://" + acfg.string()).c_str(), 1);
+  }
   InterruptWatcher interrupt;
   auto observer = Observer::Open(domain);
   if (!observer) return fail(Status::Unavailable("cannot join DDS domain " + std::to_string(domain)));
 
   out << "flotilla run: " << s.agent.modules << " robots (" << s.target.size() << "-module target, yield up to "
       << max_yield << ") in " << hosts << " agent process" << (hosts == 1 ? "" : "es") << " + world, domain "
-      << domain << ", " << s.swarm.real_time_factor << "x real time\n"
+      << domain << ", " << s.swarm.real_time_factor << "x real time" << (hub ? ", hub discovery" : "") << "\n"
       << "  run folder " << run_dir.string() << "\n";
   out.flush();
 
@@ -252,9 +277,10 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     auto r = group.Spawn(nm, argv, (run_dir / (nm + ".log")).string());
     return r.ok() ? Status::Ok() : r.status();
   };
-  if (Status st = spawn("world", {world_bin.string(), "--plan", plan_path.string(), "--log-level", a.log_level});
-      !st.ok()) {
-    return fail(st);
+  {
+    std::vector<std::string> argv = {world_bin.string(), "--plan", plan_path.string(), "--log-level", a.log_level};
+    argv.insert(argv.end(), world_dds.begin(), world_dds.end());
+    if (Status st = spawn("world", argv); !st.ok()) return fail(st);
   }
   for (int h = 0; h < hosts; ++h) {
     // Large swarms start in waves: discovery is O(N^2) packets, and a burst
@@ -262,9 +288,10 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     if (h > 0 && h % kSpawnWave == 0 && hosts > kSpawnWave) {
       std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
     }
-    if (Status st = spawn("agent-" + std::to_string(h), {agent_bin.string(), "--plan", plan_path.string(), "--host",
-                                                          std::to_string(h), "--log-level", a.log_level});
-        !st.ok()) {
+    std::vector<std::string> argv = {agent_bin.string(), "--plan",      plan_path.string(), "--host",
+                                     std::to_string(h),  "--log-level", a.log_level};
+    argv.insert(argv.end(), agent_dds.begin(), agent_dds.end());
+    if (Status st = spawn("agent-" + std::to_string(h), argv); !st.ok()) {
       group.SignalAll(SIGKILL);
       return fail(st);
     }
@@ -357,6 +384,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   sum["run_id"] = run_id;
   sum["robots"] = s.agent.modules;
   sum["agent_processes"] = hosts;
+  sum["discovery"] = hub ? "hub" : "all";
   sum["robots_per_process"] = k;
   sum["real_time_factor"] = s.swarm.real_time_factor;
   sum["exit_code"] = code;

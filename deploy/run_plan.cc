@@ -44,6 +44,7 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   p.set_liveliness_lease_s(s.swarm.liveliness_lease_s);
   p.set_run_dir(run_dir);
   p.set_world(s.tank ? "tank" : "well-mixed");
+  p.set_discovery(s.swarm.hub ? "hub" : "all");
   if (s.tank) *p.mutable_tank() = s.tank_config.resolved;
   return p;
 }

@@ -12,6 +12,10 @@ namespace flotilla::deploy {
 
 namespace {
 
+// Above this many processes, discovery of every process by every other
+// (O(N^2) on a 2-core host) takes tens of seconds: "auto" picks the hub.
+constexpr int kHubAbove = 32;
+
 std::string Resolve(const std::string& scenario_path, const std::string& file) {
   if (scenario_path.empty() || std::filesystem::path(file).is_absolute()) return file;
   return (std::filesystem::path(scenario_path).parent_path() / file).string();
@@ -241,6 +245,11 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   // liveliness; a short lease then declares live robots dead.
   const int processes = (setup.micro.modules + so.robots_per_process - 1) / so.robots_per_process;
   so.liveliness_lease_s = sw.liveliness_lease_s() > 0 ? sw.liveliness_lease_s() : (processes > 32 ? 10.0 : 1.0);
+  const std::string discovery = ov.discovery.value_or(sw.discovery().empty() ? "auto" : sw.discovery());
+  if (discovery != "auto" && discovery != "all" && discovery != "hub") {
+    return bad(ov.discovery ? "--discovery" : map.At("swarm"), "unknown discovery \"" + discovery + "\" (auto, all or hub)");
+  }
+  so.hub = discovery == "hub" || (discovery == "auto" && processes > kHubAbove);
   so.domain_id = ov.domain_id.value_or(sw.domain_id());
   if (so.domain_id > 232) return bad(ov.domain_id ? "--domain" : map.At("swarm"), "a DDS domain id lies in 0..232");
   so.target_yield = ov.target_yield.value_or(static_cast<int>(sc.stop().target_yield()));

@@ -29,6 +29,7 @@ struct SwarmOptions {
   double discovery_timeout_s = 60;
   double liveliness_lease_s = 1;
   uint32_t domain_id = 0;         // 0: lease a free one
+  bool hub = false;               // hub discovery (resolved from "auto", "all", "hub")
   int target_yield = 0;           // the stop condition; 0: the most the living robots allow
   double time_limit_s = 0;        // simulated; 0: none
 };
@@ -72,6 +73,7 @@ struct SimOverrides {
   std::optional<double> real_time_factor, time_limit_s;
   std::optional<int> robots_per_process, target_yield;
   std::optional<uint32_t> domain_id;
+  std::optional<std::string> discovery;  // all | hub | auto
 };
 
 // Loads `scenario_path` (may be empty: flags only) and applies `overrides`.

@@ -83,7 +83,7 @@ class Host final : public WorldHost {
   WorldReport Run(const std::atomic<bool>& stop) override {
     const int64_t start = bus::MonotonicNs();
     // Discovery: every robot's status seen, and every endpoint matched both ways.
-    int64_t last_clock = 0, last_status = 0, last_pose = 0;
+    int64_t last_clock = 0, last_status = 0, last_pose = 0, last_progress = start;
     for (;;) {
       if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
       dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
@@ -91,6 +91,10 @@ class Host final : public WorldHost {
       TakeControl();
       const int64_t wall = bus::MonotonicNs();
       if (Discovered()) break;
+      if (wall - last_progress > 5'000'000'000) {
+        spdlog::info("discovery after {:.0f} s: {}", ToS(wall - start), DiscoveryProgress());
+        last_progress = wall;
+      }
       if (wall - last_clock > 10 * kClockPeriodNs) {
         PublishClock(0, 0);
         last_clock = wall;
@@ -217,6 +221,24 @@ class Host final : public WorldHost {
       if (static_cast<int>(m.current_count) < hosts_) return false;
     }
     return bus::MatchedReaders(clock_w_.get()) >= hosts_;
+  }
+
+  // What discovery still waits for, for the log.
+  std::string DiscoveryProgress() const {
+    int latch = 0, relay = 0;
+    for (int h = 0; h < hosts_; ++h) {
+      latch += bus::MatchedReaders(latch_w_[h].get()) >= 1;
+      relay += bus::MatchedReaders(relay_w_[h].get()) >= 1;
+    }
+    auto writers = [](const bus::Entity& r) {
+      dds_subscription_matched_status_t m{};
+      dds_get_subscription_matched_status(r.get(), &m);
+      return static_cast<int>(m.current_count);
+    };
+    return fmt::format("robots seen {}/{}; processes matched: latch states {}/{}, relay {}/{}, requests {}, "
+                       "events {}, relayed links {}, clock {}",
+                       discovered_, c_.modules, latch, hosts_, relay, hosts_, writers(request_r_), writers(event_r_),
+                       writers(relay_r_), bus::MatchedReaders(clock_w_.get()));
   }
 
   void OpenContact(const Touch& t) {

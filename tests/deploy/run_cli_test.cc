@@ -32,6 +32,9 @@ TEST(RunCliTest, BadSwarmValuesNameTheirPlace) {
   r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --robots-per-process 0");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--robots-per-process: must be >= 1"), std::string::npos) << r.err;
+  r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --discovery mesh");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--discovery: unknown discovery \"mesh\" (auto, all or hub)"), std::string::npos) << r.err;
   r = Flotilla("run " + TempDir() + "/no_such.textproto");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("no_such.textproto"), std::string::npos) << r.err;

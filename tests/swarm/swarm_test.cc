@@ -156,6 +156,26 @@ TEST(SwarmTest, ScalingModeHostsSeveralRobotsPerProcess) {
   ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "scaling", 212, 6);
 }
 
+// Hub discovery (the default above 32 processes; forced here on 24): only
+// the world is a discovery peer, every link message goes through its relay,
+// and the swarm still builds every chain, with a valid history.
+TEST(SwarmTest, HubDiscoveryRelaysEveryLinkAndAssembles) {
+  const fs::path dir = FreshDir("hub");
+  const Outcome o = flotilla::Run("deploy/scenarios/swarm_chain.textproto", dir, 219, {"--discovery", "hub"});
+  ASSERT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("hub discovery"), std::string::npos) << o.output;
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  EXPECT_EQ(w["final_yield"], 4);
+  EXPECT_GT(w["relayed"].get<int>(), 100);
+  const nlohmann::json s = ReadJson(dir / "summary.json");
+  EXPECT_EQ(s["discovery"], "hub");
+  EXPECT_EQ(s["link"]["messages"]["delivered"], w["relayed"]) << "every delivered message was relayed";
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
 // The tank as the world of a process swarm: flotilla-world steps the Bullet
 // bodies, latches connectors that meet face to face, publishes every pose;
 // the robots' processes keep or release the latches over the bus.
