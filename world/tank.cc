@@ -162,7 +162,7 @@ double Tank::OffPlane(int i) const {
 
 bool Tank::latched(int robot, int slot) const { return latch_at_[Port(robot, slot)] != 0; }
 
-void Tank::TEST_Place(int i, Pose p, Vec2 v, double w) {
+void Tank::Place(int i, Pose p, Vec2 v, double w) {
   btTransform t;
   t.setIdentity();
   t.setOrigin(ToBt(p.x_m, p.y_m));
@@ -225,7 +225,7 @@ void Tank::CheckBodies() {
     if (bad) {
       // Put it back at the centre of the tank, at rest; the count says so.
       ++stats_.numerical_resets;
-      TEST_Place(i, {0, 0, 0});
+      Place(i, {0, 0, 0});
       continue;
     }
     const double r = std::hypot(o.x(), o.y()) / kL;

@@ -62,11 +62,12 @@ class Tank : public Environment {
 
   // Test hooks: put a module somewhere, moving; stop proposing touches
   // (bodies then only collide).
-  void TEST_Place(int i, Pose p, Vec2 v = {}, double w = 0);
+  void TEST_Place(int i, Pose p, Vec2 v = {}, double w = 0) { Place(i, p, v, w); }
   void TEST_SetLatching(bool on) { latching_ = on; }
 
  private:
   struct Bullet;  // the Bullet world and its bodies (tank.cc)
+  void Place(int i, Pose p, Vec2 v = {}, double w = 0);
   void ApplyForces();
   void CheckBodies();
   void FindTouches(const LatchTable& latches, std::vector<Touch>& touches);

@@ -169,7 +169,11 @@ TEST(SwarmTest, HubDiscoveryRelaysEveryLinkAndAssembles) {
   EXPECT_GT(w["relayed"].get<int>(), 100);
   const nlohmann::json s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["discovery"], "hub");
-  EXPECT_EQ(s["link"]["messages"]["delivered"], w["relayed"]) << "every delivered message was relayed";
+  // Every message an agent sent took the relay (none went robot to robot).
+  for (int h = 0; h < 24; ++h) {
+    const nlohmann::json a = ReadJson(dir / ("agent-" + std::to_string(h) + ".json"));
+    EXPECT_EQ(a["messages"]["relayed"], a["messages"]["sent"]) << "agent " << h;
+  }
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
   ExpectNoneLeft(dir);
