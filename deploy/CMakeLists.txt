@@ -7,6 +7,7 @@ add_library(flotilla_deploy STATIC
   flow_io.cc
   history_io.cc
   interrupt.cc
+  numeric_csv.cc
   process_group.cc
   process_main.cc
   progress_bar.cc

@@ -23,7 +23,7 @@ namespace {
 
 // The tank and flow the command works in: a scenario's, a CSV field in the
 // default tank, or the defaults.
-StatusOr<TankConfig> Tank(const FlowArgs& a) {
+StatusOr<TankConfig> LoadTank(const FlowArgs& a) {
   pb::Tank t;
   std::optional<Parsed<pb::Scenario>> parsed;
   if (!a.scenario_path.empty()) {
@@ -117,7 +117,7 @@ int RunFlow(const FlowArgs& a, std::ostream& out, std::ostream& err) {
         << rep.cells_filled << " filled from neighbours; mean speed " << Fixed(f.MeanSpeed(R), 3) << " m/s\n";
     return kExitDone;
   }
-  auto tank = Tank(a);
+  auto tank = LoadTank(a);
   if (!tank.ok()) return fail(tank.status());
   const world::TankModel& m = tank->setup.model;
   const world::FlowField& field = *tank->setup.flow;

@@ -2,9 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 #include <vector>
 
+#include "deploy/numeric_csv.h"
 #include "deploy/textproto.h"
 
 namespace flotilla::deploy {
@@ -17,46 +17,21 @@ struct Row {
   int line;
 };
 
-bool ParseNumber(const std::string& s, double& out) {
-  try {
-    size_t used = 0;
-    out = std::stod(s, &used);
-    return used == s.size() && std::isfinite(out);
-  } catch (...) {
-    return false;
-  }
-}
-
 }  // namespace
 
 StatusOr<world::FlowField> ParseFlowCsv(const std::string& path, const std::string& text) {
-  std::istringstream in(text);
-  std::string line;
-  int n = 0;
-  std::vector<Row> rows;
+  auto parsed = ParseNumericCsv(path, text, "i,j,x_m,y_m,vx_ms,vy_ms");
+  if (!parsed.ok()) return parsed.status();
   auto bad = [&](int at, const std::string& what) {
     return Status::InvalidArgument(path + ":" + std::to_string(at) + ": " + what);
   };
-  while (std::getline(in, line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    if (rows.empty() && line.rfind("i,", 0) == 0) {
-      if (line != "i,j,x_m,y_m,vx_ms,vy_ms") return bad(n, "expected the header i,j,x_m,y_m,vx_ms,vy_ms");
-      continue;
-    }
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    if (cells.size() != 6) return bad(n, "expected 6 values (i,j,x_m,y_m,vx_ms,vy_ms), found " + std::to_string(cells.size()));
-    double v[6];
-    for (int k = 0; k < 6; ++k) {
-      if (!ParseNumber(cells[k], v[k])) return bad(n, "\"" + cells[k] + "\" is not a number");
-    }
+  std::vector<Row> rows;
+  for (const NumericRow& r : *parsed) {
+    const std::vector<double>& v = r.values;
     if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) || v[0] < 0 || v[1] < 0) {
-      return bad(n, "cell indices must be whole numbers >= 0");
+      return bad(r.line, "cell indices must be whole numbers >= 0");
     }
-    rows.push_back({static_cast<long>(v[0]), static_cast<long>(v[1]), v[2], v[3], v[4], v[5], n});
+    rows.push_back({static_cast<long>(v[0]), static_cast<long>(v[1]), v[2], v[3], v[4], v[5], r.line});
   }
   if (rows.empty()) return Status::InvalidArgument(path + ": no cells");
   const long cells = std::lround(std::sqrt(static_cast<double>(rows.size())));
