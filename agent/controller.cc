@@ -24,7 +24,14 @@ uint64_t Controller::SetTimer(Purpose p, int slot, double delay, Effects& out) {
   return id;
 }
 
-void Controller::Release(int slot, Effects& out) { out.latches.push_back({slot, false}); }
+void Controller::Release(int slot, Effects& out) {
+  out.latches.push_back({slot, false});
+  // A contact given up is over for this robot, whatever the world does with
+  // it in the meantime: an offer that comes late over it must not be taken,
+  // or both robots would apply a link whose latch the world then releases
+  // (on our word), leaving them with the labels of a bond that is not there.
+  if (ports_[slot].state == Port::kContact) ports_[slot].state = Port::kFree;
+}
 
 double Controller::RetryInterval(int tries) const {
   // Quick retries first (a lost message on a fast link), then doubling (a
@@ -261,6 +268,11 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
       // The peer went silent.
       if (txn_->phase == Txn::kOffered) {
         if (txn_->kind == TxnKind::kLink) Release(txn_->slot, out);
+        // Nothing was applied and the bond's update is still due: a peer
+        // starved of CPU (or a long burst of loss) must not leave its label
+        // stale for good. A dead peer's latch is released by the world,
+        // which ends this.
+        if (txn_->kind == TxnKind::kUpdate) SetTimer(Purpose::kBackoff, txn_->slot, o_.backoff_s * rng_.Uniform(), out);
         ++counters_.aborted;
       } else {
         Release(txn_->slot, out);

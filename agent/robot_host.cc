@@ -61,11 +61,9 @@ class Host final : public RobotHost {
       *w.e = std::move(e).value();
     }
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&clock_r_, &latch_r_}) {
-      const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
-      if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
-        return Status::Unavailable("cannot wait on the bus");
-      }
+    const dds_entity_t rc = dds_create_readcondition(clock_r_.get(), DDS_ANY_STATE);
+    if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
+      return Status::Unavailable("cannot wait on the bus");
     }
     wake_ = bus::Entity(dds_create_guardcondition(pp_.get()));
     if (!wake_ || dds_waitset_attach(ws_.get(), wake_.get(), 0) != DDS_RETCODE_OK) {
@@ -89,12 +87,15 @@ class Host final : public RobotHost {
       }
       for (int i = 0; i < count_; ++i) PublishStatus(i);
     }
-    // Link messages are handled where they arrive, on Cyclone's receive
-    // thread (no hand-off to this one: the hop latency the benchmark
-    // measures); this thread keeps the clock, latch states and timers.
+    // Link messages and latch states are handled where they arrive, on
+    // Cyclone's receive thread (no hand-off to this one: the hop latency the
+    // benchmark measures, and a latch state is then seen before the peer's
+    // first message over it); this thread keeps the clock and timers, and
+    // takes what the listener could not.
     dds_listener_t* listener = dds_create_listener(this);
-    dds_lset_data_available(listener, &Host::OnLinkData);
+    dds_lset_data_available(listener, &Host::OnBusData);
     dds_set_listener(link_r_.get(), listener);
+    dds_set_listener(latch_r_.get(), listener);
     dds_delete_listener(listener);
     HostEnd end = HostEnd::kInterrupted;
     bool world_seen = false;
@@ -102,11 +103,7 @@ class Host final : public RobotHost {
       int64_t timeout = kIdleWaitNs;
       {
         HostLock lock(*this);
-        if (running_) {
-          const int64_t wall = WallNs();
-          if (!deliveries_.empty()) timeout = std::min(timeout, clock_.WallUntil(deliveries_.top().at, wall));
-          if (!timers_.empty()) timeout = std::min(timeout, clock_.WallUntil(timers_.top().at, wall));
-        }
+        if (running_ && NextDue() != INT64_MAX) timeout = std::min(timeout, clock_.WallUntil(NextDue(), WallNs()));
       }
       if (timeout > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout);
       dds_set_guardcondition(wake_.get(), false);
@@ -139,10 +136,7 @@ class Host final : public RobotHost {
         end = HostEnd::kWorldGone;
         break;
       }
-      bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(),
-                                            [&](const flotilla_dds_LatchState& s, const dds_sample_info_t& info) {
-                                              if (info.valid_data) OnLatchState(s);
-                                            });
+      TakeLatchStates();
       Pump();
       // Writers the listener wanted, opened here (with their probe).
       for (int host : wanted_writers_) LinkWriter(host);
@@ -154,12 +148,13 @@ class Host final : public RobotHost {
     // No callback may run past here (it would outlive this host's state);
     // Cyclone waits for one in progress. Not under the lock it takes.
     dds_set_listener(link_r_.get(), nullptr);
+    dds_set_listener(latch_r_.get(), nullptr);
     HostLock lock(*this);
     Finish();
     return end;
   }
 
-  static void OnLinkData(dds_entity_t, void* arg) {
+  static void OnBusData(dds_entity_t, void* arg) {
     Host* h = static_cast<Host*>(arg);
     // A write to a robot of this same process is delivered in the writing
     // thread, which holds the lock: it pumps the reader itself when done.
@@ -169,15 +164,19 @@ class Host final : public RobotHost {
     // the main thread is busy, it is woken to take the data itself.
     std::unique_lock<std::mutex> held(h->mu_, std::try_to_lock);
     if (!held.owns_lock()) {
+      ++h->handoffs_;
       dds_set_guardcondition(h->wake_.get(), true);
       return;
     }
     HostLock lock(*h, std::move(held));
-    const size_t pending = h->deliveries_.size();
+    const int64_t due = h->NextDue();
+    h->TakeLatchStates();
     h->Pump();
-    // A message for later, or effects for the status: the main thread's wait
-    // must learn of them.
-    if (h->deliveries_.size() != pending || h->AnyDirty()) dds_set_guardcondition(h->wake_.get(), true);
+    for (int i = 0; i < h->count_; ++i) {
+      if (h->robots_[i].dirty) h->PublishStatus(i);
+    }
+    // A message or a timer due sooner than the main thread's wait.
+    if (h->NextDue() < due) dds_set_guardcondition(h->wake_.get(), true);
   }
 
   // Holds the lock and marks this thread as its holder.
@@ -206,11 +205,19 @@ class Host final : public RobotHost {
     }
   }
 
-  bool AnyDirty() const {
-    for (const Robot& r : robots_) {
-      if (r.dirty) return true;
-    }
-    return false;
+  void TakeLatchStates() {
+    bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(),
+                                          [&](const flotilla_dds_LatchState& s, const dds_sample_info_t& info) {
+                                            if (info.valid_data) OnLatchState(s);
+                                          });
+  }
+
+  // When the next delivery or timer is due (simulated), INT64_MAX if none.
+  int64_t NextDue() const {
+    int64_t t = INT64_MAX;
+    if (!deliveries_.empty()) t = deliveries_.top().at;
+    if (!timers_.empty()) t = std::min(t, timers_.top().at);
+    return t;
   }
 
   int TakeLinks() {
@@ -247,6 +254,7 @@ class Host final : public RobotHost {
     uint64_t contact;
     Message msg;
     int64_t sent_wall, delay_ns;
+    int64_t arrived_wall;  // when the bus handed it to this host
     bool operator>(const Delivery& o) const { return at != o.at ? at > o.at : seq > o.seq; }
   };
   struct TimerEv {
@@ -263,6 +271,8 @@ class Host final : public RobotHost {
     const int r = static_cast<int>(s.robot) - first_;
     if (r < 0 || r >= count_ || s.slot < 1 || s.slot >= robots_[r].ports.size()) return;
     Port& p = robots_[r].ports[s.slot];
+    spdlog::trace("robot {}:{} latch state {} contact {} with {}:{} (port: contact {})", s.robot, s.slot, s.state,
+                  s.contact, s.peer, s.peer_slot, p.contact);
     p.seen = std::max(p.seen, s.contact);
     if (s.state == 1) {
       if (p.contact != 0) Handle(r, [&](Controller& c, Effects& out) { c.OnReleased(s.slot, out); });
@@ -306,9 +316,12 @@ class Host final : public RobotHost {
     m.rule = s.rule;
     m.swapped = s.swapped;
     m.reason = static_cast<RejectReason>(s.reason);
-    Delivery d{s.deliver_ns, seq_++, r, s.dst_slot, s.contact, m, s.sent_wall_ns, s.delay_ns};
+    Delivery d{s.deliver_ns, seq_++, r, s.dst_slot, s.contact, m, s.sent_wall_ns, s.delay_ns, WallNs()};
     const Port& p = robots_[r].ports[s.dst_slot];
+    spdlog::trace("robot {}:{} hears type {} txn {:x} from {} over contact {} (port: contact {}, seen {})", s.dst,
+                  s.dst_slot, s.type, s.txn, s.src, s.contact, p.contact, p.seen);
     if (s.contact > p.seen) {
+      ++stats_.early;
       early_.push_back(d);
     } else if (s.contact == p.contact) {
       deliveries_.push(d);
@@ -328,6 +341,8 @@ class Host final : public RobotHost {
         deliveries_.pop();
         const Port& p = robots_[x.robot].ports[x.slot];
         if (p.contact != x.contact) {
+          spdlog::trace("robot {}:{} drops txn {:x}: contact {} is gone", first_ + x.robot, x.slot, x.msg.txn,
+                        x.contact);
           ++stats_.messages_dropped;
           continue;
         }
@@ -335,13 +350,16 @@ class Host final : public RobotHost {
         // Reservoir of latency samples (a uniform subset of all deliveries).
         const double excess = ToS(WallNs() - x.sent_wall) - ToS(x.delay_ns) / clock_.rtf();
         const double error = std::abs(ToS(now - x.at));
+        const double bus = ToS(x.arrived_wall - x.sent_wall);
         const uint64_t k = stats_.hop_samples_seen++;
         if (stats_.hop_excess_s.size() < kMaxSamples) {
           stats_.hop_excess_s.push_back(excess);
           stats_.delay_error_s.push_back(error);
+          stats_.bus_hop_s.push_back(bus);
         } else if (const uint64_t j = sample_rng_.Next() % (k + 1); j < kMaxSamples) {
           stats_.hop_excess_s[j] = excess;
           stats_.delay_error_s[j] = error;
+          stats_.bus_hop_s[j] = bus;
         }
         Handle(x.robot, [&](Controller& c, Effects& out) { c.OnMessage(x.slot, x.msg, out); });
       } else {
@@ -467,6 +485,8 @@ class Host final : public RobotHost {
           OnLink(m);
           continue;
         }
+        spdlog::trace("robot {}:{} sends type {} kind {} txn {:x} reason {} to {}:{} over contact {}", id, s.slot,
+                      m.type, m.kind, m.txn, m.reason, m.dst, m.dst_slot, m.contact);
         const dds_entity_t w = LinkWriter(peer_host);
         if (w == relay_w_.get()) ++stats_.relayed;
         Write(w, &m, "link message");
@@ -516,6 +536,7 @@ class Host final : public RobotHost {
   }
 
   void Finish() {
+    stats_.handoffs = handoffs_.load();
     for (const Robot& r : robots_) {
       const ControllerCounters& k = r.c.counters();
       stats_.counters.offers += k.offers;
@@ -536,6 +557,7 @@ class Host final : public RobotHost {
   // The main thread and the link listener share this host's state under mu_.
   std::mutex mu_;
   std::atomic<std::thread::id> owner_{};
+  std::atomic<uint64_t> handoffs_{0};  // link data the listener left to the main thread
   std::thread::id main_thread_ = std::this_thread::get_id();  // the one that may create entities
   std::vector<int> wanted_writers_;                            // hosts whose writer the listener asked for
   struct CachedWriter {

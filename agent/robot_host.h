@@ -46,6 +46,11 @@ struct HostStats {
   std::vector<double> hop_excess_s;
   // |arrival in simulated time - the deliver time the sender chose|.
   std::vector<double> delay_error_s;
+  // Wall-clock time from the sender's write until this host took the
+  // message off the bus: the bus hop alone (comparable to ddsperf's).
+  std::vector<double> bus_hop_s;
+  uint64_t early = 0;     // messages that arrived before the world's notice of their contact
+  uint64_t handoffs = 0;  // link data the listener left to the main thread (it held the lock)
   uint64_t hop_samples_seen = 0;   // every delivered message, kept or not
   double discovered_after_s = -1;  // wall seconds from start until the clock ran
   ControllerCounters counters;     // summed over the hosted robots

@@ -391,8 +391,8 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   sum["outcome"] = OutcomeName(code);
   sum["wall_s"] = wall();
   if (auto wj = ReadJson(run_dir / "world.json")) sum["world"] = *wj;
-  std::vector<double> hop, err_s;
-  uint64_t sent = 0, delivered = 0, dropped = 0;
+  std::vector<double> hop, err_s, bus_hop;
+  uint64_t sent = 0, delivered = 0, dropped = 0, early_msgs = 0, handoffs = 0;
   nlohmann::json procs = nlohmann::json::array();
   for (size_t i = 0; i < group.children().size(); ++i) {
     const ProcessGroup::Child& c = group.children()[i];
@@ -403,7 +403,10 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
       try {
         for (double v : aj->value("hop_excess_samples_s", std::vector<double>())) hop.push_back(v);
         for (double v : aj->value("delay_error_samples_s", std::vector<double>())) err_s.push_back(v);
+        for (double v : aj->value("bus_hop_samples_s", std::vector<double>())) bus_hop.push_back(v);
         const nlohmann::json m = aj->value("messages", nlohmann::json::object());
+        early_msgs += m.value("early", uint64_t{0});
+        handoffs += m.value("handoffs", uint64_t{0});
         sent += m.value("sent", uint64_t{0});
         delivered += m.value("delivered", uint64_t{0});
         dropped += m.value("dropped", uint64_t{0});
@@ -415,9 +418,11 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   sum["processes"] = procs;
   sum["ended_early"] = early;
   nlohmann::json link;
-  link["messages"] = {{"sent", sent}, {"delivered", delivered}, {"dropped", dropped}};
+  link["messages"] = {{"sent", sent},   {"delivered", delivered}, {"dropped", dropped},
+                      {"early", early_msgs}, {"handoffs", handoffs}};
   if (!hop.empty()) {
     link["hop_excess_wall_s"] = {{"p50", world::Quantile(hop, 0.5)}, {"p99", world::Quantile(hop, 0.99)}};
+    link["bus_hop_wall_s"] = {{"p50", world::Quantile(bus_hop, 0.5)}, {"p99", world::Quantile(bus_hop, 0.99)}};
     link["delay_error_sim_s"] = {{"p50", world::Quantile(err_s, 0.5)}, {"p99", world::Quantile(err_s, 0.99)}};
   }
   sum["link"] = link;

@@ -60,15 +60,19 @@ nlohmann::json HostStatsJson(const agent::HostStats& s, int host, int first_robo
   j["messages"] = {{"sent", s.messages_sent},
                    {"delivered", s.messages_delivered},
                    {"dropped", s.messages_dropped},
-                   {"relayed", s.relayed}};
+                   {"relayed", s.relayed},
+                   {"early", s.early},
+                   {"handoffs", s.handoffs}};
   j["contacts"] = s.contacts;
   j["releases"] = s.releases;
   j["halves"] = s.halves;
   j["hop_excess_wall_s"] = Percentiles(s.hop_excess_s);
   j["delay_error_sim_s"] = Percentiles(s.delay_error_s);
+  j["bus_hop_wall_s"] = Percentiles(s.bus_hop_s);
   // The samples themselves (a uniform subset), so that a run's figures pool over hosts.
   j["hop_excess_samples_s"] = s.hop_excess_s;
   j["delay_error_samples_s"] = s.delay_error_s;
+  j["bus_hop_samples_s"] = s.bus_hop_s;
   const agent::ControllerCounters& c = s.counters;
   j["controller"] = {{"offers", c.offers},       {"committed", c.committed},
                      {"aborted", c.aborted},     {"no_rule", c.no_rule},

@@ -41,6 +41,10 @@ class Host final : public WorldHost {
       : c_(c), pp_(std::move(pp)), env_(std::move(env)), table_(*c.target, c.modules),
         recorder_(*c.rules, c.modules, true), hosts_((c.modules + c.robots_per_host - 1) / c.robots_per_host),
         seen_(c.modules, 0) {}
+  // The relay listener reads this host's writers: it must stop first.
+  ~Host() override {
+    if (relay_r_) dds_set_listener(relay_r_.get(), nullptr);
+  }
 
   Status Init() {
     const std::vector<std::string> none, world = {bus::kWorldPartition};
@@ -70,8 +74,16 @@ class Host final : public WorldHost {
       if (!l.ok()) return l.status();
       relay_w_.push_back(std::move(l).value());
     }
+    // Relayed link messages are forwarded where they arrive, on Cyclone's
+    // receive thread: the main loop may be busy stepping the environment,
+    // and a relayed hop should cost the bus only.
+    dds_listener_t* listener = dds_create_listener(this);
+    dds_lset_data_available(listener, &Host::OnRelayData);
+    const dds_return_t lrc = dds_set_listener(relay_r_.get(), listener);
+    dds_delete_listener(listener);
+    if (lrc != DDS_RETCODE_OK) return Status::Unavailable("cannot listen for relayed links");
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_, &relay_r_}) {
+    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_}) {
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
       if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
         return Status::Unavailable("cannot wait on the bus");
@@ -163,7 +175,6 @@ class Host final : public WorldHost {
         lag_warned_ = true;
       }
       if (!behind) sim_ = now;
-      TakeRelay();
       TakeRequests();
       TakeEvents();
       TakeStatus();
@@ -302,15 +313,17 @@ class Host final : public WorldHost {
   }
 
   // Link messages a robot sent before its own writer to the peer's process
-  // was matched: forwarded on the peer's partition, while their latch holds.
-  void TakeRelay() {
-    bus::TakeAll<flotilla_dds_LinkMessage>(relay_r_.get(), [&](const flotilla_dds_LinkMessage& m,
-                                                               const dds_sample_info_t& info) {
-      if (!info.valid_data || !ValidRobot(m.dst) || !table_.alive(static_cast<int>(m.dst))) return;
-      const LatchTable::Latch* L = table_.Find(m.contact);
-      if (!L) return;  // the latch is gone: so is the message
-      ++r_.relayed;
-      const dds_return_t rc = dds_write(relay_w_[m.dst / c_.robots_per_host].get(), &m);
+  // was matched (or every one, under hub discovery): forwarded on the peer's
+  // partition. This runs on Cyclone's receive thread and touches only what
+  // never changes after Init; the receiver drops what its latch no longer
+  // carries, as it does for direct messages.
+  static void OnRelayData(dds_entity_t reader, void* arg) {
+    Host* h = static_cast<Host*>(arg);
+    bus::TakeAll<flotilla_dds_LinkMessage>(reader, [&](const flotilla_dds_LinkMessage& m,
+                                                       const dds_sample_info_t& info) {
+      if (!info.valid_data || !h->ValidRobot(m.dst)) return;
+      h->relayed_.fetch_add(1, std::memory_order_relaxed);
+      const dds_return_t rc = dds_write(h->relay_w_[m.dst / h->c_.robots_per_host].get(), &m);
       if (rc != DDS_RETCODE_OK) spdlog::warn("cannot relay a link message: {}", dds_strretcode(rc));
     });
   }
@@ -433,6 +446,9 @@ class Host final : public WorldHost {
   }
 
   WorldReport Finish(WorldEnd end) {
+    // No relay may run past here; Cyclone waits for one in progress.
+    dds_set_listener(relay_r_.get(), nullptr);
+    r_.relayed = relayed_.load();
     if (running_) {
       // Rule events already on their way belong to the run.
       TakeEvents();
@@ -476,6 +492,7 @@ class Host final : public WorldHost {
   bool lag_warned_ = false;
   bus::Entity clock_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
   bus::Entity relay_r_;
+  std::atomic<uint64_t> relayed_{0};  // counted by the relay listener
   std::vector<bus::Entity> latch_w_, relay_w_;  // by host
   std::vector<char> seen_;
   int discovered_ = 0;

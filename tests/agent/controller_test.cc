@@ -99,6 +99,69 @@ TEST(ControllerTest, EveryWaitTimesOut) {
   EXPECT_FALSE(after.latches[0].keep);
 }
 
+// An update offer that nobody answers (a peer starved of CPU, or a long burst
+// of loss) gives up, but the update is still due: it is offered again later,
+// so that a label is never left stale for good while the bond holds.
+TEST(ControllerTest, AnUnansweredUpdateIsOfferedAgain) {
+  const synth::Ruleset rs = Dimer();
+  ControllerOptions o;
+  o.max_tries = 3;
+  Controller lo(1, rs, o, 7);
+  Effects e;
+  lo.OnContact(1, 9, 2, e);  // lo coordinates the link with robot 9
+  const Message offer = e.sends.at(0).msg;
+  Effects c;
+  lo.OnMessage(1, {MsgType::kAccept, TxnKind::kLink, offer.txn, {0, 0}, 0, false, RejectReason::kBusy}, c);
+  ASSERT_EQ(c.applied.size(), 1u);
+  Effects u;
+  lo.OnMessage(1, {MsgType::kDone, TxnKind::kLink, offer.txn, {}, 0, false, RejectReason::kBusy}, u);
+  // Its label changed: it checks the bond for an update; robot 9 is silent.
+  ASSERT_EQ(u.sends.size(), 1u);
+  ASSERT_EQ(u.sends[0].msg.type, MsgType::kOffer);
+  ASSERT_EQ(u.sends[0].msg.kind, TxnKind::kUpdate);
+  const uint64_t first = u.sends[0].msg.txn;
+  Effects step = u;
+  for (int i = 0; i < 10 && lo.busy(); ++i) {
+    ASSERT_FALSE(step.timers.empty());
+    const uint64_t t = step.timers.back().id;
+    step.Clear();
+    lo.OnTimer(t, step);
+  }
+  ASSERT_FALSE(lo.busy());  // gave up on that offer...
+  EXPECT_TRUE(step.latches.empty());  // ...without touching the bond
+  EXPECT_TRUE(lo.bonded(1));
+  ASSERT_EQ(step.timers.size(), 1u);  // ...and will check again
+  Effects again;
+  lo.OnTimer(step.timers[0].id, again);
+  ASSERT_EQ(again.sends.size(), 1u);
+  EXPECT_EQ(again.sends[0].msg.type, MsgType::kOffer);
+  EXPECT_EQ(again.sends[0].msg.kind, TxnKind::kUpdate);
+  EXPECT_NE(again.sends[0].msg.txn, first);
+}
+
+// A participant whose contact timer gave up on the offer (its peer starved of
+// CPU) has asked the world to release the latch: an offer that arrives after
+// that is not taken, so no link is applied over a latch that is going away.
+TEST(ControllerTest, AnOfferAfterTheContactWasGivenUpIsNotTaken) {
+  const synth::Ruleset rs = Dimer();
+  Controller lo(1, rs, {}, 7), hi(2, rs, {}, 7);
+  Effects eh;
+  hi.OnContact(1, 1, 3, eh);
+  ASSERT_EQ(eh.timers.size(), 1u);
+  Effects gave_up;
+  hi.OnTimer(eh.timers[0].id, gave_up);
+  ASSERT_EQ(gave_up.latches.size(), 1u);
+  EXPECT_FALSE(gave_up.latches[0].keep);
+  Effects ea;
+  lo.OnContact(3, 2, 1, ea);  // the coordinator, late
+  Effects late;
+  hi.OnMessage(1, ea.sends.at(0).msg, late);
+  EXPECT_TRUE(late.applied.empty());
+  for (const auto& s : late.sends) EXPECT_NE(s.msg.type, MsgType::kAccept);
+  EXPECT_FALSE(hi.busy());
+  EXPECT_EQ(hi.label(), (synth::Label{0, 0}));
+}
+
 TEST(ControllerTest, DuplicatesAreNotAppliedTwice) {
   const synth::Ruleset rs = Dimer();
   Controller lo(1, rs, {}, 7), hi(2, rs, {}, 7);

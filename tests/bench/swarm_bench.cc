@@ -1,8 +1,9 @@
 // The process swarm's figures. Prints; asserts nothing. Each figure is set
 // beside a baseline measured in the same command (these machines are shared):
 //   1. bus hop latency of a link message minus its emulated delay (p50,
-//      p99) in a 4-robot and a 24-robot swarm, beside ddsperf's one-way
-//      latency (ping/pong, same loopback configuration, same moment);
+//      p99) in swarms of 4, 24 and 50 robot processes, beside ddsperf's
+//      one-way latency (ping/pong, same loopback configuration) flat out and
+//      at the rate at which the swarm's processes received, run right after;
 //   2. error of the emulated delay (const 1 s simulated) at arrival;
 //   3. discovery time, CPU and memory of 24, 50 and 100 robot processes;
 //   4. the scaling mode: 1,000 robots in 10 processes of 100.
@@ -16,6 +17,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
@@ -85,33 +88,47 @@ std::string Slurp(const fs::path& p) {
   return s.str();
 }
 
-// ddsperf's one-way latency (it prints RTT/2): median over its seconds of p50 and p99, in us.
-std::pair<double, double> Ddsperf(int domain, int seconds, const std::string& rate = "") {
-  const fs::path dir = fs::temp_directory_path() / ("flotilla-bench-ddsperf-" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  ProcessGroup g;
-  (void)g.Spawn("pong", {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds + 2), "pong"},
-                (dir / "pong.log").string());
-  std::vector<std::string> ping = {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping"};
-  if (!rate.empty()) ping.push_back(rate);
-  ping.push_back("waitset");
-  (void)g.Spawn("ping", ping, (dir / "ping.log").string());
-  g.WaitAll(seconds + 5);
-  const std::string text = Slurp(dir / "ping.log");
-  std::vector<double> p50, p99;
-  const std::regex line(R"(50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
-  for (std::sregex_iterator it(text.begin(), text.end(), line), end; it != end; ++it) {
-    p50.push_back(std::stod((*it)[1]));
-    p99.push_back(std::stod((*it)[2]));
+// ddsperf ping/pong on `domain` for `seconds` (flat out, or at `rate`
+// such as "27Hz"), started now; Finish() waits for it and gives its one-way
+// latency (it prints RTT/2): the median over its seconds of p50 and p99, us.
+class Ddsperf {
+ public:
+  Ddsperf(int domain, int seconds, const std::string& rate = "")
+      : dir_(fs::temp_directory_path() /
+             ("flotilla-bench-ddsperf-" + std::to_string(getpid()) + "-" + std::to_string(domain))),
+        seconds_(seconds) {
+    fs::create_directories(dir_);
+    (void)g_.Spawn("pong", {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds + 2), "pong"},
+                   (dir_ / "pong.log").string());
+    std::vector<std::string> ping = {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds),
+                                     "ping"};
+    if (!rate.empty()) ping.push_back(rate);
+    ping.push_back("waitset");
+    (void)g_.Spawn("ping", ping, (dir_ / "ping.log").string());
   }
-  fs::remove_all(dir);
-  if (p50.size() > 1) {  // the first second includes discovery
-    p50.erase(p50.begin());
-    p99.erase(p99.begin());
+  std::pair<double, double> Finish() {
+    g_.WaitAll(seconds_ + 5);
+    const std::string text = Slurp(dir_ / "ping.log");
+    std::vector<double> p50, p99;
+    const std::regex line(R"(50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
+    for (std::sregex_iterator it(text.begin(), text.end(), line), end; it != end; ++it) {
+      p50.push_back(std::stod((*it)[1]));
+      p99.push_back(std::stod((*it)[2]));
+    }
+    fs::remove_all(dir_);
+    if (p50.size() > 1) {  // the first second includes discovery
+      p50.erase(p50.begin());
+      p99.erase(p99.begin());
+    }
+    if (p50.empty()) return {-1, -1};
+    return {flotilla::world::Quantile(p50, 0.5), flotilla::world::Quantile(p99, 0.5)};
   }
-  if (p50.empty()) return {-1, -1};
-  return {flotilla::world::Quantile(p50, 0.5), flotilla::world::Quantile(p99, 0.5)};
-}
+
+ private:
+  fs::path dir_;
+  int seconds_;
+  ProcessGroup g_;
+};
 
 struct SwarmRun {
   nlohmann::json summary;
@@ -121,7 +138,8 @@ struct SwarmRun {
 
 // A run of `scenario` with `args`, stopped after `wall_s`; CPU and memory are
 // sampled over the middle of the running phase.
-SwarmRun Swarm(const std::string& tag, const std::vector<std::string>& args, double wall_s) {
+SwarmRun Swarm(const std::string& tag, const std::vector<std::string>& args, double wall_s,
+               const std::function<void()>& on_clock = {}) {
   const fs::path dir = fs::temp_directory_path() / ("flotilla-bench-" + tag + "-" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -137,6 +155,7 @@ SwarmRun Swarm(const std::string& tag, const std::vector<std::string>& args, dou
          std::chrono::steady_clock::now() - start < std::chrono::duration<double>(wall_s)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
+  if (on_clock) on_clock();
   std::this_thread::sleep_for(std::chrono::seconds(1));
   const CpuSample a = ReadCpu();
   std::this_thread::sleep_for(std::chrono::seconds(3));
@@ -166,19 +185,46 @@ int main(int argc, char** argv) {
   setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
 
   std::printf("1. link hop latency beyond the emulated delay, beside ddsperf (one-way, same config)\n");
-  const auto [dp50, dp99] = Ddsperf(220, 5);
-  std::printf("   ddsperf ping/pong flat out:   p50 %7.1f us   p99 %7.1f us\n", dp50, dp99);
-  // A swarm sends a few hundred messages a second: ddsperf at that rate too
-  // (an idle receiver wakes more slowly than a busy one).
-  const auto [rp50, rp99] = Ddsperf(221, 5, "500Hz");
-  std::printf("   ddsperf ping/pong at 500 Hz:  p50 %7.1f us   p99 %7.1f us\n", rp50, rp99);
-  for (int n : {4, 24}) {
-    const SwarmRun s = Swarm("hop" + std::to_string(n), {"--modules", std::to_string(n), "--rtf", "400", "--domain", "222"}, 14);
+  const auto [dp50, dp99] = Ddsperf(220, 5).Finish();
+  std::printf("   ddsperf ping/pong flat out, idle machine:   p50 %7.1f us   p99 %7.1f us\n", dp50, dp99);
+  // An idle receiver wakes far more slowly than a busy one (this VM: ~40 us
+  // at 500 Hz, ~175 us at 25 Hz), so each swarm is set beside ddsperf at the
+  // rate at which that swarm's processes receive, running at the same time
+  // on its own domain: same rate, same load. A first run finds the rate.
+  struct HopCase {
+    int robots;
+    const char* discovery;
+  };
+  for (const HopCase& hc : {HopCase{4, "all"}, HopCase{24, "all"}, HopCase{50, "hub"}}) {
+    if (quick && hc.robots > 24) continue;
+    const int n = hc.robots;
+    const std::vector<std::string> args = {"--modules", std::to_string(n), "--rtf", "400", "--domain", "222",
+                                           "--discovery", hc.discovery};
+    const double limit = n > 24 ? 30 : 14;
+    const SwarmRun first = Swarm("rate" + std::to_string(n), args, limit);
+    const double running = Num(first.summary, {"world", "wall_s"});
+    const double rate = running > 0 ? Num(first.summary, {"link", "messages", "delivered"}) / running / n : -1;
+    if (rate <= 0) {
+      std::printf("   %2d robots: no message delivered\n", n);
+      continue;
+    }
+    const std::string hz = std::to_string(std::max(1, static_cast<int>(std::lround(rate)))) + "Hz";
+    std::unique_ptr<Ddsperf> beside;
+    const SwarmRun s = Swarm("hop" + std::to_string(n), args, limit, [&] {
+      beside = std::make_unique<Ddsperf>(221, std::max(3, static_cast<int>(running) - 1), hz);
+    });
+    const auto [rp50, rp99] = beside ? beside->Finish() : std::pair<double, double>(-1, -1);
     const double p50 = Num(s.summary, {"link", "hop_excess_wall_s", "p50"}) * 1e6;
     const double p99 = Num(s.summary, {"link", "hop_excess_wall_s", "p99"}) * 1e6;
-    std::printf("   %2d robots (%6.0f messages): p50 %7.1f us   p99 %7.1f us   p50 = %.1fx ddsperf flat out, %.1fx at 500 Hz\n",
-                n, Num(s.summary, {"link", "messages", "delivered"}), p50, p99, dp50 > 0 ? p50 / dp50 : -1,
-                rp50 > 0 ? p50 / rp50 : -1);
+    std::printf("   %2d robots, discovery %s (%5.0f messages, %.0f a second into each process):\n", n, hc.discovery,
+                Num(s.summary, {"link", "messages", "delivered"}), rate);
+    std::printf("      write to delivery beyond the delay  p50 %7.1f us   p99 %7.1f us   (write to take p50 %.1f us;"
+                " %.0f arrived before their contact's notice, %.0f left to the main thread)\n",
+                p50, p99, Num(s.summary, {"link", "bus_hop_wall_s", "p50"}) * 1e6,
+                Num(s.summary, {"link", "messages", "early"}), Num(s.summary, {"link", "messages", "handoffs"}));
+    std::printf("      ddsperf at %-6s beside it          p50 %7.1f us   p99 %7.1f us   ->  p50 = %.2fx ddsperf"
+                " (%.1fx ddsperf flat out on the idle machine)\n",
+                hz.c_str(), rp50, rp99, rp50 > 0 ? p50 / rp50 : -1, dp50 > 0 ? p50 / dp50 : -1);
   }
 
   std::printf("2. error of the emulated delay (const 1 s simulated, 24 robots, 400x)\n");
