@@ -305,6 +305,7 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
 
 void Controller::OnReleased(int slot, Effects& out) {
   Port& port = ports_[slot];
+  const bool lost = port.state == Port::kBonded;  // an unlink frees its port before the release
   port = Port{};
   if (txn_ && txn_->slot == slot) {
     if (txn_->phase == Txn::kCommitted && txn_->kind != TxnKind::kUnlink) {
@@ -312,8 +313,25 @@ void Controller::OnReleased(int slot, Effects& out) {
     } else if (txn_->phase != Txn::kCommitted) {
       ++counters_.aborted;
     }
-    Finish(out);
+    txn_.reset();
   }
+  if (lost) {
+    if (txn_) {  // on another bond, which goes too
+      if (txn_->phase != Txn::kCommitted) ++counters_.aborted;
+      txn_.reset();
+    }
+    for (int s = 1; s <= n_; ++s) {
+      if (ports_[s].state != Port::kBonded) continue;
+      out.latches.push_back({s, false});
+      ports_[s] = Port{};  // its release, when it comes, is no loss of ours
+    }
+    if (label_ != synth::Label{}) {
+      out.resets.push_back({label_});
+      label_ = synth::Label{};
+      ++counters_.resets;
+    }
+  }
+  TryStartWork(out);
 }
 
 }  // namespace flotilla::agent

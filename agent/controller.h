@@ -75,15 +75,22 @@ struct Effects {
     int slot;
     synth::Label before, after;
   };
+  // The robot went back to the initial label without a rule (a bond was
+  // lost: see Controller::OnReleased); the history records it.
+  struct Reset {
+    synth::Label before;
+  };
   std::vector<Send> sends;
   std::vector<Latch> latches;
   std::vector<Timer> timers;
   std::vector<Applied> applied;
+  std::vector<Reset> resets;
   void Clear() {
     sends.clear();
     latches.clear();
     timers.clear();
     applied.clear();
+    resets.clear();
   }
 };
 
@@ -95,6 +102,7 @@ struct ControllerCounters {
   uint64_t busy_rejects = 0;       // offers refused because this robot was busy
   uint64_t timeout_releases = 0;   // latches given up because the peer went silent
   uint64_t lost_latches = 0;       // latches released while a committed half waited for the other
+  uint64_t resets = 0;             // back to the initial label after a bond was lost without a rule
 };
 
 class Controller {
@@ -103,7 +111,13 @@ class Controller {
 
   // The world latched `slot` to `peer_slot` of robot `peer`.
   void OnContact(int slot, uint32_t peer, int peer_slot, Effects& out);
-  // The world released the latch at `slot`.
+  // The world released the latch at `slot`. A bond lost without an unlink
+  // rule (its peer died, a latch given up in doubt, a link the world could
+  // not keep) leaves labels that describe a structure that is no longer
+  // there, on which rules would build wrong structures: the robot lets go
+  // of its other bonds and takes the initial label again, and its
+  // neighbours, losing their bonds to it, do the same, so the fragment goes
+  // back to free modules that can assemble anew.
   void OnReleased(int slot, Effects& out);
   void OnMessage(int slot, const Message& m, Effects& out);
   void OnTimer(uint64_t id, Effects& out);

@@ -453,6 +453,16 @@ class Host final : public RobotHost {
       ++stats_.halves;
       Write(event_w_.get(), &e, "rule event");
     }
+    for (const Effects::Reset& x : out.resets) {
+      flotilla_dds_RuleEvent e{};
+      e.robot = id;
+      e.kind = bus::kResetEvent;
+      e.before_a = x.before.a;
+      e.before_n = x.before.n;
+      e.sim_time_ns = now;
+      e.seq = ++event_seq_;
+      Write(event_w_.get(), &e, "label reset");
+    }
     for (const Effects::Send& s : out.sends) {
       Port& p = robot.ports[s.slot];
       if (p.contact == 0) continue;  // no latch: the message goes nowhere

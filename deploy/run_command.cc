@@ -444,7 +444,8 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
         << "  encounters " << wj["encounters"] << ", contacts " << wj["contacts"] << ", links " << wj["links"]
         << ", unlinks " << wj["unlinks"] << ", rule applications " << wj["applications"] << "\n"
         << "  faults: wrong structures " << wj["faults"]["wrong_structures"] << ", bonds lost "
-        << wj["faults"]["bonds_lost"] << ", timeout releases " << wj["faults"]["timeout_releases"]
+        << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
+        << wj["faults"]["timeout_releases"]
         << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
     if (!wj["dead_robots"].empty()) out << "  robots lost: " << wj["dead_robots"].dump() << "\n";
   }

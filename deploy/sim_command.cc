@@ -107,6 +107,7 @@ StatusOr<Result> RunOne(const SimSetup& s, const NamedRuleset& r, const Interrup
       f.lost_latches += x.faults.lost_latches;
       f.stale_firings += x.faults.stale_firings;
       f.bonds_lost += x.faults.bonds_lost;
+      f.label_resets += x.faults.label_resets;
       f.messages += x.faults.messages;
       f.numerical_resets += x.faults.numerical_resets;
       if (keep_history) res.histories.push_back({static_cast<uint32_t>(i), x.history});
@@ -122,7 +123,8 @@ std::string FaultText(const world::AgentFaults& f, int runs) {
   auto per = [runs](uint64_t v) { return Fixed(runs ? static_cast<double>(v) / runs : 0, 2); };
   return "wrong structures " + per(f.wrong_structures) + ", transactions aborted " + per(f.aborted) +
          ", latches released by timeout " + per(f.timeout_releases) + ", stale-label firings " +
-         per(f.stale_firings) + ", bonds lost " + per(f.bonds_lost) + " (per run)";
+         per(f.stale_firings) + ", bonds lost " + per(f.bonds_lost) + ", label resets " + per(f.label_resets) +
+         " (per run)";
 }
 
 // "key=v1,v2,...": which agent parameter to sweep, and its values.
@@ -382,6 +384,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
                        {"lost_latches", r.faults.lost_latches},
                        {"stale_firings", r.faults.stale_firings},
                        {"bonds_lost", r.faults.bonds_lost},
+                       {"label_resets", r.faults.label_resets},
                        {"messages", r.faults.messages}};
       }
     }

@@ -37,6 +37,7 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["relayed"] = r.relayed;
   j["faults"] = {{"wrong_structures", r.wrong_structures},
                  {"bonds_lost", r.bonds_lost},
+                 {"label_resets", r.label_resets},
                  {"timeout_releases", r.timeout_releases},
                  {"stale_firings", r.stale_firings}};
   j["halves"] = r.halves;

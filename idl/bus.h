@@ -23,6 +23,7 @@ const char* TopicName(Topic t);
 // sends only to the process that reads "h7".
 std::string HostPartition(int host);
 inline constexpr const char* kWorldPartition = "world";  // what only the world reads
+inline constexpr uint8_t kResetEvent = 3;  // RuleEvent.kind of a label reset (after link, update, unlink)
 
 // Owns one DDS entity (deleted with its children).
 class Entity {

@@ -125,6 +125,7 @@ class World {
     f.timeout_releases = timeout_releases_;
     f.stale_firings = recorder_.stale_firings();
     f.bonds_lost = recorder_.bonds_lost();
+    f.label_resets = recorder_.resets();
     f.messages = messages_;
     if (tank_) f.numerical_resets = tank_->stats().numerical_resets;
     for (const agent::Controller& c : robots_) {
@@ -181,6 +182,7 @@ class World {
       const int peer = L ? (L->a == robot ? L->b : L->a) : -1;
       recorder_.OnApplied(robot, peer, ap, now_, table_.assemblies());
     }
+    if (!out.resets.empty()) recorder_.OnReset(now_, robot);
     for (const auto& s : out.sends) {
       const LatchTable::Latch* L = table_.At(robot, s.slot);
       if (!L) continue;  // no latch: the message goes nowhere

@@ -53,6 +53,7 @@ struct AgentFaults {
   uint64_t lost_latches = 0;        // latches lost while one half waited for the other
   uint64_t stale_firings = 0;       // link rules fired while an update was still due in a sub-assembly
   uint64_t bonds_lost = 0;          // bonds released without an unlink rule
+  uint64_t label_resets = 0;        // robots back to the initial label after such a loss
   uint64_t messages = 0;            // messages sent over links
   uint64_t numerical_resets = 0;    // tank: bodies put back after a NaN
 };

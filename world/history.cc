@@ -54,9 +54,14 @@ CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double m
   };
   std::vector<Busy> busy(h.modules);
 
-  size_t next_loss = 0;
+  size_t next_loss = 0, next_reset = 0;
   for (size_t i = 0; i < h.applications.size(); ++i) {
     const Application& a = h.applications[i];
+    // Robots that went back to the initial label before this application.
+    for (; next_reset < h.resets.size() && h.resets[next_reset].t <= a.t_c; ++next_reset) {
+      const LabelReset& r = h.resets[next_reset];
+      if (r.robot >= 0 && r.robot < h.modules) label[r.robot] = synth::Label{};
+    }
     // Bonds the world lost without a rule before this application.
     for (; next_loss < h.losses.size() && h.losses[next_loss].t <= a.t_c; ++next_loss) {
       const BondLoss& b = h.losses[next_loss];

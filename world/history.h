@@ -31,10 +31,18 @@ struct BondLoss {
   int robot_a = -1, slot_a = 0, robot_b = -1, slot_b = 0;
 };
 
+// A robot that went back to the initial label without a rule, because it
+// lost a bond without one (agent/controller.h, OnReleased).
+struct LabelReset {
+  double t = 0;
+  int robot = -1;
+};
+
 struct History {
   int modules = 0;
   std::vector<Application> applications;  // in order of t_c
   std::vector<BondLoss> losses;           // in order of t
+  std::vector<LabelReset> resets;         // in order of t
   double end_time_s = 0;                  // when the run ended (0: unknown)
 };
 

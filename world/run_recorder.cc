@@ -1,5 +1,7 @@
 #include "world/run_recorder.h"
 
+#include <algorithm>
+
 namespace flotilla::world {
 
 RunRecorder::RunRecorder(const synth::Ruleset& rules, int modules, bool record_history)
@@ -67,6 +69,12 @@ void RunRecorder::OnBondLost(double t, int a, int sa, int b, int sb) {
   if (record_) losses_.push_back({t, a, sa, b, sb});
 }
 
+void RunRecorder::OnReset(double t, int robot) {
+  ++resets_;
+  labels_[robot] = synth::Label{};
+  if (record_) resets_list_.push_back({t, robot});
+}
+
 History RunRecorder::TakeHistory() {
   // A participant half whose coordinator half never came stands alone, as
   // the history's format has it: in the coordinator's place, peer missing.
@@ -84,6 +92,10 @@ History RunRecorder::TakeHistory() {
   h.modules = modules_;
   h.applications = std::move(history_);
   h.losses = std::move(losses_);
+  // Over a bus, robots' reports arrive in any order.
+  std::stable_sort(resets_list_.begin(), resets_list_.end(),
+                   [](const LabelReset& x, const LabelReset& y) { return x.t < y.t; });
+  h.resets = std::move(resets_list_);
   txn_index_.clear();
   return h;
 }

@@ -25,10 +25,13 @@ class RunRecorder {
   void OnApplied(int robot, int peer, const agent::Effects::Applied& half, double t, const Assemblies& as);
   // A bond was released other than by an unlink rule.
   void OnBondLost(double t, int a, int sa, int b, int sb);
+  // `robot` went back to the initial label (it lost a bond without a rule).
+  void OnReset(double t, int robot);
 
   synth::Label label(int robot) const { return labels_[robot]; }
   uint64_t stale_firings() const { return stale_firings_; }
   uint64_t bonds_lost() const { return bonds_lost_; }
+  uint64_t resets() const { return resets_; }
   uint64_t halves() const { return halves_; }
   // The history so far (moves it out).
   History TakeHistory();
@@ -44,8 +47,9 @@ class RunRecorder {
   std::vector<synth::Label> labels_;
   std::vector<Application> history_;
   std::vector<BondLoss> losses_;
+  std::vector<LabelReset> resets_list_;
   std::unordered_map<uint64_t, size_t> txn_index_;
-  uint64_t stale_firings_ = 0, bonds_lost_ = 0, halves_ = 0;
+  uint64_t stale_firings_ = 0, bonds_lost_ = 0, resets_ = 0, halves_ = 0;
 };
 
 }  // namespace flotilla::world

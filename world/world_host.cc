@@ -331,7 +331,11 @@ class Host final : public WorldHost {
   void TakeEvents() {
     bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
                                                              const dds_sample_info_t& info) {
-      if (!info.valid_data || !ValidRobot(e.robot)) return;
+      if (!info.valid_data || !ValidRobot(e.robot) || e.kind > bus::kResetEvent) return;
+      if (e.kind == bus::kResetEvent) {
+        recorder_.OnReset(ToS(e.sim_time_ns), static_cast<int>(e.robot));
+        return;
+      }
       agent::Effects::Applied ap;
       ap.txn = e.txn;
       ap.kind = static_cast<agent::TxnKind>(e.kind);
@@ -464,6 +468,7 @@ class Host final : public WorldHost {
     r_.unlinks = table_.unlinks();
     r_.wrong_structures = table_.assemblies().wrong_structures();
     r_.bonds_lost = recorder_.bonds_lost();
+    r_.label_resets = recorder_.resets();
     r_.stale_firings = recorder_.stale_firings();
     r_.halves = recorder_.halves();
     r_.sample_time_s.push_back(ToS(sim_));

@@ -57,6 +57,7 @@ struct WorldReport {
   uint64_t encounters = 0, contacts = 0, links = 0, unlinks = 0;
   uint64_t relayed = 0;          // link messages forwarded for robots whose direct writer was not matched yet
   uint64_t wrong_structures = 0, bonds_lost = 0, timeout_releases = 0, stale_firings = 0, halves = 0;
+  uint64_t label_resets = 0;  // robots back to the initial label after losing a bond without a rule
   std::vector<int> dead;         // robots whose liveliness was lost, in order
   std::vector<int> revived;      // robots given up for dead whose liveliness returned
   uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died

@@ -162,6 +162,62 @@ TEST(ControllerTest, AnOfferAfterTheContactWasGivenUpIsNotTaken) {
   EXPECT_EQ(hi.label(), (synth::Label{0, 0}));
 }
 
+// A bond lost without a rule (the peer died, or the world could not keep the
+// link) leaves a label describing a structure that is gone: the robot takes
+// the initial label again and says so. An unlink's own release is no loss.
+TEST(ControllerTest, ARobotThatLosesABondWithoutARuleStartsAgain) {
+  const synth::Ruleset rs = Dimer();
+  Controller lo(1, rs, {}, 7), hi(2, rs, {}, 7);
+  Effects ea, eb;
+  lo.OnContact(3, 2, 1, ea);
+  hi.OnContact(1, 1, 3, eb);
+  Pump(lo, hi, 3, 1, ea, eb);
+  ASSERT_TRUE(hi.bonded(1));
+  const synth::Label held = hi.label();
+  ASSERT_NE(held, (synth::Label{}));
+  Effects lost;
+  hi.OnReleased(1, lost);  // lo is gone
+  EXPECT_FALSE(hi.bonded(1));
+  EXPECT_EQ(hi.label(), (synth::Label{}));
+  ASSERT_EQ(lost.resets.size(), 1u);
+  EXPECT_EQ(lost.resets[0].before, held);
+  EXPECT_EQ(hi.counters().resets, 1u);
+  Effects again;
+  hi.OnReleased(1, again);  // a second word of the same release changes nothing
+  EXPECT_TRUE(again.resets.empty());
+}
+
+TEST(ControllerTest, AnUnlinkIsNoLoss) {
+  const synth::Ruleset rs = Dimer();
+  ControllerOptions o;
+  o.unlink_rate_hz = 1;
+  o.p_rev = 1;
+  Controller lo(1, rs, o, 7), hi(2, rs, o, 7);
+  Effects ea, eb;
+  lo.OnContact(3, 2, 1, ea);
+  hi.OnContact(1, 1, 3, eb);
+  std::vector<Effects::Latch> latches;
+  Pump(lo, hi, 3, 1, ea, eb, &latches);
+  ASSERT_TRUE(lo.bonded(3));
+  // lo keeps the bond's unlink clock: fire its timers until it offers.
+  Effects t;
+  for (uint64_t id = 1; id < 50 && lo.bonded(3) && !lo.busy(); ++id) {
+    t.Clear();
+    lo.OnTimer(id, t);
+  }
+  ASSERT_TRUE(lo.busy());
+  Effects back;
+  Pump(lo, hi, 3, 1, t, back);
+  EXPECT_FALSE(lo.bonded(3));
+  EXPECT_FALSE(hi.bonded(1));
+  Effects rl, rh;
+  lo.OnReleased(3, rl);
+  hi.OnReleased(1, rh);
+  EXPECT_TRUE(rl.resets.empty());
+  EXPECT_TRUE(rh.resets.empty());
+  EXPECT_EQ(lo.label(), (synth::Label{}));  // the unlink rule wrote it
+}
+
 TEST(ControllerTest, DuplicatesAreNotAppliedTwice) {
   const synth::Ruleset rs = Dimer();
   Controller lo(1, rs, {}, 7), hi(2, rs, {}, 7);

@@ -252,6 +252,11 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   EXPECT_GE(w["released_on_death"].get<int>(), 1);
   EXPECT_EQ(w["target_yield"], 3);
   EXPECT_EQ(w["final_yield"], 3);
+  // Its partners lost a bond without a rule: they started again, and the
+  // history (resets included) replays.
+  EXPECT_GE(w["faults"]["label_resets"].get<int>(), 1) << w["faults"].dump();
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
   const nlohmann::json s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["ended_early"], nlohmann::json::array({"agent-" + std::to_string(victim)}));
   ExpectNoneLeft(dir);
