@@ -26,6 +26,18 @@ void Pump(Controller& a, Controller& b, int slot_a, int slot_b, Effects& ea, Eff
   }
 }
 
+// Robot 2 (the participant) gets a contact on slot 1 with robot 1, hears no
+// offer, and asks the world to release the latch.
+void LetTheContactTimeOut(Controller& hi) {
+  Effects eh;
+  hi.OnContact(1, 1, 3, eh);
+  ASSERT_EQ(eh.timers.size(), 1u);
+  Effects after;
+  hi.OnTimer(eh.timers[0].id, after);
+  ASSERT_EQ(after.latches.size(), 1u);
+  EXPECT_FALSE(after.latches[0].keep);
+}
+
 TEST(ControllerTest, TwoIsolatedRobotsLinkAsADimer) {
   const synth::Ruleset rs = Dimer();
   Controller lo(1, rs, {}, 7), hi(2, rs, {}, 7);
@@ -90,13 +102,7 @@ TEST(ControllerTest, EveryWaitTimesOut) {
   ASSERT_EQ(e.latches.size(), 1u);
   EXPECT_FALSE(e.latches[0].keep);  // gave up: release
   Controller hi(2, rs, o, 7);  // a participant waits for the offer only so long
-  Effects eh;
-  hi.OnContact(1, 1, 3, eh);
-  ASSERT_EQ(eh.timers.size(), 1u);
-  Effects after;
-  hi.OnTimer(eh.timers[0].id, after);
-  ASSERT_EQ(after.latches.size(), 1u);
-  EXPECT_FALSE(after.latches[0].keep);
+  LetTheContactTimeOut(hi);
 }
 
 // An update offer that nobody answers (a peer starved of CPU, or a long burst
@@ -145,13 +151,7 @@ TEST(ControllerTest, AnUnansweredUpdateIsOfferedAgain) {
 TEST(ControllerTest, AnOfferAfterTheContactWasGivenUpIsNotTaken) {
   const synth::Ruleset rs = Dimer();
   Controller lo(1, rs, {}, 7), hi(2, rs, {}, 7);
-  Effects eh;
-  hi.OnContact(1, 1, 3, eh);
-  ASSERT_EQ(eh.timers.size(), 1u);
-  Effects gave_up;
-  hi.OnTimer(eh.timers[0].id, gave_up);
-  ASSERT_EQ(gave_up.latches.size(), 1u);
-  EXPECT_FALSE(gave_up.latches[0].keep);
+  LetTheContactTimeOut(hi);
   Effects ea;
   lo.OnContact(3, 2, 1, ea);  // the coordinator, late
   Effects late;
