@@ -111,12 +111,15 @@ class Host final : public RobotHost {
       bool stopped = false;
       bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
         if (!info.valid_data || s.run_id != c_.run_id) return;
-        if (s.state == 1 && s.boot_id_hi == boot_.first && s.boot_id_lo == boot_.second && boot_.first != 0) {
-          clock_.SetExact(s.epoch_wall_ns, s.real_time_factor);
+        // Running (1) or paused (3): the clock runs at the factor, or stands.
+        const bool on = s.state == 1 || s.state == 3;
+        const double rate = s.state == 1 ? s.real_time_factor : 0;
+        if (on && s.boot_id_hi == boot_.first && s.boot_id_lo == boot_.second && boot_.first != 0) {
+          clock_.SetExact({s.anchor_wall_ns, s.anchor_sim_ns, rate});
         } else {
-          clock_.Update(s.sim_time_ns, s.real_time_factor, WallNs());
+          clock_.Update(s.sim_time_ns, on ? rate : s.real_time_factor, WallNs());
         }
-        if (s.state == 1 && !running_) {
+        if (on && !running_) {
           running_ = true;
           stats_.discovered_after_s = ToS(WallNs() - start);
           spdlog::info("clock running after {:.2f} s", stats_.discovered_after_s);
@@ -255,6 +258,7 @@ class Host final : public RobotHost {
     Message msg;
     int64_t sent_wall, delay_ns;
     int64_t arrived_wall;  // when the bus handed it to this host
+    uint64_t segment;      // the clock's segment then
     bool operator>(const Delivery& o) const { return at != o.at ? at > o.at : seq > o.seq; }
   };
   struct TimerEv {
@@ -316,7 +320,11 @@ class Host final : public RobotHost {
     m.rule = s.rule;
     m.swapped = s.swapped;
     m.reason = static_cast<RejectReason>(s.reason);
-    Delivery d{s.deliver_ns, seq_++, r, s.dst_slot, s.contact, m, s.sent_wall_ns, s.delay_ns, WallNs()};
+    const int64_t arrived = WallNs();
+    Delivery d{s.deliver_ns, seq_++, r, s.dst_slot, s.contact, m, s.sent_wall_ns, s.delay_ns, arrived, clock_.segment()};
+    if (s.src / static_cast<uint32_t>(c_.robots_per_host) != static_cast<uint32_t>(c_.host)) {
+      last_bus_hop_us_ = static_cast<uint32_t>(std::clamp<int64_t>((arrived - s.sent_wall_ns) / 1000, 1, UINT32_MAX));
+    }
     const Port& p = robots_[r].ports[s.dst_slot];
     spdlog::trace("robot {}:{} hears type {} txn {:x} from {} over contact {} (port: contact {}, seen {})", s.dst,
                   s.dst_slot, s.type, s.txn, s.src, s.contact, p.contact, p.seen);
@@ -347,8 +355,14 @@ class Host final : public RobotHost {
           continue;
         }
         ++stats_.messages_delivered;
+        // A message whose way spanned a pause or a new factor has no one
+        // wall-clock delay to compare with: its latency is not sampled.
+        if (x.segment != clock_.segment() || clock_.rate() <= 0) {
+          Handle(x.robot, [&](Controller& c, Effects& out) { c.OnMessage(x.slot, x.msg, out); });
+          continue;
+        }
         // Reservoir of latency samples (a uniform subset of all deliveries).
-        const double excess = ToS(WallNs() - x.sent_wall) - ToS(x.delay_ns) / clock_.rtf();
+        const double excess = ToS(WallNs() - x.sent_wall) - ToS(x.delay_ns) / clock_.rate();
         const double error = std::abs(ToS(now - x.at));
         const double bus = ToS(x.arrived_wall - x.sent_wall);
         const uint64_t k = stats_.hop_samples_seen++;
@@ -527,9 +541,16 @@ class Host final : public RobotHost {
     s.robot_id = robot.c.id();
     s.label_a = robot.c.label().a;
     s.label_n = static_cast<uint8_t>(robot.c.label().n);
-    for (size_t k = 1; k < robot.ports.size(); ++k) {
-      if (robot.ports[k].contact != 0) s.latched_mask = static_cast<uint8_t>(s.latched_mask | (1u << (k - 1)));
+    for (int k = 0; k < 8; ++k) s.peer[k] = bus::kNoRobot;
+    for (size_t k = 1; k < robot.ports.size() && k <= 8; ++k) {
+      const Port& p = robot.ports[k];
+      if (p.contact == 0) continue;
+      s.latched_mask = static_cast<uint8_t>(s.latched_mask | (1u << (k - 1)));
+      if (robot.c.bonded(static_cast<int>(k))) s.bonded_mask = static_cast<uint8_t>(s.bonded_mask | (1u << (k - 1)));
+      s.peer[k - 1] = p.peer;
+      s.peer_slot[k - 1] = static_cast<uint8_t>(p.peer_slot);
     }
+    s.bus_hop_us = last_bus_hop_us_;
     s.connectors = static_cast<uint16_t>(robot.ports.size() - 1);
     s.sim_time_ns = Now();
     s.seq = ++robot.status_seq;
@@ -578,6 +599,7 @@ class Host final : public RobotHost {
   std::unordered_map<int, CachedWriter> link_w_;
   uint64_t use_ = 0;
   SimClock clock_;
+  uint32_t last_bus_hop_us_ = 0;  // the newest message's bus hop from another process
   const std::pair<uint64_t, uint64_t> boot_ = bus::BootId();
   bool running_ = false;
   std::priority_queue<Delivery, std::vector<Delivery>, std::greater<Delivery>> deliveries_;

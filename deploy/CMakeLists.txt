@@ -2,16 +2,21 @@
 add_library(flotilla_deploy STATIC
   atomic_file.cc
   check_command.cc
+  dds_config.cc
   domain_lease.cc
   flow_command.cc
   flow_io.cc
   history_io.cc
   interrupt.cc
+  monitor_command.cc
   numeric_csv.cc
   process_group.cc
   process_main.cc
+  program_dir.cc
   progress_bar.cc
   run_command.cc
+  run_observer.cc
+  run_summary.cc
   run_plan.cc
   ruleset_io.cc
   scenario_io.cc
@@ -26,7 +31,7 @@ add_library(flotilla_deploy STATIC
 )
 target_include_directories(flotilla_deploy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_deploy PUBLIC
-  flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
+  flotilla_monitor_app flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
   spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
 flotilla_warnings(flotilla_deploy)
 
@@ -41,5 +46,8 @@ flotilla_warnings(flotilla-agent)
 add_executable(flotilla-world world_main.cc)
 target_link_libraries(flotilla-world PRIVATE flotilla_deploy)
 flotilla_warnings(flotilla-world)
-set_target_properties(flotilla flotilla-agent flotilla-world PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_executable(flotilla-monitor monitor_main.cc)
+target_link_libraries(flotilla-monitor PRIVATE flotilla_deploy)
+flotilla_warnings(flotilla-monitor)
+set_target_properties(flotilla flotilla-agent flotilla-world flotilla-monitor PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 configure_file(cyclonedds.xml ${CMAKE_BINARY_DIR}/bin/cyclonedds.xml COPYONLY)

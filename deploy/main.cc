@@ -9,6 +9,7 @@
 #include "deploy/check_command.h"
 #include "deploy/exit_code.h"
 #include "deploy/flow_command.h"
+#include "deploy/monitor_command.h"
 #include "deploy/run_command.h"
 #include "deploy/sim_command.h"
 #include "deploy/synth_command.h"
@@ -33,6 +34,8 @@ int main(int argc, char** argv) {
   CLI::App* run = AddRunCommand(app, run_args);
   FlowArgs flow_args;
   CLI::App* flow = AddFlowCommand(app, flow_args);
+  MonitorArgs monitor_args;
+  CLI::App* monitor = AddMonitorCommand(app, monitor_args);
 
   try {
     app.parse(argc, argv);
@@ -55,5 +58,6 @@ int main(int argc, char** argv) {
   if (*check) return RunCheck(check_args, std::cout, std::cerr);
   if (*run) return RunRun(run_args, std::cout, std::cerr);
   if (*flow) return RunFlow(flow_args, std::cout, std::cerr);
+  if (*monitor) return RunMonitorCommand(monitor_args, std::cout, std::cerr);
   return kExitBadInput;
 }

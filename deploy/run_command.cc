@@ -1,32 +1,31 @@
 #include "deploy/run_command.h"
 
+#include <arpa/inet.h>
 #include <google/protobuf/text_format.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <cmath>
-#include <cstdio>
 #include <cstring>
-#include <thread>
-#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <optional>
-#include <set>
+#include <thread>
 
 #include "deploy/atomic_file.h"
+#include "deploy/dds_config.h"
 #include "deploy/domain_lease.h"
 #include "deploy/exit_code.h"
 #include "deploy/interrupt.h"
 #include "deploy/process_group.h"
+#include "deploy/program_dir.h"
+#include "deploy/run_observer.h"
 #include "deploy/run_plan.h"
-#include "deploy/textproto.h"
-#include "idl/bus.h"
-#include "world/yield_stats.h"
+#include "deploy/run_summary.h"
 
 namespace flotilla::deploy {
 
@@ -47,27 +46,40 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--discovery", o.discovery, "all (every process finds every other), hub (only the world; O(N)) or auto (hub above 32 processes)");
   cmd->add_option("--target-yield", o.target_yield, "Stop at this yield (default: the most the living robots allow)");
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
+  cmd->add_option("--pose-rate", o.pose_rate_hz, "Spatial worlds: poses written per wall second (default 10)");
   cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds");
   cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Encounters per simulated second, whole swarm");
   cmd->add_option("--link-delay", o.link_delay, "Per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
   cmd->add_option("--loss", o.loss, "Probability a link message is lost");
   cmd->add_option("--retry", o.retry_s, "Retransmission interval, simulated seconds");
   cmd->add_option("--latch-timeout", o.latch_timeout_s, "Simulated seconds a contact may wait for both robots");
+  cmd->add_flag("--dashboard{8350}", a.dashboard_port,
+                "Start the live dashboard with the run and print its URL (--dashboard=PORT; default 8350, or any "
+                "free port if that one is taken; 0: any free port)");
   cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: cyclonedds.xml beside flotilla)");
   cmd->add_option("--process-log-level", a.log_level, "Log level of the world and agent processes")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
   cmd->add_option("--format", a.format, "What to print at the end")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  cmd->callback([cmd, &a] {
+    a.dashboard = cmd->count("--dashboard") > 0;
+    if (!a.dashboard) return;
+    int port = -1;
+    try {
+      size_t used = 0;
+      port = std::stoi(a.dashboard_port, &used);
+      if (used != a.dashboard_port.size()) port = -1;
+    } catch (...) {
+    }
+    if (port < 0 || port > 65535) {
+      throw CLI::ValidationError("--dashboard", "the port must be a number in 0..65535 (0: any free port), not \"" +
+                                                    a.dashboard_port + "\"");
+    }
+  });
   return cmd;
 }
 
 namespace {
-
-fs::path SelfDir() {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::current_path() : exe.parent_path();
-}
 
 std::string Stamp() {
   const std::time_t t = std::time(nullptr);
@@ -84,103 +96,280 @@ std::string Slug(const std::string& s) {
   return out.empty() ? "run" : out;
 }
 
-std::optional<nlohmann::json> ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) return std::nullopt;
-  try {
-    return nlohmann::json::parse(in);
-  } catch (...) {
-    return std::nullopt;
-  }
-}
-
-// 12345 s, 1.25 s, 3.4 ms, 25 us: seconds in the unit that reads best.
-std::string Secs(double s) {
-  char buf[32];
-  const double a = std::abs(s);
-  if (a >= 100) {
-    std::snprintf(buf, sizeof buf, "%.0f s", s);
-  } else if (a >= 1) {
-    std::snprintf(buf, sizeof buf, "%.2f s", s);
-  } else if (a >= 1e-3) {
-    std::snprintf(buf, sizeof buf, "%.2f ms", s * 1e3);
-  } else {
-    std::snprintf(buf, sizeof buf, "%.0f us", s * 1e6);
-  }
-  return buf;
-}
-
-constexpr int kSpawnWave = 10;       // agent processes started together
+constexpr int kSpawnWave = 10;      // agent processes started together
 constexpr int kSpawnPauseMs = 300;  // between waves
 
-int ExitForWorld(int world_code) {
-  switch (world_code) {
-    case kExitDone:
-    case kExitRunFailed:
-    case kExitInterrupted:
-    case kExitSwarmFailed: return world_code;
-    default: return kExitSwarmFailed;
-  }
-}
-
-const char* OutcomeName(int code) {
-  switch (code) {
-    case kExitDone: return "target yield reached";
-    case kExitRunFailed: return "stop condition not met (time limit) or run failed";
-    case kExitInterrupted: return "interrupted";
-    case kExitSwarmFailed: return "swarm failed (not discovered, or a process failed)";
-  }
-  return "unknown";
-}
-
-// Watches the world's status on the bus (for the progress line) and asks it to stop.
-class Observer {
- public:
-  static std::optional<Observer> Open(uint32_t domain) {
-    auto pp = bus::Participant::Create(domain);
-    if (!pp.ok()) return std::nullopt;
-    Observer o(std::move(pp).value());
-    auto r = o.pp_.Reader(bus::Topic::kWorldStatus, {});
-    auto w = o.pp_.Writer(bus::Topic::kRunControl, {});
-    auto pr = o.pp_.Reader(bus::Topic::kPose, {});
-    if (!r.ok() || !w.ok() || !pr.ok()) return std::nullopt;
-    o.status_r_ = std::move(r).value();
-    o.control_w_ = std::move(w).value();
-    o.pose_r_ = std::move(pr).value();
-    return o;
-  }
-  // Poses a spatial world published: how many, of how many robots.
-  uint64_t pose_samples() const { return pose_samples_; }
-  size_t pose_robots() const { return pose_robots_.size(); }
-  // The newest world status, if any came.
-  std::optional<flotilla_dds_WorldStatus> Poll() {
-    std::optional<flotilla_dds_WorldStatus> last;
-    bus::TakeAll<flotilla_dds_WorldStatus>(status_r_.get(), [&](const flotilla_dds_WorldStatus& s,
-                                                                const dds_sample_info_t& info) {
-      if (info.valid_data) last = s;
-    });
-    bus::TakeAll<flotilla_dds_Pose>(pose_r_.get(), [&](const flotilla_dds_Pose& p, const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      ++pose_samples_;
-      pose_robots_.insert(p.robot);
-    });
-    return last;
-  }
-  void Stop(uint32_t run_id) {
-    flotilla_dds_RunControl c{};
-    c.run_id = run_id;
-    c.command = 1;
-    c.reason = 3;
-    dds_write(control_w_.get(), &c);
-  }
-
- private:
-  explicit Observer(bus::Participant pp) : pp_(std::move(pp)) {}
-  bus::Participant pp_;
-  bus::Entity status_r_, control_w_, pose_r_;
-  uint64_t pose_samples_ = 0;
-  std::set<uint32_t> pose_robots_;
+// What the stages of a run share.
+struct Launch {
+  const SimSetup* setup = nullptr;
+  std::string name;
+  fs::path world_bin, agent_bin, monitor_bin, dds_config;
+  fs::path run_dir, plan_path;
+  std::optional<DomainLease> lease;
+  uint32_t domain = 0, run_id = 0;
+  int hosts = 0, max_yield = 0;
+  std::vector<std::string> world_dds, agent_dds;  // --dds-config arguments (hub discovery)
+  int monitor = -1;  // the dashboard's index in the process group, -1 if none
+  int agents_from = 1;
+  std::string dashboard_url;
 };
+
+Status FindPrograms(const RunArgs& a, Launch& l) {
+  const fs::path dir = ProgramDir();
+  l.world_bin = dir / "flotilla-world";
+  l.agent_bin = dir / "flotilla-agent";
+  l.monitor_bin = dir / "flotilla-monitor";
+  std::vector<fs::path> need = {l.world_bin, l.agent_bin};
+  if (a.dashboard) need.push_back(l.monitor_bin);
+  for (const fs::path& p : need) {
+    if (access(p.c_str(), X_OK) != 0) return Status::NotFound(p.string() + " is missing: build every target");
+  }
+  l.dds_config = a.dds_config.empty() ? dir / "cyclonedds.xml" : fs::path(a.dds_config);
+  if (!fs::exists(l.dds_config)) return Status::NotFound(l.dds_config.string() + ": no such DDS configuration");
+  return Status::Ok();
+}
+
+// The run folder: fresh, or empty of any earlier run.
+Status MakeRunFolder(const RunArgs& a, Launch& l) {
+  const SimSetup& s = *l.setup;
+  l.name = s.name.empty() ? fs::path(a.scenario_path).stem().string() : s.name;
+  l.run_dir = fs::absolute(a.out_dir.empty() ? fs::path("runs") / (Slug(l.name) + "-" + Stamp()) : fs::path(a.out_dir));
+  if (fs::exists(l.run_dir / "plan.textproto") || fs::exists(l.run_dir / "summary.json")) {
+    return Status::FailedPrecondition(l.run_dir.string() + " already holds a run: give another --out");
+  }
+  std::error_code ec;
+  fs::create_directories(l.run_dir, ec);
+  if (ec) return Status::Unavailable("cannot create " + l.run_dir.string() + ": " + ec.message());
+  return Status::Ok();
+}
+
+// A domain of its own (or the one asked for), and the plan every process reads.
+Status LeaseAndPlan(const RunArgs& a, Launch& l) {
+  const SimSetup& s = *l.setup;
+  l.domain = s.swarm.domain_id;
+  if (l.domain == 0) {
+    auto lease = DomainLease::Acquire();
+    if (!lease.ok()) return lease.status();
+    l.lease.emplace(std::move(lease).value());
+    l.domain = l.lease->id();
+  }
+  l.run_id = static_cast<uint32_t>((static_cast<uint64_t>(std::time(nullptr)) * 2654435761u) ^
+                                   static_cast<uint64_t>(getpid())) | 1u;
+  const pb::RunPlan plan = MakeRunPlan(s, l.run_id, l.domain, l.run_dir.string());
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(plan, &text);
+  l.plan_path = l.run_dir / "plan.textproto";
+  const int k = s.swarm.robots_per_process;
+  l.hosts = (s.agent.modules + k - 1) / k;
+  l.max_yield = s.agent.modules / s.target.size();
+  return WriteFileAtomically(l.plan_path.string(), "# The resolved plan of this run (idl/flotilla.proto RunPlan), from " +
+                                                       a.scenario_path + "\n" + text);
+}
+
+// Every process, and the launcher's observer, on the shipped loopback
+// configuration; under hub discovery each role its own (deploy/dds_config.h).
+Status ConfigureDds(Launch& l) {
+  setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(l.dds_config).string()).c_str(), 1);
+  if (!l.setup->swarm.hub) return Status::Ok();
+  const int d = static_cast<int>(l.domain);
+  const fs::path world = l.run_dir / "dds-world.xml", agent = l.run_dir / "dds-agent.xml";
+  if (Status st = WriteFileAtomically(world.string(), HubConfig(HubRole::kWorld, d)); !st.ok()) return st;
+  if (Status st = WriteFileAtomically(agent.string(), HubConfig(HubRole::kAgent, d)); !st.ok()) return st;
+  for (int k = 1; k <= kObserverSlots; ++k) {
+    const fs::path p = l.run_dir / ObserverConfigName(k);
+    if (Status st = WriteFileAtomically(p.string(), HubConfig(HubRole::kObserver, d, k)); !st.ok()) return st;
+  }
+  l.world_dds = {"--dds-config", world.string()};
+  l.agent_dds = {"--dds-config", agent.string()};
+  setenv("CYCLONEDDS_URI", ("file://" + agent.string()).c_str(), 1);
+  return Status::Ok();
+}
+
+bool PortFree(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return false;
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_port = htons(static_cast<uint16_t>(port));
+  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  const int one = 1;
+  setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  const bool ok = bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0;
+  close(fd);
+  return ok;
+}
+
+// The world first, the dashboard (if asked) beside it, then the agents in
+// waves: discovery is O(N^2) packets, and a burst overflows socket buffers.
+Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const std::atomic<bool>& interrupted) {
+  auto spawn = [&](const std::string& name, const std::vector<std::string>& argv) -> StatusOr<int> {
+    return group.Spawn(name, argv, (l.run_dir / (name + ".log")).string());
+  };
+  std::vector<std::string> world = {l.world_bin.string(), "--plan", l.plan_path.string(), "--log-level", a.log_level};
+  world.insert(world.end(), l.world_dds.begin(), l.world_dds.end());
+  if (auto w = spawn("world", world); !w.ok()) return w.status();
+  if (a.dashboard) {
+    // The default port, or any free one; a port asked for must be free.
+    const int asked = std::stoi(a.dashboard_port);  // checked by the command line
+    const int port = a.dashboard_port == "8350" && !PortFree(asked) ? 0 : asked;
+    auto m = spawn("monitor", {l.monitor_bin.string(), l.run_dir.string(), "--listen",
+                               "127.0.0.1:" + std::to_string(port), "--log-level", "info"});
+    if (!m.ok()) return m.status();
+    l.monitor = *m;
+  }
+  l.agents_from = static_cast<int>(group.children().size());
+  for (int h = 0; h < l.hosts; ++h) {
+    if (interrupted.load()) return Status::Cancelled("interrupted while starting the agents");
+    if (h > 0 && h % kSpawnWave == 0 && l.hosts > kSpawnWave) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
+    }
+    std::vector<std::string> argv = {l.agent_bin.string(), "--plan",      l.plan_path.string(), "--host",
+                                     std::to_string(h),    "--log-level", a.log_level};
+    argv.insert(argv.end(), l.agent_dds.begin(), l.agent_dds.end());
+    if (auto r = spawn("agent-" + std::to_string(h), argv); !r.ok()) return r.status();
+  }
+  // Which process is which, for whoever wants to look (or to kill one).
+  std::string pids;
+  for (const ProcessGroup::Child& c : group.children()) pids += c.name + " " + std::to_string(c.pid) + "\n";
+  if (Status st = WriteFileAtomically((l.run_dir / "processes.txt").string(), pids); !st.ok()) {
+    spdlog::warn("{}", st.message());
+  }
+  return Status::Ok();
+}
+
+// The dashboard's URL, once the monitor listens (it writes monitor.url).
+StatusOr<std::string> WaitForDashboard(const Launch& l, ProcessGroup& group) {
+  const fs::path file = l.run_dir / "monitor.url";
+  for (int i = 0; i < 100; ++i) {
+    std::ifstream in(file);
+    std::string url;
+    if (in && std::getline(in, url) && !url.empty()) return url;
+    group.Reap();
+    if (group.children()[l.monitor].exited) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::ifstream log(l.run_dir / "monitor.log");
+  std::string line, last;
+  while (std::getline(log, line)) {
+    if (!line.empty()) last = line;
+  }
+  return Status::Unavailable("the dashboard did not start" + (last.empty() ? std::string() : ": " + last));
+}
+
+struct Watched {
+  std::vector<std::string> early;  // processes that ended before the world
+  bool startup_failed = false;
+};
+
+// Progress, interrupts, the world's end and early deaths, until the world ends.
+Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserver& observer,
+              const std::atomic<bool>& interrupted, std::ostream& out, std::ostream& err) {
+  Watched w;
+  const auto started = std::chrono::steady_clock::now();
+  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
+  const bool tty = isatty(STDOUT_FILENO) != 0 && a.format == "text";
+  bool stop_sent = false, clock_ran = false;
+  std::optional<std::chrono::steady_clock::time_point> stop_at;
+  uint32_t last_yield = UINT32_MAX;
+  auto stop = [&] {
+    observer.Stop(l.run_id);
+    group.Signal(0, SIGTERM);
+    stop_sent = true;
+    stop_at = std::chrono::steady_clock::now();
+  };
+  for (;;) {
+    for (int i : group.Reap()) {
+      const ProcessGroup::Child& c = group.children()[i];
+      if (i == l.monitor) {
+        spdlog::warn("the dashboard ended ({}); the run goes on", c.signal ? strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
+        continue;
+      }
+      // An agent ends by itself only when the world's clock stops (exit 0).
+      if (i == 0 || group.children()[0].exited || (c.signal == 0 && c.exit_code == kExitDone)) continue;
+      w.early.push_back(c.name);
+      spdlog::warn("{} ended early ({})", c.name,
+                   c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
+      // Before the clock runs the world would wait for it until the
+      // discovery timeout: the swarm cannot start, so say so now.
+      if (!clock_ran && !stop_sent) {
+        err << "flotilla run: " << c.name << " failed before the run started; see "
+            << (l.run_dir / (c.name + ".log")).string() << "\n";
+        w.startup_failed = true;
+        stop();
+      }
+    }
+    if (group.children()[0].exited) break;
+    if (auto st = observer.Poll()) {
+      if (st->state >= bus::kRunning) clock_ran = true;
+      const std::string state = st->state == bus::kPaused ? "  (paused)" : "";
+      if (tty) {
+        out << "\r  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << st->yield << "/"
+            << st->max_yield << "  robots " << (st->state == 0 ? st->robots_discovered : st->robots_alive) << "/"
+            << st->robots_expected << (st->state == 0 ? " discovered" : " alive") << "  links " << st->links
+            << "  wall " << static_cast<int>(wall()) << " s" << state << "   " << std::flush;
+      } else if (a.format == "text" && st->state >= bus::kRunning && st->yield != last_yield) {
+        out << "  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << st->yield << "/"
+            << st->max_yield << "  robots alive " << st->robots_alive << "/" << st->robots_expected << "  links "
+            << st->links << "\n"
+            << std::flush;
+      }
+      last_yield = st->yield;
+    }
+    const bool want_stop = interrupted.load() || (a.wall_limit_s > 0 && wall() > a.wall_limit_s);
+    if (want_stop && !stop_sent) stop();
+    if (stop_at && std::chrono::steady_clock::now() - *stop_at > std::chrono::seconds(10)) {
+      group.Signal(0, SIGKILL);  // a world that does not stop
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (tty) out << "\n";
+  return w;
+}
+
+// The world stopped the clock; the agents follow. Those that do not are stopped.
+void StopAgents(const Launch& l, ProcessGroup& group) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  auto agents_running = [&] {
+    group.Reap();
+    for (size_t i = l.agents_from; i < group.children().size(); ++i) {
+      if (!group.children()[i].exited) return true;
+    }
+    return false;
+  };
+  while (agents_running() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (!agents_running()) return;
+  for (size_t i = l.agents_from; i < group.children().size(); ++i) group.Signal(static_cast<int>(i), SIGTERM);
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  for (size_t i = l.agents_from; i < group.children().size(); ++i) {
+    if (!group.children()[i].exited) group.Signal(static_cast<int>(i), SIGKILL);
+  }
+  group.WaitAll(5);
+}
+
+// The dashboard shows the run's end; on a terminal it stays until Ctrl-C.
+void CloseDashboard(const Launch& l, ProcessGroup& group, const std::atomic<bool>& interrupted, std::ostream& out) {
+  if (l.monitor < 0 || group.children()[l.monitor].exited) return;
+  if (isatty(STDIN_FILENO) && isatty(STDOUT_FILENO) && !interrupted.load()) {
+    out << "  the dashboard stays open at " << l.dashboard_url << "; Ctrl-C closes it\n" << std::flush;
+    while (!interrupted.load() && !group.children()[l.monitor].exited) {
+      group.Reap();
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  group.Signal(l.monitor, SIGTERM);
+  group.WaitAll(5);
+}
+
+int OutcomeCode(const Launch& l, const ProcessGroup& group, const Watched& w, bool interrupted) {
+  const ProcessGroup::Child& world = group.children()[0];
+  int code = world.signal ? kExitSwarmFailed : ExitForWorld(world.exit_code);
+  if (interrupted && code != kExitDone) code = kExitInterrupted;
+  if (w.startup_failed) code = kExitSwarmFailed;
+  (void)l;
+  return code;
+}
 
 }  // namespace
 
@@ -191,272 +380,76 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   };
   auto setup = LoadSimSetup(a.scenario_path, a.overrides);
   if (!setup.ok()) return fail(setup.status());
-  const SimSetup& s = *setup;
-  const fs::path dir_self = SelfDir();
-  const fs::path world_bin = dir_self / "flotilla-world", agent_bin = dir_self / "flotilla-agent";
-  for (const fs::path& p : {world_bin, agent_bin}) {
-    if (access(p.c_str(), X_OK) != 0) return fail(Status::NotFound(p.string() + " is missing: build every target"));
-  }
-  const fs::path dds_config = a.dds_config.empty() ? dir_self / "cyclonedds.xml" : fs::path(a.dds_config);
-  if (!fs::exists(dds_config)) return fail(Status::NotFound(dds_config.string() + ": no such DDS configuration"));
+  Launch l;
+  l.setup = &*setup;
+  if (Status st = FindPrograms(a, l); !st.ok()) return fail(st);
+  if (Status st = MakeRunFolder(a, l); !st.ok()) return fail(st);
+  if (Status st = LeaseAndPlan(a, l); !st.ok()) return fail(st);
+  if (Status st = ConfigureDds(l); !st.ok()) return fail(st);
 
-  // The run folder: fresh, or empty.
-  const std::string name = s.name.empty() ? fs::path(a.scenario_path).stem().string() : s.name;
-  const fs::path run_dir = fs::absolute(a.out_dir.empty() ? fs::path("runs") / (Slug(name) + "-" + Stamp()) : fs::path(a.out_dir));
-  std::error_code ec;
-  if (fs::exists(run_dir / "plan.textproto") || fs::exists(run_dir / "summary.json")) {
-    return fail(Status::FailedPrecondition(run_dir.string() + " already holds a run: give another --out"));
-  }
-  fs::create_directories(run_dir, ec);
-  if (ec) return fail(Status::Unavailable("cannot create " + run_dir.string() + ": " + ec.message()));
-
-  // A domain of its own.
-  std::optional<DomainLease> lease;
-  uint32_t domain = s.swarm.domain_id;
-  if (domain == 0) {
-    auto l = DomainLease::Acquire();
-    if (!l.ok()) return fail(l.status());
-    lease.emplace(std::move(l).value());
-    domain = lease->id();
-  }
-  const uint32_t run_id = static_cast<uint32_t>((static_cast<uint64_t>(std::time(nullptr)) * 2654435761u) ^
-                                                static_cast<uint64_t>(getpid())) | 1u;
-  const pb::RunPlan plan = MakeRunPlan(s, run_id, domain, run_dir.string());
-  std::string plan_text;
-  google::protobuf::TextFormat::PrintToString(plan, &plan_text);
-  const fs::path plan_path = run_dir / "plan.textproto";
-  if (Status st = WriteFileAtomically(plan_path.string(),
-                                      "# The resolved plan of this run (idl/flotilla.proto RunPlan), from " +
-                                          a.scenario_path + "\n" + plan_text);
-      !st.ok()) {
-    return fail(st);
-  }
-  const int k = s.swarm.robots_per_process;
-  const int hosts = (s.agent.modules + k - 1) / k;
-  const int max_yield = s.agent.modules / s.target.size();
-
-  // Every process, and the observer, on the shipped loopback configuration.
-  setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(dds_config).string()).c_str(), 1);
-  // Hub discovery (large swarms): unicast only, the world the one peer every
-  // process knows; agents never discover each other, so discovery is O(N),
-  // not O(N^2), and every link message goes through the world's relay.
-  const bool hub = s.swarm.hub;
-  std::vector<std::string> world_dds, agent_dds;
-  if (hub) {
-    const int port = 7400 + 250 * static_cast<int>(domain) + 10;  // DDSI 9.6.1: unicast meta port of index 0
-    auto config = [&](const std::string& discovery) {
-      return std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<CycloneDDS xmlns=\"https://cdds.io/config\">\n"
-                         "  <Domain Id=\"any\">\n    <General>\n      <Interfaces><NetworkInterface name=\"lo\"/></Interfaces>\n"
-                         "      <AllowMulticast>false</AllowMulticast>\n    </General>\n    <Discovery>") +
-             discovery + "</Discovery>\n  </Domain>\n</CycloneDDS>\n";
-    };
-    const fs::path wcfg = run_dir / "dds-world.xml", acfg = run_dir / "dds-agent.xml";
-    if (Status st = WriteFileAtomically(wcfg.string(), config("<ParticipantIndex>0</ParticipantIndex>")); !st.ok()) return fail(st);
-    if (Status st = WriteFileAtomically(acfg.string(), config("<ParticipantIndex>none</ParticipantIndex><Peers><Peer Address=\"127.0.0.1:" +
-                                                             std::to_string(port) + "\"/></Peers>"));
-        !st.ok()) {
-      return fail(st);
-    }
-    world_dds = {"--dds-config", wcfg.string()};
-    agent_dds = {"--dds-config", acfg.string()};
-    setenv("CYCLONEDDS_URI", ("file://" + acfg.string()).c_str(), 1);
-  }
   InterruptWatcher interrupt;
-  auto observer = Observer::Open(domain);
-  if (!observer) return fail(Status::Unavailable("cannot join DDS domain " + std::to_string(domain)));
-
-  out << "flotilla run: " << s.agent.modules << " robots (" << s.target.size() << "-module target, yield up to "
-      << max_yield << ") in " << hosts << " agent process" << (hosts == 1 ? "" : "es") << " + world, domain "
-      << domain << ", " << s.swarm.real_time_factor << "x real time" << (hub ? ", hub discovery" : "") << "\n"
-      << "  run folder " << run_dir.string() << "\n";
-  out.flush();
-
+  auto observer = RunObserver::Open(l.domain);
+  if (!observer.ok()) return fail(Status::Unavailable("cannot join DDS domain " + std::to_string(l.domain) + ": " +
+                                                      observer.status().message()));
+  const SimSetup& s = *setup;
+  if (a.format == "text") {
+    out << "flotilla run: " << s.agent.modules << " robots (" << s.target.size() << "-module target, yield up to "
+        << l.max_yield << ") in " << l.hosts << " agent process" << (l.hosts == 1 ? "" : "es") << " + world, domain "
+        << l.domain << ", " << s.swarm.real_time_factor << "x real time" << (s.swarm.hub ? ", hub discovery" : "")
+        << "\n"
+        << "  run folder " << l.run_dir.string() << "\n";
+    out.flush();
+  }
   ProcessGroup group;
   const auto started = std::chrono::steady_clock::now();
-  auto spawn = [&](const std::string& nm, std::vector<std::string> argv) -> Status {
-    auto r = group.Spawn(nm, argv, (run_dir / (nm + ".log")).string());
-    return r.ok() ? Status::Ok() : r.status();
-  };
-  {
-    std::vector<std::string> argv = {world_bin.string(), "--plan", plan_path.string(), "--log-level", a.log_level};
-    argv.insert(argv.end(), world_dds.begin(), world_dds.end());
-    if (Status st = spawn("world", argv); !st.ok()) return fail(st);
-  }
-  for (int h = 0; h < hosts; ++h) {
-    // Large swarms start in waves: discovery is O(N^2) packets, and a burst
-    // overflows socket buffers, after which retransmissions pin the CPU.
-    if (h > 0 && h % kSpawnWave == 0 && hosts > kSpawnWave) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
+  if (Status st = StartProcesses(a, l, group, interrupt.interrupted()); !st.ok()) {
+    group.SignalAll(SIGKILL);
+    if (st.code() == Status::Code::kCancelled) {
+      err << "flotilla run: interrupted while starting the processes\n";
+      return kExitInterrupted;
     }
-    std::vector<std::string> argv = {agent_bin.string(), "--plan",      plan_path.string(), "--host",
-                                     std::to_string(h),  "--log-level", a.log_level};
-    argv.insert(argv.end(), agent_dds.begin(), agent_dds.end());
-    if (Status st = spawn("agent-" + std::to_string(h), argv); !st.ok()) {
+    return fail(st);
+  }
+  if (l.monitor >= 0) {
+    auto url = WaitForDashboard(l, group);
+    if (!url.ok()) {
       group.SignalAll(SIGKILL);
-      return fail(st);
+      return fail(url.status());
     }
+    l.dashboard_url = *url;
+    if (a.format == "text") out << "  dashboard " << l.dashboard_url << "\n" << std::flush;
   }
+  const Watched w = Watch(a, l, group, *observer, interrupt.interrupted(), out, err);
+  StopAgents(l, group);
+  CloseDashboard(l, group, interrupt.interrupted(), out);
+  const int code = OutcomeCode(l, group, w, interrupt.interrupted().load());
 
-  // Which process is which, for whoever wants to look (or to kill one).
-  {
-    std::string pids;
-    for (const ProcessGroup::Child& c : group.children()) pids += c.name + " " + std::to_string(c.pid) + "\n";
-    if (Status st = WriteFileAtomically((run_dir / "processes.txt").string(), pids); !st.ok()) {
-      spdlog::warn("{}", st.message());
-    }
-  }
-
-  // Watch: progress, interrupts, the world's end, early deaths.
-  const bool tty = isatty(STDOUT_FILENO) != 0;
-  bool stop_sent = false;
-  std::optional<std::chrono::steady_clock::time_point> stop_at;
-  uint32_t last_yield = UINT32_MAX;
-  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
-  std::vector<std::string> early;  // processes that ended before the world
-  bool clock_ran = false, startup_failed = false;
-  for (;;) {
-    for (int i : group.Reap()) {
-      const ProcessGroup::Child& c = group.children()[i];
-      // An agent ends by itself only when the world's clock stops (exit 0).
-      if (i != 0 && !group.children()[0].exited && (c.signal != 0 || c.exit_code != kExitDone)) {
-        early.push_back(c.name);
-        spdlog::warn("{} ended early ({})", c.name,
-                     c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
-        // Before the clock runs the world would wait for it until the
-        // discovery timeout: the swarm cannot start, so say so now.
-        if (!clock_ran && !stop_sent) {
-          err << "flotilla run: " << c.name << " failed before the run started; see "
-              << (run_dir / (c.name + ".log")).string() << "\n";
-          startup_failed = true;
-          observer->Stop(run_id);
-          group.Signal(0, SIGTERM);
-          stop_sent = true;
-          stop_at = std::chrono::steady_clock::now();
-        }
-      }
-    }
-    if (group.children()[0].exited) break;
-    if (auto st = observer->Poll()) {
-      if (st->state >= 1) clock_ran = true;
-      if (tty) {
-        out << "\r  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield "
-            << st->yield << "/" << st->max_yield << "  robots " << (st->state == 0 ? st->robots_discovered : st->robots_alive)
-            << "/" << st->robots_expected << (st->state == 0 ? " discovered" : " alive") << "  links " << st->links
-            << "  wall " << static_cast<int>(wall()) << " s   " << std::flush;
-      } else if (st->state == 1 && st->yield != last_yield) {
-        out << "  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << st->yield
-            << "/" << st->max_yield << "  robots alive " << st->robots_alive << "/" << st->robots_expected
-            << "  links " << st->links << "\n"
-            << std::flush;
-      }
-      last_yield = st->yield;
-    }
-    const bool want_stop = interrupt.interrupted().load() || (a.wall_limit_s > 0 && wall() > a.wall_limit_s);
-    if (want_stop && !stop_sent) {
-      observer->Stop(run_id);
-      group.Signal(0, SIGTERM);
-      stop_sent = true;
-      stop_at = std::chrono::steady_clock::now();
-    }
-    if (stop_at && std::chrono::steady_clock::now() - *stop_at > std::chrono::seconds(10)) {
-      group.Signal(0, SIGKILL);  // a world that does not stop
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  if (tty) out << "\n";
-  // The world stopped the clock; the agents follow. Those that do not are stopped.
-  if (!group.WaitAll(10)) {
-    group.SignalAll(SIGTERM);
-    if (!group.WaitAll(3)) group.SignalAll(SIGKILL);
-    group.WaitAll(5);
-  }
-  const ProcessGroup::Child& w = group.children()[0];
-  int code = w.signal ? kExitSwarmFailed : ExitForWorld(w.exit_code);
-  if (interrupt.interrupted().load() && code != kExitDone) code = kExitInterrupted;
-  if (startup_failed) code = kExitSwarmFailed;
-
-  // The summary: the world's report, the processes, the link figures pooled over hosts.
-  nlohmann::json sum;
-  sum["scenario"] = a.scenario_path;
-  sum["name"] = name;
-  sum["run_dir"] = run_dir.string();
-  sum["domain_id"] = domain;
-  sum["run_id"] = run_id;
-  sum["robots"] = s.agent.modules;
-  sum["agent_processes"] = hosts;
-  sum["discovery"] = hub ? "hub" : "all";
-  sum["robots_per_process"] = k;
-  sum["real_time_factor"] = s.swarm.real_time_factor;
-  sum["exit_code"] = code;
-  sum["outcome"] = OutcomeName(code);
-  sum["wall_s"] = wall();
-  if (auto wj = ReadJson(run_dir / "world.json")) sum["world"] = *wj;
-  std::vector<double> hop, err_s, bus_hop;
-  uint64_t sent = 0, delivered = 0, dropped = 0, early_msgs = 0, handoffs = 0;
-  nlohmann::json procs = nlohmann::json::array();
-  for (size_t i = 0; i < group.children().size(); ++i) {
-    const ProcessGroup::Child& c = group.children()[i];
-    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}});
-    if (i == 0) continue;
-    if (auto aj = ReadJson(run_dir / (c.name + ".json")); aj && aj->is_object()) {
-      // What a process wrote is read defensively: the summary must come out.
-      try {
-        for (double v : aj->value("hop_excess_samples_s", std::vector<double>())) hop.push_back(v);
-        for (double v : aj->value("delay_error_samples_s", std::vector<double>())) err_s.push_back(v);
-        for (double v : aj->value("bus_hop_samples_s", std::vector<double>())) bus_hop.push_back(v);
-        const nlohmann::json m = aj->value("messages", nlohmann::json::object());
-        early_msgs += m.value("early", uint64_t{0});
-        handoffs += m.value("handoffs", uint64_t{0});
-        sent += m.value("sent", uint64_t{0});
-        delivered += m.value("delivered", uint64_t{0});
-        dropped += m.value("dropped", uint64_t{0});
-      } catch (const nlohmann::json::exception& e) {
-        spdlog::warn("{}.json: {}", c.name, e.what());
-      }
-    }
-  }
-  sum["processes"] = procs;
-  sum["ended_early"] = early;
-  nlohmann::json link;
-  link["messages"] = {{"sent", sent},   {"delivered", delivered}, {"dropped", dropped},
-                      {"early", early_msgs}, {"handoffs", handoffs}};
-  if (!hop.empty()) {
-    link["hop_excess_wall_s"] = {{"p50", world::Quantile(hop, 0.5)}, {"p99", world::Quantile(hop, 0.99)}};
-    link["bus_hop_wall_s"] = {{"p50", world::Quantile(bus_hop, 0.5)}, {"p99", world::Quantile(bus_hop, 0.99)}};
-    link["delay_error_sim_s"] = {{"p50", world::Quantile(err_s, 0.5)}, {"p99", world::Quantile(err_s, 0.99)}};
-  }
-  sum["link"] = link;
-  sum["poses"] = {{"samples", observer->pose_samples()}, {"robots", observer->pose_robots()}};
-  if (Status st = WriteFileAtomically((run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
+  RunFacts facts;
+  facts.scenario_path = a.scenario_path;
+  facts.name = l.name;
+  facts.run_dir = l.run_dir;
+  facts.domain = l.domain;
+  facts.run_id = l.run_id;
+  facts.robots = s.agent.modules;
+  facts.hosts = l.hosts;
+  facts.hub = s.swarm.hub;
+  facts.robots_per_process = s.swarm.robots_per_process;
+  facts.real_time_factor = s.swarm.real_time_factor;
+  facts.exit_code = code;
+  facts.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  facts.early = w.early;
+  facts.pose_samples = observer->pose_samples();
+  facts.pose_robots = observer->pose_robots();
+  facts.dashboard_url = l.dashboard_url;
+  const nlohmann::json sum = Summarize(facts, group);
+  if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
     err << "flotilla run: " << st.message() << "\n";
   }
-
   if (a.format == "json") {
     out << sum.dump(2) << "\n";
-    return code;
+  } else {
+    Report(sum, out);
   }
-  out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
-  if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("faults")) {
-    const nlohmann::json& wj = sum["world"];
-    out << "  yield " << wj["final_yield"] << "/" << wj["target_yield"] << " at "
-        << Secs(wj["sim_s"].get<double>()) << " simulated, " << static_cast<int>(wall())
-        << " s wall (robots discovered in " << Secs(wj["discovery_wall_s"].get<double>()) << ")\n"
-        << "  encounters " << wj["encounters"] << ", contacts " << wj["contacts"] << ", links " << wj["links"]
-        << ", unlinks " << wj["unlinks"] << ", rule applications " << wj["applications"] << "\n"
-        << "  faults: wrong structures " << wj["faults"]["wrong_structures"] << ", bonds lost "
-        << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
-        << wj["faults"]["timeout_releases"]
-        << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
-    if (!wj["dead_robots"].empty()) out << "  robots lost: " << wj["dead_robots"].dump() << "\n";
-  }
-  if (link.contains("hop_excess_wall_s")) {
-    out << "  link: " << delivered << " messages delivered; bus hop beyond the emulated delay p50 "
-        << Secs(link["hop_excess_wall_s"]["p50"].get<double>()) << ", p99 "
-        << Secs(link["hop_excess_wall_s"]["p99"].get<double>()) << " (wall)\n";
-  }
-  if (!early.empty()) out << "  ended early: " << nlohmann::json(early).dump() << "\n";
-  out << "  history " << (run_dir / "history.pb").string() << " (flotilla check), summary "
-      << (run_dir / "summary.json").string() << "\n";
   return code;
 }
 

@@ -21,6 +21,8 @@ struct RunArgs {
   std::string log_level = "info";  // of the world and agent processes
   std::string format = "text";
   double wall_limit_s = 0;   // stop the run after this many wall seconds (0: none)
+  bool dashboard = false;    // start flotilla-monitor with the run
+  std::string dashboard_port = "8350";  // its port: a number; 0 for any free one
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);

@@ -1,6 +1,7 @@
 #include "deploy/run_plan.h"
 
 #include "deploy/textproto.h"
+#include "idl/bus.h"
 #include "synth/synthesis.h"
 
 namespace flotilla::deploy {
@@ -45,6 +46,8 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   p.set_run_dir(run_dir);
   p.set_world(s.tank ? "tank" : "well-mixed");
   p.set_discovery(s.swarm.hub ? "hub" : "all");
+  p.set_pose_rate_hz(s.swarm.pose_rate_hz);
+  p.set_name(s.name);
   if (s.tank) *p.mutable_tank() = s.tank_config.resolved;
   return p;
 }
@@ -78,9 +81,18 @@ StatusOr<agent::DelaySpec> PlanDelay(const std::string& text) {
 StatusOr<LoadedPlan> LoadRunPlan(const std::string& path) {
   auto parsed = LoadTextproto<pb::RunPlan>(path);
   if (!parsed.ok()) return parsed.status();
+  return CheckRunPlan(parsed->message, parsed->map());
+}
+
+StatusOr<LoadedPlan> ParseRunPlan(const std::string& bytes, const std::string& where) {
+  pb::RunPlan p;
+  if (!p.ParseFromString(bytes)) return Status::InvalidArgument(where + ": not a RunPlan");
+  return CheckRunPlan(p, SourceMap(where, nullptr, pb::RunPlan::descriptor()));
+}
+
+StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map) {
   LoadedPlan plan;
-  plan.proto = parsed->message;
-  const SourceMap map = parsed->map();
+  plan.proto = proto;
   const pb::RunPlan& p = plan.proto;
   auto bad = [&](const std::string& field, const std::string& what) {
     return Status::InvalidArgument(map.At(field) + ": " + what);
@@ -89,6 +101,10 @@ StatusOr<LoadedPlan> LoadRunPlan(const std::string& path) {
   if (!rs.ok()) return rs.status();
   plan.ruleset = std::move(rs).value();
   if (plan.ruleset.target.abstract()) return bad("ruleset", "the swarm needs a target with connectors");
+  if (plan.ruleset.ruleset.connectors() > bus::kMaxConnectors) {
+    return bad("ruleset", "the swarm's robots have at most " + std::to_string(bus::kMaxConnectors) +
+                              " connectors; this target has " + std::to_string(plan.ruleset.ruleset.connectors()));
+  }
   if (p.modules() < 2) return bad("modules", "a swarm needs at least 2 robots");
   if (p.robots_per_process() < 1) return bad("robots_per_process", "must be >= 1");
   if (!(p.real_time_factor() > 0)) return bad("real_time_factor", "must be > 0");

@@ -10,6 +10,7 @@
 #include "agent/link_model.h"
 #include "deploy/ruleset_io.h"
 #include "deploy/scenario_io.h"
+#include "deploy/textproto.h"
 #include "flotilla.pb.h"
 
 namespace flotilla::deploy {
@@ -29,5 +30,9 @@ struct LoadedPlan {
 };
 
 StatusOr<LoadedPlan> LoadRunPlan(const std::string& path);
+// A binary RunPlan (the run's description on the bus); `where` names it in errors.
+StatusOr<LoadedPlan> ParseRunPlan(const std::string& bytes, const std::string& where);
+// Checks a plan; `map` locates its fields in errors.
+StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map);
 
 }  // namespace flotilla::deploy

@@ -32,6 +32,7 @@ struct SwarmOptions {
   bool hub = false;               // hub discovery (resolved from "auto", "all", "hub")
   int target_yield = 0;           // the stop condition; 0: the most the living robots allow
   double time_limit_s = 0;        // simulated; 0: none
+  double pose_rate_hz = 10;       // spatial worlds: poses written per wall second
 };
 
 struct SimSetup {
@@ -70,7 +71,7 @@ struct SimOverrides {
       unlink_rate_hz;
   std::optional<std::string> link_delay;
   // The process swarm.
-  std::optional<double> real_time_factor, time_limit_s;
+  std::optional<double> real_time_factor, time_limit_s, pose_rate_hz;
   std::optional<int> robots_per_process, target_yield;
   std::optional<uint32_t> domain_id;
   std::optional<std::string> discovery;  // all | hub | auto

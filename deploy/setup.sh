@@ -12,6 +12,8 @@ packages=(
   libbullet-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libfastrtps-dev fastddsgen   # the interoperability test: Fast DDS reads flotilla's bus
+  libcivetweb-dev civetweb     # the dashboard's web server (the binary package makes find_package work)
+  chromium                     # the browser tests (driven by playwright-core from tests/e2e)
 )
 
 missing=()

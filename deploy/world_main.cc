@@ -56,6 +56,9 @@ int main(int argc, char** argv) {
   c.time_limit_s = p.stop().time_limit_s();
   c.discovery_timeout_s = p.discovery_timeout_s() > 0 ? p.discovery_timeout_s() : 60;
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
+  c.pose_rate_hz = p.pose_rate_hz() > 0 ? p.pose_rate_hz() : 10;
+  // Observers that join without the run folder learn the run from this.
+  p.SerializeToString(&c.run_info);
   const Rng env_rng(p.seed() ^ 0xE1C0'47E5'0000'0001ull, 0);
   std::unique_ptr<world::Environment> env;
   if (world_name == "tank") {

@@ -12,14 +12,15 @@ const dds_topic_descriptor_t* Descriptor(Topic t) {
     case Topic::kLatchRequest: return &flotilla_dds_LatchRequest_desc;
     case Topic::kLink: return &flotilla_dds_LinkMessage_desc;
     case Topic::kRuleEvent: return &flotilla_dds_RuleEvent_desc;
-    case Topic::kPose: return &flotilla_dds_Pose_desc;
+    case Topic::kPose: return &flotilla_dds_PoseBlock_desc;
     case Topic::kWorldStatus: return &flotilla_dds_WorldStatus_desc;
     case Topic::kRunControl: return &flotilla_dds_RunControl_desc;
+    case Topic::kRunInfo: return &flotilla_dds_RunInfo_desc;
   }
   return nullptr;
 }
 
-constexpr int kTopics = 9;
+constexpr int kTopics = 10;
 
 }  // namespace
 
@@ -34,6 +35,7 @@ const char* TopicName(Topic t) {
     case Topic::kPose: return "flotilla_pose";
     case Topic::kWorldStatus: return "flotilla_world_status";
     case Topic::kRunControl: return "flotilla_run_control";
+    case Topic::kRunInfo: return "flotilla_run_info";
   }
   return "";
 }
@@ -74,6 +76,7 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
     case Topic::kClock:
     case Topic::kWorldStatus:
     case Topic::kRunControl:
+    case Topic::kRunInfo:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
       dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
@@ -96,6 +99,11 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
       break;
   }
+  if (!writer && t == Topic::kRunControl) {
+    // Commands come in bursts (pause, then a new factor): a reader keeps
+    // them all until taken. History is not part of the match.
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 32);
+  }
   if (!writer && t == Topic::kRobotStatus) {
     // Readers accept any lease up to the writers' (requested <= offered).
     dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_INFINITY);
@@ -108,14 +116,36 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
   return q;
 }
 
-StatusOr<Entity> Participant::Reader(Topic t, const std::vector<std::string>& partitions) {
+StatusOr<Entity> Participant::MakeReader(Topic t, dds_qos_t* q) {
   const dds_entity_t topic = TopicEntity(t);
-  if (topic < 0) return Status::Unavailable(std::string("cannot create topic ") + TopicName(t) + ": " + dds_strretcode(topic));
-  dds_qos_t* q = Qos(t, false, partitions);
+  if (topic < 0) {
+    dds_delete_qos(q);
+    return Status::Unavailable(std::string("cannot create topic ") + TopicName(t) + ": " + dds_strretcode(topic));
+  }
   const dds_entity_t r = dds_create_reader(pp_.get(), topic, q, nullptr);
   dds_delete_qos(q);
   if (r < 0) return Status::Unavailable(std::string("cannot create a reader of ") + TopicName(t) + ": " + dds_strretcode(r));
   return Entity(r);
+}
+
+StatusOr<Entity> Participant::Reader(Topic t, const std::vector<std::string>& partitions) {
+  return MakeReader(t, Qos(t, false, partitions));
+}
+
+StatusOr<Entity> Participant::ObserverReader(Topic t, const std::vector<std::string>& partitions) {
+  dds_qos_t* q = Qos(t, false, partitions);
+  switch (t) {
+    case Topic::kLatchState:
+    case Topic::kLatchRequest:
+    case Topic::kRuleEvent:
+      // Their writers keep all until acknowledged: a reliable observer that
+      // stalls or dies would fill their caches and block them.
+      dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 4096);
+      break;
+    default: break;  // keep-last writers overwrite: a slow reader holds nobody back
+  }
+  return MakeReader(t, q);
 }
 
 StatusOr<Entity> Participant::Writer(Topic t, const std::vector<std::string>& partitions) {

@@ -15,7 +15,18 @@
 
 namespace flotilla::bus {
 
-enum class Topic { kRobotStatus, kClock, kLatchState, kLatchRequest, kLink, kRuleEvent, kPose, kWorldStatus, kRunControl };
+enum class Topic {
+  kRobotStatus,
+  kClock,
+  kLatchState,
+  kLatchRequest,
+  kLink,
+  kRuleEvent,
+  kPose,
+  kWorldStatus,
+  kRunControl,
+  kRunInfo,
+};
 const char* TopicName(Topic t);
 
 // The partition of everything addressed to the robots of host (process) k:
@@ -24,6 +35,15 @@ const char* TopicName(Topic t);
 std::string HostPartition(int host);
 inline constexpr const char* kWorldPartition = "world";  // what only the world reads
 inline constexpr uint8_t kResetEvent = 3;  // RuleEvent.kind of a label reset (after link, update, unlink)
+inline constexpr uint32_t kNoRobot = 0xFFFFFFFFu;  // RobotStatus.peer of a connector not latched
+inline constexpr int kMaxConnectors = 8;          // RobotStatus's masks and peer arrays
+inline constexpr int kPoseBlock = 32;             // poses in a PoseBlock
+
+// Clock.state and WorldStatus.state.
+enum ClockState : uint8_t { kWaiting = 0, kRunning = 1, kStopped = 2, kPaused = 3 };
+// RunControl.command.
+enum Command : uint8_t { kStop = 1, kPause = 2, kResume = 3, kSetFactor = 4 };
+inline constexpr double kMaxRealTimeFactor = 1e6;  // a factor a run may be set to, at most
 
 // Owns one DDS entity (deleted with its children).
 class Entity {
@@ -63,12 +83,16 @@ class Participant {
 
   dds_entity_t get() const { return pp_.get(); }
   StatusOr<Entity> Reader(Topic t, const std::vector<std::string>& partitions);
+  // A reader that never holds a writer back (best effort, whatever the
+  // topic's reliability): for observers, which must not slow a run.
+  StatusOr<Entity> ObserverReader(Topic t, const std::vector<std::string>& partitions);
   StatusOr<Entity> Writer(Topic t, const std::vector<std::string>& partitions);
 
  private:
   Participant() = default;
   dds_entity_t TopicEntity(Topic t);
   dds_qos_t* Qos(Topic t, bool writer, const std::vector<std::string>& partitions) const;
+  StatusOr<Entity> MakeReader(Topic t, dds_qos_t* q);
 
   Entity pp_;
   BusOptions o_;

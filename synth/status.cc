@@ -11,6 +11,7 @@ std::string Status::ToString() const {
     case Code::kDataLoss: return "data loss: " + message_;
     case Code::kUnavailable: return "unavailable: " + message_;
     case Code::kInternal: return "internal error: " + message_;
+    case Code::kCancelled: return "cancelled: " + message_;
   }
   return message_;
 }

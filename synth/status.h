@@ -21,6 +21,7 @@ class [[nodiscard]] Status {
     kDataLoss,            // a truncated or corrupt recording
     kUnavailable,         // a transport (DDS) that could not be reached
     kInternal,            // a broken invariant: a bug in flotilla
+    kCancelled,           // stopped on request (Ctrl-C) before it was done
   };
 
   Status() = default;
@@ -33,6 +34,7 @@ class [[nodiscard]] Status {
   static Status DataLoss(std::string msg) { return {Code::kDataLoss, std::move(msg)}; }
   static Status Unavailable(std::string msg) { return {Code::kUnavailable, std::move(msg)}; }
   static Status Internal(std::string msg) { return {Code::kInternal, std::move(msg)}; }
+  static Status Cancelled(std::string msg) { return {Code::kCancelled, std::move(msg)}; }
 
   bool ok() const { return code_ == Code::kOk; }
   Code code() const { return code_; }

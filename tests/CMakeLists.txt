@@ -47,6 +47,10 @@ flotilla_test(world_tests
   SOURCES world/microscopic_test.cc world/agent_world_test.cc world/latch_table_test.cc world/tank_test.cc
   LIBS flotilla_world)
 
+flotilla_test(monitor_tests
+  SOURCES monitor/tracker_test.cc monitor/frames_test.cc monitor/web_server_test.cc
+  LIBS flotilla_monitor_app flotilla_synth)
+
 flotilla_test(agent_tests
   SOURCES agent/link_model_test.cc agent/controller_test.cc agent/sim_clock_test.cc
   LIBS flotilla_agent)
@@ -86,3 +90,11 @@ target_include_directories(fastdds_status_reader PRIVATE ${FASTDDS_GEN_DIR})
 target_link_libraries(fastdds_status_reader PRIVATE fastrtps fastcdr)
 target_compile_definitions(swarm_tests PRIVATE FASTDDS_READER="$<TARGET_FILE:fastdds_status_reader>")
 add_dependencies(swarm_tests fastdds_status_reader)
+
+# The dashboard in a real browser: Debian's chromium driven by playwright-core
+# (tests/e2e, installed by deploy/setup.sh), against real swarms.
+find_program(NODE node REQUIRED)
+add_test(NAME dashboard_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.test.mjs)
+set_tests_properties(dashboard_e2e PROPERTIES
+  ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_E2E_OUT=${CMAKE_CURRENT_BINARY_DIR}/e2e-output"
+  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 900)

@@ -7,6 +7,7 @@ add_library(flotilla_world STATIC
   history.cc
   latch_table.cc
   run_recorder.cc
+  update_due.cc
   well_mixed.cc
   flow_field.cc
   globe_track.cc

@@ -31,6 +31,11 @@ class Assemblies {
   int component_size(int c) const { return static_cast<int>(comps_[c].members.size()); }
   bool is_target(int c) const { return comps_[c].is_target; }
   const std::vector<int>& members(int c) const { return comps_[c].members; }
+  // Where module m sits in its component's frame (module spacings) and how
+  // it is turned (units of pi/N), for drawing a sub-assembly.
+  double layout_x(int m) const { return x_[m]; }
+  double layout_y(int m) const { return y_[m]; }
+  int orientation(int m) const { return orient_[m]; }
 
   // Every bond once, as (module, slot) of its lower-numbered module.
   struct BondRef {

@@ -2,24 +2,15 @@
 
 #include <algorithm>
 
+#include "world/update_due.h"
+
 namespace flotilla::world {
 
 RunRecorder::RunRecorder(const synth::Ruleset& rules, int modules, bool record_history)
     : rules_(rules), n_(rules.connectors()), modules_(modules), record_(record_history), labels_(modules) {}
 
 bool RunRecorder::UpdateDue(int m, synth::Label as, const Assemblies& a) const {
-  for (int v : a.members(a.component(m))) {
-    for (int s = 1; s <= n_; ++s) {
-      const int p = a.partner(v, s);
-      if (p < v) continue;
-      const synth::Label lv = v == m ? as : labels_[v], lp = p == m ? as : labels_[p];
-      if (!rules_.Find(synth::RuleKind::kUpdate, synth::Rel(lv, s, n_), synth::Rel(lp, a.partner_slot(v, s), n_))
-               .empty()) {
-        return true;
-      }
-    }
-  }
-  return false;
+  return world::UpdateDue(rules_, a, m, [&](int v) { return v == m ? as : labels_[v]; });
 }
 
 void RunRecorder::OnApplied(int robot, int peer, const agent::Effects::Applied& ap, double t, const Assemblies& as) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <queue>
 
+#include "agent/sim_clock.h"
 #include "idl/bus.h"
 #include "idl/host_clock.h"
 #include "world/latch_table.h"
@@ -28,7 +29,6 @@ namespace {
 
 constexpr int64_t kClockPeriodNs = 10'000'000;    // clock samples, wall
 constexpr int64_t kStatusPeriodNs = 200'000'000;  // world status, wall
-constexpr int64_t kPosePeriodNs = 100'000'000;    // poses of spatial worlds, wall
 constexpr int64_t kMaxCatchUpNs = 20'000'000;     // environment steps between serving the bus, wall
 constexpr int64_t kMaxWaitNs = 10'000'000;
 
@@ -55,6 +55,7 @@ class Host final : public WorldHost {
       const std::vector<std::string>* parts;
     };
     for (const Want& w : {Want{&clock_w_, bus::Topic::kClock, true, &none},
+                          Want{&info_w_, bus::Topic::kRunInfo, true, &none},
                           Want{&wstatus_w_, bus::Topic::kWorldStatus, true, &none},
                           Want{&pose_w_, bus::Topic::kPose, true, &none},
                           Want{&status_r_, bus::Topic::kRobotStatus, false, &none},
@@ -82,6 +83,7 @@ class Host final : public WorldHost {
     const dds_return_t lrc = dds_set_listener(relay_r_.get(), listener);
     dds_delete_listener(listener);
     if (lrc != DDS_RETCODE_OK) return Status::Unavailable("cannot listen for relayed links");
+    PublishRunInfo();
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
     for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_}) {
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
@@ -129,6 +131,7 @@ class Host final : public WorldHost {
 
     // Running.
     epoch_ = bus::MonotonicNs();
+    clock_ = {epoch_, 0, c_.real_time_factor};
     running_ = true;
     const double every = c_.sample_every_s > 0 ? c_.sample_every_s : (c_.time_limit_s > 0 ? c_.time_limit_s / 200 : 10);
     double next_sample = 0;
@@ -189,33 +192,37 @@ class Host final : public WorldHost {
       if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
       if (c_.time_limit_s > 0 && ToS(sim_) >= c_.time_limit_s) return Finish(WorldEnd::kTimeLimit);
       if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
-      if (wall - last_clock >= kClockPeriodNs) {
-        PublishClock(1, 0);
+      const uint8_t state = paused_ ? bus::kPaused : bus::kRunning;
+      // A new segment of the clock is announced at once, but only once the
+      // environment stands at its start, so that a paused status tells the
+      // time the run stands still at.
+      const bool announce = clock_changed_ && (sim_ >= clock_.anchor_sim_ns || behind);
+      if (wall - last_clock >= kClockPeriodNs || announce) {
+        PublishClock(state, 0);
         last_clock = wall;
       }
-      if (wall - last_status >= kStatusPeriodNs) {
-        PublishWorldStatus(1, 0);
+      if (wall - last_status >= kStatusPeriodNs || announce) {
+        PublishWorldStatus(state, 0);
         last_status = wall;
       }
-      if (wall - last_pose >= kPosePeriodNs) {
+      if (announce) clock_changed_ = false;
+      if (wall - last_pose >= pose_period_ns_) {
         PublishPoses();
         last_pose = wall;
       }
       // Sleep until the next event is due, or the bus has something.
       const int64_t next = std::min(ToNs(env_->next_time()), deadlines_.empty() ? INT64_MAX : deadlines_.top().first);
       int64_t wait = kMaxWaitNs;
-      if (next != INT64_MAX) {
+      if (next != INT64_MAX && clock_.rate > 0) {
         wait = std::min<int64_t>(wait, static_cast<int64_t>(static_cast<double>(next - Now(bus::MonotonicNs())) /
-                                                            c_.real_time_factor));
+                                                            clock_.rate));
       }
       if (wait > 0) dds_waitset_wait(ws_.get(), nullptr, 0, wait);
     }
   }
 
  private:
-  int64_t Now(int64_t wall) const {
-    return static_cast<int64_t>(static_cast<double>(wall - epoch_) * c_.real_time_factor);
-  }
+  int64_t Now(int64_t wall) const { return clock_.At(wall); }
   int TargetYield() const {
     const int most = table_.alive_count() / c_.target->size();
     return c_.target_yield > 0 ? c_.target_yield : most;
@@ -388,8 +395,45 @@ class Host final : public WorldHost {
   void TakeControl() {
     bus::TakeAll<flotilla_dds_RunControl>(control_r_.get(), [&](const flotilla_dds_RunControl& s,
                                                                 const dds_sample_info_t& info) {
-      if (info.valid_data && s.run_id == c_.run_id && s.command == 1) stop_requested_ = true;
+      if (!info.valid_data || s.run_id != c_.run_id) return;
+      OnCommand(s);
     });
+  }
+
+  // Pause, resume and a new factor start a new segment of the clock where
+  // it stands now; the next clock sample (written at once) tells every robot.
+  void OnCommand(const flotilla_dds_RunControl& s) {
+    const int64_t wall = bus::MonotonicNs();
+    switch (s.command) {
+      case bus::kStop: stop_requested_ = true; return;
+      case bus::kPause:
+        if (!running_ || paused_) return;
+        paused_ = true;
+        clock_ = clock_.Then(wall, 0);
+        spdlog::info("paused at {:.3f} s simulated", ToS(clock_.anchor_sim_ns));
+        break;
+      case bus::kResume:
+        if (!running_ || !paused_) return;
+        paused_ = false;
+        clock_ = clock_.Then(wall, factor_);
+        spdlog::info("resumed at {:.3f} s simulated, {}x", ToS(clock_.anchor_sim_ns), factor_);
+        break;
+      case bus::kSetFactor:
+        if (!(s.real_time_factor > 0) || !(s.real_time_factor <= bus::kMaxRealTimeFactor)) {
+          spdlog::warn("ignored a real-time factor of {} (it lies in (0, {}])", s.real_time_factor,
+                       bus::kMaxRealTimeFactor);
+          return;
+        }
+        factor_ = s.real_time_factor;
+        if (running_ && !paused_) clock_ = clock_.Then(wall, factor_);
+        spdlog::info("real-time factor {}x", factor_);
+        break;
+      default: spdlog::warn("ignored an unknown run command {}", s.command); return;
+    }
+    // The environment may have run ahead of the new segment's start while
+    // catching up; time must not go back for it.
+    if (clock_.anchor_sim_ns < sim_) clock_.anchor_sim_ns = sim_;
+    clock_changed_ = true;
   }
 
   void Track() {
@@ -399,12 +443,24 @@ class Host final : public WorldHost {
     if (most > 0 && y >= most && r_.max_yield_time_s < 0) r_.max_yield_time_s = ToS(sim_);
   }
 
+  void PublishRunInfo() {
+    flotilla_dds_RunInfo info{};
+    info.run_id = c_.run_id;
+    info.plan._buffer = reinterpret_cast<uint8_t*>(const_cast<char*>(c_.run_info.data()));
+    info.plan._length = info.plan._maximum = static_cast<uint32_t>(c_.run_info.size());
+    info.plan._release = false;
+    if (const dds_return_t rc = dds_write(info_w_.get(), &info); rc != DDS_RETCODE_OK) {
+      spdlog::warn("cannot write the run's description: {}", dds_strretcode(rc));
+    }
+  }
+
   void PublishClock(uint8_t state, uint8_t reason) {
     flotilla_dds_Clock k{};
     k.run_id = c_.run_id;
     k.sim_time_ns = running_ ? Now(bus::MonotonicNs()) : 0;
-    k.real_time_factor = c_.real_time_factor;
-    k.epoch_wall_ns = epoch_;
+    k.real_time_factor = factor_;
+    k.anchor_wall_ns = clock_.anchor_wall_ns;
+    k.anchor_sim_ns = clock_.anchor_sim_ns;
     k.boot_id_hi = boot_.first;
     k.boot_id_lo = boot_.second;
     k.state = state;
@@ -419,6 +475,7 @@ class Host final : public WorldHost {
     s.sim_time_ns = sim_;
     s.state = state;
     s.reason = reason;
+    s.real_time_factor = factor_;
     s.robots_expected = static_cast<uint32_t>(c_.modules);
     s.robots_discovered = static_cast<uint32_t>(discovered_);
     s.robots_alive = static_cast<uint32_t>(table_.alive_count());
@@ -432,20 +489,28 @@ class Host final : public WorldHost {
     s.bonds_lost = recorder_.bonds_lost();
     s.timeout_releases = r_.timeout_releases;
     s.stale_firings = recorder_.stale_firings();
+    s.label_resets = recorder_.resets();
+    s.halves = recorder_.halves();
     dds_write(wstatus_w_.get(), &s);
   }
 
-  // Spatial worlds: every body's pose, for monitors (best effort).
+  // Spatial worlds: every body's pose, for monitors (best effort), in
+  // blocks of robots.
   void PublishPoses() {
     if (!env_->Poses(poses_)) return;
-    for (size_t i = 0; i < poses_.size(); ++i) {
-      flotilla_dds_Pose p{};
-      p.robot = static_cast<uint32_t>(i);
-      p.x_m = poses_[i].x_m;
-      p.y_m = poses_[i].y_m;
-      p.yaw_rad = poses_[i].yaw_rad;
-      p.sim_time_ns = sim_;
-      dds_write(pose_w_.get(), &p);
+    const int64_t wall = bus::MonotonicNs();
+    for (size_t first = 0; first < poses_.size(); first += bus::kPoseBlock) {
+      flotilla_dds_PoseBlock b{};
+      b.first_robot = static_cast<uint32_t>(first);
+      b.count = static_cast<uint16_t>(std::min<size_t>(bus::kPoseBlock, poses_.size() - first));
+      b.sim_time_ns = sim_;
+      b.wall_ns = wall;
+      for (int k = 0; k < b.count; ++k) {
+        b.x_m[k] = poses_[first + k].x_m;
+        b.y_m[k] = poses_[first + k].y_m;
+        b.yaw_rad[k] = poses_[first + k].yaw_rad;
+      }
+      dds_write(pose_w_.get(), &b);
     }
   }
 
@@ -495,14 +560,17 @@ class Host final : public WorldHost {
   const int hosts_;
   std::vector<Pose> poses_;
   bool lag_warned_ = false;
-  bus::Entity clock_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
+  bus::Entity clock_w_, info_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
   bus::Entity relay_r_;
   std::atomic<uint64_t> relayed_{0};  // counted by the relay listener
   std::vector<bus::Entity> latch_w_, relay_w_;  // by host
   std::vector<char> seen_;
   int discovered_ = 0;
-  bool running_ = false, stop_requested_ = false;
+  bool running_ = false, stop_requested_ = false, paused_ = false, clock_changed_ = false;
   int64_t epoch_ = 0, sim_ = 0;
+  double factor_ = c_.real_time_factor;  // the run's factor now (a monitor may change it)
+  const int64_t pose_period_ns_ = static_cast<int64_t>(1e9 / std::clamp(c_.pose_rate_hz, 0.1, 1000.0));
+  agent::ClockSegment clock_;            // simulated time as a function of wall time
   const std::pair<uint64_t, uint64_t> boot_ = bus::BootId();
   std::priority_queue<std::pair<int64_t, uint64_t>, std::vector<std::pair<int64_t, uint64_t>>, std::greater<>>
       deadlines_;

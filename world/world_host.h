@@ -33,6 +33,10 @@ struct WorldConfig {
   double discovery_timeout_s = 60; // wall
   double liveliness_lease_s = 1;
   double sample_every_s = 0;       // simulated seconds between yield samples; 0: time_limit / 200 or 10 s
+  double pose_rate_hz = 10;        // spatial worlds: pose blocks written per wall second
+  // What the run is, for observers without its run folder (opaque here: a
+  // serialized RunPlan), published once on flotilla_run_info.
+  std::string run_info;
 };
 
 // How a run ended (the Clock topic's reason codes).

@@ -1,0 +1,150 @@
+#include "deploy/monitor_command.h"
+
+#include <spdlog/spdlog.h>
+#include <stdlib.h>
+
+#include <filesystem>
+
+#include "deploy/atomic_file.h"
+#include "deploy/dds_config.h"
+#include "deploy/exit_code.h"
+#include "deploy/interrupt.h"
+#include "deploy/program_dir.h"
+#include "deploy/tank_io.h"
+#include "monitor/monitor.h"
+
+namespace flotilla::deploy {
+
+namespace fs = std::filesystem;
+
+void AddMonitorOptions(CLI::App& cmd, MonitorArgs& a) {
+  cmd.add_option("run_folder", a.run_dir, "A run folder (flotilla run --out): its run, domain and DDS configuration");
+  cmd.add_option("--domain", a.domain, "A DDS domain id: watch whatever run is there, learned from the bus")
+      ->check(CLI::Range(0, 232));
+  cmd.add_option("--listen", a.listen,
+                 "ADDR:PORT of the dashboard; a port of 0 takes any free one. Off loopback a token is required")
+      ->capture_default_str();
+  cmd.add_flag("--require-token", a.require_token, "Require the printed token even on loopback");
+  cmd.add_flag("--read-only", a.read_only, "Refuse the run controls (pause, resume, factor, stop)");
+  cmd.add_option("--frame-rate", a.frame_rate_hz, "Scenes pushed to each browser per second, at most")
+      ->check(CLI::Range(1.0, 120.0))
+      ->capture_default_str();
+  cmd.add_option("--web-root", a.web_root, "Serve the page from this folder instead of the built-in one (development)");
+  cmd.add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: the run folder's, or cyclonedds.xml beside flotilla)");
+}
+
+CLI::App* AddMonitorCommand(CLI::App& app, MonitorArgs& a) {
+  CLI::App* cmd = app.add_subcommand("monitor", "Watch a run live in the browser (a passive observer on its DDS domain)");
+  AddMonitorOptions(*cmd, a);
+  return cmd;
+}
+
+StatusOr<monitor::RunDescription> DescribeRun(const LoadedPlan& plan) {
+  const pb::RunPlan& p = plan.proto;
+  monitor::RunDescription d;
+  d.run_id = p.run_id();
+  d.domain_id = p.domain_id();
+  d.name = p.name();
+  d.run_dir = p.run_dir();
+  d.modules = static_cast<int>(p.modules());
+  d.robots_per_process = static_cast<int>(std::max<uint32_t>(1, p.robots_per_process()));
+  d.ruleset = plan.ruleset.ruleset;
+  d.target = plan.ruleset.target;
+  d.real_time_factor = p.real_time_factor();
+  if (p.world() == "tank") {
+    auto tank = TankFromProto(p.tank(), SourceMap("the run's tank", nullptr, nullptr), p.run_dir() + "/plan.textproto");
+    if (!tank.ok()) return tank.status();
+    d.spatial = true;
+    d.tank_radius_m = tank->setup.model.tank_radius_m;
+    d.module_side_m = tank->setup.model.side_m;
+    const world::FlowField& f = *tank->setup.flow;
+    d.flow.nx = d.flow.ny = f.cells();
+    d.flow.cell_m = f.cell_size();
+    d.flow.x0 = f.CellCentre(0, 0).x;
+    d.flow.y0 = f.CellCentre(0, 0).y;
+    for (int j = 0; j < f.cells(); ++j) {
+      for (int i = 0; i < f.cells(); ++i) {
+        d.flow.u.push_back(static_cast<float>(f.cell(i, j).x));
+        d.flow.v.push_back(static_cast<float>(f.cell(i, j).y));
+      }
+    }
+  }
+  return d;
+}
+
+StatusOr<monitor::RunDescription> DescribeRunBytes(const std::string& bytes) {
+  auto plan = ParseRunPlan(bytes, "the run's description on the bus");
+  if (!plan.ok()) return plan.status();
+  return DescribeRun(*plan);
+}
+
+int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err) {
+  auto fail = [&](const Status& s) {
+    err << "flotilla monitor: " << s.message() << "\n";
+    return ExitCodeFor(s);
+  };
+  if (a.run_dir.empty() == !a.domain.has_value()) {
+    return fail(Status::InvalidArgument("give a run folder or --domain D (one of them)"));
+  }
+  monitor::MonitorOptions o;
+  fs::path dds = a.dds_config;
+  if (!a.run_dir.empty()) {
+    const fs::path plan_path = fs::path(a.run_dir) / "plan.textproto";
+    if (!fs::exists(plan_path)) return fail(Status::NotFound(a.run_dir + ": not a run folder (no plan.textproto)"));
+    auto plan = LoadRunPlan(plan_path.string());
+    if (!plan.ok()) return fail(plan.status());
+    auto d = DescribeRun(*plan);
+    if (!d.ok()) return fail(d.status());
+    o.domain = plan->proto.domain_id();
+    o.run = std::move(d).value();
+  } else {
+    o.domain = *a.domain;
+  }
+  // The DDS configurations to try in turn: under hub discovery the run
+  // folder has one for each observer's participant index.
+  std::vector<fs::path> configs;
+  if (!dds.empty()) {
+    configs.push_back(dds);
+  } else if (!a.run_dir.empty() && fs::exists(fs::path(a.run_dir) / ObserverConfigName(1))) {
+    for (int k = 1; k <= kObserverSlots; ++k) configs.push_back(fs::path(a.run_dir) / ObserverConfigName(k));
+  } else if (!getenv("CYCLONEDDS_URI")) {
+    configs.push_back(ProgramDir() / "cyclonedds.xml");
+  }
+  for (const fs::path& c : configs) {
+    if (!fs::exists(c)) return fail(Status::NotFound(c.string() + ": no such DDS configuration"));
+  }
+  o.describe = DescribeRunBytes;
+  o.web.listen = a.listen;
+  o.web.require_token = a.require_token;
+  o.web.web_root = a.web_root;
+  o.frame_rate_hz = a.frame_rate_hz;
+  o.controls = !a.read_only;
+
+  InterruptWatcher interrupt;  // before any thread, so that they all leave the signals to it
+  StatusOr<std::unique_ptr<monitor::Monitor>> m = Status::Unavailable("no DDS configuration");
+  if (configs.empty()) {
+    m = monitor::Monitor::Start(o);
+  }
+  for (const fs::path& c : configs) {
+    setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(c).string()).c_str(), 1);
+    m = monitor::Monitor::Start(o);
+    if (m.ok() || m.status().code() != Status::Code::kUnavailable) break;
+  }
+  if (!m.ok()) return fail(m.status());
+  out << "flotilla monitor: " << (*m)->url() << "\n" << std::flush;
+  const fs::path url_file = a.run_dir.empty() ? fs::path() : fs::path(a.run_dir) / "monitor.url";
+  if (!url_file.empty()) {
+    if (Status st = WriteFileAtomically(url_file.string(), (*m)->url() + "\n"); !st.ok()) spdlog::warn("{}", st.message());
+  }
+  (*m)->Run(interrupt.interrupted());
+  const monitor::MonitorStats s = (*m)->stats();
+  spdlog::info("monitor: {} scenes, {} sent to clients ({} skipped), {} bytes, {} samples rejected", s.scenes,
+               s.web.scenes_sent, s.web.scenes_skipped, s.web.bytes_sent, s.rejected);
+  if (!url_file.empty()) {
+    std::error_code ec;
+    fs::remove(url_file, ec);
+  }
+  return kExitDone;
+}
+
+}  // namespace flotilla::deploy

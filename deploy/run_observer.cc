@@ -1,0 +1,48 @@
+#include "deploy/run_observer.h"
+
+#include <algorithm>
+
+namespace flotilla::deploy {
+
+StatusOr<RunObserver> RunObserver::Open(uint32_t domain) {
+  auto pp = bus::Participant::Create(domain);
+  if (!pp.ok()) return pp.status();
+  RunObserver o(std::move(pp).value());
+  auto r = o.pp_.Reader(bus::Topic::kWorldStatus, {});
+  if (!r.ok()) return r.status();
+  auto w = o.pp_.Writer(bus::Topic::kRunControl, {});
+  if (!w.ok()) return w.status();
+  auto pr = o.pp_.Reader(bus::Topic::kPose, {});
+  if (!pr.ok()) return pr.status();
+  o.status_r_ = std::move(r).value();
+  o.control_w_ = std::move(w).value();
+  o.pose_r_ = std::move(pr).value();
+  return o;
+}
+
+std::optional<flotilla_dds_WorldStatus> RunObserver::Poll() {
+  std::optional<flotilla_dds_WorldStatus> last;
+  bus::TakeAll<flotilla_dds_WorldStatus>(status_r_.get(), [&](const flotilla_dds_WorldStatus& s,
+                                                              const dds_sample_info_t& info) {
+    if (info.valid_data) last = s;
+  });
+  bus::TakeAll<flotilla_dds_PoseBlock>(pose_r_.get(), [&](const flotilla_dds_PoseBlock& b,
+                                                          const dds_sample_info_t& info) {
+    if (!info.valid_data) return;
+    for (uint32_t k = 0; k < std::min<uint32_t>(b.count, bus::kPoseBlock); ++k) {
+      ++pose_samples_;
+      pose_robots_.insert(b.first_robot + k);
+    }
+  });
+  return last;
+}
+
+void RunObserver::Stop(uint32_t run_id) {
+  flotilla_dds_RunControl c{};
+  c.run_id = run_id;
+  c.command = bus::kStop;
+  c.reason = 3;
+  dds_write(control_w_.get(), &c);
+}
+
+}  // namespace flotilla::deploy

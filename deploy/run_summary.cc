@@ -1,0 +1,147 @@
+#include "deploy/run_summary.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <optional>
+
+#include "deploy/exit_code.h"
+#include "world/yield_stats.h"
+
+namespace flotilla::deploy {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::optional<nlohmann::json> ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) return std::nullopt;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (...) {
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
+std::string Secs(double s) {
+  char buf[32];
+  const double a = std::abs(s);
+  if (a >= 100) {
+    std::snprintf(buf, sizeof buf, "%.0f s", s);
+  } else if (a >= 1) {
+    std::snprintf(buf, sizeof buf, "%.2f s", s);
+  } else if (a >= 1e-3) {
+    std::snprintf(buf, sizeof buf, "%.2f ms", s * 1e3);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.0f us", s * 1e6);
+  }
+  return buf;
+}
+
+int ExitForWorld(int world_code) {
+  switch (world_code) {
+    case kExitDone:
+    case kExitRunFailed:
+    case kExitInterrupted:
+    case kExitSwarmFailed: return world_code;
+    default: return kExitSwarmFailed;
+  }
+}
+
+const char* OutcomeName(int code) {
+  switch (code) {
+    case kExitDone: return "target yield reached";
+    case kExitRunFailed: return "stop condition not met (time limit) or run failed";
+    case kExitInterrupted: return "interrupted";
+    case kExitSwarmFailed: return "swarm failed (not discovered, or a process failed)";
+  }
+  return "unknown";
+}
+
+nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
+  nlohmann::json sum;
+  sum["scenario"] = f.scenario_path;
+  sum["name"] = f.name;
+  sum["run_dir"] = f.run_dir.string();
+  sum["domain_id"] = f.domain;
+  sum["run_id"] = f.run_id;
+  sum["robots"] = f.robots;
+  sum["agent_processes"] = f.hosts;
+  sum["discovery"] = f.hub ? "hub" : "all";
+  sum["robots_per_process"] = f.robots_per_process;
+  sum["real_time_factor"] = f.real_time_factor;
+  sum["exit_code"] = f.exit_code;
+  sum["outcome"] = OutcomeName(f.exit_code);
+  sum["wall_s"] = f.wall_s;
+  if (!f.dashboard_url.empty()) sum["dashboard"] = f.dashboard_url;
+  if (auto wj = ReadJson(f.run_dir / "world.json")) sum["world"] = *wj;
+  std::vector<double> hop, err_s, bus_hop;
+  uint64_t sent = 0, delivered = 0, dropped = 0, early_msgs = 0, handoffs = 0;
+  nlohmann::json procs = nlohmann::json::array();
+  for (const ProcessGroup::Child& c : group.children()) {
+    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}});
+    if (c.name.rfind("agent-", 0) != 0) continue;
+    auto aj = ReadJson(f.run_dir / (c.name + ".json"));
+    if (!aj || !aj->is_object()) continue;
+    try {
+      for (double v : aj->value("hop_excess_samples_s", std::vector<double>())) hop.push_back(v);
+      for (double v : aj->value("delay_error_samples_s", std::vector<double>())) err_s.push_back(v);
+      for (double v : aj->value("bus_hop_samples_s", std::vector<double>())) bus_hop.push_back(v);
+      const nlohmann::json m = aj->value("messages", nlohmann::json::object());
+      early_msgs += m.value("early", uint64_t{0});
+      handoffs += m.value("handoffs", uint64_t{0});
+      sent += m.value("sent", uint64_t{0});
+      delivered += m.value("delivered", uint64_t{0});
+      dropped += m.value("dropped", uint64_t{0});
+    } catch (const nlohmann::json::exception& e) {
+      spdlog::warn("{}.json: {}", c.name, e.what());
+    }
+  }
+  sum["processes"] = procs;
+  sum["ended_early"] = f.early;
+  nlohmann::json link;
+  link["messages"] = {{"sent", sent}, {"delivered", delivered}, {"dropped", dropped}, {"early", early_msgs},
+                      {"handoffs", handoffs}};
+  if (!hop.empty()) {
+    link["hop_excess_wall_s"] = {{"p50", world::Quantile(hop, 0.5)}, {"p99", world::Quantile(hop, 0.99)}};
+    link["bus_hop_wall_s"] = {{"p50", world::Quantile(bus_hop, 0.5)}, {"p99", world::Quantile(bus_hop, 0.99)}};
+    link["delay_error_sim_s"] = {{"p50", world::Quantile(err_s, 0.5)}, {"p99", world::Quantile(err_s, 0.99)}};
+  }
+  sum["link"] = link;
+  sum["poses"] = {{"samples", f.pose_samples}, {"robots", f.pose_robots}};
+  return sum;
+}
+
+void Report(const nlohmann::json& sum, std::ostream& out) {
+  const int code = sum.value("exit_code", kExitSwarmFailed);
+  const double wall = sum.value("wall_s", 0.0);
+  out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
+  if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("faults")) {
+    const nlohmann::json& wj = sum["world"];
+    out << "  yield " << wj["final_yield"] << "/" << wj["target_yield"] << " at " << Secs(wj["sim_s"].get<double>())
+        << " simulated, " << static_cast<int>(wall) << " s wall (robots discovered in "
+        << Secs(wj["discovery_wall_s"].get<double>()) << ")\n"
+        << "  encounters " << wj["encounters"] << ", contacts " << wj["contacts"] << ", links " << wj["links"]
+        << ", unlinks " << wj["unlinks"] << ", rule applications " << wj["applications"] << "\n"
+        << "  faults: wrong structures " << wj["faults"]["wrong_structures"] << ", bonds lost "
+        << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
+        << wj["faults"]["timeout_releases"] << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
+    if (!wj["dead_robots"].empty()) out << "  robots lost: " << wj["dead_robots"].dump() << "\n";
+  }
+  const nlohmann::json& link = sum["link"];
+  if (link.contains("hop_excess_wall_s")) {
+    out << "  link: " << link["messages"]["delivered"] << " messages delivered; bus hop beyond the emulated delay p50 "
+        << Secs(link["hop_excess_wall_s"]["p50"].get<double>()) << ", p99 "
+        << Secs(link["hop_excess_wall_s"]["p99"].get<double>()) << " (wall)\n";
+  }
+  if (!sum["ended_early"].empty()) out << "  ended early: " << sum["ended_early"].dump() << "\n";
+  const std::string dir = sum.value("run_dir", "");
+  out << "  history " << dir << "/history.pb (flotilla check), summary " << dir << "/summary.json\n";
+}
+
+}  // namespace flotilla::deploy

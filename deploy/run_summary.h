@@ -1,0 +1,41 @@
+// The end of `flotilla run`: summary.json from what the run folder holds
+// (the world's report, every agent's figures, read defensively: the summary
+// must come out whatever a process left), and the text report.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "deploy/process_group.h"
+
+namespace flotilla::deploy {
+
+// What the launcher knows of the run itself.
+struct RunFacts {
+  std::string scenario_path, name;
+  std::filesystem::path run_dir;
+  uint32_t domain = 0, run_id = 0;
+  int robots = 0, hosts = 0, robots_per_process = 1;
+  bool hub = false;
+  double real_time_factor = 0;
+  int exit_code = 0;
+  double wall_s = 0;
+  std::vector<std::string> early;  // processes that ended before the world
+  uint64_t pose_samples = 0;
+  size_t pose_robots = 0;
+  std::string dashboard_url;
+};
+
+nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group);
+void Report(const nlohmann::json& summary, std::ostream& out);
+
+// The run's exit code for the world's (anything unexpected: the swarm failed).
+int ExitForWorld(int world_code);
+const char* OutcomeName(int code);
+// 12345 s, 1.25 s, 3.4 ms, 25 us: seconds in the unit that reads best.
+std::string Secs(double s);
+
+}  // namespace flotilla::deploy

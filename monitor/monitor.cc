@@ -1,0 +1,199 @@
+#include "monitor/monitor.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <deque>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "idl/bus.h"
+#include "idl/host_clock.h"
+#include "monitor/bus_observer.h"
+#include "monitor/scene.h"
+#include "monitor/tracker.h"
+
+namespace flotilla::monitor {
+
+namespace {
+
+constexpr int64_t kKeepAliveNs = 1'000'000'000;  // a scene at least this often, even if nothing changed
+
+class Impl final : public Monitor {
+ public:
+  explicit Impl(MonitorOptions o) : o_(std::move(o)) {}
+
+  Status Init() {
+    auto bus = BusObserver::Create(o_.domain);
+    if (!bus.ok()) return bus.status();
+    bus_ = std::move(bus).value();
+    auto web = WebServer::Start(o_.web, [this](const std::string& json) { Queue(json); });
+    if (!web.ok()) return web.status();
+    web_ = std::move(web).value();
+    if (o_.run) Describe(std::move(*o_.run));
+    o_.run.reset();
+    return Status::Ok();
+  }
+
+  std::string url() const override { return web_->url(); }
+  bool token_required() const override { return web_->token_required(); }
+
+  MonitorStats stats() const override {
+    MonitorStats s = stats_;
+    s.web = web_->stats();
+    return s;
+  }
+
+  void Run(const std::atomic<bool>& stop) override {
+    const int64_t period = static_cast<int64_t>(1e9 / std::clamp(o_.frame_rate_hz, 1.0, 240.0));
+    int64_t next_frame = bus::MonotonicNs();
+    BusBatch batch;
+    while (!stop.load()) {
+      const int64_t now = bus::MonotonicNs();
+      batch.Clear();
+      bus_->Poll(std::max<int64_t>(0, std::min<int64_t>(next_frame - now, period)), batch);
+      Apply(batch);
+      RunCommands();
+      const int64_t t = bus::MonotonicNs();
+      if (t >= next_frame) {
+        Publish(t);
+        next_frame = std::max(next_frame + period, t + period / 4);
+      }
+    }
+  }
+
+ private:
+  void Describe(RunDescription d) {
+    tracker_.reset();  // it refers to the old description
+    desc_ = std::make_unique<RunDescription>(std::move(d));
+    tracker_ = std::make_unique<Tracker>(desc_->ruleset, desc_->target, desc_->modules);
+    hello_ = std::make_shared<const std::string>(HelloJson(*desc_, web_->token_required()));
+    ++run_version_;
+    poses_ = {};
+    last_.reset();
+    state_.joined_at_s = -1;
+    spdlog::info("run {} ({}): {} robots, {}", desc_->run_id, desc_->name, desc_->modules,
+                 desc_->spatial ? "tank" : "well-mixed");
+  }
+
+  void Apply(BusBatch& b) {
+    stats_.rejected += b.rejected;
+    state_.rejected += b.rejected;
+    if (b.info && (!desc_ || b.info->run_id != desc_->run_id) && b.info->run_id != ignored_run_) {
+      if (!o_.describe) {
+        ignored_run_ = b.info->run_id;
+      } else if (auto d = o_.describe(b.info->plan); d.ok()) {
+        d->run_id = b.info->run_id;
+        Describe(std::move(d).value());
+      } else {
+        spdlog::warn("run {}: cannot read its description: {}", b.info->run_id, d.status().message());
+        ignored_run_ = b.info->run_id;
+        ++stats_.rejected;
+      }
+    }
+    state_.writers_matched = bus_->writers_matched();
+    if (!tracker_) {
+      state_.bus = "waiting";
+      return;
+    }
+    state_.bus = "connected";
+    if (b.world && (b.world->run_id == desc_->run_id || desc_->run_id == 0)) tracker_->OnWorldStatus(*b.world);
+    for (const RobotObs& s : b.statuses) tracker_->OnRobotStatus(s);
+    for (int r : b.lost) tracker_->OnRobotLost(r, tracker_->now());
+    for (const RuleObs& e : b.events) tracker_->OnRuleEvent(e);
+    for (const PoseObs& p : b.poses) {
+      tracker_->OnPoses(p.first, p.x, p.y, p.yaw);
+      poses_.stamp_ns = std::max(poses_.stamp_ns, p.world_wall_ns);
+    }
+    if (!b.poses.empty()) ++poses_.seq;
+    stats_.statuses += b.statuses.size();
+    stats_.events += b.events.size();
+    stats_.pose_blocks += b.poses.size();
+    tracker_->Settle();
+    if (state_.joined_at_s < 0 && (!b.statuses.empty() || b.world)) state_.joined_at_s = tracker_->now();
+  }
+
+  void Publish(int64_t now) {
+    if (!tracker_) {
+      // No run yet: a scene without robots says so.
+      if (!waiting_ || now - last_made_ > kKeepAliveNs) {
+        auto s = std::make_shared<Scene>();
+        s->seq = ++seq_;
+        s->run_version = 0;
+        s->made_ns = now;
+        s->run_json = nlohmann::json{{"state", "no run"}, {"monitor", {{"bus", state_.bus}, {"domain", o_.domain}}}}.dump();
+        web_->Publish(s);
+        waiting_ = true;
+        last_made_ = now;
+      }
+      return;
+    }
+    waiting_ = false;
+    const bool changed = !last_ || last_->tables_version != tracker_->version() || last_->pose_seq != poses_.seq ||
+                         last_->layout_version != tracker_->layout_version() || last_->run_version != run_version_;
+    if (!changed && now - last_made_ < kKeepAliveNs) return;
+    auto s = MakeScene(*tracker_, *desc_, state_, poses_, run_version_, hello_, last_.get(), ++seq_, now);
+    last_ = s;
+    last_made_ = now;
+    ++stats_.scenes;
+    web_->Publish(std::move(s));
+  }
+
+  void Queue(const std::string& json) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (commands_.size() < 64) commands_.push_back(json);
+  }
+
+  void RunCommands() {
+    std::deque<std::string> todo;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      todo.swap(commands_);
+    }
+    for (const std::string& text : todo) {
+      const nlohmann::json c = nlohmann::json::parse(text, nullptr, false);
+      if (!c.is_object() || !desc_ || !o_.controls) continue;
+      const std::string op = c.value("op", "");
+      uint8_t command = 0;
+      double factor = 0;
+      if (op == "stop") command = bus::kStop;
+      if (op == "pause") command = bus::kPause;
+      if (op == "resume") command = bus::kResume;
+      if (op == "rate") {
+        factor = c.contains("value") && c["value"].is_number() ? c["value"].get<double>() : 0;
+        if (!(factor > 0 && factor <= bus::kMaxRealTimeFactor)) continue;
+        command = bus::kSetFactor;
+      }
+      if (command == 0) continue;
+      spdlog::info("run {}: {} {}", desc_->run_id, op, command == bus::kSetFactor ? std::to_string(factor) : "");
+      if (Status st = bus_->Send(desc_->run_id, command, factor); !st.ok()) spdlog::warn("{}", st.message());
+    }
+  }
+
+  MonitorOptions o_;
+  std::unique_ptr<BusObserver> bus_;
+  std::unique_ptr<WebServer> web_;
+  std::unique_ptr<RunDescription> desc_;
+  std::unique_ptr<Tracker> tracker_;
+  std::shared_ptr<const std::string> hello_;
+  std::shared_ptr<const Scene> last_;
+  MonitorState state_;
+  PoseState poses_;
+  uint64_t run_version_ = 0, seq_ = 0;
+  uint32_t ignored_run_ = 0;
+  int64_t last_made_ = 0;
+  bool waiting_ = false;
+  std::mutex mu_;
+  std::deque<std::string> commands_;
+  MonitorStats stats_;
+};
+
+}  // namespace
+
+StatusOr<std::unique_ptr<Monitor>> Monitor::Start(MonitorOptions options) {
+  auto m = std::make_unique<Impl>(std::move(options));
+  if (Status st = m->Init(); !st.ok()) return st;
+  return std::unique_ptr<Monitor>(std::move(m));
+}
+
+}  // namespace flotilla::monitor

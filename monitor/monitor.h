@@ -1,0 +1,52 @@
+// The monitor: a passive observer of a run's DDS domain (BusObserver), the
+// tracker of its assembly, and the dashboard's web server, on one thread
+// (the server's own threads only queue commands and send scenes). It may
+// start before, during or after the launch of a run: without a run it
+// waits; it learns the run from its description on the bus (or is given
+// it), catches up from the robots' latest statuses, and starts over when a
+// new run begins on the domain.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "monitor/run_description.h"
+#include "monitor/web_server.h"
+#include "synth/status.h"
+
+namespace flotilla::monitor {
+
+struct MonitorOptions {
+  uint32_t domain = 0;
+  // The run, if known before any sample (read from its run folder); runs
+  // announced on the bus are described by `describe`.
+  std::optional<RunDescription> run;
+  // A serialized RunPlan to its description; errors make the run ignored.
+  std::function<StatusOr<RunDescription>(const std::string& plan)> describe;
+  WebOptions web;
+  double frame_rate_hz = 30;  // scenes pushed to the browsers per second, at most
+  bool controls = true;       // false: pause, resume, factor and stop are refused
+};
+
+struct MonitorStats {
+  uint64_t scenes = 0;
+  uint64_t statuses = 0, events = 0, pose_blocks = 0, rejected = 0;
+  WebStats web;
+};
+
+class Monitor {
+ public:
+  // Joins the domain and listens; fails if the address is taken.
+  static StatusOr<std::unique_ptr<Monitor>> Start(MonitorOptions options);
+  virtual ~Monitor() = default;
+  virtual std::string url() const = 0;
+  virtual bool token_required() const = 0;
+  // Runs until `stop`.
+  virtual void Run(const std::atomic<bool>& stop) = 0;
+  virtual MonitorStats stats() const = 0;
+};
+
+}  // namespace flotilla::monitor

@@ -1,0 +1,198 @@
+// The dashboard end to end, in Debian's Chromium driven by playwright-core:
+// a real 24-process tank swarm with its dashboard (robots drawn, the yield
+// changing, a robot selected by a click, pause and resume of simulated
+// time, a stop), and a monitor that joins a run already going. Run by
+// ctest with FLOTILLA_BIN (the flotilla program) and FLOTILLA_E2E_OUT (where
+// screenshots go); each swarm on its own DDS domain (tests/README.md).
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import { mkdirSync, mkdtempSync, rmSync, existsSync } from 'node:fs';
+import { join, dirname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const bin = process.env.FLOTILLA_BIN;
+const out = process.env.FLOTILLA_E2E_OUT ?? join(here, 'output');
+assert.ok(bin && existsSync(bin), `FLOTILLA_BIN (${bin}) must name the flotilla program`);
+mkdirSync(out, { recursive: true });
+
+async function browser() {
+  return chromium.launchPersistentContext(mkdtempSync('/tmp/flotilla-chromium-'), {
+    executablePath: '/usr/bin/chromium',
+    headless: true,
+    viewport: { width: 1400, height: 900 },
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+}
+
+// Starts a program; resolves `lines` as it prints them.
+function start(args, name) {
+  const p = spawn(bin.replace(/flotilla$/, name ?? 'flotilla'), args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  p.output = '';
+  p.stdout.on('data', (d) => { p.output += d; });
+  p.stderr.on('data', (d) => { p.output += d; });
+  p.ended = new Promise((resolve) => p.on('exit', (code, signal) => resolve({ code, signal })));
+  return p;
+}
+
+async function until(what, f, ms = 60000) {
+  const t0 = Date.now();
+  for (;;) {
+    const v = await f();
+    if (v) return v;
+    if (Date.now() - t0 > ms) throw new Error(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 100));
+  }
+}
+
+const urlIn = (p) => p.output.match(/(http:\/\/127\.0\.0\.1:\d+\/\S*)/)?.[1];
+const state = (page) => page.evaluate(() => {
+  const f = window.flotilla, r = f.state.robots;
+  let posed = 0, seen = 0;
+  for (let i = 0; i < r.count; i++) { if (r.flags[i] & 8) posed++; if (r.flags[i] & 1) seen++; }
+  return { connected: f.connected, robots: r.count, posed, seen, run: f.state.run, hello: f.state.hello?.world,
+    x: Array.from(r.x.slice(0, 5)), selected: f.selected, assemblies: f.state.assemblies.list.length,
+    yieldPoints: f.state.yield.length };
+});
+
+test('a live tank swarm: robots drawn, the yield changes, select, pause, resume, stop', { timeout: 300000 }, async () => {
+  const dir = mkdtempSync('/tmp/flotilla-e2e-tank-');
+  const run = start(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '230',
+    '--dashboard=0', '--wall-limit', '200']);
+  const ctx = await browser();
+  try {
+    const url = await until('the dashboard URL', () => urlIn(run), 30000);
+    const page = await ctx.newPage();
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(e.message));
+    await page.goto(url);
+    // Every robot drawn at its pose, the run running.
+    let s = await until('24 robots with poses', async () => {
+      const v = await state(page);
+      return v.posed === 24 && v.run?.state === 'running' && v.hello === 'tank' ? v : null;
+    });
+    assert.equal(s.robots, 24);
+    const arrows = await page.evaluate(() => window.flotilla.state.hello.flow?.arrows.length ?? 0);
+    assert.ok(arrows > 100, `the flow field comes with the run (${arrows} arrows)`);
+    await page.check('#flow-toggle');
+    // The yield changes.
+    s = await until('the yield to rise', async () => {
+      const v = await state(page);
+      return v.run?.yield >= 1 ? v : null;
+    }, 120000);
+    assert.ok(s.yieldPoints >= 2, 'the yield plot has a step');
+    // Pause: simulated time stands still for everyone, the bodies too.
+    await page.click('#pause');
+    const paused = await until('the run paused', async () => {
+      const v = await state(page);
+      return v.run?.state === 'paused' ? v : null;
+    }, 10000);
+    await page.waitForTimeout(2500);
+    const still = await state(page);
+    assert.equal(still.run.state, 'paused');
+    assert.equal(still.run.t, paused.run.t, 'simulated time stood still while paused');
+    assert.deepEqual(still.x, paused.x, 'the bodies stood still while paused');
+    // A click on a robot selects it, in the view and in the table (robots
+    // stand still while paused; at 10x they cross the tank in a second).
+    const [x, y] = await page.evaluate(() => window.flotilla.view.screenPos(window.flotilla.state, 5));
+    const box = await page.locator('#view').boundingBox();
+    await page.mouse.click(box.x + x, box.y + y);
+    s = await until('robot 5 selected', async () => {
+      const v = await state(page);
+      return v.selected === 5 ? v : null;
+    }, 5000);
+    await until('its row first in the table', () => page.evaluate(() =>
+      document.querySelector('#robot-table tbody tr')?.dataset.robot === '5' &&
+      document.querySelector('#robot-table tbody tr').className === 'selected'), 5000);
+    await page.screenshot({ path: join(out, 'dashboard-paused.png') });
+    // Resume: time goes on from where it stood.
+    await page.click('#resume');
+    const resumed = await until('the run running again', async () => {
+      const v = await state(page);
+      return v.run?.state === 'running' && v.run.t > still.run.t ? v : null;
+    }, 10000);
+    assert.ok(resumed.run.t > still.run.t);
+    await page.waitForTimeout(1500);
+    await page.screenshot({ path: join(out, 'dashboard.png') });
+    // A new factor, then stop from the page.
+    await page.fill('#rtf-input', '25');
+    await page.click('#rtf-set');
+    await until('the factor at 25', async () => (await state(page)).run?.rtf === 25, 10000);
+    page.on('dialog', (d) => d.accept());
+    await page.click('#stop');
+    const end = await run.ended;
+    assert.equal(end.code, 3, `the run ends stopped by request (exit 3); output:\n${run.output}`);
+    assert.deepEqual(errors, [], 'no page errors');
+  } finally {
+    await ctx.close();
+    run.kill('SIGTERM');
+    await run.ended;
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+test('a monitor started after the run began catches up, and its end changes nothing', { timeout: 300000 }, async () => {
+  const dir = mkdtempSync('/tmp/flotilla-e2e-late-');
+  const runDir = join(dir, 'run');
+  const run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', runDir,
+    '--domain', '231', '--rtf', '200', '--wall-limit', '45']);
+  const ctx = await browser();
+  try {
+    await until('links in the run', () => /yield [1-9]/.test(run.output), 120000);
+    const mon = start([runDir, '--listen', '127.0.0.1:0'], 'flotilla-monitor');
+    const url = await until('the monitor URL', () => urlIn(mon), 30000);
+    const page = await ctx.newPage();
+    await page.goto(url);
+    // From the robots' latest statuses alone: every robot, every bond.
+    const s = await until('the monitor to catch up', async () => {
+      const v = await state(page);
+      return v.seen === 24 && v.run?.state === 'running' && v.run.yield >= 1 && v.run.yield === v.run.world_yield ? v : null;
+    }, 30000);
+    assert.ok(s.assemblies >= 1, 'sub-assemblies rebuilt');
+    assert.ok(s.run.monitor.joined_at > 0, 'it joined a run already going');
+    await page.screenshot({ path: join(out, 'dashboard-late-join.png') });
+    // Killed, the monitor leaves the run as it was.
+    mon.kill('SIGKILL');
+    await mon.ended;
+    const end = await run.ended;
+    assert.ok(end.code === 0 || end.code === 3, `the run ends as it would have (exit ${end.code}):\n${run.output}`);
+    const check = start(['check', join(runDir, 'history.pb')]);
+    assert.equal((await check.ended).code, 0, `the history checks:\n${check.output}`);
+  } finally {
+    await ctx.close();
+    run.kill('SIGTERM');
+    await run.ended;
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+test('a monitor started before the run waits for it and learns it from the bus', { timeout: 300000 }, async () => {
+  const dir = mkdtempSync('/tmp/flotilla-e2e-early-');
+  const mon = start(['--domain', '232', '--listen', '127.0.0.1:0'], 'flotilla-monitor');
+  const ctx = await browser();
+  let run;
+  try {
+    const url = await until('the monitor URL', () => urlIn(mon), 30000);
+    const page = await ctx.newPage();
+    await page.goto(url);
+    await until('the page to say it waits', () => page.evaluate(() =>
+      window.flotilla.connected && window.flotilla.state.run?.state === 'no run'), 15000);
+    run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', join(dir, 'run'),
+      '--domain', '232', '--wall-limit', '20']);
+    const s = await until('the run on the page', async () => {
+      const v = await state(page);
+      return v.hello === 'well-mixed' && v.seen === 24 && v.run?.state === 'running' ? v : null;
+    }, 60000);
+    assert.equal(s.robots, 24);
+    await run.ended;
+  } finally {
+    await ctx.close();
+    mon.kill('SIGTERM');
+    await mon.ended;
+    if (run) { run.kill('SIGTERM'); await run.ended; }
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
