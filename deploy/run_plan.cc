@@ -106,6 +106,9 @@ StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map
                               " connectors; this target has " + std::to_string(plan.ruleset.ruleset.connectors()));
   }
   if (p.modules() < 2) return bad("modules", "a swarm needs at least 2 robots");
+  if (p.modules() > kMaxSwarmRobots) {
+    return bad("modules", "a swarm has at most " + std::to_string(kMaxSwarmRobots) + " robots");
+  }
   if (p.robots_per_process() < 1) return bad("robots_per_process", "must be >= 1");
   if (!(p.real_time_factor() > 0)) return bad("real_time_factor", "must be > 0");
   if (!(p.encounter_rate_hz() > 0)) return bad("encounter_rate_hz", "must be > 0");

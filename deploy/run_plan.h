@@ -15,6 +15,8 @@
 
 namespace flotilla::deploy {
 
+inline constexpr uint32_t kMaxSwarmRobots = 1'000'000;  // what a plan may ask for (ids fit 24 bits)
+
 pb::RunPlan MakeRunPlan(const SimSetup& setup, uint32_t run_id, uint32_t domain, const std::string& run_dir);
 
 // A loaded plan, checked, with the values the processes use.

@@ -52,12 +52,15 @@ class Impl final : public Monitor {
       const int64_t now = bus::MonotonicNs();
       batch.Clear();
       bus_->Poll(std::max<int64_t>(0, std::min<int64_t>(next_frame - now, period)), batch);
+      const bool poses = !batch.poses.empty();
       Apply(batch);
       RunCommands();
       const int64_t t = bus::MonotonicNs();
-      if (t >= next_frame) {
+      // New poses go out at once (pose-to-paint latency), others at the
+      // frame rate; never two scenes closer than half a frame.
+      if (t >= next_frame || (poses && t - last_made_ >= period / 2)) {
         Publish(t);
-        next_frame = std::max(next_frame + period, t + period / 4);
+        next_frame = t + period;
       }
     }
   }

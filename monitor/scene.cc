@@ -212,14 +212,31 @@ std::shared_ptr<const Scene> MakeScene(const Tracker& t, const RunDescription& d
     }
   }
   s->run_json = RunJson(t, m);
-  s->tables_version = t.version();
-  s->tables_json = previous && previous->tables_version == t.version() && previous->tables_json
-                       ? previous->tables_json
-                       : std::make_shared<const std::string>(TablesJson(t));
-  s->layout_version = t.layout_version();
-  s->assemblies_json = previous && previous->layout_version == t.layout_version() && previous->assemblies_json
-                           ? previous->assemblies_json
-                           : std::make_shared<const std::string>(AssembliesJson(t));
+  // The tables and the layouts: the previous scene's while they are fresh
+  // enough (or unchanged).
+  const bool tables_fresh = previous && previous->tables_json &&
+                            (previous->tables_version == t.version() || now_ns - previous->tables_made_ns < kTablesEveryNs);
+  if (tables_fresh) {
+    s->tables_version = previous->tables_version;
+    s->tables_made_ns = previous->tables_made_ns;
+    s->tables_json = previous->tables_json;
+  } else {
+    s->tables_version = t.version();
+    s->tables_made_ns = now_ns;
+    s->tables_json = std::make_shared<const std::string>(TablesJson(t));
+  }
+  const bool layout_fresh = previous && previous->assemblies_json &&
+                            (previous->layout_version == t.layout_version() ||
+                             now_ns - previous->layout_made_ns < kLayoutEveryNs);
+  if (layout_fresh) {
+    s->layout_version = previous->layout_version;
+    s->layout_made_ns = previous->layout_made_ns;
+    s->assemblies_json = previous->assemblies_json;
+  } else {
+    s->layout_version = t.layout_version();
+    s->layout_made_ns = now_ns;
+    s->assemblies_json = std::make_shared<const std::string>(AssembliesJson(t));
+  }
   s->timeline = t.yield_timeline();
   s->faults.assign(t.faults().begin(), t.faults().end());
   return s;

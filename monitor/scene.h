@@ -49,15 +49,22 @@ struct Scene {
   std::vector<int16_t> qx, qy;
   std::vector<uint16_t> qyaw;
   std::vector<SceneRobot> robots;
-  // The rest as JSON, each with the version it was rendered at.
+  // The rest as JSON, each with the version it was rendered at and when:
+  // tables and sub-assemblies are rendered again at most every
+  // kTablesEveryNs and kLayoutEveryNs (a large swarm changes every frame).
   std::string run_json;         // small, every scene
   uint64_t tables_version = 0;
+  int64_t tables_made_ns = 0;
   std::shared_ptr<const std::string> tables_json;
   uint64_t layout_version = 0;
+  int64_t layout_made_ns = 0;
   std::shared_ptr<const std::string> assemblies_json;
   std::vector<std::pair<double, int>> timeline;  // yield at every change
   std::vector<Fault> faults;    // the newest, oldest first
 };
+
+inline constexpr int64_t kTablesEveryNs = 250'000'000;
+inline constexpr int64_t kLayoutEveryNs = 200'000'000;
 
 // Poses and pose stamps the tracker does not keep.
 struct PoseState {

@@ -197,6 +197,13 @@ void Tracker::OnRuleEvent(const RuleObs& e) {
         // A cascade still travelling where this link lands is cut short.
         EndCascadesOf(e.robot);
         if (peer >= 0) EndCascadesOf(peer);
+        if (open_.size() >= kMaxOpenCascades) {
+          // Links whose bonds never showed (lost statuses): give up the oldest.
+          auto oldest = std::min_element(open_.begin(), open_.end(),
+                                         [](const auto& x, const auto& y) { return x.second.t0 < y.second.t0; });
+          open_.erase(oldest);
+          ++cascade_counts_.superseded;
+        }
         Cascade c;
         c.t0 = e.t;
         c.wall0 = e.wall_s;

@@ -152,6 +152,7 @@ class Tracker {
   uint64_t layout_version() const { return layout_version_; }  // sub-assemblies
 
   static constexpr size_t kMaxFaults = 1000;
+  static constexpr size_t kMaxOpenCascades = 100000;  // beyond: the oldest are given up (counted cut short)
 
  private:
   struct Cascade {

@@ -137,6 +137,11 @@ class Server final : public WebServer {
                              "yes",
                              "enable_keep_alive",
                              "yes",
+                             // Small frames (a state delta after a binary frame, a
+                             // pong) must not wait for the last one's ACK (Nagle
+                             // with delayed ACKs costs 40 ms).
+                             "tcp_nodelay",
+                             "1",
                              nullptr};
     mg_callbacks cb{};
     cb.log_message = [](const mg_connection*, const char* msg) {
@@ -145,7 +150,8 @@ class Server final : public WebServer {
     };
     ctx_ = mg_start(&cb, this, options);
     if (!ctx_) {
-      return Status::Unavailable("cannot listen on " + o_.listen + " (is the port taken? give another with --listen)");
+      return Status::FailedPrecondition("cannot listen on " + o_.listen +
+                                        " (is the port taken? give another with --listen)");
     }
     mg_server_port ports[4];
     const int n = mg_get_server_ports(ctx_, 4, ports);

@@ -13,6 +13,7 @@ export class AssemblyView {
     this.selected = -1;
     this.colourBy = 'assembly';
     this.pos = new Map();  // robot -> [x, y, half] in canvas pixels
+    this.timing = { robotsMs: 0, bondsMs: 0 };  // summed, for benchmarks
   }
 
   screenPos(state, i) {
@@ -31,6 +32,12 @@ export class AssemblyView {
   }
 
   draw(state) {
+    const t0 = performance.now();
+    this.#draw(state);
+    this.timing.robotsMs += performance.now() - t0;
+  }
+
+  #draw(state) {
     const { ctx, canvas } = this;
     const W = canvas.width, H = canvas.height, d = window.devicePixelRatio || 1;
     ctx.fillStyle = '#0b1015';

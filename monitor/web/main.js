@@ -17,7 +17,8 @@ const app = {
   connected: false,
   view: null,
   selected: -1,
-  stats: { paints: 0, paintFps: 0, latencyMs: [], frames: 0, bytes: 0, connects: 0 },
+  // Counters, and where the page's time goes (ms, summed): for benchmarks.
+  stats: { paints: 0, paintFps: 0, latencyMs: [], monitorLagMs: [], frames: 0, bytes: 0, connects: 0, drawMs: 0, binaryMs: 0, textMs: 0, slowMs: 0 },
   clock: { offsetMs: null, rttMs: Infinity },  // the monitor's monotonic clock minus performance.now()
   send: () => {},
   select(i) { app.selected = i; if (app.view) app.view.selected = i; dirty = true; },
@@ -54,12 +55,15 @@ function connect() {
     ping();
   };
   ws.onmessage = (e) => {
+    const t0 = performance.now();
     if (typeof e.data === 'string') {
       const type = applyText(app.state, e.data);
       if (type === 'hello') { tables.reset(); setView(); }
       if (type === 'pong') onPong(JSON.parse(e.data));
+      app.stats.textMs += performance.now() - t0;
     } else {
       applyRobotFrame(app.state, e.data);
+      app.stats.binaryMs += performance.now() - t0;
     }
     app.stats.frames = app.state.frames;
     app.stats.bytes = app.state.bytes;
@@ -132,7 +136,9 @@ function loop(now) {
   requestAnimationFrame(loop);
   fitCanvas();
   if (app.view && dirty) {
+    const t0 = performance.now();
     app.view.draw(app.state);
+    app.stats.drawMs += performance.now() - t0;
     app.stats.paints++;
     paintsInSecond++;
     if (app.state.poseSerial !== lastPoseSerial) {
@@ -140,7 +146,9 @@ function loop(now) {
       if (app.clock.offsetMs !== null && app.state.poseStampNs > 0) {
         const lat = performance.now() + app.clock.offsetMs - app.state.poseStampNs / 1e6;
         app.stats.latencyMs.push(lat);
-        if (app.stats.latencyMs.length > 2000) app.stats.latencyMs.shift();
+        // The part of it before the monitor made the scene (bus, world, monitor).
+        app.stats.monitorLagMs.push((app.state.madeNs - app.state.poseStampNs) / 1e6);
+        if (app.stats.latencyMs.length > 2000) { app.stats.latencyMs.shift(); app.stats.monitorLagMs.shift(); }
       }
     }
     dirty = false;
@@ -151,10 +159,12 @@ function loop(now) {
   }
   if (now - lastSlow > 250) {
     lastSlow = now;
+    const t0 = performance.now();
     header();
     side();
     tables.update(app.state, app.selected);
     controls.update(app.state, app.connected);
+    app.stats.slowMs += performance.now() - t0;
   }
 }
 

@@ -15,6 +15,7 @@ export class TankView {
     this.selected = -1;
     this.colourBy = 'assembly';
     this.showFlow = false;
+    this.timing = { robotsMs: 0, bondsMs: 0 };  // summed, for benchmarks
     this.#listen();
   }
 
@@ -58,8 +59,12 @@ export class TankView {
     ctx.arc(t.cx, t.cy, radius * t.s, 0, 2 * Math.PI);
     ctx.stroke();
     if (this.showFlow) this.#drawFlow(state, t);
+    const t0 = performance.now();
     this.#drawRobots(state, t);
+    const t1 = performance.now();
     this.#drawBonds(state, t);
+    this.timing.robotsMs += t1 - t0;
+    this.timing.bondsMs += performance.now() - t1;
   }
 
   #drawFlow(state, t) {
@@ -95,6 +100,14 @@ export class TankView {
       let p = paths.get(colour);
       if (!p) { p = new Path2D(); paths.set(colour, p); }
       const x = t.cx + r.x[i] * t.s, y = t.cy - r.y[i] * t.s;
+      if (half < 1.5) {
+        // A robot a pixel or two wide: its turn does not show; a square is
+        // an order of magnitude cheaper to fill than a turned one.
+        const h = Math.max(half, 0.6);
+        p.rect(x - h, y - h, 2 * h, 2 * h);
+        if (f & IN_TARGET) targets.rect(x - h, y - h, 2 * h, 2 * h);
+        continue;
+      }
       // The square's corners, turned by yaw (screen y points down).
       const c = Math.cos(r.yaw[i]) * half, s = Math.sin(r.yaw[i]) * half;
       p.moveTo(x + c - s, y - (s + c));

@@ -1,7 +1,7 @@
 // The dashboard's benchmark, by hand (not a test): real swarms with their
 // dashboard open in headless Chromium (Debian's, driven by playwright-core
 // from tests/e2e), each figure beside a baseline taken in the same command.
-//   FLOTILLA_BIN=build/default/bin/flotilla node tests/bench/dashboard_bench.mjs [--quick]
+//   FLOTILLA_BIN=build/default/bin/flotilla node tests/bench/dashboard_bench.mjs [--quick | --case=N]
 // For each swarm: frames painted per second (against the browser's own
 // frame rate on an empty page, measured first), pose-to-paint latency (the
 // world stamps its clock into every pose block; the page relates its clock
@@ -103,26 +103,30 @@ async function measure(ctx, name, opts, fpsCeiling) {
       window.flotilla.state.run?.state === 'running', opts.robots), 180000);
     await sleep(3000);  // settle
     const p = pids(join(dir, 'run'));
-    const before = await page.evaluate(() => ({ paints: flotilla.stats.paints, bytes: flotilla.stats.bytes,
-      frames: flotilla.stats.frames, lat: flotilla.stats.latencyMs.length, t: performance.now() }));
+    const before = await page.evaluate(() => ({ ...flotilla.stats, ...flotilla.view.timing, lat: flotilla.stats.latencyMs.length, t: performance.now() }));
     const cpu0 = { monitor: cpuTicks(p.monitor), world: cpuTicks(p.world) };
     await sleep(windowS * 1000);
-    const after = await page.evaluate(() => ({ paints: flotilla.stats.paints, bytes: flotilla.stats.bytes,
-      frames: flotilla.stats.frames, lat: flotilla.stats.latencyMs.slice(-2000), n: flotilla.stats.latencyMs.length,
-      t: performance.now() }));
+    const after = await page.evaluate(() => ({ ...flotilla.stats, ...flotilla.view.timing, lat: flotilla.stats.latencyMs.slice(-2000),
+      n: flotilla.stats.latencyMs.length, t: performance.now() }));
     const cpu1 = { monitor: cpuTicks(p.monitor), world: cpuTicks(p.world) };
     const s = (after.t - before.t) / 1000;
+    if (process.env.FLOTILLA_BENCH_DEBUG) {
+      console.log(JSON.stringify(await page.evaluate(() => ({ clock: flotilla.clock, lat: flotilla.stats.latencyMs.slice(-30) }))));
+    }
     const lat = after.lat.slice(-(after.n - before.lat));
+    const lag = after.monitorLagMs.slice(-lat.length);
     const r = {
       name,
       fps: (after.paints - before.paints) / s,
       frames: (after.frames - before.frames) / s,
       kBps: (after.bytes - before.bytes) / s / 1024,
-      latP50: q(lat, 0.5), latP99: q(lat, 0.99),
+      latP50: q(lat, 0.5), latP99: q(lat, 0.99), lagP50: q(lag, 0.5),
       monitorCpu: (cpu1.monitor - cpu0.monitor) / tick / s * 100,
       worldCpu: (cpu1.world - cpu0.world) / tick / s * 100,
     };
     r.fpsRatio = r.fps / fpsCeiling;
+    // Where the page's main thread went, in ms per second.
+    r.busy = Object.fromEntries(['drawMs', 'robotsMs', 'bondsMs', 'binaryMs', 'textMs', 'slowMs'].map((k) => [k, (after[k] - before[k]) / s]));
     await page.close();
     return r;
   } finally {
@@ -136,18 +140,21 @@ const ctx = await browser();
 const ceiling = await baselineFps(ctx);
 console.log(`browser frame rate on an empty page (baseline): ${ceiling.toFixed(1)} /s`);
 const cases = [
-  ['1,000 robots, tank (10 processes x 100), poses 30/s', { robots: 1000, tank: true, perProcess: 100, poseRate: 30, rtf: 2 }],
+  ['1,000 robots, tank (10 processes x 100), poses 60/s', { robots: 1000, tank: true, perProcess: 100, poseRate: 60, rtf: 2 }],
   ['10,000 robots, tank (20 processes x 500), poses 10/s', { robots: 10000, tank: true, perProcess: 500, poseRate: 10, rtf: 1, wall: 400 }],
   ['100 robot processes, well-mixed (hub discovery)', { robots: 100, tank: false, perProcess: 1, poseRate: 10, rtf: 50 }],
 ];
 const results = [];
-for (const [name, opts] of quick ? cases.slice(0, 1) : cases) {
+const only = process.argv.find((a) => a.startsWith('--case='))?.slice(7);
+for (const [name, opts] of only ? cases.filter((_, i) => String(i + 1) === only) : quick ? cases.slice(0, 1) : cases) {
   try {
     const r = await measure(ctx, name, opts, ceiling);
     results.push(r);
     console.log(`${name}: ${r.fps.toFixed(1)} frames painted/s (${(r.fpsRatio * 100).toFixed(0)} % of the baseline), ` +
-      `${r.frames.toFixed(1)} frames received/s, pose-to-paint p50 ${r.latP50.toFixed(1)} ms (p99 ${r.latP99.toFixed(1)} ms), ` +
-      `${r.kBps.toFixed(0)} KiB/s to the client, monitor CPU ${r.monitorCpu.toFixed(1)} % of a core (world ${r.worldCpu.toFixed(1)} %)`);
+      `${r.frames.toFixed(1)} frames received/s, pose-to-paint p50 ${r.latP50.toFixed(1)} ms (p99 ${r.latP99.toFixed(1)} ms; ` +
+      `${r.lagP50.toFixed(1)} ms of it until the monitor made the scene), ` +
+      `${r.kBps.toFixed(0)} KiB/s to the client, monitor CPU ${r.monitorCpu.toFixed(1)} % of a core (world ${r.worldCpu.toFixed(1)} %); ` +
+      `the page's main thread per second: ${Object.entries(r.busy).map(([k, v]) => `${k.replace('Ms', '')} ${v.toFixed(0)} ms`).join(', ')}`);
   } catch (e) {
     console.log(`${name}: failed: ${e.message}`);
   }

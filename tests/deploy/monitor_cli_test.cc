@@ -1,0 +1,94 @@
+// `flotilla monitor` and `flotilla run --dashboard` on bad input, and the
+// hub discovery configurations `flotilla run` writes (real Cyclone DDS
+// participants take them). (The dashboard itself: tests/e2e and
+// tests/monitor.)
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "deploy/dds_config.h"
+#include "idl/bus.h"
+#include "tests/deploy/flotilla_process.h"
+
+namespace {
+
+using namespace flotilla::testing;
+
+TEST(MonitorCliTest, ARunFolderOrADomainAndNothingElse) {
+  Result r = Flotilla("monitor");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("give a run folder or --domain D"), std::string::npos) << r.err;
+  r = Flotilla("monitor " + TempDir() + " --domain 5");
+  EXPECT_EQ(r.code, 2);
+  r = Flotilla("monitor " + TempDir());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not a run folder (no plan.textproto)"), std::string::npos) << r.err;
+  r = Flotilla("monitor --domain 300");
+  EXPECT_EQ(r.code, 2);
+  r = Flotilla("monitor --domain 5 --listen nowhere");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("give ADDR:PORT"), std::string::npos) << r.err;
+  r = Flotilla("monitor --domain 5 --frame-rate 0");
+  EXPECT_EQ(r.code, 2);
+}
+
+TEST(MonitorCliTest, ABrokenPlanNamesItsPlace) {
+  const std::string dir = TempDir() + "/broken-run";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/plan.textproto") << "run_id: 1\nmodules: 1\n";
+  const Result r = Flotilla("monitor " + dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(dir + "/plan.textproto"), std::string::npos) << r.err;
+}
+
+TEST(MonitorCliTest, ATakenPortIsRefusedBeforeAnythingRuns) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa), 0);
+  ASSERT_EQ(listen(fd, 1), 0);
+  socklen_t len = sizeof sa;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len);
+  const int port = ntohs(sa.sin_port);
+  const Result r = Flotilla("monitor --domain 5 --listen 127.0.0.1:" + std::to_string(port));
+  close(fd);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("is the port taken?"), std::string::npos) << r.err;
+}
+
+TEST(MonitorCliTest, TheDashboardPortIsANumber) {
+  const Result r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --dashboard=eighty");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("the port must be a number"), std::string::npos) << r.err;
+}
+
+// The configurations of hub discovery are ones Cyclone takes, with the
+// indexes and peers the design says (idl/README.md).
+TEST(DdsConfigTest, HubConfigurationsAreTakenByCyclone) {
+  using flotilla::deploy::HubConfig;
+  using flotilla::deploy::HubRole;
+  EXPECT_EQ(flotilla::deploy::UnicastDiscoveryPort(0, 0), 7410);
+  EXPECT_EQ(flotilla::deploy::UnicastDiscoveryPort(1, 2), 7664);
+  const std::string agent = HubConfig(HubRole::kAgent, 7);
+  for (int i = 0; i <= flotilla::deploy::kObserverSlots; ++i) {
+    EXPECT_NE(agent.find("127.0.0.1:" + std::to_string(flotilla::deploy::UnicastDiscoveryPort(7, i))), std::string::npos)
+        << agent;
+  }
+  EXPECT_NE(HubConfig(HubRole::kObserver, 7, 2).find("<ParticipantIndex>2</ParticipantIndex>"), std::string::npos);
+  // A participant starts with each (on a domain of its own).
+  for (const std::string& cfg : {HubConfig(HubRole::kWorld, 200), HubConfig(HubRole::kAgent, 200),
+                                 HubConfig(HubRole::kObserver, 200, 1)}) {
+    const std::string path = Write("hub.xml", cfg);
+    setenv("CYCLONEDDS_URI", ("file://" + path).c_str(), 1);
+    auto pp = flotilla::bus::Participant::Create(200);
+    EXPECT_TRUE(pp.ok()) << pp.status().message() << "\n" << cfg;
+  }
+}
+
+}  // namespace
