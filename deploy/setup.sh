@@ -13,6 +13,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libfastrtps-dev fastddsgen   # the interoperability test: Fast DDS reads flotilla's bus
   libcivetweb-dev civetweb     # the dashboard's web server (the binary package makes find_package work)
+  libzstd-dev                  # compressed recordings (MCAP chunks)
   chromium                     # the browser tests (driven by playwright-core from tests/e2e)
 )
 

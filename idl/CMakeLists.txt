@@ -2,7 +2,9 @@
 
 # Protobuf: targets, rulesets, scenarios, recordings (files people write and runs record).
 add_library(flotilla_proto STATIC)
-protobuf_generate(TARGET flotilla_proto LANGUAGE cpp PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/flotilla.proto
+# foxglove/SceneUpdate.proto: the part of Foxglove's schemas recordings use.
+protobuf_generate(TARGET flotilla_proto LANGUAGE cpp
+                  PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/flotilla.proto ${CMAKE_CURRENT_SOURCE_DIR}/foxglove/SceneUpdate.proto
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(flotilla_proto PUBLIC protobuf::libprotobuf)
 target_include_directories(flotilla_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})

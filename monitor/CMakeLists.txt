@@ -1,16 +1,22 @@
 # Observation. flotilla_monitor knows nothing of DDS or of the web: the
 # plots, the tracker, the dashboard's scenes and their encoding.
 add_library(flotilla_monitor STATIC
+  crc32.cc
   flow_plot.cc
   frames.cc
   histogram.cc
   line_plot.cc
+  mcap_reader.cc
+  mcap_writer.cc
   scene.cc
   tracker.cc
   yield_plot.cc
 )
 target_include_directories(flotilla_monitor PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(flotilla_monitor PUBLIC flotilla_world nlohmann_json::nlohmann_json)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # Debian's libzstd-dev
+target_link_libraries(flotilla_monitor PUBLIC flotilla_world nlohmann_json::nlohmann_json spdlog::spdlog
+                      PRIVATE PkgConfig::ZSTD)
 flotilla_warnings(flotilla_monitor)
 
 # The dashboard's page, embedded in the programs.

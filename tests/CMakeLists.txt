@@ -49,7 +49,7 @@ flotilla_test(world_tests
   LIBS flotilla_world)
 
 flotilla_test(monitor_tests
-  SOURCES monitor/tracker_test.cc monitor/frames_test.cc monitor/web_server_test.cc
+  SOURCES monitor/tracker_test.cc monitor/frames_test.cc monitor/web_server_test.cc monitor/mcap_test.cc
   LIBS flotilla_monitor_app flotilla_synth)
 
 flotilla_test(agent_tests

@@ -532,10 +532,6 @@ class Host final : public WorldHost {
     r_.links = table_.links();
     r_.unlinks = table_.unlinks();
     r_.wrong_structures = table_.assemblies().wrong_structures();
-    r_.bonds_lost = recorder_.bonds_lost();
-    r_.label_resets = recorder_.resets();
-    r_.stale_firings = recorder_.stale_firings();
-    r_.halves = recorder_.halves();
     r_.sample_time_s.push_back(ToS(sim_));
     r_.sample_yield.push_back(r_.final_yield);
     PublishClock(2, static_cast<uint8_t>(end));
@@ -543,6 +539,16 @@ class Host final : public WorldHost {
     // Let the stop reach every robot before the participant goes.
     dds_wait_for_acks(clock_w_.get(), DDS_SECS(2));
     dds_wait_for_acks(wstatus_w_.get(), DDS_SECS(1));
+    // What robots reported before the stop reached them (a reset after the
+    // last latch release, a half in flight) belongs to the run too.
+    if (running_) {
+      dds_sleepfor(DDS_MSECS(50));  // one more hop for what was sent as the stop went out
+      TakeEvents();
+    }
+    r_.bonds_lost = recorder_.bonds_lost();
+    r_.label_resets = recorder_.resets();
+    r_.stale_firings = recorder_.stale_firings();
+    r_.halves = recorder_.halves();
     r_.history = recorder_.TakeHistory();
     r_.history.end_time_s = ToS(sim_);
     // Robots on one host share one clock, so coordinator time orders the

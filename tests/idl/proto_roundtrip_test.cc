@@ -76,24 +76,22 @@ TEST(ProtoRoundTripTest, Scenario) {
   ExpectRoundTrip(s);
 }
 
-TEST(ProtoRoundTripTest, RecordingFrame) {
-  RecordingFrame f;
-  f.set_t_s(12.5);
-  f.set_step(300);
-  RobotFrame* r = f.add_robot();
-  r->set_id(3);
-  r->set_label_a(5);
-  r->set_label_n(2);
-  r->set_x_m(0.25);
-  r->set_y_m(-0.1);
-  r->set_yaw_rad(1.5);
-  BondFrame* b = f.add_bond();
-  b->set_robot_a(3);
-  b->set_slot_a(2);
-  b->set_robot_b(4);
-  b->set_slot_b(4);
-  f.set_yield(1);
-  ExpectRoundTrip(f);
+TEST(ProtoRoundTripTest, RecordingMessages) {
+  RobotStatus r;
+  r.set_robot_id(3);
+  r.set_label_a(5);
+  r.set_label_n(2);
+  r.set_bonded_mask(6);
+  Peer* p = r.add_peer();
+  p->set_slot(2);
+  p->set_robot(4);
+  p->set_peer_slot(4);
+  r.set_sim_time_ns(12'500'000'000);
+  ExpectRoundTrip(r);
+  PoseBlock b;
+  b.set_first_robot(32);
+  for (double v : {0.25, -0.1, 1.5}) b.add_x_m(v);
+  ExpectRoundTrip(b);
 }
 
 }  // namespace
