@@ -269,6 +269,7 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
   const bool tty = isatty(STDOUT_FILENO) != 0 && a.format == "text";
   bool stop_sent = false, clock_ran = false;
+  std::optional<std::pair<std::string, std::chrono::steady_clock::time_point>> first_early;
   std::optional<std::chrono::steady_clock::time_point> stop_at;
   uint32_t last_yield = UINT32_MAX;
   auto stop = [&] {
@@ -289,14 +290,18 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
       w.early.push_back(c.name);
       spdlog::warn("{} ended early ({})", c.name,
                    c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
-      // Before the clock runs the world would wait for it until the
-      // discovery timeout: the swarm cannot start, so say so now.
-      if (!clock_ran && !stop_sent) {
-        err << "flotilla run: " << c.name << " failed before the run started; see "
-            << (l.run_dir / (c.name + ".log")).string() << "\n";
-        w.startup_failed = true;
-        stop();
-      }
+      if (!clock_ran && !first_early) first_early = {c.name, std::chrono::steady_clock::now()};
+    }
+    // A process lost before the clock ran: the world would wait for it
+    // until the discovery timeout, so the swarm cannot start; say so now.
+    // (The world's status comes at 5 Hz: a death just after the start is
+    // given a second to show that the clock did run.)
+    if (first_early && !clock_ran && !stop_sent &&
+        std::chrono::steady_clock::now() - first_early->second > std::chrono::seconds(1)) {
+      err << "flotilla run: " << first_early->first << " failed before the run started; see "
+          << (l.run_dir / (first_early->first + ".log")).string() << "\n";
+      w.startup_failed = true;
+      stop();
     }
     if (group.children()[0].exited) break;
     if (auto st = observer.Poll()) {

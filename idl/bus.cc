@@ -1,5 +1,7 @@
 #include "idl/bus.h"
 
+#include <cstring>
+
 namespace flotilla::bus {
 
 namespace {
@@ -162,6 +164,73 @@ int MatchedReaders(dds_entity_t writer) {
   dds_publication_matched_status_t s{};
   if (dds_get_publication_matched_status(writer, &s) != DDS_RETCODE_OK) return 0;
   return static_cast<int>(s.current_count);
+}
+
+namespace {
+
+// Calls f(endpoint) for every reader the writer has matched.
+template <typename F>
+void ForMatchedReaders(dds_entity_t writer, F&& f) {
+  std::vector<dds_instance_handle_t> handles(256);
+  dds_return_t n = dds_get_matched_subscriptions(writer, handles.data(), handles.size());
+  if (n > static_cast<dds_return_t>(handles.size())) {
+    handles.resize(static_cast<size_t>(n));
+    n = dds_get_matched_subscriptions(writer, handles.data(), handles.size());
+  }
+  for (dds_return_t i = 0; i < n && i < static_cast<dds_return_t>(handles.size()); ++i) {
+    dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(writer, handles[i]);
+    if (!e) continue;
+    f(*e);
+    dds_builtintopic_free_endpoint(e);
+  }
+}
+
+bool SameGuid(const dds_guid_t& a, const dds_guid_t& b) { return std::memcmp(a.v, b.v, sizeof a.v) == 0; }
+
+}  // namespace
+
+int MatchedReadersNaming(dds_entity_t writer, const std::string& partition) {
+  int count = 0;
+  ForMatchedReaders(writer, [&](const dds_builtintopic_endpoint_t& e) {
+    uint32_t n = 0;
+    char** names = nullptr;
+    if (!e.qos || !dds_qget_partition(e.qos, &n, &names)) return;
+    bool named = false;
+    for (uint32_t k = 0; k < n; ++k) {
+      named = named || partition == names[k];
+      dds_free(names[k]);
+    }
+    dds_free(names);
+    count += named;
+  });
+  return count;
+}
+
+int MatchedReadersOfWritersTo(dds_entity_t writer, dds_entity_t reader) {
+  // The participants of the writers the reader has matched.
+  std::vector<dds_guid_t> writers;
+  std::vector<dds_instance_handle_t> handles(1024);
+  dds_return_t n = dds_get_matched_publications(reader, handles.data(), handles.size());
+  if (n > static_cast<dds_return_t>(handles.size())) {
+    handles.resize(static_cast<size_t>(n));
+    n = dds_get_matched_publications(reader, handles.data(), handles.size());
+  }
+  for (dds_return_t i = 0; i < n && i < static_cast<dds_return_t>(handles.size()); ++i) {
+    dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader, handles[i]);
+    if (!e) continue;
+    writers.push_back(e->participant_key);
+    dds_builtintopic_free_endpoint(e);
+  }
+  int count = 0;
+  ForMatchedReaders(writer, [&](const dds_builtintopic_endpoint_t& e) {
+    for (const dds_guid_t& g : writers) {
+      if (SameGuid(g, e.participant_key)) {
+        ++count;
+        return;
+      }
+    }
+  });
+  return count;
 }
 
 }  // namespace flotilla::bus

@@ -119,7 +119,15 @@ int TakeAll(dds_entity_t reader, F&& f) {
   return total;
 }
 
-// Whether the writer has matched at least `count` readers.
+// How many readers the writer has matched.
 int MatchedReaders(dds_entity_t writer);
+// How many of them name `partition` itself among their partitions (not
+// only a wildcard that covers it): the processes a partition is for, not
+// observers that read every partition ("h*").
+int MatchedReadersNaming(dds_entity_t writer, const std::string& partition);
+// How many of them belong to a participant that also writes to `reader`
+// (e.g. a clock reader in a process that publishes robot status: a robot's
+// process, not an observer).
+int MatchedReadersOfWritersTo(dds_entity_t writer, dds_entity_t reader);
 
 }  // namespace flotilla::bus

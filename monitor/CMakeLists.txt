@@ -1,6 +1,7 @@
 # Observation. flotilla_monitor knows nothing of DDS or of the web: the
 # plots, the tracker, the dashboard's scenes and their encoding.
 add_library(flotilla_monitor STATIC
+  bus_batch.cc
   crc32.cc
   flow_plot.cc
   frames.cc
@@ -8,6 +9,8 @@ add_library(flotilla_monitor STATIC
   line_plot.cc
   mcap_reader.cc
   mcap_writer.cc
+  observations.cc
+  recorder.cc
   scene.cc
   tracker.cc
   yield_plot.cc
@@ -15,7 +18,7 @@ add_library(flotilla_monitor STATIC
 target_include_directories(flotilla_monitor PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # Debian's libzstd-dev
-target_link_libraries(flotilla_monitor PUBLIC flotilla_world nlohmann_json::nlohmann_json spdlog::spdlog
+target_link_libraries(flotilla_monitor PUBLIC flotilla_world flotilla_proto nlohmann_json::nlohmann_json spdlog::spdlog
                       PRIVATE PkgConfig::ZSTD)
 flotilla_warnings(flotilla_monitor)
 

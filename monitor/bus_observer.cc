@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "idl/bus.h"
@@ -10,36 +11,31 @@
 
 namespace flotilla::monitor {
 
-void BusBatch::Clear() {
-  statuses.clear();
-  lost.clear();
-  events.clear();
-  poses.clear();
-  world.reset();
-  info.reset();
-  rejected = 0;
-}
-
 namespace {
 
-double ToS(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
+constexpr uint32_t kMaxId = 1u << 24;  // robot ids a run can have (deploy/run_plan.h)
 
 class Observer final : public BusObserver {
  public:
-  explicit Observer(bus::Participant pp) : pp_(std::move(pp)) {}
+  Observer(bus::Participant pp, BusObserverOptions o) : pp_(std::move(pp)), o_(o) {}
 
   Status Init() {
-    const std::vector<std::string> none, world = {bus::kWorldPartition};
+    const std::vector<std::string> none, world = {bus::kWorldPartition}, hosts = {"h*"};
     struct Want {
       bus::Entity* e;
       bus::Topic t;
       const std::vector<std::string>* parts;
+      bool on;
     };
-    for (const Want& w : {Want{&status_r_, bus::Topic::kRobotStatus, &none},
-                          Want{&event_r_, bus::Topic::kRuleEvent, &world},
-                          Want{&pose_r_, bus::Topic::kPose, &none},
-                          Want{&wstatus_r_, bus::Topic::kWorldStatus, &none},
-                          Want{&info_r_, bus::Topic::kRunInfo, &none}}) {
+    for (const Want& w : {Want{&status_r_, bus::Topic::kRobotStatus, &none, true},
+                          Want{&event_r_, bus::Topic::kRuleEvent, &world, true},
+                          Want{&pose_r_, bus::Topic::kPose, &none, true},
+                          Want{&wstatus_r_, bus::Topic::kWorldStatus, &none, true},
+                          Want{&clock_r_, bus::Topic::kClock, &none, true},
+                          Want{&info_r_, bus::Topic::kRunInfo, &none, true},
+                          Want{&latch_r_, bus::Topic::kLatchState, &hosts, o_.latches},
+                          Want{&link_r_, bus::Topic::kLink, &hosts, o_.links}}) {
+      if (!w.on) continue;
       auto e = pp_.ObserverReader(w.t, *w.parts);
       if (!e.ok()) return e.status();
       *w.e = std::move(e).value();
@@ -48,7 +44,8 @@ class Observer final : public BusObserver {
     if (!c.ok()) return c.status();
     control_w_ = std::move(c).value();
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&status_r_, &event_r_, &pose_r_, &wstatus_r_, &info_r_}) {
+    for (const bus::Entity* r : {&status_r_, &event_r_, &pose_r_, &wstatus_r_, &clock_r_, &info_r_, &latch_r_, &link_r_}) {
+      if (!*r) continue;
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
       if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
         return Status::Unavailable("cannot wait on the bus");
@@ -59,107 +56,16 @@ class Observer final : public BusObserver {
 
   void Poll(int64_t timeout_ns, BusBatch& out) override {
     if (timeout_ns > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout_ns);
-    const double wall = ToS(bus::MonotonicNs());
+    out.wall_ns = bus::MonotonicNs();
+    out.unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::system_clock::now().time_since_epoch()).count();
     TakeInfo(out);
-    bus::TakeAll<flotilla_dds_WorldStatus>(wstatus_r_.get(), [&](const flotilla_dds_WorldStatus& s,
-                                                                 const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      WorldObs w;
-      w.run_id = s.run_id;
-      w.state = s.state;
-      w.reason = s.reason;
-      w.t = ToS(s.sim_time_ns);
-      w.real_time_factor = std::isfinite(s.real_time_factor) ? s.real_time_factor : 0;
-      w.expected = static_cast<int>(std::min<uint32_t>(s.robots_expected, 1u << 24));
-      w.discovered = static_cast<int>(std::min<uint32_t>(s.robots_discovered, 1u << 24));
-      w.alive = static_cast<int>(std::min<uint32_t>(s.robots_alive, 1u << 24));
-      w.yield = static_cast<int>(std::min<uint32_t>(s.yield, 1u << 24));
-      w.max_yield = static_cast<int>(std::min<uint32_t>(s.max_yield, 1u << 24));
-      w.encounters = s.encounters;
-      w.contacts = s.contacts;
-      w.links = s.links;
-      w.unlinks = s.unlinks;
-      w.wrong_structures = s.wrong_structures;
-      w.bonds_lost = s.bonds_lost;
-      w.timeout_releases = s.timeout_releases;
-      w.stale_firings = s.stale_firings;
-      w.label_resets = s.label_resets;
-      w.halves = s.halves;
-      out.world = w;
-    });
-    bus::TakeAll<flotilla_dds_RobotStatus>(status_r_.get(), [&](const flotilla_dds_RobotStatus& s,
-                                                                const dds_sample_info_t& info) {
-      if (!info.valid_data) {
-        // The robot's process is gone (liveliness lost) or it left.
-        if (info.instance_state != DDS_IST_ALIVE) out.lost.push_back(static_cast<int>(s.robot_id));
-        return;
-      }
-      if (s.robot_id >= (1u << 24)) {
-        ++out.rejected;
-        return;
-      }
-      RobotObs r;
-      r.robot = static_cast<int>(s.robot_id);
-      r.label = {s.label_a, s.label_n};
-      r.latched = s.latched_mask;
-      r.bonded = s.bonded_mask;
-      for (int k = 0; k < kMaxSlots; ++k) {
-        r.peer[k] = s.peer[k] == bus::kNoRobot || s.peer[k] >= (1u << 24) ? -1 : static_cast<int>(s.peer[k]);
-        r.peer_slot[k] = s.peer_slot[k];
-      }
-      r.busy = s.busy;
-      r.committed = s.committed;
-      r.aborted = s.aborted;
-      r.t = ToS(s.sim_time_ns);
-      r.seq = s.seq;
-      r.bus_hop_us = s.bus_hop_us;
-      out.statuses.push_back(r);
-    });
-    bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
-                                                             const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      if (e.robot >= (1u << 24) || e.kind > 3) {
-        ++out.rejected;
-        return;
-      }
-      RuleObs r;
-      r.robot = static_cast<int>(e.robot);
-      r.txn = e.txn;
-      r.kind = e.kind;
-      r.rule = e.rule;
-      r.coordinator = e.coordinator;
-      r.slot = e.slot;
-      r.peer = e.peer >= (1u << 24) ? -1 : static_cast<int>(e.peer);
-      r.before = {e.before_a, e.before_n};
-      r.after = {e.after_a, e.after_n};
-      r.t = ToS(e.sim_time_ns);
-      r.wall_s = wall;
-      out.events.push_back(r);
-    });
-    bus::TakeAll<flotilla_dds_PoseBlock>(pose_r_.get(), [&](const flotilla_dds_PoseBlock& b,
-                                                            const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      const int n = std::min<int>(b.count, bus::kPoseBlock);
-      if (b.first_robot >= (1u << 24)) {
-        ++out.rejected;
-        return;
-      }
-      PoseObs p;
-      p.first = static_cast<int>(b.first_robot);
-      p.t = ToS(b.sim_time_ns);
-      p.world_wall_ns = b.wall_ns;
-      for (int k = 0; k < n; ++k) {
-        // A body the world could not place (NaN) is not drawn.
-        if (!std::isfinite(b.x_m[k]) || !std::isfinite(b.y_m[k]) || !std::isfinite(b.yaw_rad[k])) {
-          ++out.rejected;
-          break;
-        }
-        p.x.push_back(b.x_m[k]);
-        p.y.push_back(b.y_m[k]);
-        p.yaw.push_back(b.yaw_rad[k]);
-      }
-      out.poses.push_back(std::move(p));
-    });
+    TakeWorld(out);
+    TakeStatus(out);
+    TakeEvents(out);
+    TakePoses(out);
+    if (latch_r_) TakeLatches(out);
+    if (link_r_) TakeLinks(out);
   }
 
   Status Send(uint32_t run_id, uint8_t command, double real_time_factor) override {
@@ -180,6 +86,185 @@ class Observer final : public BusObserver {
   }
 
  private:
+  void TakeWorld(BusBatch& out) {
+    bus::TakeAll<flotilla_dds_WorldStatus>(wstatus_r_.get(), [&](const flotilla_dds_WorldStatus& s,
+                                                                 const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      pb::WorldStatus& w = out.worlds.emplace_back();
+      w.set_run_id(s.run_id);
+      w.set_sim_time_ns(s.sim_time_ns);
+      w.set_state(s.state);
+      w.set_reason(s.reason);
+      w.set_real_time_factor(std::isfinite(s.real_time_factor) ? s.real_time_factor : 0);
+      w.set_robots_expected(std::min(s.robots_expected, kMaxId));
+      w.set_robots_discovered(std::min(s.robots_discovered, kMaxId));
+      w.set_robots_alive(std::min(s.robots_alive, kMaxId));
+      w.set_yield(std::min(s.yield, kMaxId));
+      w.set_max_yield(std::min(s.max_yield, kMaxId));
+      w.set_encounters(s.encounters);
+      w.set_contacts(s.contacts);
+      w.set_links(s.links);
+      w.set_unlinks(s.unlinks);
+      w.set_wrong_structures(s.wrong_structures);
+      w.set_bonds_lost(s.bonds_lost);
+      w.set_timeout_releases(s.timeout_releases);
+      w.set_stale_firings(s.stale_firings);
+      w.set_label_resets(s.label_resets);
+      w.set_halves(s.halves);
+    });
+    bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      pb::Clock& c = out.clocks.emplace_back();
+      c.set_run_id(s.run_id);
+      c.set_sim_time_ns(s.sim_time_ns);
+      c.set_real_time_factor(std::isfinite(s.real_time_factor) ? s.real_time_factor : 0);
+      c.set_anchor_wall_ns(s.anchor_wall_ns);
+      c.set_anchor_sim_ns(s.anchor_sim_ns);
+      c.set_state(s.state);
+      c.set_reason(s.reason);
+      c.set_robots_alive(s.robots_alive);
+    });
+  }
+
+  void TakeStatus(BusBatch& out) {
+    bus::TakeAll<flotilla_dds_RobotStatus>(status_r_.get(), [&](const flotilla_dds_RobotStatus& s,
+                                                                const dds_sample_info_t& info) {
+      if (s.robot_id >= kMaxId) {
+        ++out.rejected;
+        return;
+      }
+      if (!info.valid_data) {
+        // The robot's process is gone (liveliness lost) or it left.
+        if (info.instance_state == DDS_IST_ALIVE) return;
+        pb::RobotStatus& r = out.statuses.emplace_back();
+        r.set_robot_id(s.robot_id);
+        r.set_lost(true);
+        return;
+      }
+      pb::RobotStatus& r = out.statuses.emplace_back();
+      r.set_robot_id(s.robot_id);
+      r.set_label_a(s.label_a);
+      r.set_label_n(s.label_n);
+      r.set_latched_mask(s.latched_mask);
+      r.set_bonded_mask(s.bonded_mask);
+      r.set_connectors(s.connectors);
+      r.set_sim_time_ns(s.sim_time_ns);
+      r.set_seq(s.seq);
+      r.set_busy(s.busy);
+      r.set_committed(s.committed);
+      r.set_aborted(s.aborted);
+      r.set_bus_hop_us(s.bus_hop_us);
+      for (int k = 0; k < bus::kMaxConnectors; ++k) {
+        if (s.peer[k] == bus::kNoRobot) continue;
+        if (s.peer[k] >= kMaxId) {
+          ++out.rejected;
+          continue;
+        }
+        pb::Peer* p = r.add_peer();
+        p->set_slot(static_cast<uint32_t>(k + 1));
+        p->set_robot(s.peer[k]);
+        p->set_peer_slot(s.peer_slot[k]);
+      }
+    });
+  }
+
+  void TakeEvents(BusBatch& out) {
+    bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
+                                                             const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (e.robot >= kMaxId || e.kind > bus::kResetEvent) {
+        ++out.rejected;
+        return;
+      }
+      pb::RuleEvent& r = out.events.emplace_back();
+      r.set_robot(e.robot);
+      r.set_txn(e.txn);
+      r.set_kind(e.kind);
+      r.set_rule(e.rule);
+      r.set_swapped(e.swapped);
+      r.set_coordinator(e.coordinator);
+      r.set_slot(e.slot);
+      r.set_peer(e.peer);
+      r.set_before_a(e.before_a);
+      r.set_before_n(e.before_n);
+      r.set_after_a(e.after_a);
+      r.set_after_n(e.after_n);
+      r.set_sim_time_ns(e.sim_time_ns);
+      r.set_seq(e.seq);
+    });
+  }
+
+  void TakePoses(BusBatch& out) {
+    bus::TakeAll<flotilla_dds_PoseBlock>(pose_r_.get(), [&](const flotilla_dds_PoseBlock& b,
+                                                            const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (b.first_robot >= kMaxId || b.count > bus::kPoseBlock) {
+        ++out.rejected;
+        return;
+      }
+      for (int k = 0; k < b.count; ++k) {
+        // A body the world could not place (NaN) is not drawn.
+        if (!std::isfinite(b.x_m[k]) || !std::isfinite(b.y_m[k]) || !std::isfinite(b.yaw_rad[k])) {
+          ++out.rejected;
+          return;
+        }
+      }
+      pb::PoseBlock& p = out.poses.emplace_back();
+      p.set_first_robot(b.first_robot);
+      p.set_sim_time_ns(b.sim_time_ns);
+      p.set_wall_ns(b.wall_ns);
+      for (int k = 0; k < b.count; ++k) {
+        p.add_x_m(b.x_m[k]);
+        p.add_y_m(b.y_m[k]);
+        p.add_yaw_rad(b.yaw_rad[k]);
+      }
+    });
+  }
+
+  void TakeLatches(BusBatch& out) {
+    bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(), [&](const flotilla_dds_LatchState& s,
+                                                              const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (s.robot >= kMaxId || s.peer >= kMaxId) {
+        ++out.rejected;
+        return;
+      }
+      pb::LatchState& l = out.latches.emplace_back();
+      l.set_robot(s.robot);
+      l.set_slot(s.slot);
+      l.set_peer(s.peer);
+      l.set_peer_slot(s.peer_slot);
+      l.set_contact(s.contact);
+      l.set_state(s.state);
+      l.set_sim_time_ns(s.sim_time_ns);
+    });
+  }
+
+  void TakeLinks(BusBatch& out) {
+    bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(), [&](const flotilla_dds_LinkMessage& m,
+                                                              const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      pb::LinkMessage& l = out.links.emplace_back();
+      l.set_dst(m.dst);
+      l.set_dst_slot(m.dst_slot);
+      l.set_src(m.src);
+      l.set_src_slot(m.src_slot);
+      l.set_contact(m.contact);
+      l.set_deliver_ns(m.deliver_ns);
+      l.set_sent_wall_ns(m.sent_wall_ns);
+      l.set_delay_ns(m.delay_ns);
+      l.set_seq(m.seq);
+      l.set_type(m.type);
+      l.set_kind(m.kind);
+      l.set_txn(m.txn);
+      l.set_label_a(m.label_a);
+      l.set_label_h(m.label_h);
+      l.set_rule(m.rule);
+      l.set_swapped(m.swapped);
+      l.set_reason(m.reason);
+    });
+  }
+
   // RunInfo holds a sequence: taken on loan, copied out, returned.
   void TakeInfo(BusBatch& out) {
     void* samples[4] = {nullptr, nullptr, nullptr, nullptr};
@@ -197,15 +282,16 @@ class Observer final : public BusObserver {
   }
 
   bus::Participant pp_;
-  bus::Entity status_r_, event_r_, pose_r_, wstatus_r_, info_r_, control_w_, ws_;
+  BusObserverOptions o_;
+  bus::Entity status_r_, event_r_, pose_r_, wstatus_r_, clock_r_, info_r_, latch_r_, link_r_, control_w_, ws_;
 };
 
 }  // namespace
 
-StatusOr<std::unique_ptr<BusObserver>> BusObserver::Create(uint32_t domain) {
+StatusOr<std::unique_ptr<BusObserver>> BusObserver::Create(uint32_t domain, BusObserverOptions options) {
   auto pp = bus::Participant::Create(domain);
   if (!pp.ok()) return pp.status();
-  auto o = std::make_unique<Observer>(std::move(pp).value());
+  auto o = std::make_unique<Observer>(std::move(pp).value(), options);
   if (Status st = o->Init(); !st.ok()) return st;
   return std::unique_ptr<BusObserver>(std::move(o));
 }

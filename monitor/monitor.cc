@@ -10,6 +10,7 @@
 #include "idl/bus.h"
 #include "idl/host_clock.h"
 #include "monitor/bus_observer.h"
+#include "monitor/observations.h"
 #include "monitor/scene.h"
 #include "monitor/tracker.h"
 
@@ -100,20 +101,31 @@ class Impl final : public Monitor {
       return;
     }
     state_.bus = "connected";
-    if (b.world && (b.world->run_id == desc_->run_id || desc_->run_id == 0)) tracker_->OnWorldStatus(*b.world);
-    for (const RobotObs& s : b.statuses) tracker_->OnRobotStatus(s);
-    for (int r : b.lost) tracker_->OnRobotLost(r, tracker_->now());
-    for (const RuleObs& e : b.events) tracker_->OnRuleEvent(e);
-    for (const PoseObs& p : b.poses) {
-      tracker_->OnPoses(p.first, p.x, p.y, p.yaw);
-      poses_.stamp_ns = std::max(poses_.stamp_ns, p.world_wall_ns);
+    for (const pb::WorldStatus& w : b.worlds) {
+      if (w.run_id() == desc_->run_id || desc_->run_id == 0) tracker_->OnWorldStatus(ToObs(w));
+    }
+    for (const pb::RobotStatus& s : b.statuses) {
+      if (s.lost()) {
+        tracker_->OnRobotLost(static_cast<int>(s.robot_id()), tracker_->now());
+      } else {
+        tracker_->OnRobotStatus(ToObs(s));
+      }
+    }
+    const double wall_s = static_cast<double>(b.wall_ns) * 1e-9;
+    for (const pb::RuleEvent& e : b.events) tracker_->OnRuleEvent(ToObs(e, wall_s));
+    for (const pb::PoseBlock& p : b.poses) {
+      auto span = [](const google::protobuf::RepeatedField<double>& f) {
+        return std::span<const double>(f.data(), static_cast<size_t>(f.size()));
+      };
+      tracker_->OnPoses(static_cast<int>(p.first_robot()), span(p.x_m()), span(p.y_m()), span(p.yaw_rad()));
+      poses_.stamp_ns = std::max(poses_.stamp_ns, p.wall_ns());
     }
     if (!b.poses.empty()) ++poses_.seq;
     stats_.statuses += b.statuses.size();
     stats_.events += b.events.size();
     stats_.pose_blocks += b.poses.size();
     tracker_->Settle();
-    if (state_.joined_at_s < 0 && (!b.statuses.empty() || b.world)) state_.joined_at_s = tracker_->now();
+    if (state_.joined_at_s < 0 && (!b.statuses.empty() || !b.worlds.empty())) state_.joined_at_s = tracker_->now();
   }
 
   void Publish(int64_t now) {

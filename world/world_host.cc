@@ -230,15 +230,23 @@ class Host final : public WorldHost {
 
   bool Discovered() {
     if (discovered_ < c_.modules) return false;
+    // Each process's own readers (observers read every partition, and may
+    // have matched first).
     for (int h = 0; h < hosts_; ++h) {
-      if (bus::MatchedReaders(latch_w_[h].get()) < 1 || bus::MatchedReaders(relay_w_[h].get()) < 1) return false;
+      const std::string part = bus::HostPartition(h);
+      if (bus::MatchedReadersNaming(latch_w_[h].get(), part) < 1 ||
+          bus::MatchedReadersNaming(relay_w_[h].get(), part) < 1) {
+        return false;
+      }
     }
     for (const bus::Entity* r : {&request_r_, &event_r_, &relay_r_}) {
       dds_subscription_matched_status_t m{};
       dds_get_subscription_matched_status(r->get(), &m);
       if (static_cast<int>(m.current_count) < hosts_) return false;
     }
-    return bus::MatchedReaders(clock_w_.get()) >= hosts_;
+    // Clock readers of robots' processes (those that write robot status),
+    // not of observers.
+    return bus::MatchedReadersOfWritersTo(clock_w_.get(), status_r_.get()) >= hosts_;
   }
 
   // What discovery still waits for, for the log.

@@ -210,37 +210,29 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   const fs::path dir = FreshDir("kill");
   constexpr int kDomain = 213;
   deploy::ProcessGroup launcher;
-  ASSERT_TRUE(Launch(launcher, dir, kDomain, kFast));
+  // At 200x: the world notices a death a lease (1 s wall) later, 200 s
+  // simulated, well before the others could finish (at 1000x they
+  // sometimes did first).
+  std::vector<std::string> args = kFast;
+  args[1] = "200";
+  ASSERT_TRUE(Launch(launcher, dir, kDomain, args));
 
-  // Watch the robots' status on the bus for a robot latched in two samples
-  // half a second apart (a bond: contacts last milliseconds).
+  // Watch the robots' status on the bus for the first robot with a bond.
   setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
   auto pp = bus::Participant::Create(kDomain);
   ASSERT_TRUE(pp.ok()) << pp.status().message();
   auto reader = pp->Reader(bus::Topic::kRobotStatus, {});
   ASSERT_TRUE(reader.ok());
-  std::map<uint32_t, std::chrono::steady_clock::time_point> latched_since;
   int victim = -1;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (victim < 0 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
     bus::TakeAll<flotilla_dds_RobotStatus>(reader->get(), [&](const flotilla_dds_RobotStatus& s,
                                                               const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      if (s.latched_mask == 0) {
-        latched_since.erase(s.robot_id);
-      } else if (!latched_since.count(s.robot_id)) {
-        latched_since[s.robot_id] = std::chrono::steady_clock::now();
-      }
+      if (info.valid_data && s.bonded_mask != 0 && victim < 0) victim = static_cast<int>(s.robot_id);
     });
-    for (const auto& [robot, since] : latched_since) {
-      if (std::chrono::steady_clock::now() - since > std::chrono::milliseconds(500)) {
-        victim = static_cast<int>(robot);
-        break;
-      }
-    }
   }
-  ASSERT_GE(victim, 0) << "no robot stayed latched";
+  ASSERT_GE(victim, 0) << "no robot bonded";
   const auto pids = Pids(dir);
   ASSERT_TRUE(pids.count("agent-" + std::to_string(victim)));
   ASSERT_EQ(kill(pids.at("agent-" + std::to_string(victim)), SIGKILL), 0);

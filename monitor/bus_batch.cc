@@ -1,0 +1,17 @@
+#include "monitor/bus_batch.h"
+
+namespace flotilla::monitor {
+
+void BusBatch::Clear() {
+  statuses.clear();
+  events.clear();
+  poses.clear();
+  worlds.clear();
+  clocks.clear();
+  latches.clear();
+  links.clear();
+  info.reset();
+  rejected = 0;
+}
+
+}  // namespace flotilla::monitor

@@ -1,0 +1,182 @@
+#include "monitor/recorder.h"
+
+#include <google/protobuf/descriptor.pb.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <functional>
+#include <set>
+
+#include "foxglove/SceneUpdate.pb.h"
+
+namespace flotilla::monitor {
+
+namespace {
+
+uint64_t NonNegative(int64_t ns) { return ns < 0 ? 0 : static_cast<uint64_t>(ns); }
+
+// A colour for a sub-assembly key (the dashboard's palette: 24 hues).
+foxglove::Color Rgb(double r, double g, double b) {
+  foxglove::Color c;
+  c.set_r(r);
+  c.set_g(g);
+  c.set_b(b);
+  c.set_a(1);
+  return c;
+}
+
+foxglove::Color KeyColour(uint32_t key, bool free, bool lost) {
+  if (lost) return Rgb(0.19, 0.21, 0.24);
+  if (free) return Rgb(0.36, 0.42, 0.49);
+  const double hue = static_cast<double>(((key + 1) * 2654435761u) % 24) / 4.0;  // 0..6
+  const double x = 1 - std::abs(std::fmod(hue, 2.0) - 1);
+  const double rgb[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
+  const double* v = rgb[std::min(5, static_cast<int>(hue))];
+  return Rgb(0.25 + 0.7 * v[0], 0.25 + 0.7 * v[1], 0.25 + 0.7 * v[2]);
+}
+
+}  // namespace
+
+std::string DescriptorSetOf(const google::protobuf::Descriptor* type) {
+  google::protobuf::FileDescriptorSet set;
+  std::set<std::string> seen;
+  // Imports first, then the file (the order protoc writes them).
+  std::function<void(const google::protobuf::FileDescriptor*)> add = [&](const google::protobuf::FileDescriptor* f) {
+    if (!seen.insert(f->name()).second) return;
+    for (int i = 0; i < f->dependency_count(); ++i) add(f->dependency(i));
+    f->CopyTo(set.add_file());
+  };
+  add(type->file());
+  return set.SerializeAsString();
+}
+
+StatusOr<std::unique_ptr<Recorder>> Recorder::Create(const RecorderOptions& o, const RunDescription& run,
+                                                     const std::string& plan) {
+  auto w = McapWriter::Create(o.path, o.mcap);
+  if (!w.ok()) return w.status();
+  std::unique_ptr<Recorder> r(new Recorder(std::move(w).value(), run, o));
+  pb::RunPlan p;
+  if (!p.ParseFromString(plan)) return Status::InvalidArgument("the run's plan does not parse");
+  if (Status st = r->Put(topics::kRun, 0, 0, p); !st.ok()) return st;
+  if (Status st = r->writer_->Flush(); !st.ok()) return st;
+  return r;
+}
+
+Recorder::Recorder(std::unique_ptr<McapWriter> w, const RunDescription& run, const RecorderOptions& o)
+    : writer_(std::move(w)), run_(run), o_(o) {}
+
+Recorder::~Recorder() {
+  if (Status st = Close(); !st.ok()) spdlog::warn("recording: {}", st.message());
+}
+
+uint16_t Recorder::Channel(const std::string& topic, const google::protobuf::Descriptor* type) {
+  if (auto it = channels_.find(topic); it != channels_.end()) return it->second;
+  auto s = schemas_.find(type->full_name());
+  if (s == schemas_.end()) {
+    s = schemas_.emplace(type->full_name(), writer_->AddSchema(type->full_name(), "protobuf", DescriptorSetOf(type))).first;
+  }
+  const uint16_t id = writer_->AddChannel(s->second, topic, "protobuf");
+  channels_[topic] = id;
+  return id;
+}
+
+Status Recorder::Put(const std::string& topic, uint64_t log_ns, uint64_t publish_ns, const google::protobuf::Message& m) {
+  const uint16_t ch = Channel(topic, m.GetDescriptor());
+  ++counts_[topic];
+  return writer_->Write(ch, sequence_[ch]++, log_ns, publish_ns, m.SerializeAsString());
+}
+
+Status Recorder::Record(const BusBatch& b, const Tracker* t) {
+  if (!writer_->error().ok()) return writer_->error();
+  const uint64_t pub = NonNegative(b.unix_ns);
+  auto put = [&](const char* topic, int64_t sim_ns, const google::protobuf::Message& m) {
+    last_sim_ns_ = std::max(last_sim_ns_, sim_ns);
+    return Put(topic, NonNegative(sim_ns), pub, m);
+  };
+  Status st;
+  for (const pb::WorldStatus& w : b.worlds) {
+    if (st.ok()) st = put(topics::kWorldStatus, w.sim_time_ns(), w);
+    world_ = w;
+  }
+  for (const pb::Clock& c : b.clocks) {
+    if (st.ok()) st = put(topics::kClock, c.sim_time_ns(), c);
+  }
+  for (const pb::RobotStatus& s : b.statuses) {
+    // A lost robot has no time of its own: the latest heard.
+    if (st.ok()) st = put(topics::kRobotStatus, s.lost() ? last_sim_ns_ : s.sim_time_ns(), s);
+    robots_[s.robot_id()] = s;
+  }
+  for (const pb::RuleEvent& e : b.events) {
+    if (st.ok()) st = put(topics::kRuleEvent, e.sim_time_ns(), e);
+  }
+  for (const pb::LatchState& l : b.latches) {
+    if (st.ok()) st = put(topics::kLatchState, l.sim_time_ns(), l);
+  }
+  for (const pb::LinkMessage& l : b.links) {
+    if (st.ok()) st = put(topics::kLink, l.deliver_ns() - l.delay_ns(), l);
+  }
+  for (const pb::PoseBlock& p : b.poses) {
+    if (st.ok()) st = put(topics::kPose, p.sim_time_ns(), p);
+    if (st.ok() && run_.spatial) st = Scene(p, pub, t);
+    poses_[p.first_robot()] = p;
+  }
+  if (st.ok() && b.wall_ns - last_snapshot_ns_ >= o_.snapshot_every_ns) {
+    st = Snapshot(last_sim_ns_, pub);
+    last_snapshot_ns_ = b.wall_ns;
+  }
+  if (st.ok() && b.wall_ns - last_flush_ns_ >= o_.flush_every_ns) {
+    st = writer_->Flush();
+    last_flush_ns_ = b.wall_ns;
+  }
+  return st;
+}
+
+// The block's robots as cubes (the module's side, its draft deep), turned
+// by yaw, coloured by sub-assembly; each replaces the last of its id.
+Status Recorder::Scene(const pb::PoseBlock& p, uint64_t publish_ns, const Tracker* t) {
+  foxglove::SceneUpdate u;
+  const double side = run_.module_side_m > 0 ? run_.module_side_m : 0.035;
+  const int64_t sim = std::max<int64_t>(0, p.sim_time_ns());
+  const int n = std::min({p.x_m_size(), p.y_m_size(), p.yaw_rad_size()});
+  for (int k = 0; k < n; ++k) {
+    const int robot = static_cast<int>(p.first_robot()) + k;
+    foxglove::SceneEntity* e = u.add_entities();
+    e->mutable_timestamp()->set_seconds(sim / 1'000'000'000);
+    e->mutable_timestamp()->set_nanos(static_cast<int32_t>(sim % 1'000'000'000));
+    e->set_frame_id("tank");
+    e->set_id("robot-" + std::to_string(robot));
+    foxglove::CubePrimitive* c = e->add_cubes();
+    c->mutable_pose()->mutable_position()->set_x(p.x_m(k));
+    c->mutable_pose()->mutable_position()->set_y(p.y_m(k));
+    c->mutable_pose()->mutable_orientation()->set_z(std::sin(p.yaw_rad(k) / 2));
+    c->mutable_pose()->mutable_orientation()->set_w(std::cos(p.yaw_rad(k) / 2));
+    c->mutable_size()->set_x(side);
+    c->mutable_size()->set_y(side);
+    c->mutable_size()->set_z(side * 0.7);
+    bool free = true, lost = false;
+    uint32_t key = static_cast<uint32_t>(robot);
+    if (t && robot < t->modules()) {
+      key = static_cast<uint32_t>(t->AssemblyKey(robot));
+      free = t->assemblies().component_size(t->assemblies().component(robot)) < 2;
+      lost = t->robots()[robot].lost;
+    }
+    *c->mutable_color() = KeyColour(key, free, lost);
+  }
+  return Put(topics::kScene, NonNegative(sim), publish_ns, u);
+}
+
+Status Recorder::Snapshot(int64_t sim_ns, uint64_t publish_ns) {
+  pb::Snapshot s;
+  s.set_sim_time_ns(sim_ns);
+  for (const auto& [id, r] : robots_) *s.add_robot() = r;
+  *s.mutable_world() = world_;
+  for (const auto& [first, p] : poses_) *s.add_pose() = p;
+  return Put(topics::kSnapshot, NonNegative(sim_ns), publish_ns, s);
+}
+
+Status Recorder::Close() {
+  if (!writer_) return Status::Ok();
+  return writer_->Close();
+}
+
+}  // namespace flotilla::monitor
