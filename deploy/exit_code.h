@@ -12,6 +12,7 @@ enum ExitCode : int {
   // flotilla run and its processes:
   kExitInterrupted = 3,  // stopped by Ctrl-C, SIGTERM or a stop request before the run's condition
   kExitSwarmFailed = 4,  // the swarm never ran: robots not discovered in time, or a process failed to start
+  kExitWorldDied = 5,    // the world died mid-run (killed or crashed); the recording and history keep what was
 };
 
 inline int ExitCodeFor(const Status& s) {

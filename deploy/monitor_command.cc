@@ -12,6 +12,7 @@
 #include "deploy/program_dir.h"
 #include "deploy/tank_io.h"
 #include "monitor/monitor.h"
+#include "monitor/recorder.h"
 
 namespace flotilla::deploy {
 
@@ -31,6 +32,9 @@ void AddMonitorOptions(CLI::App& cmd, MonitorArgs& a) {
       ->capture_default_str();
   cmd.add_option("--web-root", a.web_root, "Serve the page from this folder instead of the built-in one (development)");
   cmd.add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: the run folder's, or cyclonedds.xml beside flotilla)");
+  cmd.add_option("--record", a.record, "Record the run (the first one heard) into this MCAP file as it goes");
+  cmd.add_flag("--record-links", a.record_links, "Record every link message too (many)");
+  cmd.add_flag("--no-web", a.no_web, "No dashboard: only record (with --record)");
 }
 
 CLI::App* AddMonitorCommand(CLI::App& app, MonitorArgs& a) {
@@ -51,6 +55,7 @@ StatusOr<monitor::RunDescription> DescribeRun(const LoadedPlan& plan) {
   d.ruleset = plan.ruleset.ruleset;
   d.target = plan.ruleset.target;
   d.real_time_factor = p.real_time_factor();
+  p.SerializeToString(&d.plan);
   if (p.world() == "tank") {
     auto tank = TankFromProto(p.tank(), SourceMap("the run's tank", nullptr, nullptr), p.run_dir() + "/plan.textproto");
     if (!tank.ok()) return tank.status();
@@ -113,10 +118,18 @@ int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err
   for (const fs::path& c : configs) {
     if (!fs::exists(c)) return fail(Status::NotFound(c.string() + ": no such DDS configuration"));
   }
+  if (a.no_web && a.record.empty()) return fail(Status::InvalidArgument("--no-web with nothing to do: give --record FILE"));
   o.describe = DescribeRunBytes;
-  o.web.listen = a.listen;
-  o.web.require_token = a.require_token;
-  o.web.web_root = a.web_root;
+  o.web = !a.no_web;
+  o.web_options.listen = a.listen;
+  o.web_options.require_token = a.require_token;
+  o.web_options.web_root = a.web_root;
+  o.bus.links = a.record_links;
+  if (!a.record.empty()) {
+    monitor::RecorderOptions r;
+    r.path = a.record;
+    o.record = r;
+  }
   o.frame_rate_hz = a.frame_rate_hz;
   o.controls = !a.read_only;
 
@@ -131,18 +144,23 @@ int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err
     if (m.ok() || m.status().code() != Status::Code::kUnavailable) break;
   }
   if (!m.ok()) return fail(m.status());
-  out << "flotilla monitor: " << (*m)->url() << "\n" << std::flush;
-  const fs::path url_file = a.run_dir.empty() ? fs::path() : fs::path(a.run_dir) / "monitor.url";
+  if (!a.no_web) out << "flotilla monitor: " << (*m)->url() << "\n" << std::flush;
+  if (!a.record.empty()) out << "flotilla monitor: recording into " << a.record << "\n" << std::flush;
+  const fs::path url_file = a.run_dir.empty() || a.no_web ? fs::path() : fs::path(a.run_dir) / "monitor.url";
   if (!url_file.empty()) {
     if (Status st = WriteFileAtomically(url_file.string(), (*m)->url() + "\n"); !st.ok()) spdlog::warn("{}", st.message());
   }
   (*m)->Run(interrupt.interrupted());
   const monitor::MonitorStats s = (*m)->stats();
-  spdlog::info("monitor: {} scenes, {} sent to clients ({} skipped), {} bytes, {} samples rejected", s.scenes,
-               s.web.scenes_sent, s.web.scenes_skipped, s.web.bytes_sent, s.rejected);
+  spdlog::info("monitor: {} scenes, {} sent to clients ({} skipped), {} bytes, {} samples rejected, {} recorded",
+               s.scenes, s.web.scenes_sent, s.web.scenes_skipped, s.web.bytes_sent, s.rejected, s.recorded);
   if (!url_file.empty()) {
     std::error_code ec;
     fs::remove(url_file, ec);
+  }
+  if (!s.record_error.ok()) {
+    err << "flotilla monitor: the recording " << a.record << " stopped: " << s.record_error.message() << "\n";
+    return kExitRunFailed;
   }
   return kExitDone;
 }

@@ -29,6 +29,9 @@ struct MonitorArgs {
   double frame_rate_hz = 30;
   std::string web_root;
   std::string dds_config;
+  std::string record;         // record the run into this MCAP file
+  bool record_links = false;
+  bool no_web = false;        // record only
 };
 
 CLI::App* AddMonitorCommand(CLI::App& app, MonitorArgs& args);

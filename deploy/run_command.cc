@@ -56,6 +56,8 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_flag("--dashboard{8350}", a.dashboard_port,
                 "Start the live dashboard with the run and print its URL (--dashboard=PORT; default 8350, or any "
                 "free port if that one is taken; 0: any free port)");
+  cmd->add_flag("!--no-record", a.record, "Do not record the run (recording.mcap in the run folder)");
+  cmd->add_flag("--record-links", a.record_links, "Record every link message too (many)");
   cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: cyclonedds.xml beside flotilla)");
   cmd->add_option("--process-log-level", a.log_level, "Log level of the world and agent processes")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
@@ -109,8 +111,10 @@ struct Launch {
   uint32_t domain = 0, run_id = 0;
   int hosts = 0, max_yield = 0;
   std::vector<std::string> world_dds, agent_dds;  // --dds-config arguments (hub discovery)
-  int monitor = -1;  // the dashboard's index in the process group, -1 if none
+  int world = 0;     // indexes in the process group
+  int monitor = -1;  // the monitor's (dashboard, recording), -1 if none
   int agents_from = 1;
+  fs::path recording;  // empty: not recorded
   std::string dashboard_url;
 };
 
@@ -205,18 +209,31 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
   auto spawn = [&](const std::string& name, const std::vector<std::string>& argv) -> StatusOr<int> {
     return group.Spawn(name, argv, (l.run_dir / (name + ".log")).string());
   };
-  std::vector<std::string> world = {l.world_bin.string(), "--plan", l.plan_path.string(), "--log-level", a.log_level};
-  world.insert(world.end(), l.world_dds.begin(), l.world_dds.end());
-  if (auto w = spawn("world", world); !w.ok()) return w.status();
-  if (a.dashboard) {
-    // The default port, or any free one; a port asked for must be free.
-    const int asked = std::stoi(a.dashboard_port);  // checked by the command line
-    const int port = a.dashboard_port == "8350" && !PortFree(asked) ? 0 : asked;
-    auto m = spawn("monitor", {l.monitor_bin.string(), l.run_dir.string(), "--listen",
-                               "127.0.0.1:" + std::to_string(port), "--log-level", "info"});
+  // The monitor first (the recording starts with the run), then the world.
+  if (a.dashboard || a.record) {
+    std::vector<std::string> argv = {l.monitor_bin.string(), l.run_dir.string(), "--log-level", "info"};
+    if (a.dashboard) {
+      // The default port, or any free one; a port asked for must be free.
+      const int asked = std::stoi(a.dashboard_port);  // checked by the command line
+      const int port = a.dashboard_port == "8350" && !PortFree(asked) ? 0 : asked;
+      argv.insert(argv.end(), {"--listen", "127.0.0.1:" + std::to_string(port)});
+    } else {
+      argv.push_back("--no-web");
+    }
+    if (a.record) {
+      l.recording = l.run_dir / "recording.mcap";
+      argv.insert(argv.end(), {"--record", l.recording.string()});
+      if (a.record_links) argv.push_back("--record-links");
+    }
+    auto m = spawn("monitor", argv);
     if (!m.ok()) return m.status();
     l.monitor = *m;
   }
+  std::vector<std::string> world = {l.world_bin.string(), "--plan", l.plan_path.string(), "--log-level", a.log_level};
+  world.insert(world.end(), l.world_dds.begin(), l.world_dds.end());
+  auto w = spawn("world", world);
+  if (!w.ok()) return w.status();
+  l.world = *w;
   l.agents_from = static_cast<int>(group.children().size());
   for (int h = 0; h < l.hosts; ++h) {
     if (interrupted.load()) return Status::Cancelled("interrupted while starting the agents");
@@ -259,6 +276,7 @@ StatusOr<std::string> WaitForDashboard(const Launch& l, ProcessGroup& group) {
 struct Watched {
   std::vector<std::string> early;  // processes that ended before the world
   bool startup_failed = false;
+  bool clock_ran = false;
 };
 
 // Progress, interrupts, the world's end and early deaths, until the world ends.
@@ -274,7 +292,7 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
   uint32_t last_yield = UINT32_MAX;
   auto stop = [&] {
     observer.Stop(l.run_id);
-    group.Signal(0, SIGTERM);
+    group.Signal(l.world, SIGTERM);
     stop_sent = true;
     stop_at = std::chrono::steady_clock::now();
   };
@@ -286,7 +304,7 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
         continue;
       }
       // An agent ends by itself only when the world's clock stops (exit 0).
-      if (i == 0 || group.children()[0].exited || (c.signal == 0 && c.exit_code == kExitDone)) continue;
+      if (i == l.world || group.children()[l.world].exited || (c.signal == 0 && c.exit_code == kExitDone)) continue;
       w.early.push_back(c.name);
       spdlog::warn("{} ended early ({})", c.name,
                    c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
@@ -303,7 +321,7 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
       w.startup_failed = true;
       stop();
     }
-    if (group.children()[0].exited) break;
+    if (group.children()[l.world].exited) break;
     if (auto st = observer.Poll()) {
       if (st->state >= bus::kRunning) clock_ran = true;
       const std::string state = st->state == bus::kPaused ? "  (paused)" : "";
@@ -323,11 +341,17 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
     const bool want_stop = interrupted.load() || (a.wall_limit_s > 0 && wall() > a.wall_limit_s);
     if (want_stop && !stop_sent) stop();
     if (stop_at && std::chrono::steady_clock::now() - *stop_at > std::chrono::seconds(10)) {
-      group.Signal(0, SIGKILL);  // a world that does not stop
+      group.Signal(l.world, SIGKILL);  // a world that does not stop
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   if (tty) out << "\n";
+  w.clock_ran = clock_ran;
+  const ProcessGroup::Child& world = group.children()[l.world];
+  if (world.signal && clock_ran) {
+    err << "flotilla run: the world died mid-run (" << strsignal(world.signal) << "); see "
+        << (l.run_dir / "world.log").string() << "\n";
+  }
   return w;
 }
 
@@ -353,26 +377,39 @@ void StopAgents(const Launch& l, ProcessGroup& group) {
   group.WaitAll(5);
 }
 
-// The dashboard shows the run's end; on a terminal it stays until Ctrl-C.
-void CloseDashboard(const Launch& l, ProcessGroup& group, const std::atomic<bool>& interrupted, std::ostream& out) {
+// The monitor (dashboard, recording) sees the run's end, then closes the
+// recording; on a terminal the dashboard stays until Ctrl-C.
+void StopMonitor(const RunArgs& a, const Launch& l, ProcessGroup& group, const std::atomic<bool>& interrupted,
+                 std::ostream& out) {
   if (l.monitor < 0 || group.children()[l.monitor].exited) return;
-  if (isatty(STDIN_FILENO) && isatty(STDOUT_FILENO) && !interrupted.load()) {
+  if (a.dashboard && isatty(STDIN_FILENO) && isatty(STDOUT_FILENO) && !interrupted.load()) {
     out << "  the dashboard stays open at " << l.dashboard_url << "; Ctrl-C closes it\n" << std::flush;
     while (!interrupted.load() && !group.children()[l.monitor].exited) {
       group.Reap();
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
+  } else {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the world's last status reaches it
   }
   group.Signal(l.monitor, SIGTERM);
-  group.WaitAll(5);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+  while (!group.children()[l.monitor].exited && std::chrono::steady_clock::now() < deadline) {
+    group.Reap();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (!group.children()[l.monitor].exited) {
+    spdlog::warn("the monitor did not stop: killed (its recording is read back to its last whole chunk)");
+    group.Signal(l.monitor, SIGKILL);
+    group.WaitAll(5);
+  }
 }
 
 int OutcomeCode(const Launch& l, const ProcessGroup& group, const Watched& w, bool interrupted) {
-  const ProcessGroup::Child& world = group.children()[0];
-  int code = world.signal ? kExitSwarmFailed : ExitForWorld(world.exit_code);
-  if (interrupted && code != kExitDone) code = kExitInterrupted;
+  const ProcessGroup::Child& world = group.children()[l.world];
+  // A world killed (or crashed) once its clock ran: the run died with it.
+  int code = world.signal ? (w.clock_ran ? kExitWorldDied : kExitSwarmFailed) : ExitForWorld(world.exit_code);
+  if (interrupted && code != kExitDone && code != kExitWorldDied) code = kExitInterrupted;
   if (w.startup_failed) code = kExitSwarmFailed;
-  (void)l;
   return code;
 }
 
@@ -415,7 +452,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     }
     return fail(st);
   }
-  if (l.monitor >= 0) {
+  if (a.dashboard) {
     auto url = WaitForDashboard(l, group);
     if (!url.ok()) {
       group.SignalAll(SIGKILL);
@@ -426,7 +463,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   }
   const Watched w = Watch(a, l, group, *observer, interrupt.interrupted(), out, err);
   StopAgents(l, group);
-  CloseDashboard(l, group, interrupt.interrupted(), out);
+  StopMonitor(a, l, group, interrupt.interrupted(), out);
   const int code = OutcomeCode(l, group, w, interrupt.interrupted().load());
 
   RunFacts facts;
@@ -446,6 +483,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   facts.pose_samples = observer->pose_samples();
   facts.pose_robots = observer->pose_robots();
   facts.dashboard_url = l.dashboard_url;
+  facts.recording = l.recording;
   const nlohmann::json sum = Summarize(facts, group);
   if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
     err << "flotilla run: " << st.message() << "\n";

@@ -23,6 +23,8 @@ struct RunArgs {
   double wall_limit_s = 0;   // stop the run after this many wall seconds (0: none)
   bool dashboard = false;    // start flotilla-monitor with the run
   std::string dashboard_port = "8350";  // its port: a number; 0 for any free one
+  bool record = true;        // recording.mcap in the run folder
+  bool record_links = false;
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);

@@ -8,6 +8,10 @@
 #include <optional>
 
 #include "deploy/exit_code.h"
+#include "deploy/history_io.h"
+#include "deploy/run_plan.h"
+#include "monitor/mcap_reader.h"
+#include "monitor/recording_history.h"
 #include "world/yield_stats.h"
 
 namespace flotilla::deploy {
@@ -24,6 +28,44 @@ std::optional<nlohmann::json> ReadJson(const fs::path& p) {
   } catch (...) {
     return std::nullopt;
   }
+}
+
+// What the recording holds, read back as any reader would; and the
+// history from it when the world wrote none.
+nlohmann::json RecordingSummary(const RunFacts& f) {
+  nlohmann::json j;
+  j["path"] = f.recording.string();
+  auto r = monitor::McapReader::Open(f.recording.string());
+  if (!r.ok()) {
+    j["error"] = r.status().message();
+    return j;
+  }
+  const monitor::McapIntegrity& in = (*r)->integrity();
+  j["complete"] = in.complete;
+  j["bytes"] = in.file_bytes;
+  if (!in.complete) {
+    j["lost"] = {{"bytes", in.bytes_lost}, {"chunks", in.chunks_dropped}, {"what", in.what}};
+  }
+  nlohmann::json counts = nlohmann::json::object();
+  for (const auto& [id, n] : (*r)->statistics().channel_message_counts) {
+    if (auto c = (*r)->channels().find(id); c != (*r)->channels().end()) counts[c->second.topic] = n;
+  }
+  j["messages"] = counts;
+  j["message_count"] = (*r)->statistics().message_count;
+  const fs::path history = f.run_dir / "history.pb";
+  if (!fs::exists(history)) {
+    auto plan = monitor::PlanOfRecording(**r);
+    auto loaded = plan.ok() ? CheckRunPlan(*plan, SourceMap(f.recording.string(), nullptr, nullptr))
+                            : StatusOr<LoadedPlan>(plan.status());
+    if (loaded.ok()) {
+      auto h = monitor::HistoryFromRecording(**r, loaded->ruleset.ruleset, loaded->ruleset.target,
+                                             static_cast<int>(loaded->proto.modules()));
+      if (h.ok() && WriteHistoryFile(history.string(), loaded->proto.ruleset(), {HistoryRun{0, *h}}).ok()) {
+        j["history_from_recording"] = true;
+      }
+    }
+  }
+  return j;
 }
 
 }  // namespace
@@ -59,6 +101,7 @@ const char* OutcomeName(int code) {
     case kExitRunFailed: return "stop condition not met (time limit) or run failed";
     case kExitInterrupted: return "interrupted";
     case kExitSwarmFailed: return "swarm failed (not discovered, or a process failed)";
+    case kExitWorldDied: return "the world died mid-run";
   }
   return "unknown";
 }
@@ -114,6 +157,7 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
   }
   sum["link"] = link;
   sum["poses"] = {{"samples", f.pose_samples}, {"robots", f.pose_robots}};
+  if (!f.recording.empty()) sum["recording"] = RecordingSummary(f);
   return sum;
 }
 
@@ -141,6 +185,14 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
   }
   if (!sum["ended_early"].empty()) out << "  ended early: " << sum["ended_early"].dump() << "\n";
   const std::string dir = sum.value("run_dir", "");
+  if (sum.contains("recording")) {
+    const nlohmann::json& r = sum["recording"];
+    out << "  recording " << r.value("path", "") << " (" << r.value("message_count", uint64_t{0}) << " messages";
+    if (r.contains("lost")) out << "; " << r["lost"].value("what", "");
+    if (r.contains("error")) out << "; " << r.value("error", "");
+    if (r.value("history_from_recording", false)) out << "; the history was rebuilt from it";
+    out << ")\n";
+  }
   out << "  history " << dir << "/history.pb (flotilla check), summary " << dir << "/summary.json\n";
 }
 

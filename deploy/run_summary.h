@@ -27,8 +27,11 @@ struct RunFacts {
   uint64_t pose_samples = 0;
   size_t pose_robots = 0;
   std::string dashboard_url;
+  std::filesystem::path recording;  // empty: not recorded
 };
 
+// Reads the run folder (and the recording); writes history.pb from the
+// recording when the world left none (it died).
 nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group);
 void Report(const nlohmann::json& summary, std::ostream& out);
 

@@ -34,7 +34,10 @@ const char* TopicName(Topic t);
 // sends only to the process that reads "h7".
 std::string HostPartition(int host);
 inline constexpr const char* kWorldPartition = "world";  // what only the world reads
-inline constexpr uint8_t kResetEvent = 3;  // RuleEvent.kind of a label reset (after link, update, unlink)
+inline constexpr uint8_t kResetEvent = 3;     // RuleEvent.kind of a label reset (after link, update, unlink)
+// RuleEvent.kind 4, written by the world: robot's connector `slot` lost its
+// bond to `peer`'s connector `before_n` without an unlink rule.
+inline constexpr uint8_t kBondLostEvent = 4;
 inline constexpr uint32_t kNoRobot = 0xFFFFFFFFu;  // RobotStatus.peer of a connector not latched
 inline constexpr int kMaxConnectors = 8;          // RobotStatus's masks and peer arrays
 inline constexpr int kPoseBlock = 32;             // poses in a PoseBlock

@@ -11,6 +11,7 @@ add_library(flotilla_monitor STATIC
   mcap_writer.cc
   observations.cc
   recorder.cc
+  recording_history.cc
   scene.cc
   tracker.cc
   yield_plot.cc

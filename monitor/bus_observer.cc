@@ -172,7 +172,7 @@ class Observer final : public BusObserver {
     bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
                                                              const dds_sample_info_t& info) {
       if (!info.valid_data) return;
-      if (e.robot >= kMaxId || e.kind > bus::kResetEvent) {
+      if (e.robot >= kMaxId || e.kind > bus::kBondLostEvent) {
         ++out.rejected;
         return;
       }

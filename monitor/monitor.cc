@@ -25,23 +25,26 @@ class Impl final : public Monitor {
   explicit Impl(MonitorOptions o) : o_(std::move(o)) {}
 
   Status Init() {
-    auto bus = BusObserver::Create(o_.domain);
+    auto bus = BusObserver::Create(o_.domain, o_.bus);
     if (!bus.ok()) return bus.status();
     bus_ = std::move(bus).value();
-    auto web = WebServer::Start(o_.web, [this](const std::string& json) { Queue(json); });
-    if (!web.ok()) return web.status();
-    web_ = std::move(web).value();
+    if (o_.web) {
+      auto web = WebServer::Start(o_.web_options, [this](const std::string& json) { Queue(json); });
+      if (!web.ok()) return web.status();
+      web_ = std::move(web).value();
+    }
     if (o_.run) Describe(std::move(*o_.run));
     o_.run.reset();
     return Status::Ok();
   }
 
-  std::string url() const override { return web_->url(); }
-  bool token_required() const override { return web_->token_required(); }
+  std::string url() const override { return web_ ? web_->url() : std::string(); }
+  bool token_required() const override { return web_ && web_->token_required(); }
 
   MonitorStats stats() const override {
     MonitorStats s = stats_;
-    s.web = web_->stats();
+    if (web_) s.web = web_->stats();
+    if (recorder_) s.recorded = recorder_->stats().messages;
     return s;
   }
 
@@ -64,20 +67,49 @@ class Impl final : public Monitor {
         next_frame = t + period;
       }
     }
+    CloseRecording();
   }
 
  private:
+  void CloseRecording() {
+    if (!recorder_) return;
+    if (Status st = recorder_->Close(); !st.ok()) {
+      spdlog::error("recording {}: {}", recorder_->path(), st.message());
+      if (stats_.record_error.ok()) stats_.record_error = st;
+    }
+    stats_.recorded = recorder_->stats().messages;
+    recorder_.reset();
+    record_done_ = true;
+  }
+
+  void StartRecording() {
+    if (!o_.record || recorder_ || record_done_) return;
+    auto r = Recorder::Create(*o_.record, *desc_, desc_->plan);
+    if (!r.ok()) {
+      spdlog::error("cannot record the run: {}", r.status().message());
+      stats_.record_error = r.status();
+      record_done_ = true;
+      return;
+    }
+    recorder_ = std::move(r).value();
+    spdlog::info("recording run {} into {}", desc_->run_id, recorder_->path());
+  }
+
   void Describe(RunDescription d) {
+    // One recording holds one run: a later run on the domain is watched,
+    // not recorded.
+    CloseRecording();
     tracker_.reset();  // it refers to the old description
     desc_ = std::make_unique<RunDescription>(std::move(d));
     tracker_ = std::make_unique<Tracker>(desc_->ruleset, desc_->target, desc_->modules);
-    hello_ = std::make_shared<const std::string>(HelloJson(*desc_, web_->token_required()));
+    hello_ = std::make_shared<const std::string>(HelloJson(*desc_, token_required()));
     ++run_version_;
     poses_ = {};
     last_.reset();
     state_.joined_at_s = -1;
     spdlog::info("run {} ({}): {} robots, {}", desc_->run_id, desc_->name, desc_->modules,
                  desc_->spatial ? "tank" : "well-mixed");
+    StartRecording();
   }
 
   void Apply(BusBatch& b) {
@@ -125,10 +157,20 @@ class Impl final : public Monitor {
     stats_.events += b.events.size();
     stats_.pose_blocks += b.poses.size();
     tracker_->Settle();
+    if (recorder_) {
+      if (Status st = recorder_->Record(b, tracker_.get()); !st.ok()) {
+        // A full disk: what was written stays readable; the run goes on.
+        spdlog::error("recording {} stopped: {}", recorder_->path(), st.message());
+        stats_.record_error = st;
+        recorder_.reset();
+        record_done_ = true;
+      }
+    }
     if (state_.joined_at_s < 0 && (!b.statuses.empty() || !b.worlds.empty())) state_.joined_at_s = tracker_->now();
   }
 
   void Publish(int64_t now) {
+    if (!web_) return;
     if (!tracker_) {
       // No run yet: a scene without robots says so.
       if (!waiting_ || now - last_made_ > kKeepAliveNs) {
@@ -190,6 +232,8 @@ class Impl final : public Monitor {
   std::unique_ptr<WebServer> web_;
   std::unique_ptr<RunDescription> desc_;
   std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<Recorder> recorder_;
+  bool record_done_ = false;
   std::shared_ptr<const std::string> hello_;
   std::shared_ptr<const Scene> last_;
   MonitorState state_;

@@ -13,7 +13,9 @@
 #include <optional>
 #include <string>
 
+#include "monitor/recorder.h"
 #include "monitor/run_description.h"
+#include "monitor/bus_observer.h"
 #include "monitor/web_server.h"
 #include "synth/status.h"
 
@@ -26,15 +28,21 @@ struct MonitorOptions {
   std::optional<RunDescription> run;
   // A serialized RunPlan to its description; errors make the run ignored.
   std::function<StatusOr<RunDescription>(const std::string& plan)> describe;
-  WebOptions web;
+  bool web = true;            // serve the dashboard
+  WebOptions web_options;
   double frame_rate_hz = 30;  // scenes pushed to the browsers per second, at most
   bool controls = true;       // false: pause, resume, factor and stop are refused
+  // Record the run (the first one seen, if several) as MCAP.
+  std::optional<RecorderOptions> record;
+  BusObserverOptions bus;
 };
 
 struct MonitorStats {
   uint64_t scenes = 0;
   uint64_t statuses = 0, events = 0, pose_blocks = 0, rejected = 0;
   WebStats web;
+  uint64_t recorded = 0;  // messages written to the recording
+  Status record_error;    // the recording's first error, if any
 };
 
 class Monitor {
@@ -44,7 +52,7 @@ class Monitor {
   virtual ~Monitor() = default;
   virtual std::string url() const = 0;
   virtual bool token_required() const = 0;
-  // Runs until `stop`.
+  // Runs until `stop`; then closes the recording.
   virtual void Run(const std::atomic<bool>& stop) = 0;
   virtual MonitorStats stats() const = 0;
 };

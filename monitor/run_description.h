@@ -35,6 +35,7 @@ struct RunDescription {
   double module_side_m = 0;
   FlowGrid flow;              // empty for the well-mixed world
   double real_time_factor = 0;  // as planned
+  std::string plan;             // the plan itself (a serialized RunPlan), for recordings
 };
 
 }  // namespace flotilla::monitor

@@ -180,6 +180,13 @@ void Tracker::OnRuleEvent(const RuleObs& e) {
              "robot " + std::to_string(e.robot) + " lost a bond without a rule and took the initial label");
     return;
   }
+  if (e.kind == kBondLostKind) {
+    const int slot = e.slot, peer_slot = e.before.n;
+    AddFault(e.t, FaultKind::kBondLost, peer >= 0 ? std::vector<int>{e.robot, peer} : std::vector<int>{e.robot},
+             "the bond of robot " + std::to_string(e.robot) + ":" + std::to_string(slot) + " and robot " +
+                 std::to_string(e.peer) + ":" + std::to_string(peer_slot) + " was lost without an unlink rule");
+    return;
+  }
   if (e.kind < 0 || e.kind > 2) return;
   ++counts_.halves;
   if (e.coordinator) {
@@ -283,7 +290,8 @@ void Tracker::OnPoses(int first, std::span<const double> x, std::span<const doub
 
 void Tracker::OnWorldStatus(const WorldObs& w) {
   if (world_seen_ && w.run_id == world_.run_id) {
-    // One entry for each rise of the world's counts (it reports at 5 Hz).
+    // One entry for each rise of the world's count (it reports at 5 Hz; bond
+    // losses come one by one, as rule events of kind 4).
     auto rise = [](uint64_t from, uint64_t to) {
       return to > from ? (to - from == 1 ? std::string() : std::to_string(to - from) + " x ") : std::string("-");
     };
@@ -292,10 +300,7 @@ void Tracker::OnWorldStatus(const WorldObs& w) {
                k + "a link rule fired on a label that an update had not reached (the world's count: " +
                    std::to_string(w.stale_firings) + ")");
     }
-    if (const std::string k = rise(world_.bonds_lost, w.bonds_lost); k != "-") {
-      AddFault(w.t, FaultKind::kBondLost, {},
-               k + "a bond lost without an unlink rule (the world's count: " + std::to_string(w.bonds_lost) + ")");
-    }
+
   }
   world_ = w;
   world_seen_ = true;

@@ -60,6 +60,7 @@ struct RuleObs {
   double wall_s = 0;  // when the monitor heard it (its own clock)
 };
 inline constexpr int kResetKind = 3;
+inline constexpr int kBondLostKind = 4;  // from the world: `slot` of `robot` and `before.n` of `peer`
 
 // The world's account (its counters are the run's own).
 struct WorldObs {

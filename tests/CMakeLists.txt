@@ -63,7 +63,7 @@ flotilla_test(swarm_tests
   LIBS flotilla_deploy flotilla_bus
   PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
 target_compile_definitions(swarm_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
-add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world)
+add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
 # Processes against the in-process agent level (statistical; 30 swarm runs).
 flotilla_test(swarm_compare_tests
@@ -96,6 +96,10 @@ add_dependencies(swarm_tests fastdds_status_reader)
 # (tests/e2e, installed by deploy/setup.sh), against real swarms.
 find_program(NODE node REQUIRED)
 add_test(NAME dashboard_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.test.mjs)
+add_test(NAME recording_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/recording.test.mjs)
+set_tests_properties(recording_e2e PROPERTIES
+  ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>"
+  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600)
 set_tests_properties(dashboard_e2e PROPERTIES
   ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_E2E_OUT=${CMAKE_CURRENT_BINARY_DIR}/e2e-output"
   RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 900)

@@ -56,6 +56,7 @@ class Host final : public WorldHost {
     };
     for (const Want& w : {Want{&clock_w_, bus::Topic::kClock, true, &none},
                           Want{&info_w_, bus::Topic::kRunInfo, true, &none},
+                          Want{&loss_w_, bus::Topic::kRuleEvent, true, &world},
                           Want{&wstatus_w_, bus::Topic::kWorldStatus, true, &none},
                           Want{&pose_w_, bus::Topic::kPose, true, &none},
                           Want{&status_r_, bus::Topic::kRobotStatus, false, &none},
@@ -242,7 +243,9 @@ class Host final : public WorldHost {
     for (const bus::Entity* r : {&request_r_, &event_r_, &relay_r_}) {
       dds_subscription_matched_status_t m{};
       dds_get_subscription_matched_status(r->get(), &m);
-      if (static_cast<int>(m.current_count) < hosts_) return false;
+      // Rule events: the world's own writer (of bond losses) is one of them.
+      const int own = r == &event_r_ ? 1 : 0;
+      if (static_cast<int>(m.current_count) < hosts_ + own) return false;
     }
     // Clock readers of robots' processes (those that write robot status),
     // not of observers.
@@ -279,9 +282,25 @@ class Host final : public WorldHost {
     auto L = table_.Release(id);
     if (!L) return;
     env_->OnReleased(*L);
-    if (L->bonded && !unlink) recorder_.OnBondLost(ToS(sim_), L->a, L->sa, L->b, L->sb);
+    if (L->bonded && !unlink) BondLost(L->a, L->sa, L->b, L->sb);
     SendLatch(L->a, L->sa, L->b, L->sb, id, 3);
     SendLatch(L->b, L->sb, L->a, L->sa, id, 3);
+  }
+
+  // A bond released without an unlink rule: into the history, and onto the
+  // bus for observers (a RuleEvent of kind 4 from the world), so that a
+  // recording holds it too.
+  void BondLost(int a, int sa, int b, int sb) {
+    recorder_.OnBondLost(ToS(sim_), a, sa, b, sb);
+    flotilla_dds_RuleEvent e{};
+    e.robot = static_cast<uint32_t>(a);
+    e.kind = bus::kBondLostEvent;
+    e.slot = static_cast<uint8_t>(sa);
+    e.peer = static_cast<uint32_t>(b);
+    e.before_n = static_cast<uint16_t>(sb);  // the peer's connector
+    e.sim_time_ns = sim_;
+    e.seq = ++loss_seq_;
+    dds_write(loss_w_.get(), &e);
   }
 
   void SendLatch(int robot, int slot, int peer, int peer_slot, uint64_t id, uint8_t state) {
@@ -392,7 +411,7 @@ class Host final : public WorldHost {
         for (const LatchTable::Latch& L : table_.Kill(robot)) {
           ++r_.released_on_death;
           env_->OnReleased(L);
-          if (L.bonded) recorder_.OnBondLost(ToS(sim_), L.a, L.sa, L.b, L.sb);
+          if (L.bonded) BondLost(L.a, L.sa, L.b, L.sb);
           SendLatch(L.a, L.sa, L.b, L.sb, L.id, 3);
           SendLatch(L.b, L.sb, L.a, L.sa, L.id, 3);
         }
@@ -574,12 +593,13 @@ class Host final : public WorldHost {
   const int hosts_;
   std::vector<Pose> poses_;
   bool lag_warned_ = false;
-  bus::Entity clock_w_, info_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
+  bus::Entity clock_w_, info_w_, loss_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
   bus::Entity relay_r_;
   std::atomic<uint64_t> relayed_{0};  // counted by the relay listener
   std::vector<bus::Entity> latch_w_, relay_w_;  // by host
   std::vector<char> seen_;
   int discovered_ = 0;
+  uint64_t loss_seq_ = 0;
   bool running_ = false, stop_requested_ = false, paused_ = false, clock_changed_ = false;
   int64_t epoch_ = 0, sim_ = 0;
   double factor_ = c_.real_time_factor;  // the run's factor now (a monitor may change it)

@@ -220,9 +220,20 @@ TEST_F(TrackerTest, WorldCountsThatRiseAreFaults) {
   EXPECT_EQ(k.faults()[0].kind, FaultKind::kStaleFiring);
   EXPECT_NE(k.faults()[0].detail.find("2 x"), std::string::npos) << k.faults()[0].detail;
   // A huge jump (a hostile sample) is still one entry.
-  w.bonds_lost = UINT64_MAX;
+  w.stale_firings = UINT64_MAX;
   k.OnWorldStatus(w);
   EXPECT_EQ(k.faults().size(), 2u);
+  // A bond lost, as the world reports it (a rule event of kind 4).
+  RuleObs loss;
+  loss.robot = 1;
+  loss.peer = 2;
+  loss.kind = kBondLostKind;
+  loss.slot = 3;
+  loss.before = {0, 1};
+  k.OnRuleEvent(loss);
+  ASSERT_EQ(k.faults().size(), 3u);
+  EXPECT_EQ(k.faults().back().kind, FaultKind::kBondLost);
+  EXPECT_EQ(k.faults().back().robots, (std::vector<int>{1, 2}));
   EXPECT_EQ(k.max_yield(), 1);
 }
 

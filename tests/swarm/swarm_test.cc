@@ -282,6 +282,39 @@ TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
   Done(dir);
 }
 
+// SIGKILL of the world mid-run: the launcher says so (exit 5), every agent
+// goes, and nothing that happened is lost: the recording (written by the
+// monitor, which outlives the world) is whole, and the history is rebuilt
+// from it and checks.
+TEST(SwarmTest, AWorldKilledMidRunLosesNothing) {
+  const fs::path dir = FreshDir("world-kill");
+  deploy::ProcessGroup launcher;
+  ASSERT_TRUE(Launch(launcher, dir, 203, {"--rtf", "200"}));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::string log;
+  while (log.find("yield 1/") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    log = ReadText(dir / "launcher.log");
+  }
+  ASSERT_NE(log.find("yield 1/"), std::string::npos) << log;
+  const auto pids = Pids(dir);
+  ASSERT_TRUE(pids.count("world"));
+  ASSERT_EQ(kill(pids.at("world"), SIGKILL), 0);
+  ASSERT_TRUE(launcher.WaitAll(60)) << "the run did not end";
+  EXPECT_EQ(launcher.children()[0].exit_code, 5) << ReadText(dir / "launcher.log");
+  EXPECT_NE(ReadText(dir / "launcher.log").find("the world died mid-run"), std::string::npos);
+  const nlohmann::json s = ReadJson(dir / "summary.json");
+  EXPECT_EQ(s["exit_code"], 5);
+  EXPECT_EQ(s["recording"]["complete"], true) << s["recording"].dump();
+  EXPECT_EQ(s["recording"]["history_from_recording"], true) << s["recording"].dump();
+  EXPECT_GT(s["recording"]["messages"]["/flotilla/rule_event"].get<int>(), 0);
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  EXPECT_NE(check.output.find("every one a valid step"), std::string::npos) << check.output;
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
 // An agent that dies before the clock starts: the swarm cannot run, and the
 // launcher says so at once (exit 4) instead of waiting out the discovery.
 TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {

@@ -1,0 +1,81 @@
+#include "monitor/recording_history.h"
+
+#include <algorithm>
+
+#include "monitor/recorder.h"
+#include "world/assemblies.h"
+#include "world/run_recorder.h"
+
+namespace flotilla::monitor {
+
+StatusOr<pb::RunPlan> PlanOfRecording(const McapReader& r) {
+  const auto ch = r.ChannelByTopic(topics::kRun);
+  if (!ch) return Status::InvalidArgument("it holds no run plan (" + std::string(topics::kRun) + "): not a flotilla recording");
+  std::optional<pb::RunPlan> plan;
+  const std::set<uint16_t> only = {*ch};
+  if (Status st = r.Read(0, UINT64_MAX, [&](const mcap::Message& m) {
+        pb::RunPlan p;
+        if (p.ParseFromArray(m.data.data(), static_cast<int>(m.data.size()))) plan = std::move(p);
+        return false;
+      }, &only);
+      !st.ok()) {
+    return st;
+  }
+  if (!plan) return Status::DataLoss("its run plan is missing or does not parse");
+  return *plan;
+}
+
+StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::Ruleset& rules,
+                                              const synth::Target& target, int modules) {
+  const auto ch = r.ChannelByTopic(topics::kRuleEvent);
+  world::RunRecorder rec(rules, modules, true);
+  // No bonds are known here: the stale-label count it keeps is not used.
+  const world::Assemblies none(target, modules);
+  double end = 0;
+  if (ch) {
+    // File order is the order the events were heard, as the world heard them.
+    Status st = r.ForEach([&](const mcap::Message& m) {
+      if (m.channel_id != *ch) return true;
+      pb::RuleEvent e;
+      if (!e.ParseFromArray(m.data.data(), static_cast<int>(m.data.size()))) return true;
+      if (e.robot() >= static_cast<uint32_t>(modules)) return true;
+      const double t = static_cast<double>(e.sim_time_ns()) * 1e-9;
+      end = std::max(end, t);
+      const int robot = static_cast<int>(e.robot());
+      const int peer = e.peer() < static_cast<uint32_t>(modules) ? static_cast<int>(e.peer()) : -1;
+      switch (e.kind()) {
+        case 0:
+        case 1:
+        case 2: {
+          agent::Effects::Applied ap;
+          ap.txn = e.txn();
+          ap.kind = static_cast<agent::TxnKind>(e.kind());
+          ap.rule = e.rule();
+          ap.swapped = e.swapped();
+          ap.coordinator = e.coordinator();
+          ap.slot = static_cast<int>(e.slot());
+          ap.before = {e.before_a(), static_cast<uint16_t>(e.before_n())};
+          ap.after = {e.after_a(), static_cast<uint16_t>(e.after_n())};
+          rec.OnApplied(robot, peer, ap, t, none);
+          break;
+        }
+        case 3: rec.OnReset(t, robot); break;
+        case 4:
+          if (peer >= 0) rec.OnBondLost(t, robot, static_cast<int>(e.slot()), peer, static_cast<int>(e.before_n()));
+          break;
+        default: break;
+      }
+      return true;
+    });
+    if (!st.ok()) return st;
+  }
+  world::History h = rec.TakeHistory();
+  h.end_time_s = end;
+  std::stable_sort(h.applications.begin(), h.applications.end(),
+                   [](const world::Application& a, const world::Application& b) { return a.t_c < b.t_c; });
+  std::stable_sort(h.losses.begin(), h.losses.end(),
+                   [](const world::BondLoss& a, const world::BondLoss& b) { return a.t < b.t; });
+  return h;
+}
+
+}  // namespace flotilla::monitor
