@@ -14,6 +14,7 @@ add_library(flotilla_deploy STATIC
   process_main.cc
   program_dir.cc
   progress_bar.cc
+  replay_command.cc
   run_command.cc
   run_observer.cc
   run_summary.cc

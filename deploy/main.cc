@@ -10,6 +10,7 @@
 #include "deploy/exit_code.h"
 #include "deploy/flow_command.h"
 #include "deploy/monitor_command.h"
+#include "deploy/replay_command.h"
 #include "deploy/run_command.h"
 #include "deploy/sim_command.h"
 #include "deploy/synth_command.h"
@@ -36,6 +37,8 @@ int main(int argc, char** argv) {
   CLI::App* flow = AddFlowCommand(app, flow_args);
   MonitorArgs monitor_args;
   CLI::App* monitor = AddMonitorCommand(app, monitor_args);
+  ReplayArgs replay_args;
+  CLI::App* replay = AddReplayCommand(app, replay_args);
 
   try {
     app.parse(argc, argv);
@@ -59,5 +62,6 @@ int main(int argc, char** argv) {
   if (*run) return RunRun(run_args, std::cout, std::cerr);
   if (*flow) return RunFlow(flow_args, std::cout, std::cerr);
   if (*monitor) return RunMonitorCommand(monitor_args, std::cout, std::cerr);
+  if (*replay) return RunReplay(replay_args, std::cout, std::cerr);
   return kExitBadInput;
 }

@@ -12,6 +12,7 @@ add_library(flotilla_monitor STATIC
   observations.cc
   recorder.cc
   recording_history.cc
+  replay.cc
   scene.cc
   tracker.cc
   yield_plot.cc

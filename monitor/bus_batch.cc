@@ -12,6 +12,9 @@ void BusBatch::Clear() {
   links.clear();
   info.reset();
   rejected = 0;
+  event_unix_ns.clear();
+  reset = false;
+  restore.reset();
 }
 
 }  // namespace flotilla::monitor

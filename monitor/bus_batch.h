@@ -31,6 +31,13 @@ struct BusBatch {
   std::vector<pb::LinkMessage> links;
   std::optional<RunInfoObs> info;
   uint64_t rejected = 0;     // samples that failed validation (dropped)
+  // A replay: when each rule event was heard in the recorded run (the
+  // system clock), for wall latencies; empty: the batch's own time.
+  std::vector<int64_t> event_unix_ns;
+  // A replay that seeks: start the tracker over from the batch (its
+  // statuses are a snapshot), then restore its counts from `restore`.
+  bool reset = false;
+  std::optional<pb::TrackerState> restore;
   void Clear();
 };
 

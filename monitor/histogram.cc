@@ -46,4 +46,22 @@ double Histogram::Quantile(double q) const {
   return world::Quantile(v, q);
 }
 
+void Histogram::Save(pb::TrackerState::Histogram* out, size_t sample) const {
+  for (uint64_t c : counts_) out->add_counts(c);
+  out->set_total(total_);
+  out->set_max(max_);
+  const size_t step = std::max<size_t>(1, kept_.size() / std::max<size_t>(1, sample));
+  for (size_t i = 0; i < kept_.size(); i += step) out->add_sample(kept_[i]);
+}
+
+void Histogram::Restore(const pb::TrackerState::Histogram& in) {
+  for (size_t i = 0; i < counts_.size(); ++i) counts_[i] = i < static_cast<size_t>(in.counts_size()) ? in.counts(static_cast<int>(i)) : 0;
+  total_ = in.total();
+  max_ = std::isfinite(in.max()) ? in.max() : 0;
+  kept_.clear();
+  for (double v : in.sample()) {
+    if (std::isfinite(v) && kept_.size() < keep_) kept_.push_back(v);
+  }
+}
+
 }  // namespace flotilla::monitor

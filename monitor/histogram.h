@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "flotilla.pb.h"
+
 namespace flotilla::monitor {
 
 class Histogram {
@@ -26,6 +28,11 @@ class Histogram {
   double max() const { return max_; }
   // The q-quantile of the values kept (type 7); 0 if none.
   double Quantile(double q) const;
+
+  // What a snapshot keeps (counts, total, max and up to `sample` of the
+  // values kept), and back.
+  void Save(pb::TrackerState::Histogram* out, size_t sample = 256) const;
+  void Restore(const pb::TrackerState::Histogram& in);
 
  private:
   double lowest_;

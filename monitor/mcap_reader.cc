@@ -313,6 +313,21 @@ void McapReader::ParseRecords(std::string_view records, bool, const Visit* f, bo
   }
 }
 
+std::shared_ptr<const std::string> McapReader::Cached(const mcap::ChunkIndex& ix, Status* st) const {
+  for (const auto& [at, records] : cache_) {
+    if (at == ix.chunk_start_offset) return records;
+  }
+  auto r = ChunkRecords(ix);
+  if (!r.ok()) {
+    *st = r.status();
+    return nullptr;
+  }
+  auto records = std::make_shared<const std::string>(std::move(r).value());
+  cache_.emplace_back(ix.chunk_start_offset, records);
+  if (cache_.size() > 4) cache_.pop_front();
+  return records;
+}
+
 Status McapReader::ForEach(const Visit& f) const {
   bool stop = false;
   for (const mcap::ChunkIndex& ix : chunks_) {
@@ -325,7 +340,7 @@ Status McapReader::ForEach(const Visit& f) const {
 }
 
 Status McapReader::Read(uint64_t start, uint64_t end, const Visit& f, const std::set<uint16_t>* channels) const {
-  std::deque<std::string> held;  // stable: messages point into it
+  std::vector<std::shared_ptr<const std::string>> held;  // messages point into these
   struct Item {
     uint64_t t;
     size_t order;
@@ -334,9 +349,10 @@ Status McapReader::Read(uint64_t start, uint64_t end, const Visit& f, const std:
   std::vector<Item> items;
   for (const mcap::ChunkIndex& ix : chunks_) {
     if (ix.message_end_time < start || ix.message_start_time >= end) continue;
-    auto r = ChunkRecords(ix);
-    if (!r.ok()) return r.status();
-    held.push_back(std::move(r).value());
+    Status st;
+    auto records = Cached(ix, &st);
+    if (!records) return st;
+    held.push_back(records);
     bool stop = false;
     const Visit collect = [&](const mcap::Message& m) {
       if (m.log_time >= start && m.log_time < end && (!channels || channels->count(m.channel_id))) {
@@ -344,7 +360,7 @@ Status McapReader::Read(uint64_t start, uint64_t end, const Visit& f, const std:
       }
       return true;
     };
-    ParseRecords(held.back(), true, &collect, &stop);
+    ParseRecords(*held.back(), true, &collect, &stop);
   }
   std::sort(items.begin(), items.end(),
             [](const Item& a, const Item& b) { return a.t != b.t ? a.t < b.t : a.order < b.order; });

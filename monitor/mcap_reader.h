@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -67,6 +68,10 @@ class McapReader {
   std::string path_;
   int fd_ = -1;
   uint64_t size_ = 0;
+  // The chunks decompressed last (a replay reads the same ones again and
+  // again as it plays): offset -> records, oldest first.
+  mutable std::deque<std::pair<uint64_t, std::shared_ptr<const std::string>>> cache_;
+  std::shared_ptr<const std::string> Cached(const mcap::ChunkIndex& ix, Status* st) const;
   McapIntegrity integrity_;
   std::map<uint16_t, mcap::Schema> schemas_;
   std::map<uint16_t, mcap::Channel> channels_;

@@ -20,14 +20,46 @@ namespace {
 
 constexpr int64_t kKeepAliveNs = 1'000'000'000;  // a scene at least this often, even if nothing changed
 
+// A live run's bus as a source: the dashboard's controls become run
+// controls for the world.
+class BusSource final : public Source {
+ public:
+  explicit BusSource(std::unique_ptr<BusObserver> bus) : bus_(std::move(bus)) {}
+  void Poll(int64_t timeout_ns, BusBatch& out) override { bus_->Poll(timeout_ns, out); }
+  int writers_matched() const override { return bus_->writers_matched(); }
+  void Command(const nlohmann::json& c, uint32_t run_id) override {
+    const std::string op = c.value("op", "");
+    uint8_t command = 0;
+    double factor = 0;
+    if (op == "stop") command = bus::kStop;
+    if (op == "pause") command = bus::kPause;
+    if (op == "resume") command = bus::kResume;
+    if (op == "rate") {
+      factor = c.contains("value") && c["value"].is_number() ? c["value"].get<double>() : 0;
+      if (!(factor > 0 && factor <= bus::kMaxRealTimeFactor)) return;
+      command = bus::kSetFactor;
+    }
+    if (command == 0) return;
+    spdlog::info("run {}: {} {}", run_id, op, command == bus::kSetFactor ? std::to_string(factor) : "");
+    if (Status st = bus_->Send(run_id, command, factor); !st.ok()) spdlog::warn("{}", st.message());
+  }
+
+ private:
+  std::unique_ptr<BusObserver> bus_;
+};
+
 class Impl final : public Monitor {
  public:
   explicit Impl(MonitorOptions o) : o_(std::move(o)) {}
 
   Status Init() {
-    auto bus = BusObserver::Create(o_.domain, o_.bus);
-    if (!bus.ok()) return bus.status();
-    bus_ = std::move(bus).value();
+    if (o_.source) {
+      source_ = o_.source;
+    } else {
+      auto bus = BusObserver::Create(o_.domain, o_.bus);
+      if (!bus.ok()) return bus.status();
+      source_ = std::make_shared<BusSource>(std::move(bus).value());
+    }
     if (o_.web) {
       auto web = WebServer::Start(o_.web_options, [this](const std::string& json) { Queue(json); });
       if (!web.ok()) return web.status();
@@ -55,7 +87,7 @@ class Impl final : public Monitor {
     while (!stop.load()) {
       const int64_t now = bus::MonotonicNs();
       batch.Clear();
-      bus_->Poll(std::max<int64_t>(0, std::min<int64_t>(next_frame - now, period)), batch);
+      source_->Poll(std::max<int64_t>(0, std::min<int64_t>(next_frame - now, period)), batch);
       const bool poses = !batch.poses.empty();
       Apply(batch);
       RunCommands();
@@ -127,12 +159,18 @@ class Impl final : public Monitor {
         ++stats_.rejected;
       }
     }
-    state_.writers_matched = bus_->writers_matched();
+    state_.writers_matched = source_->writers_matched();
+    state_.timeline = source_->timeline();
     if (!tracker_) {
       state_.bus = "waiting";
       return;
     }
-    state_.bus = "connected";
+    state_.bus = o_.source ? "replay" : "connected";
+    if (b.reset) {
+      // A replay that sought: the tracker starts over from the snapshot.
+      tracker_ = std::make_unique<Tracker>(desc_->ruleset, desc_->target, desc_->modules);
+      poses_ = {};
+    }
     for (const pb::WorldStatus& w : b.worlds) {
       if (w.run_id() == desc_->run_id || desc_->run_id == 0) tracker_->OnWorldStatus(ToObs(w));
     }
@@ -144,7 +182,10 @@ class Impl final : public Monitor {
       }
     }
     const double wall_s = static_cast<double>(b.wall_ns) * 1e-9;
-    for (const pb::RuleEvent& e : b.events) tracker_->OnRuleEvent(ToObs(e, wall_s));
+    const bool own_walls = b.event_unix_ns.size() == b.events.size();
+    for (size_t i = 0; i < b.events.size(); ++i) {
+      tracker_->OnRuleEvent(ToObs(b.events[i], own_walls ? static_cast<double>(b.event_unix_ns[i]) * 1e-9 : wall_s));
+    }
     for (const pb::PoseBlock& p : b.poses) {
       auto span = [](const google::protobuf::RepeatedField<double>& f) {
         return std::span<const double>(f.data(), static_cast<size_t>(f.size()));
@@ -153,6 +194,7 @@ class Impl final : public Monitor {
       poses_.stamp_ns = std::max(poses_.stamp_ns, p.wall_ns());
     }
     if (!b.poses.empty()) ++poses_.seq;
+    if (b.restore) tracker_->Restore(*b.restore);
     stats_.statuses += b.statuses.size();
     stats_.events += b.events.size();
     stats_.pose_blocks += b.poses.size();
@@ -210,25 +252,12 @@ class Impl final : public Monitor {
     for (const std::string& text : todo) {
       const nlohmann::json c = nlohmann::json::parse(text, nullptr, false);
       if (!c.is_object() || !desc_ || !o_.controls) continue;
-      const std::string op = c.value("op", "");
-      uint8_t command = 0;
-      double factor = 0;
-      if (op == "stop") command = bus::kStop;
-      if (op == "pause") command = bus::kPause;
-      if (op == "resume") command = bus::kResume;
-      if (op == "rate") {
-        factor = c.contains("value") && c["value"].is_number() ? c["value"].get<double>() : 0;
-        if (!(factor > 0 && factor <= bus::kMaxRealTimeFactor)) continue;
-        command = bus::kSetFactor;
-      }
-      if (command == 0) continue;
-      spdlog::info("run {}: {} {}", desc_->run_id, op, command == bus::kSetFactor ? std::to_string(factor) : "");
-      if (Status st = bus_->Send(desc_->run_id, command, factor); !st.ok()) spdlog::warn("{}", st.message());
+      source_->Command(c, desc_->run_id);
     }
   }
 
   MonitorOptions o_;
-  std::unique_ptr<BusObserver> bus_;
+  std::shared_ptr<Source> source_;
   std::unique_ptr<WebServer> web_;
   std::unique_ptr<RunDescription> desc_;
   std::unique_ptr<Tracker> tracker_;

@@ -15,6 +15,7 @@
 
 #include "monitor/recorder.h"
 #include "monitor/run_description.h"
+#include "monitor/source.h"
 #include "monitor/bus_observer.h"
 #include "monitor/web_server.h"
 #include "synth/status.h"
@@ -35,6 +36,9 @@ struct MonitorOptions {
   // Record the run (the first one seen, if several) as MCAP.
   std::optional<RecorderOptions> record;
   BusObserverOptions bus;
+  // Where samples come from instead of the bus (a replay); then `run`
+  // must be given.
+  std::shared_ptr<Source> source;
 };
 
 struct MonitorStats {

@@ -121,7 +121,7 @@ Status Recorder::Record(const BusBatch& b, const Tracker* t) {
     poses_[p.first_robot()] = p;
   }
   if (st.ok() && b.wall_ns - last_snapshot_ns_ >= o_.snapshot_every_ns) {
-    st = Snapshot(last_sim_ns_, pub);
+    st = Snapshot(last_sim_ns_, pub, t);
     last_snapshot_ns_ = b.wall_ns;
   }
   if (st.ok() && b.wall_ns - last_flush_ns_ >= o_.flush_every_ns) {
@@ -165,9 +165,10 @@ Status Recorder::Scene(const pb::PoseBlock& p, uint64_t publish_ns, const Tracke
   return Put(topics::kScene, NonNegative(sim), publish_ns, u);
 }
 
-Status Recorder::Snapshot(int64_t sim_ns, uint64_t publish_ns) {
+Status Recorder::Snapshot(int64_t sim_ns, uint64_t publish_ns, const Tracker* t) {
   pb::Snapshot s;
   s.set_sim_time_ns(sim_ns);
+  if (t) t->Save(s.mutable_tracker());
   for (const auto& [id, r] : robots_) *s.add_robot() = r;
   *s.mutable_world() = world_;
   for (const auto& [first, p] : poses_) *s.add_pose() = p;

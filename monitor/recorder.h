@@ -65,7 +65,7 @@ class Recorder {
   uint16_t Channel(const std::string& topic, const google::protobuf::Descriptor* type);
   Status Put(const std::string& topic, uint64_t log_ns, uint64_t publish_ns, const google::protobuf::Message& m);
   Status Scene(const pb::PoseBlock& p, uint64_t publish_ns, const Tracker* t);
-  Status Snapshot(int64_t sim_ns, uint64_t publish_ns);
+  Status Snapshot(int64_t sim_ns, uint64_t publish_ns, const Tracker* t);
 
   std::unique_ptr<McapWriter> writer_;
   RunDescription run_;

@@ -85,6 +85,11 @@ std::string RunJson(const Tracker& t, const MonitorState& m) {
       {"monitor",
        {{"bus", m.bus}, {"writers", m.writers_matched}, {"joined_at", m.joined_at_s}, {"rejected", m.rejected}}},
   };
+  if (m.timeline) {
+    const TimelineState& r = *m.timeline;
+    j["replay"] = {{"start", r.start_s}, {"end", r.end_s}, {"t", r.position_s}, {"playing", r.playing},
+                   {"speed", r.speed}};
+  }
   return j.dump();
 }
 

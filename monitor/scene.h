@@ -6,11 +6,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "monitor/run_description.h"
+#include "monitor/source.h"
 #include "monitor/tracker.h"
 
 namespace flotilla::monitor {
@@ -32,6 +34,7 @@ struct MonitorState {
   int writers_matched = 0;
   double joined_at_s = -1;      // simulated time when this monitor first heard the run
   uint64_t rejected = 0;        // samples from the bus that failed validation
+  std::optional<TimelineState> timeline;  // a replay's
 };
 
 struct Scene {

@@ -308,4 +308,79 @@ void Tracker::OnWorldStatus(const WorldObs& w) {
   ++version_;
 }
 
+void Tracker::Save(pb::TrackerState* out) const {
+  out->set_links(counts_.links);
+  out->set_unlinks(counts_.unlinks);
+  out->set_updates(counts_.updates);
+  out->set_resets(counts_.resets);
+  out->set_halves(counts_.halves);
+  out->set_bonds_formed(counts_.bonds_formed);
+  out->set_bonds_broken(counts_.bonds_broken);
+  out->set_inconsistent(counts_.inconsistent);
+  out->set_wrong_structures(counts_.wrong_structures);
+  out->set_lost(counts_.lost);
+  for (uint64_t f : firings_) out->add_firings(f);
+  for (const auto& [t, y] : timeline_) {
+    out->add_yield_t(t);
+    out->add_yield_v(static_cast<uint32_t>(y));
+  }
+  for (const Fault& f : faults_) {
+    pb::TrackerState::Fault* o = out->add_fault();
+    o->set_index(f.index);
+    o->set_t(f.t);
+    o->set_kind(static_cast<uint32_t>(f.kind));
+    for (int r : f.robots) o->add_robots(static_cast<uint32_t>(r));
+    o->set_detail(f.detail);
+  }
+  out->set_fault_count(next_fault_);
+  out->set_cascades_open(cascade_counts_.open);
+  out->set_cascades_done(cascade_counts_.done);
+  out->set_cascades_no_update(cascade_counts_.no_update);
+  out->set_cascades_superseded(cascade_counts_.superseded);
+  prop_sim_.Save(out->mutable_propagation_sim());
+  prop_wall_.Save(out->mutable_propagation_wall());
+  hop_.Save(out->mutable_bus_hop());
+}
+
+void Tracker::Restore(const pb::TrackerState& in) {
+  counts_.links = in.links();
+  counts_.unlinks = in.unlinks();
+  counts_.updates = in.updates();
+  counts_.resets = in.resets();
+  counts_.halves = in.halves();
+  counts_.bonds_formed = in.bonds_formed();
+  counts_.bonds_broken = in.bonds_broken();
+  counts_.inconsistent = in.inconsistent();
+  counts_.wrong_structures = in.wrong_structures();
+  counts_.lost = in.lost();
+  for (size_t i = 0; i < firings_.size(); ++i) {
+    firings_[i] = i < static_cast<size_t>(in.firings_size()) ? in.firings(static_cast<int>(i)) : 0;
+  }
+  timeline_.clear();
+  for (int i = 0; i < std::min(in.yield_t_size(), in.yield_v_size()); ++i) {
+    timeline_.emplace_back(in.yield_t(i), static_cast<int>(in.yield_v(i)));
+  }
+  NoteYield(now_);
+  faults_.clear();
+  for (const pb::TrackerState::Fault& f : in.fault()) {
+    if (faults_.size() >= kMaxFaults) break;
+    Fault o;
+    o.index = f.index();
+    o.t = f.t();
+    o.kind = f.kind() <= static_cast<uint32_t>(FaultKind::kBondLost) ? static_cast<FaultKind>(f.kind())
+                                                                      : FaultKind::kWrongStructure;
+    for (uint32_t r : f.robots()) o.robots.push_back(static_cast<int>(r));
+    o.detail = f.detail();
+    faults_.push_back(std::move(o));
+  }
+  next_fault_ = std::max<uint64_t>(in.fault_count(), faults_.empty() ? 0 : faults_.back().index + 1);
+  cascade_counts_ = {in.cascades_open(), in.cascades_done(), in.cascades_no_update(), in.cascades_superseded()};
+  open_.clear();
+  std::fill(cause_.begin(), cause_.end(), 0);
+  prop_sim_.Restore(in.propagation_sim());
+  prop_wall_.Restore(in.propagation_wall());
+  hop_.Restore(in.bus_hop());
+  ++version_;
+}
+
 }  // namespace flotilla::monitor

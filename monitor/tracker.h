@@ -22,6 +22,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "flotilla.pb.h"
 #include "monitor/histogram.h"
 #include "synth/label.h"
 #include "synth/ruleset.h"
@@ -125,6 +126,11 @@ class Tracker {
   // Ends the cascades whose updates are done; the monitor calls it after
   // each batch of events (a cascade's end needs its bond and labels seen).
   void Settle();
+
+  // Counts and histories to a snapshot, and back (a replay that seeks:
+  // the robots' statuses from the snapshot first, then this).
+  void Save(pb::TrackerState* out) const;
+  void Restore(const pb::TrackerState& in);
 
   int modules() const { return static_cast<int>(robots_.size()); }
   const synth::Ruleset& rules() const { return rules_; }

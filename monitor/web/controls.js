@@ -29,11 +29,59 @@ export class Controls {
 
   update(state, connected) {
     const s = state.run?.state;
+    // A replay has a timeline instead (ReplayBar); the run's controls go.
+    document.getElementById('controls').querySelectorAll('button, input').forEach((e) => {
+      if (e.closest('label')?.id !== 'flow-toggle-label' && e.id !== 'colour-by') e.hidden = !!state.run?.replay;
+    });
+    document.querySelector('label:has(#rtf-input)').hidden = !!state.run?.replay;
     const live = connected && state.hello && (s === 'running' || s === 'paused');
     this.pause.disabled = !(live && s === 'running');
     this.resume.disabled = !(live && s === 'paused');
     this.rtfSet.disabled = !live;
     this.stop.disabled = !(live || (connected && s === 'waiting'));
     if (document.activeElement !== this.rtfInput && state.run?.rtf) this.rtfInput.placeholder = String(state.run.rtf);
+  }
+}
+
+// A replay's timeline: play or pause, speed, a slider to seek, a step to the
+// next rule event, a jump to the next fault. Positions are simulated seconds.
+export class ReplayBar {
+  constructor(send) {
+    this.send = send;
+    this.bar = document.getElementById('replay');
+    this.play = document.getElementById('replay-play');
+    this.slider = document.getElementById('replay-slider');
+    this.time = document.getElementById('replay-time');
+    this.speed = document.getElementById('replay-speed');
+    this.dragging = false;
+    this.play.addEventListener('click', () => this.send({ op: this.playing ? 'pause' : 'play' }));
+    document.getElementById('replay-step').addEventListener('click', () => this.send({ op: 'step' }));
+    document.getElementById('replay-fault').addEventListener('click', () => this.send({ op: 'next_fault' }));
+    this.slider.addEventListener('input', () => { this.dragging = true; this.time.textContent = this.#label(this.#at()); });
+    this.slider.addEventListener('change', () => { this.dragging = false; this.send({ op: 'seek', t: this.#at() }); });
+    this.speed.addEventListener('keydown', (e) => {
+      const v = Number(this.speed.value);
+      if (e.key === 'Enter' && v > 0) this.send({ op: 'speed', value: v });
+    });
+  }
+
+  #at() {
+    const r = this.replay;
+    return r ? r.start + (r.end - r.start) * Number(this.slider.value) / 1000 : 0;
+  }
+  #label(t) { return `${t.toFixed(1)} s of ${this.replay?.end.toFixed(1) ?? '–'} s`; }
+
+  update(state) {
+    const r = state.run?.replay;
+    this.bar.hidden = !r;
+    if (!r) return;
+    this.replay = r;
+    this.playing = r.playing;
+    this.play.textContent = r.playing ? 'Pause' : 'Play';
+    if (!this.dragging) {
+      this.slider.value = String(Math.round((r.t - r.start) / Math.max(1e-9, r.end - r.start) * 1000));
+      this.time.textContent = this.#label(r.t);
+    }
+    if (document.activeElement !== this.speed) this.speed.placeholder = String(+r.speed.toPrecision(4));
   }
 }

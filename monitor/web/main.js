@@ -7,7 +7,7 @@ import { TankView } from './tank_view.js';
 import { AssemblyView } from './assembly_view.js';
 import { drawYield, drawHistogram, seconds } from './plots.js';
 import { Tables } from './tables.js';
-import { Controls } from './controls.js';
+import { Controls, ReplayBar } from './controls.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -29,6 +29,7 @@ let dirty = true, lastPoseSerial = 0, socket = null, retry = 500;
 
 const tables = new Tables((i) => app.select(i));
 const controls = new Controls((m) => app.send(m));
+const replayBar = new ReplayBar((m) => app.send(m));
 
 function setView() {
   const spatial = app.state.hello?.world === 'tank';
@@ -164,6 +165,7 @@ function loop(now) {
     side();
     tables.update(app.state, app.selected);
     controls.update(app.state, app.connected);
+    replayBar.update(app.state);
     app.stats.slowMs += performance.now() - t0;
   }
 }

@@ -1,0 +1,76 @@
+#include "deploy/replay_command.h"
+
+#include <spdlog/spdlog.h>
+
+#include "deploy/exit_code.h"
+#include "deploy/interrupt.h"
+#include "deploy/monitor_command.h"
+#include "deploy/run_plan.h"
+#include "deploy/run_summary.h"
+#include "monitor/mcap_reader.h"
+#include "monitor/monitor.h"
+#include "monitor/recording_history.h"
+#include "monitor/replay.h"
+
+namespace flotilla::deploy {
+
+CLI::App* AddReplayCommand(CLI::App& app, ReplayArgs& a) {
+  CLI::App* cmd = app.add_subcommand("replay", "Serve the dashboard from a recording (recording.mcap), with a timeline");
+  cmd->add_option("recording", a.recording, "A run's recording (MCAP)")->required();
+  cmd->add_option("--listen", a.listen, "ADDR:PORT of the dashboard; 0 as the port takes any free one")
+      ->capture_default_str();
+  cmd->add_flag("--require-token", a.require_token, "Require the printed token even on loopback");
+  cmd->add_option("--speed", a.speed, "Simulated seconds per wall second (default: the run's own factor)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--paused", a.paused, "Start paused at the beginning");
+  cmd->add_option("--web-root", a.web_root, "Serve the page from this folder instead of the built-in one (development)");
+  return cmd;
+}
+
+int RunReplay(const ReplayArgs& a, std::ostream& out, std::ostream& err) {
+  auto fail = [&](const Status& s) {
+    err << "flotilla replay: " << s.message() << "\n";
+    return ExitCodeFor(s);
+  };
+  auto reader = monitor::McapReader::Open(a.recording);
+  if (!reader.ok()) return fail(reader.status());
+  const monitor::McapIntegrity& in = (*reader)->integrity();
+  const monitor::mcap::Statistics& st = (*reader)->statistics();
+  if (!in.complete) {
+    // Say what was lost, then replay what is there.
+    out << "flotilla replay: " << a.recording << ": " << in.what;
+    if (in.bytes_lost > 0) out << "; the last " << in.bytes_lost << " bytes are lost";
+    out << "; " << st.message_count << " messages up to " << Secs(static_cast<double>(st.message_end_time) * 1e-9)
+        << " simulated are there\n";
+  }
+  auto plan = monitor::PlanOfRecording(**reader);
+  if (!plan.ok()) return fail(plan.status().WithPrefix(a.recording));
+  auto loaded = CheckRunPlan(*plan, SourceMap(a.recording + " (its run plan)", nullptr, nullptr));
+  if (!loaded.ok()) return fail(loaded.status());
+  auto desc = DescribeRun(*loaded);
+  if (!desc.ok()) return fail(desc.status());
+  desc->run_dir.clear();
+
+  monitor::ReplayOptions ro;
+  ro.speed = a.speed;
+  ro.start_paused = a.paused;
+  auto replay = monitor::Replay::Open(std::move(reader).value(), loaded->proto.real_time_factor(), ro);
+  if (!replay.ok()) return fail(replay.status().WithPrefix(a.recording));
+
+  monitor::MonitorOptions o;
+  o.run = std::move(desc).value();
+  o.source = std::shared_ptr<monitor::Source>(std::move(replay).value());
+  o.web_options.listen = a.listen;
+  o.web_options.require_token = a.require_token;
+  o.web_options.web_root = a.web_root;
+  InterruptWatcher interrupt;  // before any thread
+  auto m = monitor::Monitor::Start(std::move(o));
+  if (!m.ok()) return fail(m.status());
+  out << "flotilla replay: " << a.recording << " (" << st.message_count << " messages, "
+      << Secs(static_cast<double>(st.message_end_time) * 1e-9) << " simulated) at " << (*m)->url() << "\n"
+      << std::flush;
+  (*m)->Run(interrupt.interrupted());
+  return kExitDone;
+}
+
+}  // namespace flotilla::deploy
