@@ -12,6 +12,7 @@
 #include "monitor/bus_observer.h"
 #include "monitor/observations.h"
 #include "monitor/scene.h"
+#include "monitor/scene_update.h"
 #include "monitor/tracker.h"
 
 namespace flotilla::monitor {
@@ -19,6 +20,9 @@ namespace flotilla::monitor {
 namespace {
 
 constexpr int64_t kKeepAliveNs = 1'000'000'000;  // a scene at least this often, even if nothing changed
+
+// Foxglove channel ids, stable across runs.
+enum class FoxgloveTopic : uint32_t { kRobotStatus = 1, kRuleEvent, kWorldStatus, kClock, kLatchState, kPose, kScene };
 
 // A live run's bus as a source: the dashboard's controls become run
 // controls for the world.
@@ -142,6 +146,50 @@ class Impl final : public Monitor {
     spdlog::info("run {} ({}): {} robots, {}", desc_->run_id, desc_->name, desc_->modules,
                  desc_->spatial ? "tank" : "well-mixed");
     StartRecording();
+    if (web_) web_->FoxgloveAdvertise(FoxgloveChannels(desc_->spatial));
+  }
+
+  // The channels Foxglove clients may subscribe to: a recording's topics.
+  static std::vector<FoxgloveChannel> FoxgloveChannels(bool spatial) {
+    struct Ch {
+      FoxgloveTopic id;
+      const char* topic;
+      const google::protobuf::Descriptor* type;
+    };
+    std::vector<Ch> all = {{FoxgloveTopic::kRobotStatus, topics::kRobotStatus, pb::RobotStatus::descriptor()},
+                           {FoxgloveTopic::kRuleEvent, topics::kRuleEvent, pb::RuleEvent::descriptor()},
+                           {FoxgloveTopic::kWorldStatus, topics::kWorldStatus, pb::WorldStatus::descriptor()},
+                           {FoxgloveTopic::kClock, topics::kClock, pb::Clock::descriptor()},
+                           {FoxgloveTopic::kLatchState, topics::kLatchState, pb::LatchState::descriptor()}};
+    if (spatial) {
+      all.push_back({FoxgloveTopic::kPose, topics::kPose, pb::PoseBlock::descriptor()});
+      all.push_back({FoxgloveTopic::kScene, topics::kScene, foxglove::SceneUpdate::descriptor()});
+    }
+    std::vector<FoxgloveChannel> out;
+    for (const Ch& c : all) {
+      out.push_back({static_cast<uint32_t>(c.id), c.topic, "protobuf", c.type->full_name(), DescriptorSetOf(c.type)});
+    }
+    return out;
+  }
+
+  // Everything in the batch to Foxglove clients (only when there are some).
+  void PublishFoxglove(const BusBatch& b) {
+    if (!web_ || web_->foxglove_clients() == 0) return;
+    auto put = [&](FoxgloveTopic ch, int64_t sim_ns, const google::protobuf::Message& m) {
+      web_->FoxglovePublish(static_cast<uint32_t>(ch), static_cast<uint64_t>(std::max<int64_t>(0, sim_ns)),
+                            m.SerializeAsString());
+    };
+    for (const pb::WorldStatus& w : b.worlds) put(FoxgloveTopic::kWorldStatus, w.sim_time_ns(), w);
+    for (const pb::Clock& c : b.clocks) put(FoxgloveTopic::kClock, c.sim_time_ns(), c);
+    for (const pb::RobotStatus& s : b.statuses) put(FoxgloveTopic::kRobotStatus, s.sim_time_ns(), s);
+    for (const pb::RuleEvent& e : b.events) put(FoxgloveTopic::kRuleEvent, e.sim_time_ns(), e);
+    for (const pb::LatchState& l : b.latches) put(FoxgloveTopic::kLatchState, l.sim_time_ns(), l);
+    for (const pb::PoseBlock& p : b.poses) {
+      put(FoxgloveTopic::kPose, p.sim_time_ns(), p);
+      if (desc_ && desc_->spatial) {
+        put(FoxgloveTopic::kScene, p.sim_time_ns(), SceneUpdateOf(p, desc_->module_side_m, tracker_.get()));
+      }
+    }
   }
 
   void Apply(BusBatch& b) {
@@ -199,6 +247,7 @@ class Impl final : public Monitor {
     stats_.events += b.events.size();
     stats_.pose_blocks += b.poses.size();
     tracker_->Settle();
+    PublishFoxglove(b);
     if (recorder_) {
       if (Status st = recorder_->Record(b, tracker_.get()); !st.ok()) {
         // A full disk: what was written stays readable; the run goes on.

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "monitor/foxglove_endpoint.h"
 #include "monitor/frames.h"
 #include "monitor/web_assets.h"
 
@@ -160,6 +161,7 @@ class Server final : public WebServer {
     mg_set_websocket_handler(ctx_, "/ws", &Server::OnWsConnect, &Server::OnWsReady, &Server::OnWsData,
                              &Server::OnWsClose, this);
     mg_set_request_handler(ctx_, "/", &Server::OnHttp, this);
+    foxglove_ = std::make_unique<FoxgloveEndpoint>(ctx_, [this](const mg_connection* c) { return AllowFoxglove(c); });
     return Status::Ok();
   }
 
@@ -173,6 +175,12 @@ class Server final : public WebServer {
       c->cv.notify_one();
     }
   }
+
+  void FoxgloveAdvertise(std::vector<FoxgloveChannel> channels) override { foxglove_->Advertise(std::move(channels)); }
+  void FoxglovePublish(uint32_t channel, uint64_t time_ns, std::string_view payload) override {
+    foxglove_->Publish(channel, time_ns, payload);
+  }
+  int foxglove_clients() const override { return foxglove_->clients(); }
 
   int port() const override { return port_; }
   bool token_required() const override { return token_required_; }
@@ -191,6 +199,8 @@ class Server final : public WebServer {
     s.bytes_sent = bytes_.load();
     s.clients_dropped = dropped_.load();
     s.refused = refused_.load();
+    s.foxglove_clients = foxglove_->clients();
+    s.foxglove_dropped = foxglove_->dropped();
     return s;
   }
 
@@ -211,6 +221,21 @@ class Server final : public WebServer {
       return true;
     }
     return SameSecret(Field(Header(ri, "Cookie"), "flotilla_token", ';'), o_.token);
+  }
+
+  // Foxglove: the token rules of the page; origins: none (the desktop app,
+  // tools), this server's own, or Foxglove's web app.
+  bool AllowFoxglove(const mg_connection* conn) {
+    const mg_request_info* ri = mg_get_request_info(conn);
+    bool from_query = false;
+    const std::string origin = Header(ri, "Origin");
+    bool origin_ok = origin.empty() || origin == "http://" + Header(ri, "Host");
+    for (const std::string& o : o_.foxglove_origins) origin_ok = origin_ok || origin == o;
+    if (!Allowed(ri, &from_query) || !origin_ok) {
+      ++refused_;
+      return false;
+    }
+    return true;
   }
 
   static int OnHttp(mg_connection* conn, void* self) {
@@ -368,6 +393,7 @@ class Server final : public WebServer {
   WebOptions o_;
   CommandHandler on_command_;
   mg_context* ctx_ = nullptr;
+  std::unique_ptr<FoxgloveEndpoint> foxglove_;  // outlives mg_stop (its close handlers run then)
   bool loopback_ = true, token_required_ = false;
   std::string host_;
   int port_ = 0;

@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "monitor/scene.h"
@@ -32,12 +33,25 @@ struct WebOptions {
   std::string token;            // empty: generated (128 random bits, hex)
   int max_clients = 16;
   std::string web_root;         // serve the page from this folder instead (development)
+  // Foxglove (/foxglove) is also open to pages of these origins (its web app).
+  std::vector<std::string> foxglove_origins = {"https://app.foxglove.dev"};
+};
+
+// A channel the Foxglove endpoint (/foxglove) advertises.
+struct FoxgloveChannel {
+  uint32_t id = 0;
+  std::string topic;
+  std::string encoding = "protobuf";
+  std::string schema_name;
+  std::string schema;  // binary (a FileDescriptorSet); sent base64
 };
 
 struct WebStats {
   int clients = 0;
   uint64_t scenes_sent = 0, scenes_skipped = 0, bytes_sent = 0, clients_dropped = 0;
   uint64_t refused = 0;  // requests without the token or from a foreign origin
+  int foxglove_clients = 0;
+  uint64_t foxglove_dropped = 0;  // frames a slow Foxglove client lost
 };
 
 class WebServer {
@@ -48,6 +62,11 @@ class WebServer {
   virtual ~WebServer() = default;
 
   virtual void Publish(std::shared_ptr<const Scene> scene) = 0;
+  // Foxglove's WebSocket protocol at /foxglove: the channels (a new run
+  // replaces them), and a message on one (to the clients subscribed).
+  virtual void FoxgloveAdvertise(std::vector<FoxgloveChannel> channels) = 0;
+  virtual void FoxglovePublish(uint32_t channel, uint64_t time_ns, std::string_view payload) = 0;
+  virtual int foxglove_clients() const = 0;
   virtual int port() const = 0;
   virtual bool token_required() const = 0;
   // The URL to open (with the token when one is required).

@@ -104,6 +104,10 @@ add_test(NAME replay_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/
 set_tests_properties(replay_e2e PROPERTIES
   ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_E2E_OUT=${CMAKE_CURRENT_BINARY_DIR}/e2e-output"
   RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600)
+add_test(NAME foxglove_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/foxglove.test.mjs)
+set_tests_properties(foxglove_e2e PROPERTIES
+  ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>"
+  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600)
 set_tests_properties(dashboard_e2e PROPERTIES
   ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_E2E_OUT=${CMAKE_CURRENT_BINARY_DIR}/e2e-output"
   RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 900)
