@@ -22,6 +22,7 @@ add_library(flotilla_deploy STATIC
   ruleset_io.cc
   scenario_io.cc
   sim_command.cc
+  sim_recording.cc
   synth_command.cc
   swarm_json.cc
   tank_io.cc

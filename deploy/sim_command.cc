@@ -12,6 +12,7 @@
 #include "deploy/atomic_file.h"
 #include "deploy/exit_code.h"
 #include "deploy/history_io.h"
+#include "deploy/sim_recording.h"
 #include "deploy/interrupt.h"
 #include "deploy/progress_bar.h"
 #include "monitor/line_plot.h"
@@ -52,7 +53,8 @@ struct Result {
 
 // One ensemble of one ruleset under one setup.
 StatusOr<Result> RunOne(const SimSetup& s, const NamedRuleset& r, const InterruptWatcher& interrupt,
-                        const std::string& label, bool keep_history, bool& interrupted) {
+                        const std::string& label, bool keep_history, bool& interrupted,
+                        world::AgentTrace* trace = nullptr) {
   Result res;
   res.name = r.name;
   res.agents = s.agents;
@@ -68,7 +70,9 @@ StatusOr<Result> RunOne(const SimSetup& s, const NamedRuleset& r, const Interrup
       ao.record_history = keep_history;
       e = world::RunEnsemble(
           [&](uint64_t i) {
-            extras[i] = world::RunAgents(r.ruleset, s.target, ao, s.ensemble.seed, i, &interrupt.interrupted());
+            world::AgentOptions mine = ao;
+            if (i == 0) mine.trace = trace;  // run 0 only: the recording holds one run
+            extras[i] = world::RunAgents(r.ruleset, s.target, mine, s.ensemble.seed, i, &interrupt.interrupted());
             world::RunResult run = extras[i].run;
             return run;
           },
@@ -183,6 +187,200 @@ Status Apply(const Sweep& sw, double v, SimSetup& s) {
   return Status::Ok();
 }
 
+// --sweep: an ensemble for each value, one row (and point) each.
+int RunSweep(const SimArgs& a, const SimSetup& s, const InterruptWatcher& interrupt, std::ostream& out,
+             std::ostream& err) {
+  auto fail = [&](const Status& st) {
+    err << "flotilla sim: " << st.message() << "\n";
+    return ExitCodeFor(st);
+  };
+  bool interrupted = false;
+  auto sw = ParseSweep(a.sweep);
+  if (!sw.ok()) return fail(sw.status());
+  std::string csv =
+      "ruleset," + sw->key +
+      ",runs,reached_max_fraction,final_yield_mean,max_yield_time_mean_s,max_yield_time_q50_s,"
+      "wrong_structures_per_run,aborted_per_run,timeout_releases_per_run,stale_firings_per_run,bonds_lost_per_run\n";
+  std::vector<monitor::Panel> panels(2);
+  panels[0].y_label = "final mean yield";
+  panels[1].y_label = "mean time to maximum yield (s)";
+  out << "sweep of " << sw->key << " (" << s.ensemble.runs << " runs each)\n";
+  for (const NamedRuleset& r : s.rulesets) {
+    monitor::Panel::Series ys{r.name, {}}, ts{r.name, {}};
+    for (double v : sw->values) {
+      if (interrupt.interrupted().load()) break;
+      SimSetup at = s;
+      if (Status st = Apply(*sw, v, at); !st.ok()) return fail(st);
+      auto res = RunOne(at, r, interrupt, r.name + " " + sw->key + "=" + Fixed(v, 3), false, interrupted);
+      if (!res.ok()) return fail(res.status());
+      const world::EnsembleSummary& m = res->summary;
+      const double per = m.runs ? 1.0 / m.runs : 0;
+      const double final_yield = m.curve.empty() ? 0 : m.curve.back().yield.mean;
+      csv += r.name + "," + Fixed(v, 4) + "," + std::to_string(m.runs) + "," + Fixed(m.reached_max_fraction, 4) + "," +
+             Fixed(final_yield, 4) + "," + Fixed(res->max_yield_time_s.mean, 2) + "," +
+             Fixed(res->max_yield_time_s.q50, 2) + "," + Fixed(res->faults.wrong_structures * per, 4) + "," +
+             Fixed(res->faults.aborted * per, 4) + "," + Fixed(res->faults.timeout_releases * per, 4) + "," +
+             Fixed(res->faults.stale_firings * per, 4) + "," + Fixed(res->faults.bonds_lost * per, 4) + "\n";
+      out << r.name << " " << sw->key << " = " << v << ": final yield " << Fixed(final_yield, 2) << ", reached "
+          << Fixed(100 * m.reached_max_fraction, 0) << " %, time to maximum yield "
+          << (res->max_yield_time_s.count ? Fixed(res->max_yield_time_s.mean, 0) + " s" : std::string("never"))
+          << "\n  " << FaultText(res->faults, m.runs) << "\n";
+      ys.points.push_back({v, final_yield});
+      if (res->max_yield_time_s.count) ts.points.push_back({v, res->max_yield_time_s.mean});
+    }
+    panels[0].series.push_back(ys);
+    panels[1].series.push_back(ts);
+  }
+  if (!a.csv_path.empty()) {
+    if (Status st = WriteFileAtomically(a.csv_path, csv); !st.ok()) return fail(st);
+  }
+  if (!a.svg_path.empty()) {
+    const std::string title = s.target.name() + ", " + std::to_string(s.micro.modules) + " robots, " +
+                              std::to_string(s.ensemble.runs) + " runs per point";
+    if (Status st = WriteFileAtomically(a.svg_path, monitor::LinePlotSvg(title, sw->key, panels)); !st.ok()) {
+      return fail(st);
+    }
+  }
+  if (interrupted || interrupt.interrupted().load()) {
+    err << "flotilla sim: interrupted; the results above cover what finished\n";
+    return kExitRunFailed;
+  }
+  return kExitDone;
+}
+
+// The yield curves as CSV.
+Status WriteCsv(const std::string& path, const SimSetup& s, const std::vector<Result>& results) {
+  const bool agents = s.agents;
+  std::string csv = std::string("ruleset,step,") + (agents ? "time_s," : "") + "runs,mean,sd,q10,q50,q90\n";
+  for (const Result& r : results) {
+    for (size_t k = 0; k < r.summary.curve.size(); ++k) {
+      const world::YieldPoint& p = r.summary.curve[k];
+      csv += r.name + "," + std::to_string(p.step) + "," +
+             (agents ? Fixed(k < r.sample_time_s.size() ? r.sample_time_s[k] : 0, 2) + "," : std::string()) +
+             std::to_string(p.yield.count) + "," + Fixed(p.yield.mean, 4) + "," + Fixed(p.yield.sd, 4) + "," +
+             Fixed(p.yield.q10, 2) + "," + Fixed(p.yield.q50, 2) + "," + Fixed(p.yield.q90, 2) + "\n";
+    }
+  }
+  return WriteFileAtomically(path, csv);
+}
+
+// The yield curves plotted as SVG.
+Status WriteSvg(const std::string& path, const SimSetup& s, const std::vector<Result>& results) {
+  std::vector<monitor::YieldSeries> series;
+  for (const Result& r : results) {
+    series.push_back({r.name, r.summary.curve});
+    // In the tank a step is a physics step: plot against simulated seconds.
+    if (s.tank) {
+      for (size_t k = 0; k < series.back().curve.size(); ++k) {
+        series.back().curve[k].step =
+            k < r.sample_time_s.size() ? static_cast<uint64_t>(std::llround(r.sample_time_s[k])) : 0;
+      }
+    }
+  }
+  const std::string title = (s.target.name().empty() ? std::string("target") : s.target.name()) + ", " +
+                            std::to_string(s.micro.modules) + " modules, " +
+                            (s.tank ? std::string("tank") : std::string(world::NameOf(s.micro.mode)) + " mode") + ", " +
+                            std::to_string(s.ensemble.runs) + " runs";
+  const int max_yield = s.micro.modules / s.target.size();
+  const std::string x_label = s.tank ? "simulated time (s)" : "steps (encounters)";
+  return WriteFileAtomically(path, monitor::YieldPlotSvg(title, series, max_yield, x_label));
+}
+
+// The summary as JSON ("flotilla.sim.v1").
+void PrintJson(const SimSetup& s, const std::vector<Result>& results, bool interrupted, std::ostream& out) {
+  nlohmann::json doc = {{"format", "flotilla.sim.v1"},
+                        {"level", s.agents ? "agents" : "micro"},
+                        {"world", s.tank ? "tank" : "well-mixed"},
+                        {"target", s.target.name()},
+                        {"modules", s.micro.modules},
+                        {"mode", world::NameOf(s.micro.mode)},
+                        {"p_rev", s.micro.p_rev},
+                        {"steps", s.micro.steps},
+                        {"seed", s.ensemble.seed},
+                        {"interrupted", interrupted},
+                        {"rulesets", nlohmann::json::array()}};
+  for (const Result& r : results) {
+    nlohmann::json curve = nlohmann::json::array();
+    for (const world::YieldPoint& p : r.summary.curve) curve.push_back({{"step", p.step}, {"yield", DistJson(p.yield)}});
+    doc["rulesets"].push_back({{"name", r.name},
+                               {"runs", r.summary.runs},
+                               {"max_yield", r.summary.max_yield},
+                               {"reached_max_fraction", r.summary.reached_max_fraction},
+                               {"first_target_step", DistJson(r.summary.first_target_step)},
+                               {"max_yield_step", DistJson(r.summary.max_yield_step)},
+                               {"formation_events", DistJson(r.summary.formation_events)},
+                               {"unlink_events", DistJson(r.summary.unlink_events)},
+                               {"wrong_structures", r.summary.wrong_structures},
+                               {"seconds", r.seconds},
+                               {"curve", std::move(curve)}});
+    if (r.agents) {
+      nlohmann::json& j = doc["rulesets"].back();
+      j["max_yield_time_s"] = DistJson(r.max_yield_time_s);
+      j["first_target_time_s"] = DistJson(r.first_target_time_s);
+      j["sample_time_s"] = r.sample_time_s;
+      j["faults"] = {{"wrong_structures", r.faults.wrong_structures},
+                     {"aborted", r.faults.aborted},
+                     {"timeout_releases", r.faults.timeout_releases},
+                     {"lost_latches", r.faults.lost_latches},
+                     {"stale_firings", r.faults.stale_firings},
+                     {"bonds_lost", r.faults.bonds_lost},
+                     {"label_resets", r.faults.label_resets},
+                     {"messages", r.faults.messages}};
+    }
+  }
+  out << doc.dump(2) << "\n";
+}
+
+// The summary as text.
+void PrintText(const SimSetup& s, const std::vector<Result>& results, std::ostream& out) {
+  if (s.tank) {
+    const world::TankModel& m = s.agent.tank.model;
+    out << "target " << s.target.name() << ": " << s.micro.modules << " robots in the tank (radius "
+        << m.tank_radius_m << " m, flow mean " << Fixed(s.agent.tank.flow->MeanSpeed(m.tank_radius_m), 3)
+        << " m/s), " << s.tank_config.duration_s << " s per run, step " << Fixed(m.step_s, 4) << " s, link delay mean "
+        << s.agent.link.delay.Mean() << " s, seed " << s.ensemble.seed << "\n";
+  } else if (s.agents) {
+    out << "target " << s.target.name() << ": " << s.micro.modules << " robots (agent level), "
+        << s.agent.encounter_rate_hz << " encounters/s, link delay mean " << s.agent.link.delay.Mean() << " s, loss "
+        << s.agent.link.loss << ", " << s.micro.steps << " encounters, seed " << s.ensemble.seed << "\n";
+  } else {
+    out << "target " << s.target.name() << ": " << s.micro.modules << " modules, " << world::NameOf(s.micro.mode)
+        << " mode, p_rev " << s.micro.p_rev << ", " << s.micro.steps << " steps, seed " << s.ensemble.seed << "\n";
+  }
+  for (const Result& r : results) {
+    const world::EnsembleSummary& m = r.summary;
+    if (m.runs == 0 || m.curve.empty()) {
+      out << r.name << ": no run finished\n";
+      continue;
+    }
+    const world::Distribution& last = m.curve.back().yield;
+    out << r.name << ": " << m.runs << " runs in " << Fixed(r.seconds, 2) << " s\n"
+        << "  final yield: mean " << Fixed(last.mean, 2) << " of " << m.max_yield << " (sd " << Fixed(last.sd, 2)
+        << ", 10/50/90 % " << Fixed(last.q10, 1) << " / " << Fixed(last.q50, 1) << " / " << Fixed(last.q90, 1)
+        << ")\n"
+        << "  reached the maximum yield: " << Fixed(100 * m.reached_max_fraction, 0) << " % of runs\n";
+    if (s.tank) {
+      out << "  simulated time to the first target: " << DistText(r.first_target_time_s) << " (s)\n";
+    } else {
+      out << "  steps to the first target: " << DistText(m.first_target_step) << "\n"
+          << "  steps to the maximum yield: " << DistText(m.max_yield_step) << "\n";
+    }
+    out << "  formation events per run: mean " << Fixed(m.formation_events.mean, 1) << "; unlinks "
+        << Fixed(m.unlink_events.mean, 1) << "\n";
+    if (r.agents) {
+      out << "  simulated time to the maximum yield: "
+          << (r.max_yield_time_s.count ? "mean " + Fixed(r.max_yield_time_s.mean, 0) + " s, 10/50/90 % " +
+                                             Fixed(r.max_yield_time_s.q10, 0) + " / " + Fixed(r.max_yield_time_s.q50, 0) +
+                                             " / " + Fixed(r.max_yield_time_s.q90, 0) + " s"
+                                       : std::string("never"))
+          << "\n  faults: " << FaultText(r.faults, m.runs) << "\n";
+      if (r.faults.numerical_resets) out << "  NUMERICAL RESETS in the tank: " << r.faults.numerical_resets << "\n";
+    } else if (m.wrong_structures) {
+      out << "  WRONG STRUCTURES formed: " << m.wrong_structures << "\n";
+    }
+  }
+}
+
 }  // namespace
 
 CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
@@ -218,6 +416,8 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--latch-timeout", o.latch_timeout_s, "Agents: seconds a contact may wait for both robots (default 30)");
   cmd->add_option("--unlink-rate", o.unlink_rate_hz, "Agents: unlink attempts per bond per second (default: as pair mode)");
   cmd->add_option("--history", a.history_path, "Agents: write every run's rule applications (for flotilla check)");
+  cmd->add_option("--record", a.record_path,
+                  "Agents: record run 0 as MCAP, as a swarm of processes records (flotilla replay, Foxglove)");
   cmd->add_option("--sweep", a.sweep,
                   "Agents: repeat for each value, e.g. link.delay=0,0.1,0.5,1,2 (also link.loss, link.duplication, "
                   "link.reordering, link.rate, encounter_rate)");
@@ -235,207 +435,49 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
   auto setup = LoadSimSetup(a.scenario_path, a.overrides);
   if (!setup.ok()) return fail(setup.status());
   const SimSetup& s = *setup;
-  if (!s.agents && (!a.history_path.empty() || !a.sweep.empty())) {
-    return fail(Status::InvalidArgument(std::string(a.sweep.empty() ? "--history" : "--sweep") +
+  if (!s.agents && (!a.history_path.empty() || !a.sweep.empty() || !a.record_path.empty())) {
+    return fail(Status::InvalidArgument(std::string(!a.sweep.empty() ? "--sweep" : !a.history_path.empty() ? "--history" : "--record") +
                                         " needs the agent level (--level agents)"));
   }
-
   InterruptWatcher interrupt;
-  bool interrupted = false;
-  if (!a.sweep.empty()) {
-    auto sw = ParseSweep(a.sweep);
-    if (!sw.ok()) return fail(sw.status());
-    std::string csv =
-        "ruleset," + sw->key +
-        ",runs,reached_max_fraction,final_yield_mean,max_yield_time_mean_s,max_yield_time_q50_s,"
-        "wrong_structures_per_run,aborted_per_run,timeout_releases_per_run,stale_firings_per_run,bonds_lost_per_run\n";
-    std::vector<monitor::Panel> panels(2);
-    panels[0].y_label = "final mean yield";
-    panels[1].y_label = "mean time to maximum yield (s)";
-    out << "sweep of " << sw->key << " (" << s.ensemble.runs << " runs each)\n";
-    for (const NamedRuleset& r : s.rulesets) {
-      monitor::Panel::Series ys{r.name, {}}, ts{r.name, {}};
-      for (double v : sw->values) {
-        if (interrupt.interrupted().load()) break;
-        SimSetup at = s;
-        if (Status st = Apply(*sw, v, at); !st.ok()) return fail(st);
-        auto res = RunOne(at, r, interrupt, r.name + " " + sw->key + "=" + Fixed(v, 3), false, interrupted);
-        if (!res.ok()) return fail(res.status());
-        const world::EnsembleSummary& m = res->summary;
-        const double per = m.runs ? 1.0 / m.runs : 0;
-        const double final_yield = m.curve.empty() ? 0 : m.curve.back().yield.mean;
-        csv += r.name + "," + Fixed(v, 4) + "," + std::to_string(m.runs) + "," + Fixed(m.reached_max_fraction, 4) + "," +
-               Fixed(final_yield, 4) + "," + Fixed(res->max_yield_time_s.mean, 2) + "," +
-               Fixed(res->max_yield_time_s.q50, 2) + "," + Fixed(res->faults.wrong_structures * per, 4) + "," +
-               Fixed(res->faults.aborted * per, 4) + "," + Fixed(res->faults.timeout_releases * per, 4) + "," +
-               Fixed(res->faults.stale_firings * per, 4) + "," + Fixed(res->faults.bonds_lost * per, 4) + "\n";
-        out << r.name << " " << sw->key << " = " << v << ": final yield " << Fixed(final_yield, 2) << ", reached "
-            << Fixed(100 * m.reached_max_fraction, 0) << " %, time to maximum yield "
-            << (res->max_yield_time_s.count ? Fixed(res->max_yield_time_s.mean, 0) + " s" : std::string("never"))
-            << "\n  " << FaultText(res->faults, m.runs) << "\n";
-        ys.points.push_back({v, final_yield});
-        if (res->max_yield_time_s.count) ts.points.push_back({v, res->max_yield_time_s.mean});
-      }
-      panels[0].series.push_back(ys);
-      panels[1].series.push_back(ts);
-    }
-    if (!a.csv_path.empty()) {
-      if (Status st = WriteFileAtomically(a.csv_path, csv); !st.ok()) return fail(st);
-    }
-    if (!a.svg_path.empty()) {
-      const std::string title = s.target.name() + ", " + std::to_string(s.micro.modules) + " robots, " +
-                                std::to_string(s.ensemble.runs) + " runs per point";
-      if (Status st = WriteFileAtomically(a.svg_path, monitor::LinePlotSvg(title, sw->key, panels)); !st.ok()) {
-        return fail(st);
-      }
-    }
-    if (interrupted || interrupt.interrupted().load()) {
-      err << "flotilla sim: interrupted; the results above cover what finished\n";
-      return kExitRunFailed;
-    }
-    return kExitDone;
-  }
+  if (!a.sweep.empty()) return RunSweep(a, s, interrupt, out, err);
 
+  // The ensembles, one a ruleset; the first run of the first is recorded if asked.
+  std::unique_ptr<SimRecording> recording;
+  if (!a.record_path.empty()) {
+    auto r = SimRecording::Create(a.record_path, s);
+    if (!r.ok()) return fail(r.status());
+    recording = std::move(r).value();
+  }
+  bool interrupted = false;
   std::vector<Result> results;
   for (const NamedRuleset& r : s.rulesets) {
     if (interrupt.interrupted().load()) break;
     spdlog::info("{}: {} runs of {} steps, {} modules", r.name, s.ensemble.runs, s.micro.steps, s.micro.modules);
-    auto res = RunOne(s, r, interrupt, r.name, !a.history_path.empty() && results.empty(), interrupted);
+    auto res = RunOne(s, r, interrupt, r.name, !a.history_path.empty() && results.empty(), interrupted,
+                      results.empty() ? recording.get() : nullptr);
     if (!res.ok()) return fail(res.status());
     results.push_back(std::move(res).value());
+  }
+  if (recording) {
+    if (Status st = recording->Close(); !st.ok()) return fail(st);
   }
   if (!a.history_path.empty() && !results.empty()) {
     if (Status st = WriteHistoryFile(a.history_path, s.ruleset_proto, results.front().histories); !st.ok()) {
       return fail(st);
     }
   }
-
   if (!a.csv_path.empty()) {
-    const bool agents = s.agents;
-    std::string csv = std::string("ruleset,step,") + (agents ? "time_s," : "") + "runs,mean,sd,q10,q50,q90\n";
-    for (const Result& r : results) {
-      for (size_t k = 0; k < r.summary.curve.size(); ++k) {
-        const world::YieldPoint& p = r.summary.curve[k];
-        csv += r.name + "," + std::to_string(p.step) + "," +
-               (agents ? Fixed(k < r.sample_time_s.size() ? r.sample_time_s[k] : 0, 2) + "," : std::string()) +
-               std::to_string(p.yield.count) + "," + Fixed(p.yield.mean, 4) + "," + Fixed(p.yield.sd, 4) + "," +
-               Fixed(p.yield.q10, 2) + "," + Fixed(p.yield.q50, 2) + "," + Fixed(p.yield.q90, 2) + "\n";
-      }
-    }
-    if (Status st = WriteFileAtomically(a.csv_path, csv); !st.ok()) return fail(st);
+    if (Status st = WriteCsv(a.csv_path, s, results); !st.ok()) return fail(st);
   }
   if (!a.svg_path.empty()) {
-    std::vector<monitor::YieldSeries> series;
-    for (const Result& r : results) {
-      series.push_back({r.name, r.summary.curve});
-      // In the tank a step is a physics step: plot against simulated seconds.
-      if (s.tank) {
-        for (size_t k = 0; k < series.back().curve.size(); ++k) {
-          series.back().curve[k].step =
-              k < r.sample_time_s.size() ? static_cast<uint64_t>(std::llround(r.sample_time_s[k])) : 0;
-        }
-      }
-    }
-    const std::string title = (s.target.name().empty() ? std::string("target") : s.target.name()) + ", " +
-                              std::to_string(s.micro.modules) + " modules, " +
-                              (s.tank ? std::string("tank") : std::string(world::NameOf(s.micro.mode)) + " mode") + ", " +
-                              std::to_string(s.ensemble.runs) + " runs";
-    const int max_yield = s.micro.modules / s.target.size();
-    const std::string x_label = s.tank ? "simulated time (s)" : "steps (encounters)";
-    if (Status st = WriteFileAtomically(a.svg_path, monitor::YieldPlotSvg(title, series, max_yield, x_label)); !st.ok()) {
-      return fail(st);
-    }
+    if (Status st = WriteSvg(a.svg_path, s, results); !st.ok()) return fail(st);
   }
-
   if (a.format == "json") {
-    nlohmann::json doc = {{"format", "flotilla.sim.v1"},
-                          {"level", s.agents ? "agents" : "micro"},
-                          {"world", s.tank ? "tank" : "well-mixed"},
-                          {"target", s.target.name()},
-                          {"modules", s.micro.modules},
-                          {"mode", world::NameOf(s.micro.mode)},
-                          {"p_rev", s.micro.p_rev},
-                          {"steps", s.micro.steps},
-                          {"seed", s.ensemble.seed},
-                          {"interrupted", interrupted},
-                          {"rulesets", nlohmann::json::array()}};
-    for (const Result& r : results) {
-      nlohmann::json curve = nlohmann::json::array();
-      for (const world::YieldPoint& p : r.summary.curve) curve.push_back({{"step", p.step}, {"yield", DistJson(p.yield)}});
-      doc["rulesets"].push_back({{"name", r.name},
-                                 {"runs", r.summary.runs},
-                                 {"max_yield", r.summary.max_yield},
-                                 {"reached_max_fraction", r.summary.reached_max_fraction},
-                                 {"first_target_step", DistJson(r.summary.first_target_step)},
-                                 {"max_yield_step", DistJson(r.summary.max_yield_step)},
-                                 {"formation_events", DistJson(r.summary.formation_events)},
-                                 {"unlink_events", DistJson(r.summary.unlink_events)},
-                                 {"wrong_structures", r.summary.wrong_structures},
-                                 {"seconds", r.seconds},
-                                 {"curve", std::move(curve)}});
-      if (r.agents) {
-        nlohmann::json& j = doc["rulesets"].back();
-        j["max_yield_time_s"] = DistJson(r.max_yield_time_s);
-        j["first_target_time_s"] = DistJson(r.first_target_time_s);
-        j["sample_time_s"] = r.sample_time_s;
-        j["faults"] = {{"wrong_structures", r.faults.wrong_structures},
-                       {"aborted", r.faults.aborted},
-                       {"timeout_releases", r.faults.timeout_releases},
-                       {"lost_latches", r.faults.lost_latches},
-                       {"stale_firings", r.faults.stale_firings},
-                       {"bonds_lost", r.faults.bonds_lost},
-                       {"label_resets", r.faults.label_resets},
-                       {"messages", r.faults.messages}};
-      }
-    }
-    out << doc.dump(2) << "\n";
+    PrintJson(s, results, interrupted, out);
   } else {
-    if (s.tank) {
-      const world::TankModel& m = s.agent.tank.model;
-      out << "target " << s.target.name() << ": " << s.micro.modules << " robots in the tank (radius "
-          << m.tank_radius_m << " m, flow mean " << Fixed(s.agent.tank.flow->MeanSpeed(m.tank_radius_m), 3)
-          << " m/s), " << s.tank_config.duration_s << " s per run, step " << Fixed(m.step_s, 4) << " s, link delay mean "
-          << s.agent.link.delay.Mean() << " s, seed " << s.ensemble.seed << "\n";
-    } else if (s.agents) {
-      out << "target " << s.target.name() << ": " << s.micro.modules << " robots (agent level), "
-          << s.agent.encounter_rate_hz << " encounters/s, link delay mean " << s.agent.link.delay.Mean() << " s, loss "
-          << s.agent.link.loss << ", " << s.micro.steps << " encounters, seed " << s.ensemble.seed << "\n";
-    } else {
-      out << "target " << s.target.name() << ": " << s.micro.modules << " modules, " << world::NameOf(s.micro.mode)
-          << " mode, p_rev " << s.micro.p_rev << ", " << s.micro.steps << " steps, seed " << s.ensemble.seed << "\n";
-    }
-    for (const Result& r : results) {
-      const world::EnsembleSummary& m = r.summary;
-      if (m.runs == 0 || m.curve.empty()) {
-        out << r.name << ": no run finished\n";
-        continue;
-      }
-      const world::Distribution& last = m.curve.back().yield;
-      out << r.name << ": " << m.runs << " runs in " << Fixed(r.seconds, 2) << " s\n"
-          << "  final yield: mean " << Fixed(last.mean, 2) << " of " << m.max_yield << " (sd " << Fixed(last.sd, 2)
-          << ", 10/50/90 % " << Fixed(last.q10, 1) << " / " << Fixed(last.q50, 1) << " / " << Fixed(last.q90, 1)
-          << ")\n"
-          << "  reached the maximum yield: " << Fixed(100 * m.reached_max_fraction, 0) << " % of runs\n";
-      if (s.tank) {
-        out << "  simulated time to the first target: " << DistText(r.first_target_time_s) << " (s)\n";
-      } else {
-        out << "  steps to the first target: " << DistText(m.first_target_step) << "\n"
-            << "  steps to the maximum yield: " << DistText(m.max_yield_step) << "\n";
-      }
-      out << "  formation events per run: mean " << Fixed(m.formation_events.mean, 1) << "; unlinks "
-          << Fixed(m.unlink_events.mean, 1) << "\n";
-      if (r.agents) {
-        out << "  simulated time to the maximum yield: "
-            << (r.max_yield_time_s.count ? "mean " + Fixed(r.max_yield_time_s.mean, 0) + " s, 10/50/90 % " +
-                                               Fixed(r.max_yield_time_s.q10, 0) + " / " + Fixed(r.max_yield_time_s.q50, 0) +
-                                               " / " + Fixed(r.max_yield_time_s.q90, 0) + " s"
-                                         : std::string("never"))
-            << "\n  faults: " << FaultText(r.faults, m.runs) << "\n";
-        if (r.faults.numerical_resets) out << "  NUMERICAL RESETS in the tank: " << r.faults.numerical_resets << "\n";
-      } else if (m.wrong_structures) {
-        out << "  WRONG STRUCTURES formed: " << m.wrong_structures << "\n";
-      }
-    }
+    PrintText(s, results, out);
+    if (recording) out << "recorded run 0 of " << results.front().name << " into " << a.record_path << "\n";
   }
   if (interrupted) {
     err << "flotilla sim: interrupted; the results above cover the runs that finished\n";

@@ -18,6 +18,7 @@ struct SimArgs {
   std::string svg_path;
   std::string history_path;  // agent level: write every run's history here
   std::string sweep;         // agent level: "link.delay=0,0.1,0.5" and the like
+  std::string record_path;   // agent level: record run 0 (of the first ruleset) as MCAP
   std::string format = "text";
 };
 

@@ -15,6 +15,18 @@ namespace {
 
 uint64_t NonNegative(int64_t ns) { return ns < 0 ? 0 : static_cast<uint64_t>(ns); }
 
+// Two statuses of one robot that differ only in when they were written.
+bool SameState(const pb::RobotStatus& a, const pb::RobotStatus& b) {
+  pb::RobotStatus x = a, y = b;
+  x.clear_sim_time_ns();
+  x.clear_seq();
+  x.clear_bus_hop_us();
+  y.clear_sim_time_ns();
+  y.clear_seq();
+  y.clear_bus_hop_us();
+  return x.SerializeAsString() == y.SerializeAsString();
+}
+
 }  // namespace
 
 std::string DescriptorSetOf(const google::protobuf::Descriptor* type) {
@@ -82,6 +94,10 @@ Status Recorder::Record(const BusBatch& b, const Tracker* t) {
     if (st.ok()) st = put(topics::kClock, c.sim_time_ns(), c);
   }
   for (const pb::RobotStatus& s : b.statuses) {
+    // A status that says what the last one said (robots publish after
+    // every event) adds nothing to the recording.
+    auto it = robots_.find(s.robot_id());
+    if (it != robots_.end() && SameState(it->second, s)) continue;
     // A lost robot has no time of its own: the latest heard.
     if (st.ok()) st = put(topics::kRobotStatus, s.lost() ? last_sim_ns_ : s.sim_time_ns(), s);
     robots_[s.robot_id()] = s;

@@ -66,10 +66,18 @@ class World {
     Push(Make(Event::kEncounter, env_->next_time()));
     uint64_t encounters = 0;
     std::vector<Touch> touches;
+    if (o_.trace) {
+      for (int i = 0; i < o_.modules; ++i) Trace(i);
+    }
+    double next_tick = 0;
     while (!queue_.empty()) {
       Event e = queue_.top();
       queue_.pop();
       now_ = e.t;
+      if (o_.trace && now_ >= next_tick) {
+        Tick(encounters);
+        next_tick = now_ + std::max(1e-3, o_.trace->every_s());
+      }
       if (e.type == Event::kEncounter) {
         if (encounters >= o_.steps) break;
         if (stop && (encounters & 1023) == 0 && stop->load(std::memory_order_relaxed)) {
@@ -133,6 +141,7 @@ class World {
       f.timeout_releases += c.counters().timeout_releases;
       f.lost_latches += c.counters().lost_latches;
     }
+    if (o_.trace) Tick(encounters);
     r.history = recorder_.TakeHistory();
     r.history.end_time_s = now_;
     return r;
@@ -148,6 +157,50 @@ class World {
   void Push(Event e) {
     e.seq = seq_++;
     queue_.push(std::move(e));
+  }
+
+  // A robot's state, for the trace.
+  void Trace(int robot) {
+    const agent::Controller& c = robots_[robot];
+    TraceRobot t;
+    t.robot = robot;
+    t.label = c.label();
+    t.peer.fill(-1);
+    t.peer_slot.fill(0);
+    for (int k = 1; k <= std::min(target_.connectors(), kTraceSlots); ++k) {
+      const LatchTable::Latch* L = table_.At(robot, k);
+      if (!L) continue;
+      t.latched = static_cast<uint8_t>(t.latched | 1u << (k - 1));
+      if (c.bonded(k)) t.bonded = static_cast<uint8_t>(t.bonded | 1u << (k - 1));
+      const bool a = L->a == robot && L->sa == k;
+      t.peer[k - 1] = a ? L->b : L->a;
+      t.peer_slot[k - 1] = a ? L->sb : L->sa;
+    }
+    t.busy = c.busy();
+    t.committed = static_cast<uint32_t>(c.counters().committed);
+    t.aborted = static_cast<uint32_t>(c.counters().aborted);
+    o_.trace->OnRobot(now_, t);
+  }
+
+  void Tick(uint64_t encounters) {
+    TraceWorld w;
+    const Assemblies& as = table_.assemblies();
+    w.alive = o_.modules;
+    w.yield = as.yield();
+    w.max_yield = o_.modules / target_.size();
+    w.encounters = encounters;
+    w.contacts = table_.contacts();
+    w.links = table_.links();
+    w.unlinks = table_.unlinks();
+    w.wrong_structures = as.wrong_structures();
+    w.bonds_lost = recorder_.bonds_lost();
+    w.timeout_releases = timeout_releases_;
+    w.stale_firings = recorder_.stale_firings();
+    w.label_resets = recorder_.resets();
+    w.halves = recorder_.halves();
+    poses_.clear();
+    if (tank_) tank_->Poses(poses_);
+    o_.trace->OnTick(now_, w, poses_);
   }
 
   // The world latches the two connectors and tells both robots.
@@ -168,7 +221,10 @@ class World {
     if (!L) return;
     env_->OnReleased(*L);
     links_.erase(id);
-    if (L->bonded && !unlink) recorder_.OnBondLost(now_, L->a, L->sa, L->b, L->sb);
+    if (L->bonded && !unlink) {
+      recorder_.OnBondLost(now_, L->a, L->sa, L->b, L->sb);
+      if (o_.trace) o_.trace->OnBondLost(now_, L->a, L->sa, L->b, L->sb);
+    }
     Handle(L->a, [&](agent::Controller& c, agent::Effects& out) { c.OnReleased(L->sa, out); });
     Handle(L->b, [&](agent::Controller& c, agent::Effects& out) { c.OnReleased(L->sb, out); });
   }
@@ -181,8 +237,12 @@ class World {
       const LatchTable::Latch* L = table_.At(robot, ap.slot);
       const int peer = L ? (L->a == robot ? L->b : L->a) : -1;
       recorder_.OnApplied(robot, peer, ap, now_, table_.assemblies());
+      if (o_.trace) o_.trace->OnApplied(now_, robot, peer, ap);
     }
-    if (!out.resets.empty()) recorder_.OnReset(now_, robot);
+    if (!out.resets.empty()) {
+      recorder_.OnReset(now_, robot);
+      if (o_.trace) o_.trace->OnReset(now_, robot, out.resets.front().before);
+    }
     for (const auto& s : out.sends) {
       const LatchTable::Latch* L = table_.At(robot, s.slot);
       if (!L) continue;  // no latch: the message goes nowhere
@@ -209,6 +269,7 @@ class World {
         if (k == LatchTable::KeepResult::kBonded) env_->OnBonded(*table_.Find(id));
       }
     }
+    if (o_.trace) Trace(robot);
   }
 
   const synth::Target& target_;
@@ -226,6 +287,7 @@ class World {
   uint64_t seq_ = 0;
   double now_ = 0;
   uint64_t timeout_releases_ = 0, messages_ = 0;
+  std::vector<Pose> poses_;  // for the trace
 };
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include "synth/ruleset.h"
 #include "synth/target.h"
 #include "world/flow_field.h"
+#include "world/agent_trace.h"
 #include "world/history.h"
 #include "world/microscopic.h"
 #include "world/tank_model.h"
@@ -43,6 +44,7 @@ struct AgentOptions {
   agent::ControllerOptions controller;
   bool record_history = false;
   int stop_at_yield = 0;            // end a run once its yield reaches this (0: never)
+  AgentTrace* trace = nullptr;      // shown everything as it happens (one run's own)
 };
 
 // What went wrong in a run, by kind (the propagation-delay study counts them).

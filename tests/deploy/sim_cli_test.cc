@@ -1,6 +1,7 @@
 // `flotilla sim` as a user runs it.
 #include <gtest/gtest.h>
 
+#include "monitor/mcap_reader.h"
 #include "tests/deploy/flotilla_process.h"
 
 namespace {
@@ -148,6 +149,42 @@ TEST(AgentsCliTest, AgentOptionsAreChecked) {
   r = Flotilla("sim --target " + chain + " --level agents --sweep link.colour=1");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("unknown key"), std::string::npos) << r.err;
+}
+
+}  // namespace
+
+namespace {
+
+// `flotilla sim --record`: one in-process run as the recording a swarm of
+// processes makes, in the well-mixed world and in the tank; it checks, and
+// holds the channels a replay and Foxglove need.
+TEST(SimCliTest, AnInProcessRunRecordsAsTheSwarmDoes) {
+  const std::string wm = TempDir() + "/sim.mcap", tank = TempDir() + "/sim-tank.mcap";
+  Result r = Flotilla("sim --target " + kChain + " --level agents --runs 2 --steps 20000 --record " + wm);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("recorded run 0 of rgs S_max 2 into " + wm), std::string::npos) << r.out;
+  r = Flotilla("check " + wm);
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("every one a valid step"), std::string::npos) << r.out;
+  auto reader = flotilla::monitor::McapReader::Open(wm);
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  EXPECT_TRUE((*reader)->integrity().complete);
+  for (const char* t : {"/flotilla/run", "/flotilla/robot_status", "/flotilla/rule_event", "/flotilla/world_status",
+                        "/flotilla/snapshot"}) {
+    EXPECT_TRUE((*reader)->ChannelByTopic(t).has_value()) << t;
+  }
+  r = Flotilla("sim " + Source("deploy/scenarios/tank_chain.textproto") + " --runs 1 --duration 120 --record " + tank);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto t = flotilla::monitor::McapReader::Open(tank);
+  ASSERT_TRUE(t.ok());
+  for (const char* topic : {"/flotilla/pose", "/tank/scene"}) {
+    const auto ch = (*t)->ChannelByTopic(topic);
+    ASSERT_TRUE(ch.has_value()) << topic;
+    EXPECT_GT((*t)->statistics().channel_message_counts.at(*ch), 1000u) << topic;  // 10 a simulated second
+  }
+  r = Flotilla("sim " + Source("deploy/scenarios/paper_chain.textproto") + " --record " + wm);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--record needs the agent level"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -73,8 +73,9 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
     });
     assert.equal(s.replay.t, 0);
     assert.equal(s.replay.playing, false);
-    assert.ok(await page.isVisible('#replay-slider'), 'the timeline shows');
-    assert.ok(await page.isHidden('#pause'), 'the run controls do not');
+    // The page draws its bars four times a second.
+    await page.waitForSelector('#replay-slider', { state: 'visible', timeout: 5000 });
+    await page.waitForSelector('#pause', { state: 'hidden', timeout: 5000 });
     // Seek to three quarters with the slider: the view is that moment's.
     await page.evaluate(() => {
       const el = document.getElementById('replay-slider');
