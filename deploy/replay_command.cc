@@ -1,18 +1,25 @@
 #include "deploy/replay_command.h"
 
 #include <spdlog/spdlog.h>
+#include <stdlib.h>
+
+#include <filesystem>
 
 #include "deploy/exit_code.h"
 #include "deploy/interrupt.h"
 #include "deploy/monitor_command.h"
+#include "deploy/program_dir.h"
 #include "deploy/run_plan.h"
 #include "deploy/run_summary.h"
+#include "monitor/bus_publisher.h"
 #include "monitor/mcap_reader.h"
 #include "monitor/monitor.h"
 #include "monitor/recording_history.h"
 #include "monitor/replay.h"
 
 namespace flotilla::deploy {
+
+namespace fs = std::filesystem;
 
 CLI::App* AddReplayCommand(CLI::App& app, ReplayArgs& a) {
   CLI::App* cmd = app.add_subcommand("replay", "Serve the dashboard from a recording (recording.mcap), with a timeline");
@@ -24,8 +31,32 @@ CLI::App* AddReplayCommand(CLI::App& app, ReplayArgs& a) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--paused", a.paused, "Start paused at the beginning");
   cmd->add_option("--web-root", a.web_root, "Serve the page from this folder instead of the built-in one (development)");
+  cmd->add_option("--publish", a.publish, "Also publish the replay on this DDS domain, as if live (any monitor or tool there sees it)")
+      ->check(CLI::Range(0, 232));
+  cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration for --publish (default: cyclonedds.xml beside flotilla)");
   return cmd;
 }
+
+namespace {
+
+// The replay, and each batch it gives onto a DDS domain too.
+class PublishingSource final : public monitor::Source {
+ public:
+  PublishingSource(std::shared_ptr<monitor::Source> inner, std::unique_ptr<monitor::BusPublisher> pub)
+      : inner_(std::move(inner)), pub_(std::move(pub)) {}
+  void Poll(int64_t timeout_ns, monitor::BusBatch& out) override {
+    inner_->Poll(timeout_ns, out);
+    pub_->Publish(out);
+  }
+  void Command(const nlohmann::json& c, uint32_t run_id) override { inner_->Command(c, run_id); }
+  std::optional<monitor::TimelineState> timeline() const override { return inner_->timeline(); }
+
+ private:
+  std::shared_ptr<monitor::Source> inner_;
+  std::unique_ptr<monitor::BusPublisher> pub_;
+};
+
+}  // namespace
 
 int RunReplay(const ReplayArgs& a, std::ostream& out, std::ostream& err) {
   auto fail = [&](const Status& s) {
@@ -58,8 +89,18 @@ int RunReplay(const ReplayArgs& a, std::ostream& out, std::ostream& err) {
   if (!replay.ok()) return fail(replay.status().WithPrefix(a.recording));
 
   monitor::MonitorOptions o;
+  std::shared_ptr<monitor::Source> source(std::move(replay).value());
+  if (a.publish) {
+    const fs::path dds = a.dds_config.empty() ? ProgramDir() / "cyclonedds.xml" : fs::path(a.dds_config);
+    if (!fs::exists(dds)) return fail(Status::NotFound(dds.string() + ": no such DDS configuration"));
+    setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(dds).string()).c_str(), 1);
+    auto pub = monitor::BusPublisher::Create(*a.publish, desc->run_id, desc->plan, desc->robots_per_process);
+    if (!pub.ok()) return fail(pub.status());
+    source = std::make_shared<PublishingSource>(source, std::move(pub).value());
+    out << "flotilla replay: publishing on DDS domain " << *a.publish << "\n";
+  }
   o.run = std::move(desc).value();
-  o.source = std::shared_ptr<monitor::Source>(std::move(replay).value());
+  o.source = source;
   o.web_options.listen = a.listen;
   o.web_options.require_token = a.require_token;
   o.web_options.web_root = a.web_root;

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <ostream>
 #include <string>
 
@@ -17,6 +18,8 @@ struct ReplayArgs {
   double speed = 0;  // 0: the run's own real-time factor
   bool paused = false;
   std::string web_root;
+  std::optional<uint32_t> publish;  // re-publish on this DDS domain, as if live
+  std::string dds_config;
 };
 
 CLI::App* AddReplayCommand(CLI::App& app, ReplayArgs& args);

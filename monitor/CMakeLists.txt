@@ -44,6 +44,6 @@ add_custom_command(
 # The adapters: the bus (Cyclone DDS) and the web (civetweb), and the
 # monitor that joins them to the tracker.
 find_package(civetweb CONFIG REQUIRED)  # needs Debian's civetweb package (toolchain.md section 6)
-add_library(flotilla_monitor_app STATIC bus_observer.cc foxglove_endpoint.cc monitor.cc web_server.cc ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cc)
+add_library(flotilla_monitor_app STATIC bus_observer.cc bus_publisher.cc foxglove_endpoint.cc monitor.cc web_server.cc ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cc)
 target_link_libraries(flotilla_monitor_app PUBLIC flotilla_monitor flotilla_bus spdlog::spdlog PRIVATE civetweb::civetweb)
 flotilla_warnings(flotilla_monitor_app)

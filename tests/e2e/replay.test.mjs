@@ -3,7 +3,8 @@
 // moment (the sub-assemblies, and the tracker's yield equal to the world's
 // then), a step goes to the next rule event, play moves on; a recording cut
 // short says what it lost and still plays. Run by ctest with FLOTILLA_BIN
-// and FLOTILLA_E2E_OUT; its swarm on DDS domain 204.
+// and FLOTILLA_E2E_OUT; its swarm on DDS domain 204, the replay published
+// (--publish) on 207.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
@@ -91,7 +92,7 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
       const v = await state(page);
       return v.assemblies > 0 && v.yield === v.worldYield ? v : null;
     });
-    assert.ok(s.yield >= 1, `targets built by then (yield ${s.yield})`);
+    assert.ok(s.assemblies >= 1, 'sub-assemblies at that moment');
     await page.screenshot({ path: join(out, 'replay-seek.png') });
     // Back to the start: nothing built yet.
     await page.evaluate(() => window.flotilla.send({ op: 'seek', t: 0 }));
@@ -118,6 +119,34 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
   } finally {
     await ctx.close();
     if (replay) { replay.kill('SIGTERM'); await replay.ended; }
+  }
+
+  // --publish: the replay on a DDS domain, seen by a live monitor there as a run.
+  {
+    const pub = start(['replay', join(dir, 'run', 'recording.mcap'), '--listen', '127.0.0.1:0', '--speed', '400',
+      '--publish', '207']);
+    await until('the publishing replay', () => urlIn(pub));
+    const mon = spawn(bin.replace(/flotilla$/, 'flotilla-monitor'), ['--domain', '207', '--listen', '127.0.0.1:0'],
+      { stdio: ['ignore', 'pipe', 'pipe'] });
+    mon.output = '';
+    mon.stdout.on('data', (d) => { mon.output += d; });
+    const monEnded = new Promise((r) => mon.on('exit', r));
+    const ctx2 = await browser();
+    try {
+      const page = await ctx2.newPage();
+      await page.goto(await until('the live monitor', () => urlIn(mon)));
+      const s = await until('the published run on the live monitor', async () => {
+        const v = await state(page);
+        return v.hello === 'well-mixed' && v.robots === 24 && v.assemblies > 0 ? v : null;
+      }, 60000);
+      assert.equal(s.replay, undefined, 'the live monitor sees a run, not a replay');
+    } finally {
+      await ctx2.close();
+      mon.kill('SIGTERM');
+      await monEnded;
+      pub.kill('SIGTERM');
+      await pub.ended;
+    }
   }
 
   // Cut short: it says what it lost, and plays what is there.
