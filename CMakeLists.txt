@@ -24,6 +24,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CycloneDDS REQUIRED)
+find_package(OpenSSL REQUIRED)
 
 # Dependencies point one way: synth <- agent <- world <- monitor/deploy.
 add_subdirectory(idl)

@@ -4,14 +4,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <queue>
 #include <unordered_map>
 
+#include "agent/sample_limits.h"
 #include "agent/sim_clock.h"
 #include "idl/bus.h"
 #include "idl/host_clock.h"
+#include "idl/rejections.h"
+#include "idl/sender.h"
 
 namespace flotilla::agent {
 
@@ -22,13 +27,27 @@ int64_t ToNs(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
 double ToS(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 constexpr int64_t kIdleWaitNs = 20'000'000;  // the longest wait between looks at the bus
+// Every robot's status is written again this often (wall), changed or not:
+// a robot given up for dead (a stopped or starved process) is seen alive
+// again by a fresh sample once its lease holds again.
+constexpr int64_t kStatusRefreshNs = 1'000'000'000;
+// The world unmatched this long (wall) is gone; less is this process having
+// been stopped or starved past the world's lease (rediscovered within the
+// discovery interval, 1 s in deploy/cyclonedds.xml).
+constexpr int64_t kWorldGraceNs = 5'000'000'000;
 constexpr size_t kLinkWriterCache = 32;      // writers to peer hosts kept open
 constexpr uint8_t kProbe = 255;            // a LinkMessage type: a new writer's hello, not for a controller
 constexpr size_t kMaxSamples = 4096;  // latency samples kept (a reservoir)
+// What the hosted connectors may have waiting, each on average (held for
+// their time, or ahead of their contact's notice): more is a flood.
+constexpr size_t kMaxWaitingPerConnector = 256;
+constexpr double kMaxAheadS = 1e4;  // a delivery time further ahead (simulated) is no link's
 
 class Host final : public RobotHost {
  public:
-  Host(const HostConfig& c, bus::Participant pp) : c_(c), pp_(std::move(pp)) {
+  Host(const HostConfig& c, bus::Participant pp)
+      : c_(c), pp_(std::move(pp)), limits_(*c.rules, c.modules),
+        rejected_("agent process " + std::to_string(c.host)) {
     first_ = c.host * c.robots_per_host;
     count_ = std::min(c.robots_per_host, c.modules - first_);
     robots_.reserve(count_);
@@ -51,6 +70,7 @@ class Host final : public RobotHost {
     const std::vector<std::string> none;
     for (const Want& w : {Want{&clock_r_, bus::Topic::kClock, false, &none},
                           Want{&latch_r_, bus::Topic::kLatchState, false, &mine},
+                          Want{&roster_r_, bus::Topic::kRoster, false, &none},
                           Want{&link_r_, bus::Topic::kLink, false, &mine},
                           Want{&status_w_, bus::Topic::kRobotStatus, true, &none},
                           Want{&request_w_, bus::Topic::kLatchRequest, true, &world},
@@ -60,6 +80,10 @@ class Host final : public RobotHost {
       if (!e.ok()) return e.status();
       *w.e = std::move(e).value();
     }
+    clock_s_ = bus::Senders(clock_r_.get());
+    latch_s_ = bus::Senders(latch_r_.get());
+    link_s_ = bus::Senders(link_r_.get());
+    roster_s_ = bus::Senders(roster_r_.get());
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
     const dds_entity_t rc = dds_create_readcondition(clock_r_.get(), DDS_ANY_STATE);
     if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
@@ -110,7 +134,7 @@ class Host final : public RobotHost {
       HostLock lock(*this);
       bool stopped = false;
       bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
-        if (!info.valid_data || s.run_id != c_.run_id) return;
+        if (!info.valid_data || !ClockHolds(s, info)) return;
         // Running (1) or paused (3): the clock runs at the factor, or stands.
         const bool on = s.state == 1 || s.state == 3;
         const double rate = s.state == 1 ? s.real_time_factor : 0;
@@ -134,16 +158,33 @@ class Host final : public RobotHost {
       dds_get_subscription_matched_status(clock_r_.get(), &ms);
       if (ms.current_count > 0) {
         world_seen = true;
+        // Back once the world takes what this process writes again (a
+        // reliable writer keeps it until the world's reader acknowledges).
+        if (world_lost_at_ != 0 && bus::MatchedReaders(event_w_.get()) > 0 &&
+            bus::MatchedReaders(request_w_.get()) > 0) {
+          WorldBack();
+        }
       } else if (world_seen) {
-        spdlog::warn("the world's clock is gone");
-        end = HostEnd::kWorldGone;
-        break;
+        // Lost for a moment (this process was stopped or starved past the
+        // world's lease) or for good: a grace period tells them apart.
+        const int64_t wall = WallNs();
+        if (world_lost_at_ == 0) world_lost_at_ = wall;
+        if (wall - world_lost_at_ > kWorldGraceNs) {
+          spdlog::warn("the world's clock is gone");
+          end = HostEnd::kWorldGone;
+          break;
+        }
       }
+      TakeRoster();
       TakeLatchStates();
       Pump();
       // Writers the listener wanted, opened here (with their probe).
       for (int host : wanted_writers_) LinkWriter(host);
       wanted_writers_.clear();
+      if (const int64_t wall = WallNs(); wall - last_refresh_ >= kStatusRefreshNs) {
+        for (Robot& r : robots_) r.dirty = true;
+        last_refresh_ = wall;
+      }
       for (int i = 0; i < count_; ++i) {
         if (robots_[i].dirty) PublishStatus(i);
       }
@@ -208,10 +249,42 @@ class Host final : public RobotHost {
     }
   }
 
+  // The world came back after this process lost it (stopped, or starved,
+  // past the world's lease): the world gave its robots up for dead then and
+  // released their latches, so they let go of theirs too (a bond lost
+  // without a rule: the robot starts again, as PROTOCOL.md says).
+  void WorldBack() {
+    spdlog::warn("the world is back after {:.1f} s: the latches it released are let go", ToS(WallNs() - world_lost_at_));
+    world_lost_at_ = 0;
+    for (int r = 0; r < count_; ++r) {
+      for (size_t slot = 1; slot < robots_[r].ports.size(); ++slot) {
+        Port& p = robots_[r].ports[slot];
+        if (p.contact == 0) continue;
+        p.contact = 0;
+        ++stats_.releases;
+        Handle(r, [&](Controller& c, Effects& out) { c.OnReleased(static_cast<int>(slot), out); });
+      }
+    }
+  }
+
+  // The world's word on which participant hosts each process.
+  void TakeRoster() {
+    bus::TakeAll<flotilla_dds_Roster>(roster_r_.get(), [&](const flotilla_dds_Roster& s, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (s.run_id != c_.run_id || !FromWorld(roster_s_.Of(info.publication_handle))) {
+        rejected_.Count("roster", "not from this run's world");
+        return;
+      }
+      dds_guid_t g{};
+      std::memcpy(g.v, s.participant, sizeof g.v);
+      roster_[static_cast<int>(s.host)] = g;
+    });
+  }
+
   void TakeLatchStates() {
     bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(),
                                           [&](const flotilla_dds_LatchState& s, const dds_sample_info_t& info) {
-                                            if (info.valid_data) OnLatchState(s);
+                                            if (info.valid_data && LatchHolds(s, info)) OnLatchState(s);
                                           });
   }
 
@@ -226,8 +299,105 @@ class Host final : public RobotHost {
   int TakeLinks() {
     return bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(),
                                            [&](const flotilla_dds_LinkMessage& s, const dds_sample_info_t& info) {
-                                             if (info.valid_data) OnLink(s);
+                                             if (info.valid_data && LinkHolds(s, info)) OnLink(s);
                                            });
+  }
+
+  // The world is the first participant heard from that names itself this
+  // run's world (its clock, or a latch state that outran the clock on the
+  // other thread); any other is refused.
+  bool FromWorld(const bus::Sender* from) {
+    if (!from || from->id.role != bus::Role::kWorld || from->id.run_id != c_.run_id) return false;
+    if (!world_pp_) world_pp_ = from->participant;
+    return bus::SameParticipant(*world_pp_, from->participant);
+  }
+
+  bool ClockHolds(const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
+    if (s.run_id != c_.run_id || !FromWorld(clock_s_.Of(info.publication_handle))) {
+      rejected_.Count("clock", "not from this run's world");
+      return false;
+    }
+    if (s.state > bus::kPaused || !(s.real_time_factor > 0) || !(s.real_time_factor <= bus::kMaxRealTimeFactor) ||
+        s.sim_time_ns < 0 || s.anchor_sim_ns < 0) {
+      rejected_.Count("clock", "impossible state, time or factor");
+      return false;
+    }
+    return true;
+  }
+
+  bool LatchHolds(const flotilla_dds_LatchState& s, const dds_sample_info_t& info) {
+    if (!FromWorld(latch_s_.Of(info.publication_handle))) {
+      rejected_.Count("latch state", "not from the world");
+      return false;
+    }
+    const int r = static_cast<int>(s.robot) - first_;
+    if (r < 0 || r >= count_ || !limits_.Connector(s.slot) || !limits_.Robot(s.peer) || s.peer == s.robot ||
+        !limits_.Connector(s.peer_slot) || s.state < 1 || s.state > 3 || s.contact == 0) {
+      rejected_.Count("latch state", "robot, connector or state out of range");
+      return false;
+    }
+    return true;
+  }
+
+  // A link message from the bus: from the world's relay or from the
+  // process that hosts its sender (the first participant to claim that
+  // process), between robots and connectors of the swarm, with what the
+  // ruleset can say, in time, new (sequence numbers), and not a flood.
+  bool LinkHolds(const flotilla_dds_LinkMessage& s, const dds_sample_info_t& info) {
+    if (s.type == kProbe) return true;  // ignored by OnLink
+    const bus::Sender* from = link_s_.Of(info.publication_handle);
+    if (!from) {
+      rejected_.Count("link", "unknown writer");
+      return false;
+    }
+    const bool relayed = FromWorld(from);
+    const int src_host = static_cast<int>(s.src / static_cast<uint32_t>(c_.robots_per_host));
+    if (!relayed) {
+      if (from->id.role != bus::Role::kAgent || from->id.run_id != c_.run_id || from->id.host != src_host ||
+          !limits_.Robot(s.src)) {
+        rejected_.Count("link", "not from the process that hosts the sender");
+        return false;
+      }
+      // The roster is the world's word; until it is here, the claim.
+      if (auto it = roster_.find(src_host); it != roster_.end() && !bus::SameParticipant(it->second, from->participant)) {
+        rejected_.Count("link", "not from the participant the world bound to the sender's process");
+        return false;
+      }
+    }
+    const int r = static_cast<int>(s.dst) - first_;
+    if (r < 0 || r >= count_ || !limits_.Connector(s.dst_slot) || !limits_.Robot(s.src) || src_host == c_.host ||
+        !limits_.Connector(s.src_slot)) {
+      rejected_.Count("link", "robot or connector out of range");
+      return false;
+    }
+    if (s.type > static_cast<uint8_t>(MsgType::kDone) || s.kind > static_cast<uint8_t>(TxnKind::kUnlink) ||
+        s.reason > static_cast<uint8_t>(RejectReason::kAbort) || !limits_.LabelA(s.label_a) ||
+        !limits_.ConnectorOrNone(s.label_h) || (s.rule != 0 && !limits_.Rule(s.rule))) {
+      rejected_.Count("link", "impossible message, label or rule");
+      return false;
+    }
+    if (running_) {
+      const int64_t now = Now();
+      const int64_t behind = ToNs(std::max(60.0, 30 * clock_.rate()));
+      if (s.deliver_ns > now + ToNs(kMaxAheadS) || s.deliver_ns < now - behind) {
+        rejected_.Count("link", "delivery time out of the run");
+        return false;
+      }
+    }
+    const Port& p = robots_[r].ports[s.dst_slot];
+    if (s.contact == p.contact && (s.src != p.peer || s.src_slot != p.peer_slot)) {
+      rejected_.Count("link", "not from the robot across the contact");
+      return false;
+    }
+    if (deliveries_.size() + early_.size() >= kMaxWaitingPerConnector * robots_.size() * limits_.connectors()) {
+      rejected_.Count("link", "flood (too many waiting on one connector)");
+      return false;
+    }
+    if (!seq_in_[src_host].Accept(s.seq)) {
+      rejected_.Count("link", "repeated or too old (sequence number)");
+      return false;
+    }
+    return true;
   }
 
   const HostStats& stats() const override { return stats_; }
@@ -481,6 +651,7 @@ class Host final : public RobotHost {
       Port& p = robot.ports[s.slot];
       if (p.contact == 0) continue;  // no latch: the message goes nowhere
       ++stats_.messages_sent;
+      const int peer_host = static_cast<int>(p.peer) / c_.robots_per_host;
       for (double t : p.dir.Send(ToS(now), robot.rng)) {
         flotilla_dds_LinkMessage m{};
         m.dst = p.peer;
@@ -490,7 +661,7 @@ class Host final : public RobotHost {
         m.contact = p.contact;
         m.deliver_ns = ToNs(t);
         m.delay_ns = m.deliver_ns - now;
-        m.seq = ++link_seq_;
+        m.seq = ++send_seq_[peer_host];
         m.type = static_cast<uint8_t>(s.msg.type);
         m.kind = static_cast<uint8_t>(s.msg.kind);
         m.txn = s.msg.txn;
@@ -499,7 +670,6 @@ class Host final : public RobotHost {
         m.rule = s.msg.rule;
         m.swapped = s.msg.swapped;
         m.reason = static_cast<uint8_t>(s.msg.reason);
-        const int peer_host = static_cast<int>(p.peer) / c_.robots_per_host;
         m.sent_wall_ns = WallNs();
         if (peer_host == c_.host) {
           // A robot of this process (scaling mode): handed over in memory,
@@ -568,6 +738,7 @@ class Host final : public RobotHost {
 
   void Finish() {
     stats_.handoffs = handoffs_.load();
+    stats_.rejected = rejected_.counts();
     for (const Robot& r : robots_) {
       const ControllerCounters& k = r.c.counters();
       stats_.counters.offers += k.offers;
@@ -605,7 +776,21 @@ class Host final : public RobotHost {
   std::priority_queue<Delivery, std::vector<Delivery>, std::greater<Delivery>> deliveries_;
   std::vector<Delivery> early_;
   std::priority_queue<TimerEv, std::vector<TimerEv>, std::greater<TimerEv>> timers_;
-  uint64_t seq_ = 0, event_seq_ = 0, link_seq_ = 0;
+  uint64_t seq_ = 0, event_seq_ = 0;
+  int64_t last_refresh_ = 0;  // wall: every status written again
+  int64_t world_lost_at_ = 0; // wall: the world's clock unmatched since (0: matched)
+  std::unordered_map<int, uint64_t> send_seq_;  // link messages to each process, numbered from 1
+  // Who may say what (under the lock): the swarm's limits, the world's
+  // participant (the first to write this run's clock as its world), each
+  // process's (the world's roster), the newest link sequence numbers from
+  // each process, each reader's senders.
+  const SampleLimits limits_;
+  bus::Rejections rejected_;
+  std::optional<dds_guid_t> world_pp_;
+  std::unordered_map<int, dds_guid_t> roster_;
+  std::unordered_map<int, SeqWindow> seq_in_;
+  bus::Entity roster_r_;
+  bus::Senders clock_s_, latch_s_, link_s_, roster_s_;
   HostStats stats_;
   Rng sample_rng_{0x5A3B1E5, 0};
 };
@@ -618,7 +803,8 @@ StatusOr<std::unique_ptr<RobotHost>> RobotHost::Create(const HostConfig& config)
     return Status::InvalidArgument("host " + std::to_string(config.host) + " holds no robot of a swarm of " +
                                    std::to_string(config.modules));
   }
-  auto pp = bus::Participant::Create(config.domain, {config.liveliness_lease_s});
+  auto pp = bus::Participant::Create(config.domain,
+                                     {config.liveliness_lease_s, {bus::Role::kAgent, config.run_id, config.host}});
   if (!pp.ok()) return pp.status();
   auto host = std::make_unique<Host>(config, std::move(pp).value());
   if (Status st = host->Init(); !st.ok()) return st;

@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -54,6 +55,9 @@ struct HostStats {
   uint64_t hop_samples_seen = 0;   // every delivered message, kept or not
   double discovered_after_s = -1;  // wall seconds from start until the clock ran
   ControllerCounters counters;     // summed over the hosted robots
+  // Samples refused ("topic: why" -> count): not from the world or the
+  // sender's process, out of range, impossible labels, replayed, floods.
+  std::map<std::string, uint64_t> rejected;
 };
 
 enum class HostEnd { kStopped, kWorldGone, kInterrupted };

@@ -16,6 +16,8 @@ add_library(flotilla_deploy STATIC
   progress_bar.cc
   replay_command.cc
   run_command.cc
+  host_limits.cc
+  ruleset_check.cc
   run_observer.cc
   run_summary.cc
   run_plan.cc

@@ -1,5 +1,6 @@
 #include "deploy/atomic_file.h"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,11 +10,16 @@
 
 namespace flotilla::deploy {
 
-Status WriteFileAtomically(const std::string& path, const std::string& contents) {
+Status WriteFileAtomically(const std::string& path, const std::string& contents, FileAccess access) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) return Status::NotFound(path + ": cannot write (" + std::strerror(errno) + ")");
+    if (access == FileAccess::kOwnerOnly && ::chmod(tmp.c_str(), S_IRUSR | S_IWUSR) != 0) {
+      const std::string why = std::strerror(errno);
+      std::remove(tmp.c_str());
+      return Status::NotFound(path + ": cannot make it private (" + why + ")");
+    }
     out << contents;
     out.flush();
     if (!out) {

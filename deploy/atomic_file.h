@@ -8,6 +8,10 @@
 
 namespace flotilla::deploy {
 
-Status WriteFileAtomically(const std::string& path, const std::string& contents);
+// kOwnerOnly: readable and writable by its owner alone (0600), before a
+// byte of it is written (a key).
+enum class FileAccess { kShared, kOwnerOnly };
+Status WriteFileAtomically(const std::string& path, const std::string& contents,
+                           FileAccess access = FileAccess::kShared);
 
 }  // namespace flotilla::deploy

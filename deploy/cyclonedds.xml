@@ -11,5 +11,11 @@
         <NetworkInterface name="lo" multicast="true"/>
       </Interfaces>
     </General>
+    <!-- Participants announce themselves every second (default 30 s): a
+         process stopped or starved past a peer's lease is found again at
+         once when it resumes. -->
+    <Discovery>
+      <SPDPInterval>1s</SPDPInterval>
+    </Discovery>
   </Domain>
 </CycloneDDS>

@@ -13,6 +13,9 @@ enum ExitCode : int {
   kExitInterrupted = 3,  // stopped by Ctrl-C, SIGTERM or a stop request before the run's condition
   kExitSwarmFailed = 4,  // the swarm never ran: robots not discovered in time, or a process failed to start
   kExitWorldDied = 5,    // the world died mid-run (killed or crashed); the recording and history keep what was
+  // The target yield the living robots allowed was reached, but robots were
+  // lost on the way, so it was lowered below the run's own: not a full success.
+  kExitTargetLowered = 6,
 };
 
 inline int ExitCodeFor(const Status& s) {

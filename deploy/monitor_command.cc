@@ -11,6 +11,7 @@
 #include "deploy/interrupt.h"
 #include "deploy/program_dir.h"
 #include "deploy/tank_io.h"
+#include "idl/control_auth.h"
 #include "monitor/monitor.h"
 #include "monitor/recorder.h"
 
@@ -35,6 +36,9 @@ void AddMonitorOptions(CLI::App& cmd, MonitorArgs& a) {
   cmd.add_option("--record", a.record, "Record the run (the first one heard) into this MCAP file as it goes");
   cmd.add_flag("--record-links", a.record_links, "Record every link message too (many)");
   cmd.add_flag("--no-web", a.no_web, "No dashboard: only record (with --record)");
+  cmd.add_option("--control-key", a.control_key,
+                 "The run's control key (control.key of its run folder, the default there): without it the "
+                 "dashboard watches but cannot pause, resume, change the factor or stop the run");
 }
 
 CLI::App* AddMonitorCommand(CLI::App& app, MonitorArgs& a) {
@@ -132,6 +136,28 @@ int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err
   }
   o.frame_rate_hz = a.frame_rate_hz;
   o.controls = !a.read_only;
+  if (o.controls) {
+    const bool named = !a.control_key.empty();
+    const fs::path key_path = named ? fs::path(a.control_key)
+                                    : (a.run_dir.empty() ? fs::path() : fs::path(a.run_dir) / "control.key");
+    if (!key_path.empty() && (named || fs::exists(key_path))) {
+      auto key = bus::ReadControlKey(key_path.string());
+      if (!key.ok()) return fail(key.status());
+      o.bus.control_key = *key;
+    } else {
+      o.controls = false;
+      spdlog::info("no control key for the run: the dashboard watches only (--control-key FILE to control it)");
+    }
+  }
+  if (o.run) {
+    o.bus.run_id = o.run->run_id;
+    o.bus.robots_per_process = o.run->robots_per_process;
+  }
+  // Started with the run (its folder, its key): the world waits for this
+  // monitor to hear every process before the clock starts.
+  if (o.run && o.bus.control_key) {
+    o.bus.announce_ready_hosts = (o.run->modules + o.run->robots_per_process - 1) / o.run->robots_per_process;
+  }
 
   InterruptWatcher interrupt;  // before any thread, so that they all leave the signals to it
   StatusOr<std::unique_ptr<monitor::Monitor>> m = Status::Unavailable("no DDS configuration");

@@ -32,6 +32,7 @@ struct MonitorArgs {
   std::string record;         // record the run into this MCAP file
   bool record_links = false;
   bool no_web = false;        // record only
+  std::string control_key;    // the run's control key file (default: the run folder's control.key)
 };
 
 CLI::App* AddMonitorCommand(CLI::App& app, MonitorArgs& args);

@@ -1,6 +1,8 @@
 #include "deploy/ruleset_io.h"
 
+#include <map>
 #include <set>
+#include <tuple>
 
 #include "deploy/target_io.h"
 
@@ -93,6 +95,18 @@ StatusOr<RulesetFile> RulesetFromProto(const pb::Ruleset& msg, const SourceMap& 
     produced.insert(r.rhs[0].a);
     produced.insert(r.rhs[1].a);
     rules.push_back(r);
+  }
+  // One left side, one rule (kind, reverse flag, the unordered pair of
+  // labels): otherwise which one fires is arbitrary.
+  std::map<std::tuple<int, bool, std::pair<uint32_t, uint16_t>, std::pair<uint32_t, uint16_t>>, int> sides;
+  for (int i = 0; i < msg.rule_size(); ++i) {
+    const synth::Rule& r = rules[i];
+    auto a = std::pair{r.lhs[0].a, r.lhs[0].h}, b = std::pair{r.lhs[1].a, r.lhs[1].h};
+    if (b < a) std::swap(a, b);
+    if (auto [it, fresh] = sides.emplace(std::tuple{static_cast<int>(r.kind), r.reverse, a, b}, i); !fresh) {
+      return Status::InvalidArgument(where.At("rule", i) + ": rule " + std::to_string(i) + " has the left side of rule " +
+                                     std::to_string(it->second) + ": which of them fires would be arbitrary");
+    }
   }
   for (int i = 0; i < msg.rule_size(); ++i) {
     for (const synth::RelLabel& l : rules[i].lhs) {

@@ -23,7 +23,9 @@
 #include "deploy/interrupt.h"
 #include "deploy/process_group.h"
 #include "deploy/program_dir.h"
+#include "deploy/host_limits.h"
 #include "deploy/run_observer.h"
+#include "idl/control_auth.h"
 #include "deploy/run_plan.h"
 #include "deploy/run_summary.h"
 
@@ -47,7 +49,8 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--target-yield", o.target_yield, "Stop at this yield (default: the most the living robots allow)");
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
   cmd->add_option("--pose-rate", o.pose_rate_hz, "Spatial worlds: poses written per wall second (default 10)");
-  cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds");
+  cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds (exit 1: the run's condition not met)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Encounters per simulated second, whole swarm");
   cmd->add_option("--link-delay", o.link_delay, "Per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
   cmd->add_option("--loss", o.loss, "Probability a link message is lost");
@@ -116,6 +119,7 @@ struct Launch {
   int agents_from = 1;
   fs::path recording;  // empty: not recorded
   std::string dashboard_url;
+  bus::ControlKey control_key{};
 };
 
 Status FindPrograms(const RunArgs& a, Launch& l) {
@@ -159,15 +163,26 @@ Status LeaseAndPlan(const RunArgs& a, Launch& l) {
   }
   l.run_id = static_cast<uint32_t>((static_cast<uint64_t>(std::time(nullptr)) * 2654435761u) ^
                                    static_cast<uint64_t>(getpid())) | 1u;
-  const pb::RunPlan plan = MakeRunPlan(s, l.run_id, l.domain, l.run_dir.string());
+  pb::RunPlan plan = MakeRunPlan(s, l.run_id, l.domain, l.run_dir.string());
+  if (a.dashboard || a.record) plan.set_observers(1);
   std::string text;
   google::protobuf::TextFormat::PrintToString(plan, &text);
   l.plan_path = l.run_dir / "plan.textproto";
   const int k = s.swarm.robots_per_process;
   l.hosts = (s.agent.modules + k - 1) / k;
   l.max_yield = s.agent.modules / s.target.size();
-  return WriteFileAtomically(l.plan_path.string(), "# The resolved plan of this run (idl/flotilla.proto RunPlan), from " +
-                                                       a.scenario_path + "\n" + text);
+  if (Status st = WriteFileAtomically(l.plan_path.string(),
+                                      "# The resolved plan of this run (idl/flotilla.proto RunPlan), from " +
+                                          a.scenario_path + "\n" + text);
+      !st.ok()) {
+    return st;
+  }
+  // The key run controls are signed with (idl/control_auth.h): the world,
+  // the launcher and a monitor of this folder read it; nothing else.
+  auto key = bus::NewControlKey();
+  if (!key.ok()) return key.status();
+  l.control_key = *key;
+  return WriteFileAtomically((l.run_dir / "control.key").string(), bus::ControlKeyText(*key), FileAccess::kOwnerOnly);
 }
 
 // Every process, and the launcher's observer, on the shipped loopback
@@ -277,6 +292,7 @@ struct Watched {
   std::vector<std::string> early;  // processes that ended before the world
   bool startup_failed = false;
   bool clock_ran = false;
+  bool wall_limited = false;  // stopped because --wall-limit passed
 };
 
 // Progress, interrupts, the world's end and early deaths, until the world ends.
@@ -291,7 +307,7 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
   std::optional<std::chrono::steady_clock::time_point> stop_at;
   uint32_t last_yield = UINT32_MAX;
   auto stop = [&] {
-    observer.Stop(l.run_id);
+    observer.Stop();
     group.Signal(l.world, SIGTERM);
     stop_sent = true;
     stop_at = std::chrono::steady_clock::now();
@@ -338,8 +354,12 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
       }
       last_yield = st->yield;
     }
-    const bool want_stop = interrupted.load() || (a.wall_limit_s > 0 && wall() > a.wall_limit_s);
-    if (want_stop && !stop_sent) stop();
+    const bool over_time = a.wall_limit_s > 0 && wall() > a.wall_limit_s;
+    if ((interrupted.load() || over_time) && !stop_sent) {
+      w.wall_limited = over_time && !interrupted.load();
+      if (w.wall_limited) err << "flotilla run: the wall-clock limit (" << a.wall_limit_s << " s) passed: stopping\n";
+      stop();
+    }
     if (stop_at && std::chrono::steady_clock::now() - *stop_at > std::chrono::seconds(10)) {
       group.Signal(l.world, SIGKILL);  // a world that does not stop
     }
@@ -409,6 +429,8 @@ int OutcomeCode(const Launch& l, const ProcessGroup& group, const Watched& w, bo
   // A world killed (or crashed) once its clock ran: the run died with it.
   int code = world.signal ? (w.clock_ran ? kExitWorldDied : kExitSwarmFailed) : ExitForWorld(world.exit_code);
   if (interrupted && code != kExitDone && code != kExitWorldDied) code = kExitInterrupted;
+  // A wall limit is a stop condition not met, not an interrupt.
+  if (w.wall_limited && code == kExitInterrupted) code = kExitRunFailed;
   if (w.startup_failed) code = kExitSwarmFailed;
   return code;
 }
@@ -422,15 +444,22 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   };
   auto setup = LoadSimSetup(a.scenario_path, a.overrides);
   if (!setup.ok()) return fail(setup.status());
+  for (const std::string& w : setup->warnings) err << "flotilla run: warning: " << w << "\n";
   Launch l;
   l.setup = &*setup;
   if (Status st = FindPrograms(a, l); !st.ok()) return fail(st);
+  // Nothing starts (nor lands on disk) that this host cannot hold.
+  {
+    const int k = setup->swarm.robots_per_process;
+    const int processes = (setup->agent.modules + k - 1) / k + 2;  // + the world and the monitor
+    if (Status st = CheckFitsHost(ReadHostLimits(), processes, setup->agent.modules); !st.ok()) return fail(st);
+  }
   if (Status st = MakeRunFolder(a, l); !st.ok()) return fail(st);
   if (Status st = LeaseAndPlan(a, l); !st.ok()) return fail(st);
   if (Status st = ConfigureDds(l); !st.ok()) return fail(st);
 
   InterruptWatcher interrupt;
-  auto observer = RunObserver::Open(l.domain);
+  auto observer = RunObserver::Open(l.domain, l.run_id, l.control_key);
   if (!observer.ok()) return fail(Status::Unavailable("cannot join DDS domain " + std::to_string(l.domain) + ": " +
                                                       observer.status().message()));
   const SimSetup& s = *setup;

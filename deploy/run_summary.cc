@@ -2,10 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <optional>
+#include <set>
 
 #include "deploy/exit_code.h"
 #include "deploy/history_io.h"
@@ -90,7 +93,8 @@ int ExitForWorld(int world_code) {
     case kExitDone:
     case kExitRunFailed:
     case kExitInterrupted:
-    case kExitSwarmFailed: return world_code;
+    case kExitSwarmFailed:
+    case kExitTargetLowered: return world_code;
     default: return kExitSwarmFailed;
   }
 }
@@ -102,6 +106,7 @@ const char* OutcomeName(int code) {
     case kExitInterrupted: return "interrupted";
     case kExitSwarmFailed: return "swarm failed (not discovered, or a process failed)";
     case kExitWorldDied: return "the world died mid-run";
+    case kExitTargetLowered: return "a lowered target yield reached (robots were lost)";
   }
   return "unknown";
 }
@@ -125,6 +130,12 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
   if (auto wj = ReadJson(f.run_dir / "world.json")) sum["world"] = *wj;
   std::vector<double> hop, err_s, bus_hop;
   uint64_t sent = 0, delivered = 0, dropped = 0, early_msgs = 0, handoffs = 0;
+  // Samples refused on the bus, by who refused them and why.
+  std::map<std::string, uint64_t> refused_by_agents;
+  nlohmann::json rejected = nlohmann::json::object();
+  if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("rejected")) {
+    rejected["world"] = sum["world"]["rejected"];
+  }
   nlohmann::json procs = nlohmann::json::array();
   for (const ProcessGroup::Child& c : group.children()) {
     procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}});
@@ -141,11 +152,16 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
       sent += m.value("sent", uint64_t{0});
       delivered += m.value("delivered", uint64_t{0});
       dropped += m.value("dropped", uint64_t{0});
+      if (aj->contains("rejected") && (*aj)["rejected"].is_object()) {
+        for (const auto& [why, n] : (*aj)["rejected"].items()) refused_by_agents[why] += n.get<uint64_t>();
+      }
     } catch (const nlohmann::json::exception& e) {
       spdlog::warn("{}.json: {}", c.name, e.what());
     }
   }
   sum["processes"] = procs;
+  rejected["agents"] = refused_by_agents;
+  sum["rejected"] = rejected;
   sum["ended_early"] = f.early;
   nlohmann::json link;
   link["messages"] = {{"sent", sent}, {"delivered", delivered}, {"dropped", dropped}, {"early", early_msgs},
@@ -175,7 +191,39 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
         << "  faults: wrong structures " << wj["faults"]["wrong_structures"] << ", bonds lost "
         << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
         << wj["faults"]["timeout_releases"] << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
-    if (!wj["dead_robots"].empty()) out << "  robots lost: " << wj["dead_robots"].dump() << "\n";
+    // A robot given up for dead (perhaps more than once) is lost if it did
+    // not come back as often; otherwise it is back.
+    std::map<int, int> away;
+    for (const nlohmann::json& r : wj["dead_robots"]) ++away[r.get<int>()];
+    std::set<int> returned;
+    for (const nlohmann::json& r : wj["revived_robots"]) {
+      --away[r.get<int>()];
+      returned.insert(r.get<int>());
+    }
+    std::vector<int> lost, back;
+    for (const auto& [robot, n] : away) {
+      if (n > 0) lost.push_back(robot);
+      else if (returned.count(robot)) back.push_back(robot);
+    }
+    if (!lost.empty()) out << "  robots lost: " << nlohmann::json(lost).dump() << "\n";
+    if (!back.empty()) out << "  robots given up for dead that came back: " << nlohmann::json(back).dump() << "\n";
+    if (wj.value("target_lowered", false)) {
+      out << "  the target yield was lowered to " << wj["target_yield"] << " (what the living robots allowed)\n";
+    }
+  }
+  if (sum.contains("rejected")) {
+    auto total = [&](const char* who) {
+      uint64_t n = 0;
+      const nlohmann::json& r = sum["rejected"];
+      if (!r.contains(who) || !r[who].is_object()) return n;
+      for (const nlohmann::json& v : r[who]) n += v.is_number_unsigned() ? v.get<uint64_t>() : 0;
+      return n;
+    };
+    const uint64_t world = total("world"), agents = total("agents");
+    if (world + agents > 0) {
+      out << "  samples refused on the bus: " << world << " by the world, " << agents
+          << " by the agents (summary.json \"rejected\")\n";
+    }
   }
   const nlohmann::json& link = sum["link"];
   if (link.contains("hop_excess_wall_s")) {

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
+#include "deploy/ruleset_check.h"
 #include "deploy/ruleset_io.h"
 #include "deploy/target_io.h"
 #include "deploy/textproto.h"
@@ -11,6 +13,12 @@
 namespace flotilla::deploy {
 
 namespace {
+
+std::string Num(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
 
 // Above this many processes, discovery of every process by every other
 // (O(N^2) on a 2-core host) takes tens of seconds: "auto" picks the hub.
@@ -122,14 +130,36 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
                                      " but the target has N = " + std::to_string(setup.target.connectors()));
     }
   }
+  // A ruleset from a file (perhaps edited by hand) is checked; synthesized
+  // ones hold the invariants by construction (flotilla synth --check).
+  if (!ruleset_path.empty()) {
+    setup.warnings = RulesetWarnings(setup.rulesets.front().ruleset, setup.target, ruleset_path);
+  }
 
   // The model and the ensemble.
   auto bad = [](const std::string& where, const std::string& what) {
     return Status::InvalidArgument(where + ": " + what);
   };
+  // A positive quantity: from its flag, else from the file (0 there: not
+  // given, the default), checked as strictly wherever it came from.
+  auto positive = [&](std::optional<double> flag, double file, double fallback, const char* flag_name,
+                      const std::string& field, const char* what) -> StatusOr<double> {
+    const double v = flag.value_or(file == 0 ? fallback : file);
+    if (!(v > 0) || !std::isfinite(v)) {
+      return bad(flag ? std::string(flag_name) : field, std::string(what) + " must be a positive number, not " +
+                                                           (std::isnan(v) ? std::string("NaN") : Num(v)));
+    }
+    return v;
+  };
   const pb::Microscopic& m = sc.microscopic();
   setup.micro.modules = ov.modules.value_or(sc.modules() ? static_cast<int>(sc.modules()) : 24);
   if (setup.micro.modules < 2) return bad(ov.modules ? "--modules" : map.At("modules"), "a swarm needs at least 2 modules");
+  if (setup.micro.modules < setup.target.size()) {
+    return bad(ov.modules ? "--modules" : map.At("modules"),
+               std::to_string(setup.micro.modules) + " modules cannot build the " +
+                   std::to_string(setup.target.size()) + "-module target: give at least " +
+                   std::to_string(setup.target.size()));
+  }
   setup.ensemble.runs = ov.runs.value_or(sc.runs() ? static_cast<int>(sc.runs()) : 100);
   if (setup.ensemble.runs < 1) return bad(ov.runs ? "--runs" : map.At("runs"), "at least one run");
   setup.ensemble.seed = ov.seed.value_or(sc.has_seed() ? sc.seed() : 1);
@@ -166,8 +196,12 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   ag.steps = setup.micro.steps;
   ag.sample_every = setup.micro.sample_every;
   ag.controller.p_rev = setup.micro.p_rev;
-  ag.encounter_rate_hz = ov.encounter_rate_hz.value_or(al.encounter_rate_hz() > 0 ? al.encounter_rate_hz() : 1.0);
-  if (!(ag.encounter_rate_hz > 0)) return bad("--encounter-rate", "must be > 0");
+  {
+    auto v = positive(ov.encounter_rate_hz, al.encounter_rate_hz(), 1.0, "--encounter-rate", map.At("agents"),
+                      "agents.encounter_rate_hz");
+    if (!v.ok()) return v.status();
+    ag.encounter_rate_hz = *v;
+  }
   const std::string delay = ov.link_delay.value_or(al.link().delay().empty() ? "0" : al.link().delay());
   auto d = agent::ParseDelay(delay);
   if (!d.ok()) return d.status().WithPrefix(ov.link_delay ? "--link-delay" : map.At("agents"));
@@ -186,13 +220,22 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   }
   ag.link.rate_hz = ov.link_rate_hz.value_or(al.link().rate_hz());
   if (ag.link.rate_hz < 0) return bad("--link-rate", "must be >= 0 (0: no limit)");
-  ag.controller.retry_s = ov.retry_s.value_or(al.retry_s() > 0 ? al.retry_s() : 0.5);
-  if (!(ag.controller.retry_s > 0)) return bad("--retry", "must be > 0");
-  ag.latch_timeout_s = ov.latch_timeout_s.value_or(al.latch_timeout_s() > 0 ? al.latch_timeout_s() : 30.0);
+  {
+    auto v = positive(ov.retry_s, al.retry_s(), 0.5, "--retry", map.At("agents"), "agents.retry_s");
+    if (!v.ok()) return v.status();
+    ag.controller.retry_s = *v;
+    v = positive(ov.latch_timeout_s, al.latch_timeout_s(), 30.0, "--latch-timeout", map.At("agents"),
+                 "agents.latch_timeout_s");
+    if (!v.ok()) return v.status();
+    ag.latch_timeout_s = *v;
+  }
   if (ov.unlink_rate_hz) {
     ag.unlink_rate_hz = *ov.unlink_rate_hz;
   } else if (al.has_unlink_rate_hz()) {
     ag.unlink_rate_hz = al.unlink_rate_hz();
+  }
+  if (ag.unlink_rate_hz && !(*ag.unlink_rate_hz >= 0 && std::isfinite(*ag.unlink_rate_hz))) {
+    return bad(ov.unlink_rate_hz ? "--unlink-rate" : map.At("agents"), "the unlink rate must be >= 0");
   }
   // The world the agents meet in.
   const std::string world_name = ov.world.value_or(sc.world().empty() ? "well-mixed" : sc.world());
@@ -203,6 +246,11 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
     if (ov.level == "micro" || (!ov.level && sc.level() == "micro")) {
       return bad(ov.level ? "--level" : map.At("level"),
                  "the tank moves robot controllers: it needs the agent level, not \"micro\"");
+    }
+    if (setup.target.connectors() != 4) {
+      return bad(ov.world ? "--world" : map.At("world"),
+                 "the tank's Lily modules are square (N = 4): a target of modules with N = " +
+                     std::to_string(setup.target.connectors()) + " cannot be built there (use the well-mixed world)");
     }
     setup.agents = true;
     setup.tank = true;
@@ -236,11 +284,21 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   // The process swarm and the stop condition.
   const pb::Swarm& sw = sc.swarm();
   SwarmOptions& so = setup.swarm;
-  so.real_time_factor = ov.real_time_factor.value_or(sw.real_time_factor() > 0 ? sw.real_time_factor() : 50.0);
-  if (!(so.real_time_factor > 0)) return bad(ov.real_time_factor ? "--rtf" : map.At("swarm"), "the real-time factor must be > 0");
+  {
+    auto v = positive(ov.real_time_factor, sw.real_time_factor(), 50.0, "--rtf", map.At("swarm"),
+                      "swarm.real_time_factor");
+    if (!v.ok()) return v.status();
+    so.real_time_factor = *v;
+    v = positive(std::nullopt, sw.discovery_timeout_s(), 60.0, "", map.At("swarm"), "swarm.discovery_timeout_s");
+    if (!v.ok()) return v.status();
+    so.discovery_timeout_s = *v;
+    if (sw.liveliness_lease_s() != 0) {
+      v = positive(std::nullopt, sw.liveliness_lease_s(), 1.0, "", map.At("swarm"), "swarm.liveliness_lease_s");
+      if (!v.ok()) return v.status();
+    }
+  }
   so.robots_per_process = ov.robots_per_process.value_or(sw.robots_per_process() ? static_cast<int>(sw.robots_per_process()) : 1);
   if (so.robots_per_process < 1) return bad("--robots-per-process", "must be >= 1");
-  so.discovery_timeout_s = sw.discovery_timeout_s() > 0 ? sw.discovery_timeout_s() : 60.0;
   // Past a few dozen processes discovery starves the processes that assert
   // liveliness; a short lease then declares live robots dead.
   const int processes = (setup.micro.modules + so.robots_per_process - 1) / so.robots_per_process;
@@ -259,7 +317,7 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
                "target yield " + std::to_string(so.target_yield) + " is more than " +
                    std::to_string(setup.micro.modules) + " modules allow (" + std::to_string(most) + ")");
   }
-  so.pose_rate_hz = ov.pose_rate_hz.value_or(sw.pose_rate_hz() > 0 ? sw.pose_rate_hz() : 10.0);
+  so.pose_rate_hz = ov.pose_rate_hz.value_or(sw.pose_rate_hz() != 0 ? sw.pose_rate_hz() : 10.0);
   if (!(so.pose_rate_hz > 0 && so.pose_rate_hz <= 100)) {
     return bad(ov.pose_rate_hz ? "--pose-rate" : map.At("swarm"), "the pose rate lies in (0, 100] per second");
   }

@@ -48,6 +48,9 @@ struct SimSetup {
   pb::Ruleset ruleset_proto;        // the first ruleset, as written into history files
   SwarmOptions swarm;
   std::string scenario_path;        // as given (may be empty)
+  // What the commands say before they run it (a ruleset file that may
+  // never build the target, deploy/ruleset_check.h).
+  std::vector<std::string> warnings;
 };
 
 // Command-line values that override (or stand in for) the scenario file.

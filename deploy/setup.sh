@@ -14,6 +14,7 @@ packages=(
   libfastrtps-dev fastddsgen   # the interoperability test: Fast DDS reads flotilla's bus
   libcivetweb-dev civetweb     # the dashboard's web server (the binary package makes find_package work)
   libzstd-dev                  # compressed recordings (MCAP chunks)
+  libssl-dev openssl           # run controls signed with the run's key (HMAC); DDS Security certificates
   chromium                     # the browser tests (driven by playwright-core from tests/e2e)
 )
 

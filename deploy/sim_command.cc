@@ -435,6 +435,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
   auto setup = LoadSimSetup(a.scenario_path, a.overrides);
   if (!setup.ok()) return fail(setup.status());
   const SimSetup& s = *setup;
+  for (const std::string& w : s.warnings) err << "flotilla sim: warning: " << w << "\n";
   if (!s.agents && (!a.history_path.empty() || !a.sweep.empty() || !a.record_path.empty())) {
     return fail(Status::InvalidArgument(std::string(!a.sweep.empty() ? "--sweep" : !a.history_path.empty() ? "--history" : "--record") +
                                         " needs the agent level (--level agents)"));

@@ -30,6 +30,7 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["final_yield"] = r.final_yield;
   j["max_yield"] = r.max_yield;
   j["target_yield"] = r.target_yield;
+  j["target_lowered"] = r.target_lowered;
   j["encounters"] = r.encounters;
   j["contacts"] = r.contacts;
   j["links"] = r.links;
@@ -46,6 +47,8 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["released_on_death"] = r.released_on_death;
   j["revived_robots"] = r.revived;
   j["undiscovered_robots"] = r.undiscovered;
+  if (!r.conflict.empty()) j["conflict"] = r.conflict;
+  j["rejected"] = r.rejected;
   nlohmann::json samples = nlohmann::json::array();
   for (size_t i = 0; i < r.sample_time_s.size(); ++i) samples.push_back({r.sample_time_s[i], r.sample_yield[i]});
   j["yield_samples"] = samples;  // [simulated s, yield]
@@ -79,6 +82,7 @@ nlohmann::json HostStatsJson(const agent::HostStats& s, int host, int first_robo
                      {"aborted", c.aborted},     {"no_rule", c.no_rule},
                      {"busy_rejects", c.busy_rejects}, {"timeout_releases", c.timeout_releases},
                      {"lost_latches", c.lost_latches}};
+  j["rejected"] = s.rejected;
   return j;
 }
 

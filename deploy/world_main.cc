@@ -20,6 +20,7 @@
 #include "deploy/tank_io.h"
 #include "world/tank.h"
 #include "world/well_mixed.h"
+#include "idl/control_auth.h"
 #include "world/world_host.h"
 
 int main(int argc, char** argv) {
@@ -57,8 +58,18 @@ int main(int argc, char** argv) {
   c.discovery_timeout_s = p.discovery_timeout_s() > 0 ? p.discovery_timeout_s() : 60;
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
   c.pose_rate_hz = p.pose_rate_hz() > 0 ? p.pose_rate_hz() : 10;
+  c.observers = static_cast<int>(p.observers());
   // Observers that join without the run folder learn the run from this.
   p.SerializeToString(&c.run_info);
+  // Run controls are signed with the key the launcher left in the run folder.
+  if (!p.run_dir().empty()) {
+    auto key = bus::ReadControlKey((std::filesystem::path(p.run_dir()) / "control.key").string());
+    if (key.ok()) {
+      c.control_key = *key;
+    } else {
+      spdlog::warn("{}: run controls (stop, pause, a new factor) will be refused", key.status().message());
+    }
+  }
   const Rng env_rng(p.seed() ^ 0xE1C0'47E5'0000'0001ull, 0);
   std::unique_ptr<world::Environment> env;
   if (world_name == "tank") {
@@ -97,11 +108,12 @@ int main(int argc, char** argv) {
     }
   }
   switch (r.end) {
-    case world::WorldEnd::kTargetYield: code = kExitDone; break;
+    case world::WorldEnd::kTargetYield: code = r.target_lowered ? kExitTargetLowered : kExitDone; break;
     case world::WorldEnd::kTimeLimit: code = kExitRunFailed; break;
     case world::WorldEnd::kStopped: code = kExitInterrupted; break;
     case world::WorldEnd::kNotDiscovered: code = kExitSwarmFailed; break;
     case world::WorldEnd::kFailed: code = kExitRunFailed; break;
+    case world::WorldEnd::kConflict: code = kExitSwarmFailed; break;
   }
   return code;
 }

@@ -14,7 +14,7 @@ idlc_generate(TARGET flotilla_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/flotilla.idl
               WARNINGS no-implicit-extensibility)
 
 # The DDS adapters' common layer: participant, topics with their QoS, partitions.
-add_library(flotilla_bus STATIC bus.cc host_clock.cc)
+add_library(flotilla_bus STATIC bus.cc host_clock.cc sender.cc rejections.cc control_auth.cc)
 target_include_directories(flotilla_bus PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(flotilla_bus PUBLIC flotilla_idl CycloneDDS::ddsc flotilla_synth)
+target_link_libraries(flotilla_bus PUBLIC flotilla_idl CycloneDDS::ddsc flotilla_synth spdlog::spdlog OpenSSL::Crypto)
 flotilla_warnings(flotilla_bus)

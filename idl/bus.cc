@@ -18,11 +18,12 @@ const dds_topic_descriptor_t* Descriptor(Topic t) {
     case Topic::kWorldStatus: return &flotilla_dds_WorldStatus_desc;
     case Topic::kRunControl: return &flotilla_dds_RunControl_desc;
     case Topic::kRunInfo: return &flotilla_dds_RunInfo_desc;
+    case Topic::kRoster: return &flotilla_dds_Roster_desc;
   }
   return nullptr;
 }
 
-constexpr int kTopics = 10;
+constexpr int kTopics = 11;
 
 }  // namespace
 
@@ -38,6 +39,7 @@ const char* TopicName(Topic t) {
     case Topic::kWorldStatus: return "flotilla_world_status";
     case Topic::kRunControl: return "flotilla_run_control";
     case Topic::kRunInfo: return "flotilla_run_info";
+    case Topic::kRoster: return "flotilla_roster";
   }
   return "";
 }
@@ -79,6 +81,7 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
     case Topic::kWorldStatus:
     case Topic::kRunControl:
     case Topic::kRunInfo:
+    case Topic::kRoster:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
       dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
@@ -154,6 +157,10 @@ StatusOr<Entity> Participant::Writer(Topic t, const std::vector<std::string>& pa
   const dds_entity_t topic = TopicEntity(t);
   if (topic < 0) return Status::Unavailable(std::string("cannot create topic ") + TopicName(t) + ": " + dds_strretcode(topic));
   dds_qos_t* q = Qos(t, true, partitions);
+  if (o_.identity.role != Role::kUnknown) {
+    const std::string id = EncodeIdentity(o_.identity);
+    dds_qset_userdata(q, id.data(), id.size());
+  }
   const dds_entity_t w = dds_create_writer(pp_.get(), topic, q, nullptr);
   dds_delete_qos(q);
   if (w < 0) return Status::Unavailable(std::string("cannot create a writer of ") + TopicName(t) + ": " + dds_strretcode(w));

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "flotilla.h"
+#include "idl/sender.h"
 #include "synth/status.h"
 
 namespace flotilla::bus {
@@ -26,6 +27,7 @@ enum class Topic {
   kWorldStatus,
   kRunControl,
   kRunInfo,
+  kRoster,
 };
 const char* TopicName(Topic t);
 
@@ -45,7 +47,9 @@ inline constexpr int kPoseBlock = 32;             // poses in a PoseBlock
 // Clock.state and WorldStatus.state.
 enum ClockState : uint8_t { kWaiting = 0, kRunning = 1, kStopped = 2, kPaused = 3 };
 // RunControl.command.
-enum Command : uint8_t { kStop = 1, kPause = 2, kResume = 3, kSetFactor = 4 };
+// kObserverReady: a monitor started with the run hears every process's
+// writers (the world waits for it before starting the clock).
+enum Command : uint8_t { kStop = 1, kPause = 2, kResume = 3, kSetFactor = 4, kObserverReady = 5 };
 inline constexpr double kMaxRealTimeFactor = 1e6;  // a factor a run may be set to, at most
 
 // Owns one DDS entity (deleted with its children).
@@ -77,6 +81,7 @@ class Entity {
 
 struct BusOptions {
   double liveliness_lease_s = 1.0;  // robot status writers: a dead robot is noticed this long after
+  Identity identity;                // written on every writer (idl/sender.h)
 };
 
 class Participant {
@@ -85,6 +90,8 @@ class Participant {
   static StatusOr<Participant> Create(uint32_t domain, BusOptions options = {});
 
   dds_entity_t get() const { return pp_.get(); }
+  const Identity& identity() const { return o_.identity; }
+  dds_guid_t guid() const { return GuidOf(pp_.get()); }
   StatusOr<Entity> Reader(Topic t, const std::vector<std::string>& partitions);
   // A reader that never holds a writer back (best effort, whatever the
   // topic's reliability): for observers, which must not slow a run.
@@ -104,6 +111,8 @@ class Participant {
 
 // Takes every available sample of type T from `reader`, calling f(sample,
 // info) for each (valid or not: info.valid_data tells), and returns how many.
+// Fixed-size types only (the samples are the caller's, uninitialized); a
+// type with a sequence (RunInfo) is taken with TakeLoaned.
 template <typename T, typename F>
 int TakeAll(dds_entity_t reader, F&& f) {
   constexpr int kBatch = 64;
@@ -116,6 +125,24 @@ int TakeAll(dds_entity_t reader, F&& f) {
     const dds_return_t n = dds_take(reader, ptrs, info, kBatch, kBatch);
     if (n <= 0) break;
     for (int i = 0; i < n; ++i) f(samples[i], info[i]);
+    total += n;
+    if (n < kBatch) break;
+  }
+  return total;
+}
+
+// As TakeAll, for types with sequences: the samples are Cyclone's, loaned.
+template <typename T, typename F>
+int TakeLoaned(dds_entity_t reader, F&& f) {
+  constexpr int kBatch = 8;
+  int total = 0;
+  for (;;) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t info[kBatch];
+    const dds_return_t n = dds_take(reader, samples, info, kBatch, kBatch);
+    if (n <= 0) break;
+    for (int i = 0; i < n; ++i) f(*static_cast<const T*>(samples[i]), info[i]);
+    dds_return_loan(reader, samples, n);
     total += n;
     if (n < kBatch) break;
   }

@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <map>
 
 #include "idl/bus.h"
+#include "idl/control_auth.h"
 #include "idl/host_clock.h"
 
 namespace flotilla::monitor {
@@ -43,6 +46,14 @@ class Observer final : public BusObserver {
     auto c = pp_.Writer(bus::Topic::kRunControl, {});
     if (!c.ok()) return c.status();
     control_w_ = std::move(c).value();
+    auto ro = pp_.ObserverReader(bus::Topic::kRoster, none);
+    if (!ro.ok()) return ro.status();
+    roster_r_ = std::move(ro).value();
+    for (auto [r, s] : {std::pair{&status_r_, &status_s_}, {&event_r_, &event_s_}, {&pose_r_, &pose_s_},
+                        {&wstatus_r_, &wstatus_s_}, {&clock_r_, &clock_s_}, {&latch_r_, &latch_s_},
+                        {&link_r_, &link_s_}, {&roster_r_, &roster_s_}, {&info_r_, &info_s_}}) {
+      if (*r) *s = bus::Senders(r->get());
+    }
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
     for (const bus::Entity* r : {&status_r_, &event_r_, &pose_r_, &wstatus_r_, &clock_r_, &info_r_, &latch_r_, &link_r_}) {
       if (!*r) continue;
@@ -59,6 +70,7 @@ class Observer final : public BusObserver {
     out.wall_ns = bus::MonotonicNs();
     out.unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                       std::chrono::system_clock::now().time_since_epoch()).count();
+    TakeRoster(out);
     TakeInfo(out);
     TakeWorld(out);
     TakeStatus(out);
@@ -66,14 +78,37 @@ class Observer final : public BusObserver {
     TakePoses(out);
     if (latch_r_) TakeLatches(out);
     if (link_r_) TakeLinks(out);
+    AnnounceReady();
+  }
+
+  // The world starts the clock once this monitor hears every writer a
+  // recording needs from the start (readers match writers on their own
+  // side too: best effort data from a writer not yet known is lost).
+  void AnnounceReady() {
+    if (ready_sent_ || o_.announce_ready_hosts <= 0 || !o_.control_key) return;
+    dds_subscription_matched_status_t st{}, ev{};
+    dds_get_subscription_matched_status(status_r_.get(), &st);
+    dds_get_subscription_matched_status(event_r_.get(), &ev);
+    const uint32_t hosts = static_cast<uint32_t>(o_.announce_ready_hosts);
+    if (st.current_count < hosts || ev.current_count < hosts + 1) return;  // + the world's bond losses
+    if (Status s = Send(o_.run_id, bus::kObserverReady, 0); !s.ok()) {
+      spdlog::warn("{}", s.message());
+      return;
+    }
+    ready_sent_ = true;
   }
 
   Status Send(uint32_t run_id, uint8_t command, double real_time_factor) override {
+    if (!o_.control_key) {
+      return Status::FailedPrecondition(
+          "this monitor cannot control the run: it has no control key (give it the run folder, or --control-key)");
+    }
     flotilla_dds_RunControl c{};
     c.run_id = run_id;
     c.command = command;
     c.reason = 3;  // stopped by request
     c.real_time_factor = real_time_factor;
+    bus::SignControl(*o_.control_key, pp_.guid(), c);
     const dds_return_t rc = dds_write(control_w_.get(), &c);
     if (rc != DDS_RETCODE_OK) return Status::Unavailable(std::string("cannot send a run control: ") + dds_strretcode(rc));
     return Status::Ok();
@@ -86,10 +121,56 @@ class Observer final : public BusObserver {
   }
 
  private:
+  // Who the monitor believes. A world: the first participant that names
+  // itself the world of a run (of this monitor's run, if it knows it). A
+  // robot's samples: from the participant the world's roster names for its
+  // process, or, until the roster is heard, one that claims that process.
+  // A replay published on the domain (flotilla replay --publish) speaks for
+  // both, to a monitor that does not know its run beforehand.
+  bool FromWorld(bus::Senders& senders, const dds_sample_info_t& info) {
+    const bus::Sender* from = senders.Of(info.publication_handle);
+    if (!from) return false;
+    const bus::Identity& id = from->id;
+    if (id.role == bus::Role::kReplay) return o_.run_id == 0;
+    if (id.role != bus::Role::kWorld || (o_.run_id != 0 && id.run_id != o_.run_id)) return false;
+    auto [it, fresh] = worlds_.try_emplace(id.run_id, from->participant);
+    return bus::SameParticipant(it->second, from->participant);
+  }
+  bool FromRobotsHost(bus::Senders& senders, const dds_sample_info_t& info, uint32_t robot) {
+    const bus::Sender* from = senders.Of(info.publication_handle);
+    if (!from) return false;
+    const bus::Identity& id = from->id;
+    if (id.role == bus::Role::kReplay) return o_.run_id == 0;
+    if (id.role != bus::Role::kAgent || (o_.run_id != 0 && id.run_id != o_.run_id) || id.host < 0) return false;
+    auto it = roster_.find({id.run_id, id.host});
+    if (it != roster_.end()) return bus::SameParticipant(it->second, from->participant);
+    // Before the roster: the claim, checked against the run's layout if known.
+    const uint32_t per = static_cast<uint32_t>(std::max(1, o_.robots_per_process));
+    return o_.robots_per_process <= 0 || robot / per == static_cast<uint32_t>(id.host);
+  }
+
+  void TakeRoster(BusBatch& out) {
+    bus::TakeAll<flotilla_dds_Roster>(roster_r_.get(), [&](const flotilla_dds_Roster& s, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      const bus::Sender* from = roster_s_.Of(info.publication_handle);
+      if (!FromWorld(roster_s_, info) || !from || from->id.run_id != s.run_id) {
+        ++out.rejected;
+        return;
+      }
+      dds_guid_t g{};
+      std::memcpy(g.v, s.participant, sizeof g.v);
+      roster_[{s.run_id, static_cast<int>(s.host)}] = g;
+    });
+  }
+
   void TakeWorld(BusBatch& out) {
     bus::TakeAll<flotilla_dds_WorldStatus>(wstatus_r_.get(), [&](const flotilla_dds_WorldStatus& s,
                                                                  const dds_sample_info_t& info) {
       if (!info.valid_data) return;
+      if (!FromWorld(wstatus_s_, info)) {
+        ++out.rejected;
+        return;
+      }
       pb::WorldStatus& w = out.worlds.emplace_back();
       w.set_run_id(s.run_id);
       w.set_sim_time_ns(s.sim_time_ns);
@@ -114,6 +195,10 @@ class Observer final : public BusObserver {
     });
     bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
+      if (!FromWorld(clock_s_, info)) {
+        ++out.rejected;
+        return;
+      }
       pb::Clock& c = out.clocks.emplace_back();
       c.set_run_id(s.run_id);
       c.set_sim_time_ns(s.sim_time_ns);
@@ -134,11 +219,21 @@ class Observer final : public BusObserver {
         return;
       }
       if (!info.valid_data) {
-        // The robot's process is gone (liveliness lost) or it left.
+        // The robot's process is gone (liveliness lost) or it left; a
+        // dispose names its writer, which must be the robot's own.
         if (info.instance_state == DDS_IST_ALIVE) return;
+        if (info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED && status_s_.Of(info.publication_handle) &&
+            !FromRobotsHost(status_s_, info, s.robot_id)) {
+          ++out.rejected;
+          return;
+        }
         pb::RobotStatus& r = out.statuses.emplace_back();
         r.set_robot_id(s.robot_id);
         r.set_lost(true);
+        return;
+      }
+      if (!FromRobotsHost(status_s_, info, s.robot_id)) {
+        ++out.rejected;
         return;
       }
       pb::RobotStatus& r = out.statuses.emplace_back();
@@ -172,7 +267,8 @@ class Observer final : public BusObserver {
     bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
                                                              const dds_sample_info_t& info) {
       if (!info.valid_data) return;
-      if (e.robot >= kMaxId || e.kind > bus::kBondLostEvent) {
+      if (e.robot >= kMaxId || e.kind > bus::kBondLostEvent ||
+          !(e.kind == bus::kBondLostEvent ? FromWorld(event_s_, info) : FromRobotsHost(event_s_, info, e.robot))) {
         ++out.rejected;
         return;
       }
@@ -198,7 +294,7 @@ class Observer final : public BusObserver {
     bus::TakeAll<flotilla_dds_PoseBlock>(pose_r_.get(), [&](const flotilla_dds_PoseBlock& b,
                                                             const dds_sample_info_t& info) {
       if (!info.valid_data) return;
-      if (b.first_robot >= kMaxId || b.count > bus::kPoseBlock) {
+      if (b.first_robot >= kMaxId || b.count > bus::kPoseBlock || !FromWorld(pose_s_, info)) {
         ++out.rejected;
         return;
       }
@@ -225,7 +321,7 @@ class Observer final : public BusObserver {
     bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(), [&](const flotilla_dds_LatchState& s,
                                                               const dds_sample_info_t& info) {
       if (!info.valid_data) return;
-      if (s.robot >= kMaxId || s.peer >= kMaxId) {
+      if (s.robot >= kMaxId || s.peer >= kMaxId || !FromWorld(latch_s_, info)) {
         ++out.rejected;
         return;
       }
@@ -244,6 +340,10 @@ class Observer final : public BusObserver {
     bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(), [&](const flotilla_dds_LinkMessage& m,
                                                               const dds_sample_info_t& info) {
       if (!info.valid_data) return;
+      if (m.src >= kMaxId || !(FromWorld(link_s_, info) || FromRobotsHost(link_s_, info, m.src))) {
+        ++out.rejected;
+        return;
+      }
       pb::LinkMessage& l = out.links.emplace_back();
       l.set_dst(m.dst);
       l.set_dst_slot(m.dst_slot);
@@ -273,6 +373,11 @@ class Observer final : public BusObserver {
     for (int i = 0; i < n; ++i) {
       if (!info[i].valid_data) continue;
       const auto* s = static_cast<const flotilla_dds_RunInfo*>(samples[i]);
+      const bus::Sender* from = info_s_.Of(info[i].publication_handle);
+      if (!FromWorld(info_s_, info[i]) || !from || (from->id.role == bus::Role::kWorld && from->id.run_id != s->run_id)) {
+        ++out.rejected;
+        continue;
+      }
       RunInfoObs r;
       r.run_id = s->run_id;
       if (s->plan._buffer) r.plan.assign(reinterpret_cast<const char*>(s->plan._buffer), s->plan._length);
@@ -283,13 +388,18 @@ class Observer final : public BusObserver {
 
   bus::Participant pp_;
   BusObserverOptions o_;
+  bool ready_sent_ = false;
+  bus::Entity roster_r_;
+  bus::Senders status_s_, event_s_, pose_s_, wstatus_s_, clock_s_, latch_s_, link_s_, roster_s_, info_s_;
+  std::map<uint32_t, dds_guid_t> worlds_;               // by run id
+  std::map<std::pair<uint32_t, int>, dds_guid_t> roster_;  // (run id, process) -> participant
   bus::Entity status_r_, event_r_, pose_r_, wstatus_r_, clock_r_, info_r_, latch_r_, link_r_, control_w_, ws_;
 };
 
 }  // namespace
 
 StatusOr<std::unique_ptr<BusObserver>> BusObserver::Create(uint32_t domain, BusObserverOptions options) {
-  auto pp = bus::Participant::Create(domain);
+  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kMonitor, options.run_id, -1}});
   if (!pp.ok()) return pp.status();
   auto o = std::make_unique<Observer>(std::move(pp).value(), options);
   if (Status st = o->Init(); !st.ok()) return st;

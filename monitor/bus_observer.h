@@ -11,6 +11,7 @@
 // processes among the readers it waits for.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -25,6 +26,15 @@ namespace flotilla::monitor {
 struct BusObserverOptions {
   bool latches = true;  // latch states (every process's partition)
   bool links = false;   // link messages (every process's partition; many)
+  uint32_t run_id = 0;  // the run, if known (the participant says so: idl/sender.h)
+  // Run controls are signed with the run's key (idl/control_auth.h); a
+  // monitor without it can watch but not control the run.
+  std::optional<std::array<uint8_t, 32>> control_key;
+  // A monitor started with the run: once it hears every one of these
+  // processes' status and rule event writers (and the world's), it tells
+  // the world (bus::kObserverReady), which waits for it before the clock.
+  int announce_ready_hosts = 0;
+  int robots_per_process = 0;  // the run's, if known: a robot's process before the roster is heard
 };
 
 class BusObserver {
@@ -33,7 +43,8 @@ class BusObserver {
   virtual ~BusObserver() = default;
   // Waits up to `timeout_ns` for something, then takes all there is.
   virtual void Poll(int64_t timeout_ns, BusBatch& out) = 0;
-  // A run control to the world of run `run_id`.
+  // A run control to the world of run `run_id` (FailedPrecondition without
+  // the run's control key).
   virtual Status Send(uint32_t run_id, uint8_t command, double real_time_factor) = 0;
   // Robot status writers matched (robots' processes heard from).
   virtual int writers_matched() const = 0;

@@ -170,7 +170,9 @@ class Publisher final : public BusPublisher {
 
 StatusOr<std::unique_ptr<BusPublisher>> BusPublisher::Create(uint32_t domain, uint32_t run_id, const std::string& plan,
                                                              int robots_per_process) {
-  auto pp = bus::Participant::Create(domain);
+  // Named as a replay: a live world on the domain sees another run and
+  // refuses to start beside it.
+  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kReplay, run_id, -1}});
   if (!pp.ok()) return pp.status();
   auto p = std::make_unique<Publisher>(std::move(pp).value(), run_id, robots_per_process);
   if (Status st = p->Init(plan); !st.ok()) return st;

@@ -138,7 +138,7 @@ class Impl final : public Monitor {
     tracker_.reset();  // it refers to the old description
     desc_ = std::make_unique<RunDescription>(std::move(d));
     tracker_ = std::make_unique<Tracker>(desc_->ruleset, desc_->target, desc_->modules);
-    hello_ = std::make_shared<const std::string>(HelloJson(*desc_, token_required()));
+    hello_ = std::make_shared<const std::string>(HelloJson(*desc_, token_required(), o_.controls));
     ++run_version_;
     poses_ = {};
     last_.reset();

@@ -247,7 +247,7 @@ std::shared_ptr<const Scene> MakeScene(const Tracker& t, const RunDescription& d
   return s;
 }
 
-std::string HelloJson(const RunDescription& d, bool token_required) {
+std::string HelloJson(const RunDescription& d, bool token_required, bool controls) {
   const int n = d.ruleset.connectors();
   json rules = json::array();
   for (size_t i = 0; i < d.ruleset.rules().size(); ++i) {
@@ -273,7 +273,8 @@ std::string HelloJson(const RunDescription& d, bool token_required) {
             {"planned_rtf", d.real_time_factor},
             {"target", {{"name", d.target.name()}, {"size", d.target.size()}, {"cells", cells}, {"bonds", bonds}}},
             {"rules", rules},
-            {"token_required", token_required}};
+            {"token_required", token_required},
+            {"controls", controls}};
   if (d.spatial) {
     j["tank"] = {{"radius_m", d.tank_radius_m}, {"module_side_m", d.module_side_m}};
     const FlowGrid& f = d.flow;

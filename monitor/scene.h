@@ -84,6 +84,6 @@ std::shared_ptr<const Scene> MakeScene(const Tracker& t, const RunDescription& d
 
 // The hello a client gets first (and again for each new run): the ruleset,
 // the target, the world, the flow field; JSON.
-std::string HelloJson(const RunDescription& d, bool token_required);
+std::string HelloJson(const RunDescription& d, bool token_required, bool controls = true);
 
 }  // namespace flotilla::monitor

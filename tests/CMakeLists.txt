@@ -54,7 +54,7 @@ flotilla_test(monitor_tests
   LIBS flotilla_monitor_app flotilla_synth)
 
 flotilla_test(agent_tests
-  SOURCES agent/link_model_test.cc agent/controller_test.cc agent/sim_clock_test.cc
+  SOURCES agent/link_model_test.cc agent/controller_test.cc agent/sim_clock_test.cc agent/sample_limits_test.cc
   LIBS flotilla_agent)
 
 # The swarm of processes end to end. Each test starts 25 processes; they run
@@ -65,6 +65,14 @@ flotilla_test(swarm_tests
   PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
 target_compile_definitions(swarm_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
+
+# Hostile peers on a running swarm's domain: a rogue participant, a second run.
+flotilla_test(hostile_tests
+  SOURCES swarm/hostile_test.cc
+  LIBS flotilla_deploy flotilla_bus
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
+target_compile_definitions(hostile_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(hostile_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
 # Processes against the in-process agent level (statistical; 30 swarm runs).
 flotilla_test(swarm_compare_tests

@@ -4,11 +4,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <queue>
+#include <set>
 
+#include "agent/sample_limits.h"
 #include "agent/sim_clock.h"
 #include "idl/bus.h"
+#include "idl/control_auth.h"
 #include "idl/host_clock.h"
+#include "idl/rejections.h"
+#include "idl/sender.h"
 #include "world/latch_table.h"
 #include "world/run_recorder.h"
 
@@ -21,6 +27,7 @@ const char* WorldEndName(WorldEnd e) {
     case WorldEnd::kStopped: return "stopped";
     case WorldEnd::kNotDiscovered: return "not_discovered";
     case WorldEnd::kFailed: return "failed";
+    case WorldEnd::kConflict: return "conflict";
   }
   return "failed";
 }
@@ -40,7 +47,10 @@ class Host final : public WorldHost {
   Host(const WorldConfig& c, bus::Participant pp, std::unique_ptr<Environment> env)
       : c_(c), pp_(std::move(pp)), env_(std::move(env)), table_(*c.target, c.modules),
         recorder_(*c.rules, c.modules, true), hosts_((c.modules + c.robots_per_host - 1) / c.robots_per_host),
-        seen_(c.modules, 0) {}
+        seen_(c.modules, 0), limits_(*c.rules, c.modules), self_(pp_.guid()), host_pp_(hosts_),
+        event_seq_(hosts_) {
+    if (c.control_key) control_.emplace(*c.control_key);
+  }
   // The relay listener reads this host's writers: it must stop first.
   ~Host() override {
     if (relay_r_) dds_set_listener(relay_r_.get(), nullptr);
@@ -59,11 +69,13 @@ class Host final : public WorldHost {
                           Want{&loss_w_, bus::Topic::kRuleEvent, true, &world},
                           Want{&wstatus_w_, bus::Topic::kWorldStatus, true, &none},
                           Want{&pose_w_, bus::Topic::kPose, true, &none},
+                          Want{&roster_w_, bus::Topic::kRoster, true, &none},
                           Want{&status_r_, bus::Topic::kRobotStatus, false, &none},
                           Want{&control_r_, bus::Topic::kRunControl, false, &none},
                           Want{&request_r_, bus::Topic::kLatchRequest, false, &world},
                           Want{&event_r_, bus::Topic::kRuleEvent, false, &world},
-                          Want{&relay_r_, bus::Topic::kLink, false, &world}}) {
+                          Want{&relay_r_, bus::Topic::kLink, false, &world},
+                          Want{&info_r_, bus::Topic::kRunInfo, false, &none}}) {
       auto e = w.writer ? pp_.Writer(w.t, *w.parts) : pp_.Reader(w.t, *w.parts);
       if (!e.ok()) return e.status();
       *w.e = std::move(e).value();
@@ -76,6 +88,12 @@ class Host final : public WorldHost {
       if (!l.ok()) return l.status();
       relay_w_.push_back(std::move(l).value());
     }
+    status_s_ = bus::Senders(status_r_.get());
+    control_s_ = bus::Senders(control_r_.get());
+    request_s_ = bus::Senders(request_r_.get());
+    event_s_ = bus::Senders(event_r_.get());
+    relay_s_ = bus::Senders(relay_r_.get());
+    info_s_ = bus::Senders(info_r_.get());
     // Relayed link messages are forwarded where they arrive, on Cyclone's
     // receive thread: the main loop may be busy stepping the environment,
     // and a relayed hop should cost the bus only.
@@ -86,7 +104,7 @@ class Host final : public WorldHost {
     if (lrc != DDS_RETCODE_OK) return Status::Unavailable("cannot listen for relayed links");
     PublishRunInfo();
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_}) {
+    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_, &info_r_}) {
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
       if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
         return Status::Unavailable("cannot wait on the bus");
@@ -104,6 +122,11 @@ class Host final : public WorldHost {
       dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
       TakeStatus();
       TakeControl();
+      TakeRunInfo();
+      if (!r_.conflict.empty()) {
+        spdlog::error("{}", r_.conflict);
+        return Finish(WorldEnd::kConflict);
+      }
       const int64_t wall = bus::MonotonicNs();
       if (Discovered()) break;
       if (wall - last_progress > 5'000'000'000) {
@@ -130,7 +153,10 @@ class Host final : public WorldHost {
     spdlog::info("{} robots discovered in {:.2f} s; clock starts at {}x", c_.modules, r_.discovery_wall_s,
                  c_.real_time_factor);
 
-    // Running.
+    // Running. Every process is bound to its participant now; the relay
+    // listener reads those bindings from here on.
+    bound_.store(true, std::memory_order_release);
+    PublishRoster();
     epoch_ = bus::MonotonicNs();
     clock_ = {epoch_, 0, c_.real_time_factor};
     running_ = true;
@@ -183,6 +209,7 @@ class Host final : public WorldHost {
       TakeEvents();
       TakeStatus();
       TakeControl();
+      TakeRunInfo();
       Track();
       while (ToS(sim_) >= next_sample) {
         r_.sample_time_s.push_back(next_sample);
@@ -231,6 +258,18 @@ class Host final : public WorldHost {
 
   bool Discovered() {
     if (discovered_ < c_.modules) return false;
+    // The run's recording monitors, for a bounded time (a monitor that died
+    // does not hold the run back).
+    if (static_cast<int>(ready_observers_.size()) < c_.observers) {
+      const int64_t wall = bus::MonotonicNs();
+      if (robots_seen_at_ == 0) robots_seen_at_ = wall;
+      if (ToS(wall - robots_seen_at_) < c_.observer_wait_s) return false;
+      if (!observers_warned_) {
+        spdlog::warn("{} of {} monitors of the run are ready after {:.0f} s: the clock starts without them",
+                     ready_observers_.size(), c_.observers, c_.observer_wait_s);
+        observers_warned_ = true;
+      }
+    }
     // Each process's own readers (observers read every partition, and may
     // have matched first).
     for (int h = 0; h < hosts_; ++h) {
@@ -320,11 +359,102 @@ class Host final : public WorldHost {
   }
 
   bool ValidRobot(uint32_t r) const { return r < static_cast<uint32_t>(c_.modules); }
+  int HostOf(uint32_t robot) const { return static_cast<int>(robot) / c_.robots_per_host; }
+
+  // Whether a sample about `robot` comes from the participant bound to the
+  // process that hosts it; otherwise it is counted under `topic`.
+  bool FromRobotsHost(bus::Senders& senders, const dds_sample_info_t& info, uint32_t robot, const char* topic) {
+    if (!ValidRobot(robot)) {
+      rejected_.Count(topic, "robot out of range");
+      return false;
+    }
+    const bus::Sender* from = senders.Of(info.publication_handle);
+    const std::optional<dds_guid_t>& bound = host_pp_[HostOf(robot)];
+    if (!from || !bound || !bus::SameParticipant(from->participant, *bound)) {
+      rejected_.Count(topic, "not from the process that hosts the robot");
+      return false;
+    }
+    return true;
+  }
+
+  // A robot status binds its process's index to the participant that wrote
+  // it, the first time, before the clock runs; a second participant that
+  // claims the same process is a conflict then, and refused afterwards.
+  bool BindStatus(const flotilla_dds_RobotStatus& s, const dds_sample_info_t& info) {
+    const bus::Sender* from = status_s_.Of(info.publication_handle);
+    if (!from) {
+      rejected_.Count("robot status", "unknown writer");
+      return false;
+    }
+    const bus::Identity& id = from->id;
+    if (id.role != bus::Role::kAgent || id.run_id != c_.run_id) {
+      if (id.role != bus::Role::kUnknown && id.run_id != c_.run_id && id.run_id != 0 && !running_) {
+        r_.conflict = fmt::format("another run (id {}) is on DDS domain {}: a {} of it publishes robot {}'s status; "
+                                  "give this run another --domain",
+                                  id.run_id, c_.domain, bus::RoleName(id.role), s.robot_id);
+      }
+      rejected_.Count("robot status", id.run_id != c_.run_id ? "of another run" : "not from an agent");
+      return false;
+    }
+    const int host = HostOf(s.robot_id);
+    if (id.host != host) {
+      rejected_.Count("robot status", "from a process that does not host the robot");
+      return false;
+    }
+    std::optional<dds_guid_t>& bound = host_pp_[host];
+    if (!bound && !running_) bound = from->participant;
+    if (!bound || !bus::SameParticipant(*bound, from->participant)) {
+      if (!running_) {
+        r_.conflict = fmt::format("two participants on DDS domain {} claim process {} of run {}: another run with "
+                                  "this run's id, or a stranger; give this run another --domain",
+                                  c_.domain, host, c_.run_id);
+      }
+      rejected_.Count("robot status", "not from the process that hosts the robot");
+      return false;
+    }
+    if (s.connectors != limits_.connectors() || !limits_.LabelA(s.label_a) || !limits_.ConnectorOrNone(s.label_n)) {
+      rejected_.Count("robot status", "impossible label or connectors");
+      return false;
+    }
+    return true;
+  }
+
+  // The run description of another run on this domain (its world, or a
+  // replay published there): before the clock runs, a conflict.
+  void TakeRunInfo() {
+    bus::TakeLoaned<flotilla_dds_RunInfo>(info_r_.get(), [&](const flotilla_dds_RunInfo& s,
+                                                             const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      const bus::Sender* from = info_s_.Of(info.publication_handle);
+      if (from && bus::SameParticipant(from->participant, self_)) return;
+      if (s.run_id == c_.run_id && from && from->id.role == bus::Role::kWorld) {
+        if (!running_) {
+          r_.conflict = fmt::format("another world of run {} is on DDS domain {}", c_.run_id, c_.domain);
+        }
+        rejected_.Count("run info", "another world of this run");
+        return;
+      }
+      if (!running_) {
+        r_.conflict = fmt::format("another run (id {}) is on DDS domain {}: give this run another --domain",
+                                  s.run_id, c_.domain);
+      }
+      if (!foreign_warned_) {
+        spdlog::warn("another run (id {}) appeared on DDS domain {}: its samples are refused", s.run_id, c_.domain);
+        foreign_warned_ = true;
+      }
+      rejected_.Count("run info", "of another run");
+    });
+  }
 
   void TakeRequests() {
     bus::TakeAll<flotilla_dds_LatchRequest>(
         request_r_.get(), [&](const flotilla_dds_LatchRequest& q, const dds_sample_info_t& info) {
-          if (!info.valid_data || !ValidRobot(q.robot) || !table_.alive(static_cast<int>(q.robot))) return;
+          if (!info.valid_data || !FromRobotsHost(request_s_, info, q.robot, "latch request")) return;
+          if (!limits_.Connector(q.slot) || q.reason > 2) {
+            rejected_.Count("latch request", "connector or reason out of range");
+            return;
+          }
+          if (!table_.alive(static_cast<int>(q.robot))) return;
           const int robot = static_cast<int>(q.robot);
           const LatchTable::Latch* L = table_.At(robot, q.slot);
           if (!L || L->id != q.contact) return;  // an old contact's word
@@ -355,17 +485,73 @@ class Host final : public WorldHost {
     Host* h = static_cast<Host*>(arg);
     bus::TakeAll<flotilla_dds_LinkMessage>(reader, [&](const flotilla_dds_LinkMessage& m,
                                                        const dds_sample_info_t& info) {
-      if (!info.valid_data || !h->ValidRobot(m.dst)) return;
+      if (!info.valid_data || !h->RelayAllowed(m, info)) return;
       h->relayed_.fetch_add(1, std::memory_order_relaxed);
       const dds_return_t rc = dds_write(h->relay_w_[m.dst / h->c_.robots_per_host].get(), &m);
       if (rc != DDS_RETCODE_OK) spdlog::warn("cannot relay a link message: {}", dds_strretcode(rc));
     });
   }
 
+  // On the relay listener's thread: a link message is forwarded only from
+  // the process that hosts its sender, once the processes are bound, and
+  // only between robots and connectors of the swarm; the receiver checks
+  // the rest.
+  bool RelayAllowed(const flotilla_dds_LinkMessage& m, const dds_sample_info_t& info) {
+    if (!bound_.load(std::memory_order_acquire)) {
+      rejected_.Count("link (relay)", "before the clock runs");
+      return false;
+    }
+    if (!ValidRobot(m.src) || !ValidRobot(m.dst) || m.src == m.dst || !limits_.Connector(m.dst_slot) ||
+        !limits_.Connector(m.src_slot)) {
+      rejected_.Count("link (relay)", "robot or connector out of range");
+      return false;
+    }
+    const bus::Sender* from = relay_s_.Of(info.publication_handle);
+    const std::optional<dds_guid_t>& bound = host_pp_[HostOf(m.src)];
+    if (!from || !bound || !bus::SameParticipant(from->participant, *bound)) {
+      rejected_.Count("link (relay)", "not from the process that hosts the sender");
+      return false;
+    }
+    return true;
+  }
+
+  // A robot's half of a rule, or its reset: from its process, in order, and
+  // with labels and connectors the ruleset can produce.
+  bool EventHolds(const flotilla_dds_RuleEvent& e, const dds_sample_info_t& info) {
+    if (!FromRobotsHost(event_s_, info, e.robot, "rule event")) return false;
+    const bool reset = e.kind == bus::kResetEvent;
+    const bool labels = limits_.LabelA(e.before_a) && limits_.ConnectorOrNone(e.before_n) &&
+                        (reset || (limits_.LabelA(e.after_a) && limits_.ConnectorOrNone(e.after_n)));
+    if (e.kind > bus::kResetEvent || !labels ||
+        (!reset && (!limits_.Rule(e.rule) || !limits_.Connector(e.slot) || !ValidRobot(e.peer)))) {
+      rejected_.Count("rule event", "impossible kind, rule, label or connector");
+      return false;
+    }
+    // Simulated time moves on while an event travels; one from before the
+    // run, or from further ahead than a bus hop can explain, is not this
+    // run's.
+    const int64_t ahead = ToNs(std::max(60.0, 30 * factor_));
+    if (e.sim_time_ns < 0 || e.sim_time_ns > Now(bus::MonotonicNs()) + ahead) {
+      rejected_.Count("rule event", "time out of the run");
+      return false;
+    }
+    if (!event_seq_[HostOf(e.robot)].Accept(e.seq)) {
+      rejected_.Count("rule event", "repeated or too old (sequence number)");
+      return false;
+    }
+    return true;
+  }
+
   void TakeEvents() {
     bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
                                                              const dds_sample_info_t& info) {
-      if (!info.valid_data || !ValidRobot(e.robot) || e.kind > bus::kResetEvent) return;
+      if (!info.valid_data) return;
+      // The world's own bond losses, for observers.
+      if (const bus::Sender* from = event_s_.Of(info.publication_handle);
+          from && bus::SameParticipant(from->participant, self_)) {
+        return;
+      }
+      if (!EventHolds(e, info)) return;
       if (e.kind == bus::kResetEvent) {
         recorder_.OnReset(ToS(e.sim_time_ns), static_cast<int>(e.robot));
         return;
@@ -379,7 +565,7 @@ class Host final : public WorldHost {
       ap.slot = e.slot;
       ap.before = {e.before_a, e.before_n};
       ap.after = {e.after_a, e.after_n};
-      const int peer = ValidRobot(e.peer) ? static_cast<int>(e.peer) : -1;
+      const int peer = static_cast<int>(e.peer);
       recorder_.OnApplied(static_cast<int>(e.robot), peer, ap, ToS(e.sim_time_ns), table_.assemblies());
     });
   }
@@ -387,8 +573,21 @@ class Host final : public WorldHost {
   void TakeStatus() {
     bus::TakeAll<flotilla_dds_RobotStatus>(status_r_.get(), [&](const flotilla_dds_RobotStatus& s,
                                                                 const dds_sample_info_t& info) {
-      if (!ValidRobot(s.robot_id)) return;
+      if (!ValidRobot(s.robot_id)) {
+        rejected_.Count("robot status", "robot out of range");
+        return;
+      }
       const int robot = static_cast<int>(s.robot_id);
+      if (info.valid_data && !BindStatus(s, info)) return;
+      if (!info.valid_data && info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED) {
+        // A dispose names its writer: only the robot's own process may.
+        const bus::Sender* from = status_s_.Of(info.publication_handle);
+        const std::optional<dds_guid_t>& bound = host_pp_[HostOf(s.robot_id)];
+        if (from && (!bound || !bus::SameParticipant(from->participant, *bound))) {
+          rejected_.Count("robot status", "disposed by a process that does not host the robot");
+          return;
+        }
+      }
       if (info.valid_data) {
         if (!seen_[robot]) {
           seen_[robot] = 1;
@@ -422,7 +621,29 @@ class Host final : public WorldHost {
   void TakeControl() {
     bus::TakeAll<flotilla_dds_RunControl>(control_r_.get(), [&](const flotilla_dds_RunControl& s,
                                                                 const dds_sample_info_t& info) {
-      if (!info.valid_data || s.run_id != c_.run_id) return;
+      if (!info.valid_data) return;
+      if (s.run_id != c_.run_id) {
+        rejected_.Count("run control", "of another run");
+        return;
+      }
+      const bus::Sender* from = control_s_.Of(info.publication_handle);
+      if (!from || (from->id.role != bus::Role::kLauncher && from->id.role != bus::Role::kMonitor)) {
+        rejected_.Count("run control", "not from the launcher or a monitor");
+        return;
+      }
+      if (!control_) {
+        rejected_.Count("run control", "the world has no control key");
+        return;
+      }
+      if (const char* why = control_->Check(from->participant, s)) {
+        rejected_.Count("run control", why);
+        return;
+      }
+      if (s.command == bus::kObserverReady) {
+        std::array<uint8_t, 16> id{};
+        std::memcpy(id.data(), from->participant.v, id.size());
+        if (ready_observers_.insert(id).second) spdlog::info("a monitor of the run is ready");
+      }
       OnCommand(s);
     });
   }
@@ -433,6 +654,7 @@ class Host final : public WorldHost {
     const int64_t wall = bus::MonotonicNs();
     switch (s.command) {
       case bus::kStop: stop_requested_ = true; return;
+      case bus::kObserverReady: return;
       case bus::kPause:
         if (!running_ || paused_) return;
         paused_ = true;
@@ -468,6 +690,20 @@ class Host final : public WorldHost {
     if (y > 0 && r_.first_target_time_s < 0) r_.first_target_time_s = ToS(sim_);
     const int most = table_.alive_count() / c_.target->size();
     if (most > 0 && y >= most && r_.max_yield_time_s < 0) r_.max_yield_time_s = ToS(sim_);
+  }
+
+  // Who hosts each process, for agents and monitors (before the first
+  // running clock sample, so that it is there before any link message).
+  void PublishRoster() {
+    for (int h = 0; h < hosts_; ++h) {
+      flotilla_dds_Roster r{};
+      r.run_id = c_.run_id;
+      r.host = static_cast<uint32_t>(h);
+      std::memcpy(r.participant, host_pp_[h]->v, sizeof r.participant);
+      if (const dds_return_t rc = dds_write(roster_w_.get(), &r); rc != DDS_RETCODE_OK) {
+        spdlog::warn("cannot write the roster: {}", dds_strretcode(rc));
+      }
+    }
   }
 
   void PublishRunInfo() {
@@ -551,10 +787,12 @@ class Host final : public WorldHost {
       r_.wall_s = ToS(bus::MonotonicNs() - epoch_);
     }
     r_.end = end;
+    r_.rejected = rejected_.counts();
     r_.sim_s = ToS(sim_);
     r_.final_yield = table_.assemblies().yield();
     r_.max_yield = table_.alive_count() / c_.target->size();
     r_.target_yield = TargetYield();
+    r_.target_lowered = c_.target_yield == 0 && r_.target_yield < c_.modules / c_.target->size();
     r_.contacts = table_.contacts();
     r_.links = table_.links();
     r_.unlinks = table_.unlinks();
@@ -594,7 +832,7 @@ class Host final : public WorldHost {
   std::vector<Pose> poses_;
   bool lag_warned_ = false;
   bus::Entity clock_w_, info_w_, loss_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
-  bus::Entity relay_r_;
+  bus::Entity relay_r_, info_r_, roster_w_;
   std::atomic<uint64_t> relayed_{0};  // counted by the relay listener
   std::vector<bus::Entity> latch_w_, relay_w_;  // by host
   std::vector<char> seen_;
@@ -609,6 +847,21 @@ class Host final : public WorldHost {
   std::priority_queue<std::pair<int64_t, uint64_t>, std::vector<std::pair<int64_t, uint64_t>>, std::greater<>>
       deadlines_;
   WorldReport r_;
+  // Who may say what: the swarm's limits, this participant, the participant
+  // of each process (bound before the clock runs; read by the relay
+  // listener once bound_), each reader's senders, the run controls' key.
+  const agent::SampleLimits limits_;
+  const dds_guid_t self_;
+  std::vector<std::optional<dds_guid_t>> host_pp_;
+  std::atomic<bool> bound_{false};
+  bus::Senders status_s_, control_s_, request_s_, event_s_, relay_s_, info_s_;
+  std::vector<agent::SeqWindow> event_seq_;  // by process
+  std::optional<bus::ControlVerifier> control_;
+  bus::Rejections rejected_{"the world"};
+  bool foreign_warned_ = false;
+  std::set<std::array<uint8_t, 16>> ready_observers_;  // participants of monitors that hear every process
+  int64_t robots_seen_at_ = 0;                          // wall: every robot's status seen
+  bool observers_warned_ = false;
 };
 
 }  // namespace
@@ -618,7 +871,8 @@ StatusOr<std::unique_ptr<WorldHost>> WorldHost::Create(const WorldConfig& config
       !(config.real_time_factor > 0)) {
     return Status::InvalidArgument("a world needs a ruleset, a target, at least 2 robots and a positive time factor");
   }
-  auto pp = bus::Participant::Create(config.domain, {config.liveliness_lease_s});
+  auto pp = bus::Participant::Create(config.domain,
+                                     {config.liveliness_lease_s, {bus::Role::kWorld, config.run_id, -1}});
   if (!pp.ok()) return pp.status();
   auto host = std::make_unique<Host>(config, std::move(pp).value(), std::move(env));
   if (Status st = host->Init(); !st.ok()) return st;

@@ -6,8 +6,12 @@
 // robot is discovered before starting the clock.
 #pragma once
 
+#include <array>
 #include <atomic>
+#include <cstdint>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +41,13 @@ struct WorldConfig {
   // What the run is, for observers without its run folder (opaque here: a
   // serialized RunPlan), published once on flotilla_run_info.
   std::string run_info;
+  // Run controls are taken only when signed with this (idl/control_auth.h);
+  // none: every run control is refused.
+  std::optional<std::array<uint8_t, 32>> control_key;
+  // Monitors started with the run (recording it): the clock waits up to
+  // observer_wait_s (wall) for each to hear every process.
+  int observers = 0;
+  double observer_wait_s = 10;
 };
 
 // How a run ended (the Clock topic's reason codes).
@@ -46,6 +57,9 @@ enum class WorldEnd : uint8_t {
   kStopped = 3,
   kNotDiscovered = 4,
   kFailed = 5,
+  // Another run is on the domain, or two participants claim one process
+  // of this run: the world refuses to start (it never runs beside one).
+  kConflict = 6,
 };
 const char* WorldEndName(WorldEnd e);
 
@@ -56,6 +70,7 @@ struct WorldReport {
   double sim_s = 0;
   double first_target_time_s = -1, max_yield_time_s = -1;
   int final_yield = 0, max_yield = 0, target_yield = 0;
+  bool target_lowered = false;   // the target (not given) fell with robots lost, below modules / target size
   std::vector<double> sample_time_s;
   std::vector<int> sample_yield;
   uint64_t encounters = 0, contacts = 0, links = 0, unlinks = 0;
@@ -66,6 +81,10 @@ struct WorldReport {
   std::vector<int> revived;      // robots given up for dead whose liveliness returned
   uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died
   std::vector<int> undiscovered; // robots never seen (if the discovery timed out)
+  std::string conflict;          // kConflict: what was found on the domain
+  // Samples refused ("topic: why" -> count): out of range, from a sender
+  // that does not host the robot, replayed, unsigned run controls...
+  std::map<std::string, uint64_t> rejected;
   History history;               // sorted by coordinator time
 };
 

@@ -34,11 +34,14 @@ export class Controls {
       if (e.closest('label')?.id !== 'flow-toggle-label' && e.id !== 'colour-by') e.hidden = !!state.run?.replay;
     });
     document.querySelector('label:has(#rtf-input)').hidden = !!state.run?.replay;
-    const live = connected && state.hello && (s === 'running' || s === 'paused');
+    // A monitor without the run's control key watches only.
+    const allowed = state.hello?.controls !== false;
+    if (state.hello && !allowed) this.note.textContent = 'watching only: this monitor has no control key for the run';
+    const live = allowed && connected && state.hello && (s === 'running' || s === 'paused');
     this.pause.disabled = !(live && s === 'running');
     this.resume.disabled = !(live && s === 'paused');
     this.rtfSet.disabled = !live;
-    this.stop.disabled = !(live || (connected && s === 'waiting'));
+    this.stop.disabled = !(live || (allowed && connected && s === 'waiting'));
     if (document.activeElement !== this.rtfInput && state.run?.rtf) this.rtfInput.placeholder = String(state.run.rtf);
   }
 }

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 
+#include "deploy/host_limits.h"
 #include "deploy/run_plan.h"
 #include "tests/deploy/flotilla_process.h"
 
@@ -28,7 +29,7 @@ TEST(RunCliTest, BadSwarmValuesNameTheirPlace) {
   EXPECT_NE(r.err.find(yield + ":3:1: target yield 3 is more than 12 modules allow (2)"), std::string::npos) << r.err;
   r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --rtf 0");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--rtf: the real-time factor must be > 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--rtf: swarm.real_time_factor must be a positive number, not 0"), std::string::npos) << r.err;
   r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --robots-per-process 0");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--robots-per-process: must be >= 1"), std::string::npos) << r.err;
@@ -38,6 +39,87 @@ TEST(RunCliTest, BadSwarmValuesNameTheirPlace) {
   r = Flotilla("run " + TempDir() + "/no_such.textproto");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("no_such.textproto"), std::string::npos) << r.err;
+}
+
+// What a new user tried: each is refused before anything starts, with the
+// place and the cure, and nothing is left on disk.
+TEST(RunCliTest, NonsenseIsRefusedBeforeAnythingStarts) {
+  const std::string never = TempDir() + "/never_run";
+  const std::string chain = Source("deploy/scenarios/swarm_chain.textproto");
+  const std::string rtf = Write("negative_rtf.textproto", "target_file: \"" + kChain +
+                                                              "\"\nmodules: 12\nswarm {\n  real_time_factor: -4\n}\n");
+  Result r = Flotilla("run " + rtf + " --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(rtf + ":3:1: swarm.real_time_factor must be a positive number, not -4"), std::string::npos)
+      << r.err;
+  const std::string retry = Write("negative_retry.textproto", "target_file: \"" + kChain +
+                                                                  "\"\nmodules: 12\nagents { retry_s: -1 }\n");
+  r = Flotilla("run " + retry + " --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(retry + ":3:1: agents.retry_s must be a positive number, not -1"), std::string::npos) << r.err;
+  r = Flotilla("run " + chain + " --wall-limit -5 --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--wall-limit"), std::string::npos) << r.err;
+  r = Flotilla("run " + chain + " --modules 3 --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--modules: 3 modules cannot build the 6-module target"), std::string::npos) << r.err;
+  // A hexagonal target in the square-module tank.
+  const std::string hex = Write("hex_tank.textproto", "target { name: \"hex3\" connectors: 6 module { x: 0 y: 0 } "
+                                                      "module { x: 1 y: 0 } module { x: 2 y: 0 } "
+                                                      "bond { a: 0 b: 1 } bond { a: 1 b: 2 } }\n"
+                                                      "modules: 6\nworld: \"tank\"\n");
+  r = Flotilla("run " + hex + " --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(hex + ":3:1: the tank's Lily modules are square (N = 4): a target of modules with N = 6"),
+            std::string::npos) << r.err;
+  // More processes than the host can hold: refused before one is spawned.
+  r = Flotilla("run " + chain + " --modules 100000 --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("100002 processes need about"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--robots-per-process"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(never));
+}
+
+// A hand-edited ruleset: two rules with one left side are refused at their
+// line; one that a small swarm finds deadlocking is said before the run.
+TEST(RunCliTest, ARulesetFromAFileIsCheckedBeforeItRuns) {
+  const std::string dup = Write("dup.textproto", R"(name: "dup"
+connectors: 4
+target { connectors: 4 module { x: 0 y: 0 } module { x: 1 y: 0 } bond { a: 0 b: 1 } }
+rule { kind: LINK l1 {} l2 {} r1 { a: 1 h: 1 } r2 { a: 2 h: 1 } }
+rule { kind: LINK l1 {} l2 {} r1 { a: 3 h: 1 } r2 { a: 4 h: 1 } }
+)");
+  Result r = Flotilla("sim --ruleset " + dup + " --runs 1 --steps 100");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find(dup + ":5:1: rule 1 has the left side of rule 0"), std::string::npos) << r.err;
+  // A chain of 3 with only the first link: the third module never joins.
+  const std::string dead = Write("dead.textproto", R"(name: "dead"
+connectors: 4
+target { connectors: 4 module { x: 0 y: 0 } module { x: 1 y: 0 } module { x: 2 y: 0 } bond { a: 0 b: 1 } bond { a: 1 b: 2 } }
+rule { kind: LINK l1 {} l2 {} r1 { a: 1 h: 1 } r2 { a: 2 h: 1 } }
+)");
+  r = Flotilla("sim --ruleset " + dead + " --runs 1 --steps 100");
+  EXPECT_NE(r.err.find("flotilla sim: warning: " + dead + ": 3 modules can end where the target is out of reach"),
+            std::string::npos) << r.err;
+}
+
+TEST(HostLimitsTest, ASwarmThatDoesNotFitNamesTheLimit) {
+  flotilla::deploy::HostLimits h;
+  EXPECT_TRUE(flotilla::deploy::CheckFitsHost(h, 1000000, 1000000).ok());  // nothing known: nothing refused
+  h.tasks_free = 1200;
+  h.tasks_limit = "kernel.pid_max";
+  h.memory_free_bytes = 1ll << 30;
+  h.memory_limit = "MemAvailable";
+  EXPECT_TRUE(flotilla::deploy::CheckFitsHost(h, 26, 24).ok());
+  flotilla::Status st = flotilla::deploy::CheckFitsHost(h, 102, 100);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("102 processes need about 1224 threads; this host has room for 1200 (kernel.pid_max)"),
+            std::string::npos) << st.message();
+  h.tasks_free = -1;
+  st = flotilla::deploy::CheckFitsHost(h, 50, 100000);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("of memory; 1 GiB is free (MemAvailable)"), std::string::npos) << st.message();
+  EXPECT_TRUE(flotilla::deploy::ReadHostLimits().tasks_free > 0);  // this machine says something
 }
 
 TEST(RunCliTest, AFolderThatHoldsARunIsNotOverwritten) {

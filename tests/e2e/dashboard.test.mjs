@@ -158,7 +158,7 @@ test('a monitor started after the run began catches up, and its end changes noth
     mon.kill('SIGKILL');
     await mon.ended;
     const end = await run.ended;
-    assert.ok(end.code === 0 || end.code === 3, `the run ends as it would have (exit ${end.code}):\n${run.output}`);
+    assert.ok(end.code === 0 || end.code === 1, `the run ends as it would have (exit ${end.code}):\n${run.output}`);
     const check = start(['check', join(runDir, 'history.pb')]);
     assert.equal((await check.ended).code, 0, `the history checks:\n${check.output}`);
   } finally {

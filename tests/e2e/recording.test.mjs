@@ -45,7 +45,7 @@ test('a tank run\'s recording reads in @mcap/core, as the run counted it, and de
   try {
     const r = await run(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '202',
       '--rtf', '20', '--wall-limit', '60']);
-    assert.ok(r.code === 0 || r.code === 3, `the run ends (exit ${r.code}):\n${r.output}`);
+    assert.ok(r.code === 0 || r.code === 1, `the run ends (exit ${r.code}):\n${r.output}`);
     const summary = JSON.parse(readFileSync(join(dir, 'run', 'summary.json'), 'utf8'));
     const counted = summary.recording.messages;
     assert.equal(summary.recording.complete, true);

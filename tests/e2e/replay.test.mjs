@@ -61,7 +61,7 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
     const run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', join(dir, 'run'),
       '--domain', '204', '--wall-limit', '15']);
     const code = await run.ended;
-    assert.ok(code === 0 || code === 3, `the run ends (exit ${code}):\n${run.output}`);
+    assert.ok(code === 0 || code === 1, `the run ends (exit ${code}):\n${run.output}`);
     replay = start(['replay', join(dir, 'run', 'recording.mcap'), '--listen', '127.0.0.1:0', '--paused']);
     const url = await until('the replay URL', () => urlIn(replay));
     const page = await ctx.newPage();

@@ -238,11 +238,16 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   ASSERT_EQ(kill(pids.at("agent-" + std::to_string(victim)), SIGKILL), 0);
 
   ASSERT_TRUE(launcher.WaitAll(240)) << "the run did not end";
-  ASSERT_EQ(launcher.children()[0].exit_code, 0) << ReadText(dir / "launcher.log");
+  // The yield the living robots allow, not the run's own: said, and exit 6.
+  const std::string said = ReadText(dir / "launcher.log");
+  ASSERT_EQ(launcher.children()[0].exit_code, 6) << said;
+  EXPECT_NE(said.find("a lowered target yield reached (robots were lost)"), std::string::npos) << said;
+  EXPECT_NE(said.find("robots lost: [" + std::to_string(victim) + "]"), std::string::npos) << said;
   const nlohmann::json w = ReadJson(dir / "world.json");
   EXPECT_EQ(w["dead_robots"], nlohmann::json::array({victim}));
   EXPECT_GE(w["released_on_death"].get<int>(), 1);
   EXPECT_EQ(w["target_yield"], 3);
+  EXPECT_EQ(w["target_lowered"], true);
   EXPECT_EQ(w["final_yield"], 3);
   // Its partners lost a bond without a rule: they started again, and the
   // history (resets included) replays.
@@ -251,6 +256,55 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   EXPECT_EQ(check.code, 0) << check.output;
   const nlohmann::json s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["ended_early"], nlohmann::json::array({"agent-" + std::to_string(victim)}));
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
+// An agent stopped (SIGSTOP) for 10 s at 100x outlives its lease: given up
+// for dead, then back when continued. The run says which: the full target
+// reached (exit 0), or a lowered one while the robot was away (exit 6), and
+// a robot that came back is not listed as lost.
+TEST(SwarmTest, AnAgentStoppedForTenSecondsIsGivenUpThenTakenBack) {
+  const fs::path dir = FreshDir("sigstop");
+  constexpr int kDomain = 99;
+  deploy::ProcessGroup launcher;
+  ASSERT_TRUE(Launch(launcher, dir, kDomain, {"--rtf", "100", "--retry", "5", "--latch-timeout", "300"}));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::string world_log;
+  while (world_log.find("clock starts") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    world_log = ReadText(dir / "world.log");
+  }
+  ASSERT_NE(world_log.find("clock starts"), std::string::npos) << world_log;
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  const auto pids = Pids(dir);
+  ASSERT_TRUE(pids.count("agent-5"));
+  const pid_t victim = pids.at("agent-5");
+  ASSERT_EQ(kill(victim, SIGSTOP), 0);
+  std::this_thread::sleep_for(std::chrono::seconds(10));
+  kill(victim, SIGCONT);
+
+  ASSERT_TRUE(launcher.WaitAll(300)) << "the run did not end";
+  const int code = launcher.children()[0].exit_code;
+  const std::string said = ReadText(dir / "launcher.log");
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  ASSERT_TRUE(w.is_object()) << said;
+  // Its lease ran out (once, or again as it came back before its lease held).
+  ASSERT_FALSE(w["dead_robots"].empty()) << said;
+  for (const nlohmann::json& r : w["dead_robots"]) EXPECT_EQ(r, 5) << said;
+  if (w["target_lowered"].get<bool>()) {
+    // It ended while the robot was away: a lowered target, said so.
+    EXPECT_EQ(code, 6) << said;
+    EXPECT_NE(said.find("a lowered target yield reached"), std::string::npos) << said;
+  } else {
+    EXPECT_EQ(code, 0) << said;
+    EXPECT_EQ(w["final_yield"], 4) << said;
+    EXPECT_EQ(w["revived_robots"].size(), w["dead_robots"].size()) << said;
+    EXPECT_EQ(said.find("robots lost:"), std::string::npos) << said;  // it came back
+    EXPECT_NE(said.find("robots given up for dead that came back: [5]"), std::string::npos) << said;
+  }
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
   ExpectNoneLeft(dir);
   Done(dir);
 }
