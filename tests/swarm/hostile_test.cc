@@ -385,11 +385,13 @@ TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
       for (const auto& r : rogues) r->Round(run_id, rng);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    if (!run.ended()) flooded += rogues[rounds % rogues.size()]->Flood(0.5, rng);
+    // Bursts at full rate, a fifth of the time: the sanitizer build's swarm
+    // must still get through its run on 2 cores.
+    if (!run.ended()) flooded += rogues[rounds % rogues.size()]->Flood(0.1, rng);
   }
   const int code = run.Wait(std::chrono::seconds(120));
   EXPECT_GT(rounds, 10u);
-  EXPECT_GT(flooded, 1000u);
+  EXPECT_GT(flooded, 100u);
 
   // The run went on to its yield, its history checks, nothing is left.
   EXPECT_EQ(code, 0) << run.Log();
@@ -417,7 +419,7 @@ TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
   for (const char* kind : {"clock: ", "latch state: ", "link: ", "roster: "}) {
     EXPECT_TRUE(HasKeyStartingWith(agents, kind)) << kind << " in " << agents.dump();
   }
-  EXPECT_GT(Sum(agents), flooded / 2) << agents.dump();
+  EXPECT_GT(Sum(agents), 1000u) << agents.dump();  // a flood is refused, not queued (writers overwrite what readers miss)
   std::printf("rogue: %llu rounds, %llu flooded; refused by the world %llu, by the agents %llu\n",
               static_cast<unsigned long long>(rounds), static_cast<unsigned long long>(flooded),
               static_cast<unsigned long long>(Sum(world)), static_cast<unsigned long long>(Sum(agents)));

@@ -345,12 +345,20 @@ TEST(SwarmTest, AWorldKilledMidRunLosesNothing) {
   deploy::ProcessGroup launcher;
   ASSERT_TRUE(Launch(launcher, dir, 203, {"--rtf", "200"}));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  // Until a first target formed (the progress line may say 1, or more if
+  // several formed between two looks).
   std::string log;
-  while (log.find("yield 1/") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+  auto formed = [&] {
+    for (const char* y : {"yield 1/", "yield 2/", "yield 3/", "yield 4/"}) {
+      if (log.find(y) != std::string::npos) return true;
+    }
+    return false;
+  };
+  while (!formed() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     log = ReadText(dir / "launcher.log");
   }
-  ASSERT_NE(log.find("yield 1/"), std::string::npos) << log;
+  ASSERT_TRUE(formed()) << log;
   const auto pids = Pids(dir);
   ASSERT_TRUE(pids.count("world"));
   ASSERT_EQ(kill(pids.at("world"), SIGKILL), 0);
