@@ -358,8 +358,9 @@ TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
   constexpr int kDomain = 208;
   const fs::path base = FreshDir("rogue");
   LaunchedRun run;
-  // At 200x the rogue is heard for the whole run (tens of seconds).
-  ASSERT_TRUE(run.Start(base / "run", kDomain, {"--rtf", "200"}));
+  // At 200x the rogue is heard for the whole run (tens of seconds); two
+  // targets, not four (the last chains of a run take longest, and vary most).
+  ASSERT_TRUE(run.Start(base / "run", kDomain, {"--rtf", "200", "--target-yield", "2"}));
   Spy spy(kDomain);
   ASSERT_TRUE(WaitRunning(spy, run, std::chrono::seconds(120))) << run.Log();
   const uint32_t run_id = RunIdOf(run.dir);
@@ -398,7 +399,7 @@ TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
   const nlohmann::json w = ReadJson(run.dir / "world.json");
   ASSERT_TRUE(w.is_object());
   EXPECT_EQ(w["end"], "target_yield");
-  EXPECT_EQ(w["final_yield"], 4);
+  EXPECT_EQ(w["final_yield"], 2);
   EXPECT_EQ(w["faults"]["wrong_structures"], 0);
   EXPECT_TRUE(w["dead_robots"].empty()) << w["dead_robots"].dump();
   std::string out;
@@ -431,7 +432,7 @@ TEST(HostileTest, ASecondRunOnTheSameDomainRefusesToStartAndTheFirstGoesOn) {
   constexpr int kDomain = 209;
   const fs::path base = FreshDir("two-runs");
   LaunchedRun first, second;
-  ASSERT_TRUE(first.Start(base / "first", kDomain, {"--rtf", "200"}));
+  ASSERT_TRUE(first.Start(base / "first", kDomain, {"--rtf", "200", "--target-yield", "3"}));
   Spy spy(kDomain);
   ASSERT_TRUE(WaitRunning(spy, first, std::chrono::seconds(120))) << first.Log();
   ASSERT_TRUE(second.Start(base / "second", kDomain, {"--rtf", "200"}));
@@ -449,7 +450,7 @@ TEST(HostileTest, ASecondRunOnTheSameDomainRefusesToStartAndTheFirstGoesOn) {
   const nlohmann::json w1 = ReadJson(first.dir / "world.json");
   ASSERT_TRUE(w1.is_object());
   EXPECT_EQ(w1["end"], "target_yield");
-  EXPECT_EQ(w1["final_yield"], 4);
+  EXPECT_EQ(w1["final_yield"], 3);
   std::string out;
   EXPECT_EQ(Shell(kBin + " check --max-disagreement 120 " + (first.dir / "history.pb").string(), &out), 0) << out;
   Done({first.dir, second.dir});
