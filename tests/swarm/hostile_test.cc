@@ -432,12 +432,20 @@ TEST(HostileTest, ASecondRunOnTheSameDomainRefusesToStartAndTheFirstGoesOn) {
   constexpr int kDomain = 209;
   const fs::path base = FreshDir("two-runs");
   LaunchedRun first, second;
-  ASSERT_TRUE(first.Start(base / "first", kDomain, {"--rtf", "200", "--target-yield", "3"}));
+  // The first runs slowly enough (20x) to be there for the whole test, and
+  // is stopped at its end (SIGTERM, as Ctrl-C): what matters is that it went
+  // on undisturbed while the second came and went.
+  ASSERT_TRUE(first.Start(base / "first", kDomain, {"--rtf", "20"}));
   Spy spy(kDomain);
   ASSERT_TRUE(WaitRunning(spy, first, std::chrono::seconds(120))) << first.Log();
   ASSERT_TRUE(second.Start(base / "second", kDomain, {"--rtf", "200"}));
   const int second_code = second.Wait(std::chrono::seconds(120));
-  const int first_code = first.Wait(std::chrono::seconds(240));
+  EXPECT_FALSE(first.ended()) << first.Log();
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // still running, and running on
+  const auto running = spy.Poll();
+  EXPECT_TRUE(running && running->state == bus::kRunning);
+  first.group.Signal(first.index, SIGTERM);
+  const int first_code = first.Wait(std::chrono::seconds(60));
 
   EXPECT_EQ(second_code, 4) << second.Log();
   const std::string said = second.Log() + ReadText(second.dir / "world.log");
@@ -446,11 +454,13 @@ TEST(HostileTest, ASecondRunOnTheSameDomainRefusesToStartAndTheFirstGoesOn) {
   ASSERT_TRUE(w2.is_object());
   EXPECT_EQ(w2["end"], "conflict");
 
-  EXPECT_EQ(first_code, 0) << first.Log();
+  EXPECT_EQ(first_code, 3) << first.Log();  // stopped by the test
   const nlohmann::json w1 = ReadJson(first.dir / "world.json");
   ASSERT_TRUE(w1.is_object());
-  EXPECT_EQ(w1["end"], "target_yield");
-  EXPECT_EQ(w1["final_yield"], 3);
+  EXPECT_EQ(w1["end"], "stopped");
+  EXPECT_EQ(w1["faults"]["wrong_structures"], 0);
+  // It heard the second run's robots, and used none of their samples.
+  EXPECT_TRUE(HasKeyStartingWith(w1["rejected"], "robot status: ")) << w1["rejected"].dump();
   std::string out;
   EXPECT_EQ(Shell(kBin + " check --max-disagreement 120 " + (first.dir / "history.pb").string(), &out), 0) << out;
   Done({first.dir, second.dir});
