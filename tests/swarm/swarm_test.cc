@@ -103,6 +103,16 @@ std::string ReadText(const fs::path& p) {
   return t.str();
 }
 
+// Waits (60 s at most) until the run's world has started its clock.
+bool WaitForClock(const fs::path& dir) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (ReadText(dir / "world.log").find("clock starts") != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
 // A passed test's run folder goes; a failed one's stays, with its logs shown.
 void Done(const fs::path& dir) {
   if (!::testing::Test::HasFailure()) {
@@ -269,13 +279,7 @@ TEST(SwarmTest, AnAgentStoppedForTenSecondsIsGivenUpThenTakenBack) {
   constexpr int kDomain = 99;
   deploy::ProcessGroup launcher;
   ASSERT_TRUE(Launch(launcher, dir, kDomain, {"--rtf", "100", "--retry", "5", "--latch-timeout", "300"}));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  std::string world_log;
-  while (world_log.find("clock starts") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    world_log = ReadText(dir / "world.log");
-  }
-  ASSERT_NE(world_log.find("clock starts"), std::string::npos) << world_log;
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   std::this_thread::sleep_for(std::chrono::seconds(1));
   const auto pids = Pids(dir);
   ASSERT_TRUE(pids.count("agent-5"));
@@ -314,14 +318,7 @@ TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
   const fs::path dir = FreshDir("term");
   deploy::ProcessGroup launcher;
   ASSERT_TRUE(Launch(launcher, dir, 214, {"--rtf", "50"}));
-  // Until the clock runs.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  std::string world_log;
-  while (world_log.find("clock starts") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    world_log = ReadText(dir / "world.log");
-  }
-  ASSERT_NE(world_log.find("clock starts"), std::string::npos) << world_log;
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   launcher.Signal(0, SIGTERM);
   ASSERT_TRUE(launcher.WaitAll(30));
   EXPECT_EQ(launcher.children()[0].exit_code, 3);
