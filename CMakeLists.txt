@@ -9,12 +9,22 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(FLOTILLA_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(FLOTILLA_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
+# The fuzz preset: every library instrumented for libFuzzer (clang only),
+# and of the tests only the fuzz targets (tests/fuzz).
+option(FLOTILLA_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FlotillaWarnings)
 
 if(FLOTILLA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(FLOTILLA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FLOTILLA_FUZZ needs clang (libFuzzer): use the preset, cmake --preset fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

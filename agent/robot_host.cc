@@ -11,6 +11,7 @@
 #include <queue>
 #include <unordered_map>
 
+#include "agent/sample_checks.h"
 #include "agent/sample_limits.h"
 #include "agent/sim_clock.h"
 #include "idl/bus.h"
@@ -50,6 +51,7 @@ class Host final : public RobotHost {
         rejected_("agent process " + std::to_string(c.host)) {
     first_ = c.host * c.robots_per_host;
     count_ = std::min(c.robots_per_host, c.modules - first_);
+    here_ = HostedRobots{first_, count_, c.host, c.robots_per_host};
     robots_.reserve(count_);
     for (int i = 0; i < count_; ++i) {
       const uint32_t id = static_cast<uint32_t>(first_ + i);
@@ -317,9 +319,8 @@ class Host final : public RobotHost {
       rejected_.Count("clock", "not from this run's world");
       return false;
     }
-    if (s.state > bus::kPaused || !(s.real_time_factor > 0) || !(s.real_time_factor <= bus::kMaxRealTimeFactor) ||
-        s.sim_time_ns < 0 || s.anchor_sim_ns < 0) {
-      rejected_.Count("clock", "impossible state, time or factor");
+    if (const char* why = ClockProblem(s)) {
+      rejected_.Count("clock", why);
       return false;
     }
     return true;
@@ -330,10 +331,8 @@ class Host final : public RobotHost {
       rejected_.Count("latch state", "not from the world");
       return false;
     }
-    const int r = static_cast<int>(s.robot) - first_;
-    if (r < 0 || r >= count_ || !limits_.Connector(s.slot) || !limits_.Robot(s.peer) || s.peer == s.robot ||
-        !limits_.Connector(s.peer_slot) || s.state < 1 || s.state > 3 || s.contact == 0) {
-      rejected_.Count("latch state", "robot, connector or state out of range");
+    if (const char* why = LatchStateProblem(limits_, here_, s)) {
+      rejected_.Count("latch state", why);
       return false;
     }
     return true;
@@ -364,18 +363,11 @@ class Host final : public RobotHost {
         return false;
       }
     }
+    if (const char* why = LinkMessageProblem(limits_, here_, s)) {
+      rejected_.Count("link", why);
+      return false;
+    }
     const int r = static_cast<int>(s.dst) - first_;
-    if (r < 0 || r >= count_ || !limits_.Connector(s.dst_slot) || !limits_.Robot(s.src) || src_host == c_.host ||
-        !limits_.Connector(s.src_slot)) {
-      rejected_.Count("link", "robot or connector out of range");
-      return false;
-    }
-    if (s.type > static_cast<uint8_t>(MsgType::kDone) || s.kind > static_cast<uint8_t>(TxnKind::kUnlink) ||
-        s.reason > static_cast<uint8_t>(RejectReason::kAbort) || !limits_.LabelA(s.label_a) ||
-        !limits_.ConnectorOrNone(s.label_h) || (s.rule != 0 && !limits_.Rule(s.rule))) {
-      rejected_.Count("link", "impossible message, label or rule");
-      return false;
-    }
     if (running_) {
       const int64_t now = Now();
       const int64_t behind = ToNs(std::max(60.0, 30 * clock_.rate()));
@@ -785,6 +777,7 @@ class Host final : public RobotHost {
   // process's (the world's roster), the newest link sequence numbers from
   // each process, each reader's senders.
   const SampleLimits limits_;
+  HostedRobots here_;
   bus::Rejections rejected_;
   std::optional<dds_guid_t> world_pp_;
   std::unordered_map<int, dds_guid_t> roster_;
@@ -804,7 +797,8 @@ StatusOr<std::unique_ptr<RobotHost>> RobotHost::Create(const HostConfig& config)
                                    std::to_string(config.modules));
   }
   auto pp = bus::Participant::Create(config.domain,
-                                     {config.liveliness_lease_s, {bus::Role::kAgent, config.run_id, config.host}});
+                                     {config.liveliness_lease_s, {bus::Role::kAgent, config.run_id, config.host},
+                                      config.security});
   if (!pp.ok()) return pp.status();
   auto host = std::make_unique<Host>(config, std::move(pp).value());
   if (Status st = host->Init(); !st.ok()) return st;

@@ -16,6 +16,7 @@
 
 #include "agent/controller.h"
 #include "agent/link_model.h"
+#include "idl/bus.h"
 #include "synth/ruleset.h"
 #include "synth/status.h"
 
@@ -35,6 +36,8 @@ struct HostConfig {
   // Robot-to-robot writers (false under hub discovery, where processes never
   // discover each other: every link message goes through the world's relay).
   bool direct_links = true;
+  // A secure run's credentials of this process (deploy/run_security.h).
+  std::optional<bus::SecurityFiles> security;
 };
 
 // What a host measured, for the run folder and the benchmark.

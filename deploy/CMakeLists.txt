@@ -1,15 +1,31 @@
-# Launching: file formats as the user writes them, and the `flotilla` command.
-add_library(flotilla_deploy STATIC
+# File formats as the user writes them (targets, rulesets, scenarios, plans,
+# histories, flow fields, tracks): what the commands and the fuzz targets read.
+add_library(flotilla_files STATIC
   atomic_file.cc
+  flow_io.cc
+  history_io.cc
+  numeric_csv.cc
+  ruleset_check.cc
+  ruleset_io.cc
+  run_plan.cc
+  scenario_io.cc
+  tank_io.cc
+  target_io.cc
+  textproto.cc
+  track_io.cc
+)
+target_include_directories(flotilla_files PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_files PUBLIC flotilla_world flotilla_agent flotilla_synth flotilla_proto flotilla_bus)
+flotilla_warnings(flotilla_files)
+
+# Launching: the `flotilla` command and the programs it starts.
+add_library(flotilla_deploy STATIC
   check_command.cc
   dds_config.cc
   domain_lease.cc
   flow_command.cc
-  flow_io.cc
-  history_io.cc
   interrupt.cc
   monitor_command.cc
-  numeric_csv.cc
   process_group.cc
   process_main.cc
   program_dir.cc
@@ -17,25 +33,18 @@ add_library(flotilla_deploy STATIC
   replay_command.cc
   run_command.cc
   host_limits.cc
-  ruleset_check.cc
   run_observer.cc
+  run_security.cc
   run_summary.cc
-  run_plan.cc
-  ruleset_io.cc
-  scenario_io.cc
   sim_command.cc
   sim_recording.cc
   synth_command.cc
   swarm_json.cc
-  tank_io.cc
   synth_report.cc
-  target_io.cc
-  textproto.cc
-  track_io.cc
 )
 target_include_directories(flotilla_deploy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_deploy PUBLIC
-  flotilla_monitor_app flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
+  flotilla_files flotilla_monitor_app flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
   spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
 flotilla_warnings(flotilla_deploy)
 

@@ -17,6 +17,8 @@ struct Row {
   int line;
 };
 
+constexpr long kMaxCellIndex = 100'000;
+
 }  // namespace
 
 StatusOr<world::FlowField> ParseFlowCsv(const std::string& path, const std::string& text) {
@@ -28,8 +30,10 @@ StatusOr<world::FlowField> ParseFlowCsv(const std::string& path, const std::stri
   std::vector<Row> rows;
   for (const NumericRow& r : *parsed) {
     const std::vector<double>& v = r.values;
-    if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) || v[0] < 0 || v[1] < 0) {
-      return bad(r.line, "cell indices must be whole numbers >= 0");
+    // (A grid has as many cells as rows, far fewer than the bound.)
+    if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) || v[0] < 0 || v[1] < 0 || v[0] > kMaxCellIndex ||
+        v[1] > kMaxCellIndex) {
+      return bad(r.line, "cell indices must be whole numbers from 0 to " + std::to_string(kMaxCellIndex));
     }
     rows.push_back({static_cast<long>(v[0]), static_cast<long>(v[1]), v[2], v[3], v[4], v[5], r.line});
   }

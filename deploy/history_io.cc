@@ -64,8 +64,12 @@ Status WriteHistoryFile(const std::string& path, const pb::Ruleset& ruleset, con
 StatusOr<LoadedHistory> LoadHistoryFile(const std::string& path) {
   auto bytes = ReadFile(path);
   if (!bytes.ok()) return bytes.status();
+  return ParseHistoryFile(path, *bytes);
+}
+
+StatusOr<LoadedHistory> ParseHistoryFile(const std::string& path, const std::string& bytes) {
   pb::HistoryFile file;
-  if (!file.ParseFromString(*bytes)) {
+  if (!file.ParseFromString(bytes)) {
     return Status::InvalidArgument(path + ": not a flotilla history file (or truncated)");
   }
   auto rs = RulesetFromProto(file.ruleset(), SourceMap(path + " (ruleset)", nullptr, nullptr));
@@ -74,6 +78,13 @@ StatusOr<LoadedHistory> LoadHistoryFile(const std::string& path) {
   for (const pb::RunHistory& rh : file.run()) {
     HistoryRun r;
     r.run = rh.run();
+    // A history's tables are sized by its modules: a count no swarm has is
+    // not a history (the checker reports robots beyond it, record by record).
+    if (rh.modules() == 0 || rh.modules() > kMaxHistoryModules) {
+      return Status::InvalidArgument(path + ": run " + std::to_string(rh.run()) + " has " +
+                                     std::to_string(rh.modules()) + " modules (1 to " +
+                                     std::to_string(kMaxHistoryModules) + ")");
+    }
     r.history.modules = static_cast<int>(rh.modules());
     r.history.end_time_s = rh.end_time_s();
     for (const pb::Application& m : rh.application()) {

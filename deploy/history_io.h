@@ -11,6 +11,8 @@
 
 namespace flotilla::deploy {
 
+inline constexpr uint32_t kMaxHistoryModules = 1'000'000;  // as a run plan's swarm at most
+
 struct HistoryRun {
   uint32_t run = 0;
   world::History history;
@@ -25,5 +27,7 @@ struct LoadedHistory {
 Status WriteHistoryFile(const std::string& path, const pb::Ruleset& ruleset, const std::vector<HistoryRun>& runs);
 
 StatusOr<LoadedHistory> LoadHistoryFile(const std::string& path);
+// `bytes` as read from `path` (named in errors).
+StatusOr<LoadedHistory> ParseHistoryFile(const std::string& path, const std::string& bytes);
 
 }  // namespace flotilla::deploy

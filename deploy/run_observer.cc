@@ -4,8 +4,9 @@
 
 namespace flotilla::deploy {
 
-StatusOr<RunObserver> RunObserver::Open(uint32_t domain, uint32_t run_id, const bus::ControlKey& key) {
-  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kLauncher, run_id, -1}});
+StatusOr<RunObserver> RunObserver::Open(uint32_t domain, uint32_t run_id, const bus::ControlKey& key,
+                                        const std::optional<bus::SecurityFiles>& security) {
+  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kLauncher, run_id, -1}, security});
   if (!pp.ok()) return pp.status();
   RunObserver o(std::move(pp).value(), run_id, key);
   auto r = o.pp_.Reader(bus::Topic::kWorldStatus, {});

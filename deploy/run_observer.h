@@ -19,7 +19,9 @@ namespace flotilla::deploy {
 
 class RunObserver {
  public:
-  static StatusOr<RunObserver> Open(uint32_t domain, uint32_t run_id, const bus::ControlKey& key);
+  // `security`: a secure run's launcher credentials.
+  static StatusOr<RunObserver> Open(uint32_t domain, uint32_t run_id, const bus::ControlKey& key,
+                                    const std::optional<bus::SecurityFiles>& security = std::nullopt);
   // The newest world status since the last poll, if any came.
   std::optional<flotilla_dds_WorldStatus> Poll();
   void Stop();

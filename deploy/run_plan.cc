@@ -1,5 +1,7 @@
 #include "deploy/run_plan.h"
 
+#include <cmath>
+
 #include "deploy/textproto.h"
 #include "idl/bus.h"
 #include "synth/synthesis.h"
@@ -109,9 +111,38 @@ StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map
   if (p.modules() > kMaxSwarmRobots) {
     return bad("modules", "a swarm has at most " + std::to_string(kMaxSwarmRobots) + " robots");
   }
-  if (p.robots_per_process() < 1) return bad("robots_per_process", "must be >= 1");
-  if (!(p.real_time_factor() > 0)) return bad("real_time_factor", "must be > 0");
-  if (!(p.encounter_rate_hz() > 0)) return bad("encounter_rate_hz", "must be > 0");
+  if (p.robots_per_process() < 1 || p.robots_per_process() > p.modules()) {
+    return bad("robots_per_process", "must be from 1 to the swarm's " + std::to_string(p.modules()) + " robots");
+  }
+  if (!(p.real_time_factor() > 0 && p.real_time_factor() <= bus::kMaxRealTimeFactor)) {
+    return bad("real_time_factor", "must be > 0 and at most " + std::to_string(static_cast<int>(bus::kMaxRealTimeFactor)));
+  }
+  // Rates and times: finite, and of the sign they must have (a plan on the
+  // bus may come from anyone).
+  struct Value {
+    const char* field;
+    double v;
+    bool zero_ok;
+  };
+  for (const Value& x : {Value{"encounter_rate_hz", p.encounter_rate_hz(), false},
+                         Value{"retry_s", p.retry_s(), true},
+                         Value{"unlink_rate_hz", p.unlink_rate_hz(), true},
+                         Value{"latch_timeout_s", p.latch_timeout_s(), true},
+                         Value{"discovery_timeout_s", p.discovery_timeout_s(), true},
+                         Value{"liveliness_lease_s", p.liveliness_lease_s(), true},
+                         Value{"pose_rate_hz", p.pose_rate_hz(), true},
+                         Value{"link", p.link().rate_hz(), true},
+                         Value{"stop", p.stop().time_limit_s(), true}}) {
+    if (!std::isfinite(x.v) || x.v < 0 || (!x.zero_ok && x.v == 0) || x.v > 1e12) {
+      return bad(x.field, std::string("must be a finite number ") + (x.zero_ok ? ">= 0" : "> 0"));
+    }
+  }
+  for (const Value& x : {Value{"p_rev", p.p_rev(), true}, Value{"link", p.link().loss(), true},
+                         Value{"link", p.link().duplication(), true}, Value{"link", p.link().reordering(), true}}) {
+    if (!(x.v >= 0 && x.v <= 1)) return bad(x.field, "a probability lies in 0..1");
+  }
+  if (p.stop().target_yield() > p.modules()) return bad("stop", "the target yield exceeds the robots");
+  if (p.observers() > 16) return bad("observers", "at most 16 monitors start with a run");
   if (p.domain_id() > 232) return bad("domain_id", "a DDS domain id lies in 0..232");
   auto d = PlanDelay(p.link().delay().empty() ? "0" : p.link().delay());
   if (!d.ok()) return d.status().WithPrefix(map.At("link"));

@@ -16,6 +16,7 @@ packages=(
   libzstd-dev                  # compressed recordings (MCAP chunks)
   libssl-dev openssl           # run controls signed with the run's key (HMAC); DDS Security certificates
   chromium                     # the browser tests (driven by playwright-core from tests/e2e)
+  clang-14 libclang-rt-14-dev  # the fuzz preset: libFuzzer and its sanitizers (tests/fuzz)
 )
 
 missing=()

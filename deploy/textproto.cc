@@ -2,6 +2,7 @@
 
 #include <google/protobuf/io/tokenizer.h>
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -68,6 +69,15 @@ Status ParseTextproto(const std::string& path, const std::string& text, google::
 }
 
 StatusOr<std::string> ReadFile(const std::string& path) {
+  // Only regular files: a path to /dev/zero or a FIFO would never end (or
+  // never open), and a folder reads as empty.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) return Status::NotFound(path + ": cannot open the file");
+  if (!std::filesystem::is_regular_file(st)) return Status::InvalidArgument(path + ": not a regular file");
+  if (std::filesystem::file_size(path, ec) > kMaxFileBytes) {
+    return Status::InvalidArgument(path + ": larger than " + std::to_string(kMaxFileBytes >> 20) + " MiB");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::NotFound(path + ": cannot open the file");
   std::ostringstream ss;

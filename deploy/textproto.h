@@ -45,7 +45,10 @@ struct Parsed {
 Status ParseTextproto(const std::string& path, const std::string& text, google::protobuf::Message* msg,
                       google::protobuf::TextFormat::ParseInfoTree* tree);
 
-// Reads a whole file; NotFound if it cannot be opened.
+// What ReadFile takes at most (a history of many long runs stays far below).
+inline constexpr uint64_t kMaxFileBytes = uint64_t{1} << 30;
+
+// Reads a whole regular file; NotFound if it cannot be opened.
 StatusOr<std::string> ReadFile(const std::string& path);
 
 template <typename Msg>

@@ -12,7 +12,11 @@ namespace flotilla::deploy {
 StatusOr<std::vector<world::TrackPoint>> LoadTrackCsv(const std::string& path) {
   auto text = ReadFile(path);
   if (!text.ok()) return text.status();
-  auto rows = ParseNumericCsv(path, *text, "track,t_s,x_m,y_m");
+  return ParseTrackCsv(path, *text);
+}
+
+StatusOr<std::vector<world::TrackPoint>> ParseTrackCsv(const std::string& path, const std::string& text) {
+  auto rows = ParseNumericCsv(path, text, "track,t_s,x_m,y_m");
   if (!rows.ok()) return rows.status();
   std::vector<world::TrackPoint> out;
   std::map<int, double> last_t;
@@ -21,7 +25,9 @@ StatusOr<std::vector<world::TrackPoint>> LoadTrackCsv(const std::string& path) {
     auto bad = [&](const std::string& what) {
       return Status::InvalidArgument(path + ":" + std::to_string(r.line) + ": " + what);
     };
-    if (v[0] != std::floor(v[0]) || v[0] < 0) return bad("the track id must be a whole number >= 0");
+    if (v[0] != std::floor(v[0]) || v[0] < 0 || v[0] > 1e9) {
+      return bad("the track id must be a whole number from 0 to 1000000000");
+    }
     const int id = static_cast<int>(v[0]);
     if (auto it = last_t.find(id); it != last_t.end() && !(v[1] > it->second)) {
       char t[32];

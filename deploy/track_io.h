@@ -11,6 +11,8 @@
 namespace flotilla::deploy {
 
 StatusOr<std::vector<world::TrackPoint>> LoadTrackCsv(const std::string& path);
+// `text` as read from `path` (named in errors).
+StatusOr<std::vector<world::TrackPoint>> ParseTrackCsv(const std::string& path, const std::string& text);
 std::string TrackCsv(const std::vector<world::TrackPoint>& track);
 
 }  // namespace flotilla::deploy

@@ -46,9 +46,47 @@ const char* TopicName(Topic t) {
 
 std::string HostPartition(int host) { return "h" + std::to_string(host); }
 
+namespace {
+
+// The participant QoS that turns Cyclone's security plugins on (the
+// properties of the DDS Security specification, with Cyclone's library
+// names): one participant's credentials, not the whole domain's.
+dds_qos_t* SecurityQos(const SecurityFiles& f) {
+  dds_qos_t* q = dds_create_qos();
+  auto file = [](const std::string& path) { return "file:" + path; };
+  const std::pair<const char*, std::string> props[] = {
+      {"dds.sec.auth.library.path", "dds_security_auth"},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.auth.identity_ca", file(f.identity_ca)},
+      {"dds.sec.auth.identity_certificate", file(f.certificate)},
+      {"dds.sec.auth.private_key", file(f.private_key)},
+      {"dds.sec.crypto.library.path", "dds_security_crypto"},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+      {"dds.sec.access.library.path", "dds_security_ac"},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.access.permissions_ca", file(f.permissions_ca)},
+      {"dds.sec.access.governance", file(f.governance)},
+      {"dds.sec.access.permissions", file(f.permissions)},
+  };
+  for (const auto& [name, value] : props) dds_qset_prop(q, name, value.c_str());
+  return q;
+}
+
+}  // namespace
+
 StatusOr<Participant> Participant::Create(uint32_t domain, BusOptions options) {
   Participant p;
-  const dds_entity_t pp = dds_create_participant(domain, nullptr, nullptr);
+  dds_qos_t* q = options.security ? SecurityQos(*options.security) : nullptr;
+  const dds_entity_t pp = dds_create_participant(domain, q, nullptr);
+  if (q) dds_delete_qos(q);
+  if (pp < 0 && options.security) {
+    return Status::Unavailable("cannot create a secure DDS participant on domain " + std::to_string(domain) + ": " +
+                               dds_strretcode(pp) + " (its credentials, " + options.security->certificate +
+                               " and " + options.security->permissions + ", were refused: see the log)");
+  }
   if (pp < 0) {
     return Status::Unavailable("cannot create a DDS participant on domain " + std::to_string(domain) + ": " +
                             dds_strretcode(pp) + " (is CYCLONEDDS_URI a valid configuration?)");

@@ -6,6 +6,7 @@
 
 #include <dds/dds.h>
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -79,9 +80,25 @@ class Entity {
   dds_entity_t e_ = 0;
 };
 
+// A participant's DDS Security credentials (DDS Security 1.1, Cyclone's
+// builtin plugins): paths of PEM and S/MIME files, as the launcher writes
+// them for a run (deploy/run_security.h).
+struct SecurityFiles {
+  std::string identity_ca;   // the CA that signed every identity (the run's)
+  std::string certificate;   // this participant's identity
+  std::string private_key;
+  std::string permissions_ca;
+  std::string governance;    // signed by permissions_ca
+  std::string permissions;   // this participant's grant, signed by permissions_ca
+};
+
 struct BusOptions {
   double liveliness_lease_s = 1.0;  // robot status writers: a dead robot is noticed this long after
   Identity identity;                // written on every writer (idl/sender.h)
+  // With credentials, the participant authenticates, and may join and
+  // write and read only as its permissions allow; without, it is open (and
+  // meets no secure participant).
+  std::optional<SecurityFiles> security;
 };
 
 class Participant {

@@ -399,7 +399,7 @@ class Observer final : public BusObserver {
 }  // namespace
 
 StatusOr<std::unique_ptr<BusObserver>> BusObserver::Create(uint32_t domain, BusObserverOptions options) {
-  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kMonitor, options.run_id, -1}});
+  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kMonitor, options.run_id, -1}, options.security});
   if (!pp.ok()) return pp.status();
   auto o = std::make_unique<Observer>(std::move(pp).value(), options);
   if (Status st = o->Init(); !st.ok()) return st;

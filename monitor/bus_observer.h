@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "idl/bus.h"
 #include "monitor/bus_batch.h"
 #include "synth/status.h"
 
@@ -35,6 +36,8 @@ struct BusObserverOptions {
   // the world (bus::kObserverReady), which waits for it before the clock.
   int announce_ready_hosts = 0;
   int robots_per_process = 0;  // the run's, if known: a robot's process before the roster is heard
+  // A secure run's monitor credentials (deploy/run_security.h).
+  std::optional<bus::SecurityFiles> security;
 };
 
 class BusObserver {

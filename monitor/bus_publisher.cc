@@ -172,7 +172,7 @@ StatusOr<std::unique_ptr<BusPublisher>> BusPublisher::Create(uint32_t domain, ui
                                                              int robots_per_process) {
   // Named as a replay: a live world on the domain sees another run and
   // refuses to start beside it.
-  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kReplay, run_id, -1}});
+  auto pp = bus::Participant::Create(domain, {1.0, {bus::Role::kReplay, run_id, -1}, std::nullopt});
   if (!pp.ok()) return pp.status();
   auto p = std::make_unique<Publisher>(std::move(pp).value(), run_id, robots_per_process);
   if (Status st = p->Init(plan); !st.ok()) return st;

@@ -1,3 +1,9 @@
+# The fuzz preset builds the fuzz targets only (instrumented for libFuzzer).
+if(FLOTILLA_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -35,7 +41,7 @@ flotilla_test(idl_tests
 
 flotilla_test(deploy_tests
   SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc deploy/run_cli_test.cc deploy/flow_cli_test.cc
-          deploy/monitor_cli_test.cc
+          deploy/monitor_cli_test.cc deploy/run_security_test.cc
   LIBS flotilla_deploy)
 target_compile_definitions(deploy_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(deploy_tests flotilla)
@@ -44,9 +50,18 @@ if(FLOTILLA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
+# The fuzz targets, here as regression tests over their corpora.
+add_subdirectory(fuzz)
+
 flotilla_test(world_tests
   SOURCES world/microscopic_test.cc world/agent_world_test.cc world/latch_table_test.cc world/tank_test.cc
   LIBS flotilla_world)
+
+# The agent level against the microscopic model as distributions (KS).
+flotilla_test(world_statistical_tests
+  SOURCES world/agent_vs_micro_test.cc
+  LIBS flotilla_world
+  PROPERTIES LABELS statistical)
 
 flotilla_test(monitor_tests
   SOURCES monitor/tracker_test.cc monitor/frames_test.cc monitor/web_server_test.cc monitor/mcap_test.cc

@@ -30,5 +30,5 @@ flotilla_warnings(flotilla_world)
 
 # The flotilla-world DDS adapter.
 add_library(flotilla_world_dds STATIC world_host.cc)
-target_link_libraries(flotilla_world_dds PUBLIC flotilla_world flotilla_bus spdlog::spdlog)
+target_link_libraries(flotilla_world_dds PUBLIC flotilla_world flotilla_sample_checks flotilla_bus spdlog::spdlog)
 flotilla_warnings(flotilla_world_dds)

@@ -42,8 +42,10 @@ FlowField FlowFromTrack(const std::vector<TrackPoint>& track, const GlobeModel& 
         const double s = g.mass_kg / std::sqrt(k * g.mass_kg * am);
         water = {v.x + s * acc.x, v.y + s * acc.y};
       }
-      const int ci = static_cast<int>((b.x_m + R) / f.cell_size()), cj = static_cast<int>((b.y_m + R) / f.cell_size());
-      if (ci < 0 || cj < 0 || ci >= cells || cj >= cells) continue;
+      // Outside the grid (also a position no tank has): not a sample.
+      const double fi = (b.x_m + R) / f.cell_size(), fj = (b.y_m + R) / f.cell_size();
+      if (!(fi >= 0 && fj >= 0 && fi < cells && fj < cells)) continue;
+      const int ci = static_cast<int>(fi), cj = static_cast<int>(fj);
       const size_t at = static_cast<size_t>(cj) * cells + ci;
       sum[at].x += water.x;
       sum[at].y += water.y;

@@ -65,7 +65,8 @@ CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double m
     // Bonds the world lost without a rule before this application.
     for (; next_loss < h.losses.size() && h.losses[next_loss].t <= a.t_c; ++next_loss) {
       const BondLoss& b = h.losses[next_loss];
-      if (b.robot_a >= 0 && b.robot_a < h.modules && b.robot_b >= 0 && b.robot_b < h.modules) {
+      if (b.robot_a >= 0 && b.robot_a < h.modules && b.robot_b >= 0 && b.robot_b < h.modules && b.slot_a >= 1 &&
+          b.slot_a <= n && b.slot_b >= 1 && b.slot_b <= n) {
         bond[b.robot_a * (n + 1) + b.slot_a] = -1;
         bond[b.robot_b * (n + 1) + b.slot_b] = -1;
       }
@@ -79,6 +80,10 @@ CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double m
     }
     if (a.rule >= rules.rules().size() || rules.rule(a.rule).kind != KindOf(a.kind)) {
       problem("rule " + std::to_string(a.rule) + " is not a rule of this kind");
+      continue;
+    }
+    if (a.slot_c < 1 || a.slot_c > n || (a.robot_p >= 0 && (a.slot_p < 1 || a.slot_p > n))) {
+      problem("connector out of range");
       continue;
     }
     if (a.robot_p < 0 || a.t_p < 0) {

@@ -8,6 +8,7 @@
 #include <queue>
 #include <set>
 
+#include "agent/sample_checks.h"
 #include "agent/sample_limits.h"
 #include "agent/sim_clock.h"
 #include "idl/bus.h"
@@ -412,8 +413,8 @@ class Host final : public WorldHost {
       rejected_.Count("robot status", "not from the process that hosts the robot");
       return false;
     }
-    if (s.connectors != limits_.connectors() || !limits_.LabelA(s.label_a) || !limits_.ConnectorOrNone(s.label_n)) {
-      rejected_.Count("robot status", "impossible label or connectors");
+    if (const char* why = agent::StatusProblem(limits_, s)) {
+      rejected_.Count("robot status", why);
       return false;
     }
     return true;
@@ -450,8 +451,8 @@ class Host final : public WorldHost {
     bus::TakeAll<flotilla_dds_LatchRequest>(
         request_r_.get(), [&](const flotilla_dds_LatchRequest& q, const dds_sample_info_t& info) {
           if (!info.valid_data || !FromRobotsHost(request_s_, info, q.robot, "latch request")) return;
-          if (!limits_.Connector(q.slot) || q.reason > 2) {
-            rejected_.Count("latch request", "connector or reason out of range");
+          if (const char* why = agent::LatchRequestProblem(limits_, q)) {
+            rejected_.Count("latch request", why);
             return;
           }
           if (!table_.alive(static_cast<int>(q.robot))) return;
@@ -501,9 +502,8 @@ class Host final : public WorldHost {
       rejected_.Count("link (relay)", "before the clock runs");
       return false;
     }
-    if (!ValidRobot(m.src) || !ValidRobot(m.dst) || m.src == m.dst || !limits_.Connector(m.dst_slot) ||
-        !limits_.Connector(m.src_slot)) {
-      rejected_.Count("link (relay)", "robot or connector out of range");
+    if (const char* why = agent::RelayProblem(limits_, m)) {
+      rejected_.Count("link (relay)", why);
       return false;
     }
     const bus::Sender* from = relay_s_.Of(info.publication_handle);
@@ -519,12 +519,8 @@ class Host final : public WorldHost {
   // with labels and connectors the ruleset can produce.
   bool EventHolds(const flotilla_dds_RuleEvent& e, const dds_sample_info_t& info) {
     if (!FromRobotsHost(event_s_, info, e.robot, "rule event")) return false;
-    const bool reset = e.kind == bus::kResetEvent;
-    const bool labels = limits_.LabelA(e.before_a) && limits_.ConnectorOrNone(e.before_n) &&
-                        (reset || (limits_.LabelA(e.after_a) && limits_.ConnectorOrNone(e.after_n)));
-    if (e.kind > bus::kResetEvent || !labels ||
-        (!reset && (!limits_.Rule(e.rule) || !limits_.Connector(e.slot) || !ValidRobot(e.peer)))) {
-      rejected_.Count("rule event", "impossible kind, rule, label or connector");
+    if (const char* why = agent::RuleEventProblem(limits_, e)) {
+      rejected_.Count("rule event", why);
       return false;
     }
     // Simulated time moves on while an event travels; one from before the
@@ -872,7 +868,7 @@ StatusOr<std::unique_ptr<WorldHost>> WorldHost::Create(const WorldConfig& config
     return Status::InvalidArgument("a world needs a ruleset, a target, at least 2 robots and a positive time factor");
   }
   auto pp = bus::Participant::Create(config.domain,
-                                     {config.liveliness_lease_s, {bus::Role::kWorld, config.run_id, -1}});
+                                     {config.liveliness_lease_s, {bus::Role::kWorld, config.run_id, -1}, config.security});
   if (!pp.ok()) return pp.status();
   auto host = std::make_unique<Host>(config, std::move(pp).value(), std::move(env));
   if (Status st = host->Init(); !st.ok()) return st;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "idl/bus.h"
 #include "synth/ruleset.h"
 #include "synth/status.h"
 #include "synth/target.h"
@@ -48,6 +49,8 @@ struct WorldConfig {
   // observer_wait_s (wall) for each to hear every process.
   int observers = 0;
   double observer_wait_s = 10;
+  // A secure run's world credentials (deploy/run_security.h).
+  std::optional<bus::SecurityFiles> security;
 };
 
 // How a run ended (the Clock topic's reason codes).

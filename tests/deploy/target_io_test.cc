@@ -113,6 +113,16 @@ TEST(TargetIoTest, MissingFileIsNotFound) {
   EXPECT_EQ(t.status().code(), Status::Code::kNotFound);
 }
 
+// A device or a folder is not a file to read: /dev/zero would never end.
+TEST(TargetIoTest, OnlyRegularFilesAreRead) {
+  for (const char* path : {"/dev/zero", "/tmp"}) {
+    auto t = LoadTarget(path);
+    ASSERT_FALSE(t.ok()) << path;
+    EXPECT_EQ(t.status().code(), Status::Code::kInvalidArgument) << path;
+    EXPECT_NE(t.status().message().find("not a regular file"), std::string::npos) << t.status().message();
+  }
+}
+
 // The files shipped in deploy/targets are the targets of spec 7.1.
 TEST(ShippedTargetsTest, MatchTheSpecification) {
   const std::string dir = std::string(FLOTILLA_SOURCE_DIR) + "/deploy/targets/";

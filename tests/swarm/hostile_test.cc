@@ -149,7 +149,7 @@ class Spy {
 class Rogue {
  public:
   Rogue(int domain, bus::Identity claim, int hosts) {
-    auto pp = bus::Participant::Create(static_cast<uint32_t>(domain), {1.0, claim});
+    auto pp = bus::Participant::Create(static_cast<uint32_t>(domain), {1.0, claim, std::nullopt});
     if (!pp.ok()) return;
     pp_.emplace(std::move(pp).value());
     const std::vector<std::string> none, world = {bus::kWorldPartition};

@@ -1,0 +1,126 @@
+// The samples the world receives (robot statuses, latch requests, rule
+// events, link messages for its relay), decoded, with any field values:
+// checked as WorldHost checks their content (agent/sample_checks.h), and
+// those that hold applied as WorldHost applies them: a latch request to the
+// latch table (kept, bonded, released), a rule event to the run's recorder.
+// Contacts open, and robots die and come back, as the input says; at the
+// end the recorded history is checked. Properties: nothing crashes, and
+// the latch table never counts more unlinks than links.
+#include <vector>
+
+#include "agent/sample_checks.h"
+#include "idl/bus.h"
+#include "tests/fuzz/fuzz_input.h"
+#include "tests/fuzz/fuzz_swarm.h"
+#include "world/history.h"
+#include "world/latch_table.h"
+#include "world/run_recorder.h"
+
+using namespace flotilla;
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const fuzz::FuzzSwarm& sw = fuzz::TheSwarm();
+  constexpr int kModules = fuzz::FuzzSwarm::kModules;
+  const agent::SampleLimits limits(sw.rules, kModules);
+  const uint32_t n = limits.connectors();
+  world::LatchTable table(sw.target, kModules);
+  world::RunRecorder recorder(sw.rules, kModules, true);
+  fuzz::FuzzInput in(data, size);
+  double t = 0;
+  for (int step = 0; step < 4096 && !in.empty(); ++step) {
+    t += 0.5;
+    switch (in.Below(6)) {
+      case 0: {  // the world's own encounter
+        const int a = static_cast<int>(in.Below(kModules)), b = static_cast<int>(in.Below(kModules));
+        const int sa = 1 + static_cast<int>(in.Below(n)), sb = 1 + static_cast<int>(in.Below(n));
+        if (a != b && table.alive(a) && table.alive(b) && table.CanOpen(a, sa, b, sb)) table.Open(a, sa, b, sb);
+        break;
+      }
+      case 1: {
+        flotilla_dds_RobotStatus s{};
+        s.robot_id = in.Near(kModules);
+        s.label_a = in.Near(32);
+        s.label_n = static_cast<uint8_t>(in.Near(n));
+        s.connectors = static_cast<uint16_t>(in.Near(n));
+        (void)agent::StatusProblem(limits, s);
+        break;
+      }
+      case 2: {
+        flotilla_dds_LatchRequest q{};
+        q.robot = in.Near(kModules);
+        q.slot = static_cast<uint8_t>(in.Near(n));
+        q.contact = in.Near(static_cast<uint32_t>(table.contacts()) + 2);
+        q.keep = in.Take<uint8_t>() & 1;
+        q.reason = static_cast<uint8_t>(in.Near(2));
+        if (!limits.Robot(q.robot) || agent::LatchRequestProblem(limits, q)) break;
+        const int robot = static_cast<int>(q.robot);
+        if (!table.alive(robot)) break;
+        const world::LatchTable::Latch* L = table.At(robot, q.slot);
+        if (!L || L->id != q.contact) break;
+        if (!q.keep) {
+          if (auto gone = table.Release(q.contact); gone && gone->bonded) {
+            recorder.OnBondLost(t, gone->a, gone->sa, gone->b, gone->sb);
+          }
+          break;
+        }
+        if (table.Keep(robot, q.slot, q.contact) == world::LatchTable::KeepResult::kCannotBond) {
+          table.Release(q.contact);
+        }
+        break;
+      }
+      case 3: {
+        flotilla_dds_RuleEvent e{};
+        e.robot = in.Near(kModules);
+        e.kind = static_cast<uint8_t>(in.Near(3));
+        e.txn = in.Near(64);
+        e.rule = in.Near(static_cast<uint32_t>(sw.rules.rules().size()));
+        e.swapped = in.Take<uint8_t>() & 1;
+        e.coordinator = in.Take<uint8_t>() & 1;
+        e.slot = static_cast<uint8_t>(in.Near(n));
+        e.peer = in.Near(kModules);
+        e.before_a = in.Near(32);
+        e.before_n = static_cast<uint16_t>(in.Near(n));
+        e.after_a = in.Near(32);
+        e.after_n = static_cast<uint16_t>(in.Near(n));
+        if (!limits.Robot(e.robot) || agent::RuleEventProblem(limits, e)) break;
+        if (e.kind == bus::kResetEvent) {
+          recorder.OnReset(t, static_cast<int>(e.robot));
+          break;
+        }
+        agent::Effects::Applied ap;
+        ap.txn = e.txn;
+        ap.kind = static_cast<agent::TxnKind>(e.kind);
+        ap.rule = e.rule;
+        ap.swapped = e.swapped;
+        ap.coordinator = e.coordinator;
+        ap.slot = e.slot;
+        ap.before = {e.before_a, e.before_n};
+        ap.after = {e.after_a, e.after_n};
+        recorder.OnApplied(static_cast<int>(e.robot), static_cast<int>(e.peer), ap, t, table.assemblies());
+        break;
+      }
+      case 4: {
+        flotilla_dds_LinkMessage m{};
+        m.src = in.Near(kModules);
+        m.dst = in.Near(kModules);
+        m.src_slot = static_cast<uint8_t>(in.Near(n));
+        m.dst_slot = static_cast<uint8_t>(in.Near(n));
+        (void)agent::RelayProblem(limits, m);
+        break;
+      }
+      default: {  // a robot's liveliness lost, or back
+        const int r = static_cast<int>(in.Below(kModules));
+        if (table.alive(r)) {
+          table.Kill(r);
+        } else {
+          table.Revive(r);
+        }
+        break;
+      }
+    }
+  }
+  FUZZ_ASSERT(table.links() >= table.unlinks());
+  const world::History h = recorder.TakeHistory();
+  world::CheckHistory(h, sw.rules, 10.0);
+  return 0;
+}
