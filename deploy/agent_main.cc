@@ -14,6 +14,7 @@
 #include "deploy/interrupt.h"
 #include "deploy/process_main.h"
 #include "deploy/run_plan.h"
+#include "deploy/run_security.h"
 #include "deploy/swarm_json.h"
 
 int main(int argc, char** argv) {
@@ -50,6 +51,12 @@ int main(int argc, char** argv) {
   c.link = plan->link;
   c.seed = p.seed();
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
+  auto security = PlannedSecurity(p, {SecureRole::kAgent, args.host});
+  if (!security.ok()) {
+    std::cerr << "flotilla-agent: " << security.status().message() << "\n";
+    return kExitBadInput;
+  }
+  c.security = *security;
   auto host = agent::RobotHost::Create(c);
   if (!host.ok()) {
     spdlog::error("{}", host.status().message());

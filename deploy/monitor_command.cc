@@ -10,6 +10,7 @@
 #include "deploy/exit_code.h"
 #include "deploy/interrupt.h"
 #include "deploy/program_dir.h"
+#include "deploy/run_security.h"
 #include "deploy/tank_io.h"
 #include "idl/control_auth.h"
 #include "monitor/monitor.h"
@@ -106,6 +107,10 @@ int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err
     if (!d.ok()) return fail(d.status());
     o.domain = plan->proto.domain_id();
     o.run = std::move(d).value();
+    // A secure run is watched with its monitors' identity, from its folder.
+    auto security = PlannedSecurity(plan->proto, {SecureRole::kMonitor, 0});
+    if (!security.ok()) return fail(security.status());
+    o.bus.security = *security;
   } else {
     o.domain = *a.domain;
   }

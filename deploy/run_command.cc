@@ -27,6 +27,7 @@
 #include "deploy/run_observer.h"
 #include "idl/control_auth.h"
 #include "deploy/run_plan.h"
+#include "deploy/run_security.h"
 #include "deploy/run_summary.h"
 
 namespace flotilla::deploy {
@@ -49,6 +50,9 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--target-yield", o.target_yield, "Stop at this yield (default: the most the living robots allow)");
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
   cmd->add_option("--pose-rate", o.pose_rate_hz, "Spatial worlds: poses written per wall second (default 10)");
+  cmd->add_flag_callback("--secure", [&o] { o.secure = true; },
+                         "DDS Security: a certificate authority for the run, an identity and permissions per process; "
+                         "only the run's processes join its domain, payloads encrypted (swarm.security)");
   cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds (exit 1: the run's condition not met)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Encounters per simulated second, whole swarm");
@@ -120,6 +124,7 @@ struct Launch {
   fs::path recording;  // empty: not recorded
   std::string dashboard_url;
   bus::ControlKey control_key{};
+  std::optional<bus::SecurityFiles> security;  // the launcher's, in a secure run
 };
 
 Status FindPrograms(const RunArgs& a, Launch& l) {
@@ -148,6 +153,17 @@ Status MakeRunFolder(const RunArgs& a, Launch& l) {
   std::error_code ec;
   fs::create_directories(l.run_dir, ec);
   if (ec) return Status::Unavailable("cannot create " + l.run_dir.string() + ": " + ec.message());
+  return Status::Ok();
+}
+
+// DDS Security: the run's credentials (deploy/run_security.h), and the
+// launcher's own for its observer.
+Status WriteSecurity(Launch& l) {
+  const fs::path dir = l.run_dir / "security";
+  if (Status st = WriteRunSecurity(dir.string(), {l.domain, l.run_id, l.hosts}); !st.ok()) return st;
+  auto mine = SecurityFilesOf(dir.string(), {SecureRole::kLauncher, 0});
+  if (!mine.ok()) return mine.status();
+  l.security = *mine;
   return Status::Ok();
 }
 
@@ -182,7 +198,12 @@ Status LeaseAndPlan(const RunArgs& a, Launch& l) {
   auto key = bus::NewControlKey();
   if (!key.ok()) return key.status();
   l.control_key = *key;
-  return WriteFileAtomically((l.run_dir / "control.key").string(), bus::ControlKeyText(*key), FileAccess::kOwnerOnly);
+  if (Status st = WriteFileAtomically((l.run_dir / "control.key").string(), bus::ControlKeyText(*key),
+                                      FileAccess::kOwnerOnly);
+      !st.ok()) {
+    return st;
+  }
+  return s.swarm.security ? WriteSecurity(l) : Status::Ok();
 }
 
 // Every process, and the launcher's observer, on the shipped loopback
@@ -459,7 +480,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   if (Status st = ConfigureDds(l); !st.ok()) return fail(st);
 
   InterruptWatcher interrupt;
-  auto observer = RunObserver::Open(l.domain, l.run_id, l.control_key);
+  auto observer = RunObserver::Open(l.domain, l.run_id, l.control_key, l.security);
   if (!observer.ok()) return fail(Status::Unavailable("cannot join DDS domain " + std::to_string(l.domain) + ": " +
                                                       observer.status().message()));
   const SimSetup& s = *setup;

@@ -231,8 +231,7 @@ std::string Permissions(const SecureProcess& p, const std::string& subject, uint
 }
 
 std::vector<SecureProcess> ProcessesOf(const RunSecuritySpec& spec) {
-  std::vector<SecureProcess> out = {{SecureRole::kWorld, 0}, {SecureRole::kLauncher, 0}};
-  for (int m = 0; m < kSecureMonitors; ++m) out.push_back({SecureRole::kMonitor, m});
+  std::vector<SecureProcess> out = {{SecureRole::kWorld, 0}, {SecureRole::kLauncher, 0}, {SecureRole::kMonitor, 0}};
   for (int k = 0; k < spec.agent_processes; ++k) out.push_back({SecureRole::kAgent, k});
   return out;
 }
@@ -261,7 +260,7 @@ std::string SecureName(const SecureProcess& p) {
   switch (p.role) {
     case SecureRole::kWorld: return "world";
     case SecureRole::kAgent: return "agent-" + std::to_string(p.index);
-    case SecureRole::kMonitor: return "monitor-" + std::to_string(p.index);
+    case SecureRole::kMonitor: return "monitor";
     case SecureRole::kLauncher: return "launcher";
   }
   return "";
@@ -307,6 +306,16 @@ StatusOr<bus::SecurityFiles> SecurityFilesOf(const std::string& dir_path, const 
     }
   }
   return f;
+}
+
+StatusOr<std::optional<bus::SecurityFiles>> PlannedSecurity(const pb::RunPlan& plan, const SecureProcess& p) {
+  if (!plan.security()) return std::optional<bus::SecurityFiles>();
+  if (plan.run_dir().empty()) {
+    return Status::InvalidArgument("a secure run's plan names no run folder (where its credentials are)");
+  }
+  auto f = SecurityFilesOf((fs::path(plan.run_dir()) / "security").string(), p);
+  if (!f.ok()) return f.status();
+  return std::optional<bus::SecurityFiles>(*f);
 }
 
 }  // namespace flotilla::deploy

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <string>
 
+#include "flotilla.pb.h"
 #include "idl/bus.h"
 #include "synth/status.h"
 
@@ -20,18 +21,17 @@ namespace flotilla::deploy {
 
 enum class SecureRole { kWorld, kAgent, kMonitor, kLauncher };
 
-// One process of a run: agent processes and monitors by index.
+// One process of a run: agent processes by index. Every monitor of the run
+// (the launcher's, and any started by hand on its run folder) shares one
+// identity: they may all do the same, and participants are told apart by
+// their GUIDs.
 struct SecureProcess {
   SecureRole role = SecureRole::kWorld;
   int index = 0;
 };
-// "world", "agent-3", "monitor-0", "launcher": its files' names, and its
+// "world", "agent-3", "monitor", "launcher": its files' names, and its
 // certificate's common name.
 std::string SecureName(const SecureProcess& p);
-
-// Monitors that may watch a secure run: the one the launcher starts and
-// any started by hand (`flotilla monitor RUN_FOLDER` takes a free one).
-inline constexpr int kSecureMonitors = 4;
 
 struct RunSecuritySpec {
   uint32_t domain = 0;
@@ -45,5 +45,9 @@ Status WriteRunSecurity(const std::string& dir, const RunSecuritySpec& spec);
 
 // The files of process `p` in `dir` (checked to exist).
 StatusOr<bus::SecurityFiles> SecurityFilesOf(const std::string& dir, const SecureProcess& p);
+
+// Process `p`'s files in a run planned `plan` (none when it is not secure;
+// an error when it is and they are missing).
+StatusOr<std::optional<bus::SecurityFiles>> PlannedSecurity(const pb::RunPlan& plan, const SecureProcess& p);
 
 }  // namespace flotilla::deploy

@@ -321,6 +321,7 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   if (!(so.pose_rate_hz > 0 && so.pose_rate_hz <= 100)) {
     return bad(ov.pose_rate_hz ? "--pose-rate" : map.At("swarm"), "the pose rate lies in (0, 100] per second");
   }
+  so.security = ov.secure.value_or(sw.security());
   so.time_limit_s = ov.time_limit_s.value_or(sc.stop().time_limit_s());
   if (so.time_limit_s < 0) return bad(ov.time_limit_s ? "--time-limit" : map.At("stop"), "must be >= 0 (0: none)");
   setup.scenario_path = scenario_path;

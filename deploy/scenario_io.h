@@ -33,6 +33,7 @@ struct SwarmOptions {
   int target_yield = 0;           // the stop condition; 0: the most the living robots allow
   double time_limit_s = 0;        // simulated; 0: none
   double pose_rate_hz = 10;       // spatial worlds: poses written per wall second
+  bool security = false;          // DDS Security (deploy/run_security.h)
 };
 
 struct SimSetup {
@@ -78,6 +79,7 @@ struct SimOverrides {
   std::optional<int> robots_per_process, target_yield;
   std::optional<uint32_t> domain_id;
   std::optional<std::string> discovery;  // all | hub | auto
+  std::optional<bool> secure;            // DDS Security
 };
 
 // Loads `scenario_path` (may be empty: flags only) and applies `overrides`.

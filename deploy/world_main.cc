@@ -16,6 +16,7 @@
 #include "deploy/interrupt.h"
 #include "deploy/process_main.h"
 #include "deploy/run_plan.h"
+#include "deploy/run_security.h"
 #include "deploy/swarm_json.h"
 #include "deploy/tank_io.h"
 #include "world/tank.h"
@@ -70,6 +71,12 @@ int main(int argc, char** argv) {
       spdlog::warn("{}: run controls (stop, pause, a new factor) will be refused", key.status().message());
     }
   }
+  auto security = PlannedSecurity(p, {SecureRole::kWorld, 0});
+  if (!security.ok()) {
+    std::cerr << "flotilla-world: " << security.status().message() << "\n";
+    return kExitBadInput;
+  }
+  c.security = *security;
   const Rng env_rng(p.seed() ^ 0xE1C0'47E5'0000'0001ull, 0);
   std::unique_ptr<world::Environment> env;
   if (world_name == "tank") {

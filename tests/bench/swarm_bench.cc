@@ -6,9 +6,11 @@
 //      at the rate at which the swarm's processes received, run right after;
 //   2. error of the emulated delay (const 1 s simulated) at arrival;
 //   3. discovery time, CPU and memory of 24, 50 and 100 robot processes;
-//   4. the scaling mode: 1,000 robots in 10 processes of 100.
+//   4. DDS Security's cost: discovery, hop latency and CPU, secure beside insecure;
+//   5. the scaling mode: 1,000 robots in 10 processes of 100.
 //
-//   build/default/tests/bench/swarm_bench [--quick]   (--quick: skips 100 and 1,000)
+//   build/default/tests/bench/swarm_bench [--quick | --security]   (--quick: skips 100 and 1,000;
+//   --security: DDS Security's cost alone)
 #include <signal.h>
 #include <unistd.h>
 
@@ -181,76 +183,112 @@ double Num(const nlohmann::json& j, std::initializer_list<const char*> path) {
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  const bool security_only = argc > 1 && std::string(argv[1]) == "--security";
   setvbuf(stdout, nullptr, _IOLBF, 0);  // figures as they come
   setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
 
-  std::printf("1. link hop latency beyond the emulated delay, beside ddsperf (one-way, same config)\n");
-  const auto [dp50, dp99] = Ddsperf(220, 5).Finish();
-  std::printf("   ddsperf ping/pong flat out, idle machine:   p50 %7.1f us   p99 %7.1f us\n", dp50, dp99);
-  // An idle receiver wakes far more slowly than a busy one (this VM: ~40 us
-  // at 500 Hz, ~175 us at 25 Hz), so each swarm is set beside ddsperf at the
-  // rate at which that swarm's processes receive, running at the same time
-  // on its own domain: same rate, same load. A first run finds the rate.
-  struct HopCase {
-    int robots;
-    const char* discovery;
-  };
-  for (const HopCase& hc : {HopCase{4, "all"}, HopCase{24, "all"}, HopCase{50, "hub"}}) {
-    if (quick && hc.robots > 24) continue;
-    const int n = hc.robots;
-    const std::vector<std::string> args = {"--modules", std::to_string(n), "--rtf", "400", "--domain", "222",
-                                           "--discovery", hc.discovery};
-    const double limit = n > 24 ? 30 : 14;
-    const SwarmRun first = Swarm("rate" + std::to_string(n), args, limit);
-    const double running = Num(first.summary, {"world", "wall_s"});
-    const double rate = running > 0 ? Num(first.summary, {"link", "messages", "delivered"}) / running / n : -1;
-    if (rate <= 0) {
-      std::printf("   %2d robots: no message delivered\n", n);
-      continue;
+  if (!security_only) {
+    std::printf("1. link hop latency beyond the emulated delay, beside ddsperf (one-way, same config)\n");
+    const auto [dp50, dp99] = Ddsperf(220, 5).Finish();
+    std::printf("   ddsperf ping/pong flat out, idle machine:   p50 %7.1f us   p99 %7.1f us\n", dp50, dp99);
+    // An idle receiver wakes far more slowly than a busy one (this VM: ~40 us
+    // at 500 Hz, ~175 us at 25 Hz), so each swarm is set beside ddsperf at the
+    // rate at which that swarm's processes receive, running at the same time
+    // on its own domain: same rate, same load. A first run finds the rate.
+    struct HopCase {
+      int robots;
+      const char* discovery;
+    };
+    for (const HopCase& hc : {HopCase{4, "all"}, HopCase{24, "all"}, HopCase{50, "hub"}}) {
+      if (quick && hc.robots > 24) continue;
+      const int n = hc.robots;
+      const std::vector<std::string> args = {"--modules", std::to_string(n), "--rtf", "400", "--domain", "222",
+                                             "--discovery", hc.discovery};
+      const double limit = n > 24 ? 30 : 14;
+      const SwarmRun first = Swarm("rate" + std::to_string(n), args, limit);
+      const double running = Num(first.summary, {"world", "wall_s"});
+      const double rate = running > 0 ? Num(first.summary, {"link", "messages", "delivered"}) / running / n : -1;
+      if (rate <= 0) {
+        std::printf("   %2d robots: no message delivered\n", n);
+        continue;
+      }
+      const std::string hz = std::to_string(std::max(1, static_cast<int>(std::lround(rate)))) + "Hz";
+      std::unique_ptr<Ddsperf> beside;
+      const SwarmRun s = Swarm("hop" + std::to_string(n), args, limit, [&] {
+        beside = std::make_unique<Ddsperf>(221, std::max(3, static_cast<int>(running) - 1), hz);
+      });
+      const auto [rp50, rp99] = beside ? beside->Finish() : std::pair<double, double>(-1, -1);
+      const double p50 = Num(s.summary, {"link", "hop_excess_wall_s", "p50"}) * 1e6;
+      const double p99 = Num(s.summary, {"link", "hop_excess_wall_s", "p99"}) * 1e6;
+      std::printf("   %2d robots, discovery %s (%5.0f messages, %.0f a second into each process):\n", n, hc.discovery,
+                  Num(s.summary, {"link", "messages", "delivered"}), rate);
+      std::printf("      write to delivery beyond the delay  p50 %7.1f us   p99 %7.1f us   (write to take p50 %.1f us;"
+                  " %.0f arrived before their contact's notice, %.0f left to the main thread)\n",
+                  p50, p99, Num(s.summary, {"link", "bus_hop_wall_s", "p50"}) * 1e6,
+                  Num(s.summary, {"link", "messages", "early"}), Num(s.summary, {"link", "messages", "handoffs"}));
+      std::printf("      ddsperf at %-6s beside it          p50 %7.1f us   p99 %7.1f us   ->  p50 = %.2fx ddsperf"
+                  " (%.1fx ddsperf flat out on the idle machine)\n",
+                  hz.c_str(), rp50, rp99, rp50 > 0 ? p50 / rp50 : -1, dp50 > 0 ? p50 / dp50 : -1);
     }
-    const std::string hz = std::to_string(std::max(1, static_cast<int>(std::lround(rate)))) + "Hz";
-    std::unique_ptr<Ddsperf> beside;
-    const SwarmRun s = Swarm("hop" + std::to_string(n), args, limit, [&] {
-      beside = std::make_unique<Ddsperf>(221, std::max(3, static_cast<int>(running) - 1), hz);
-    });
-    const auto [rp50, rp99] = beside ? beside->Finish() : std::pair<double, double>(-1, -1);
-    const double p50 = Num(s.summary, {"link", "hop_excess_wall_s", "p50"}) * 1e6;
-    const double p99 = Num(s.summary, {"link", "hop_excess_wall_s", "p99"}) * 1e6;
-    std::printf("   %2d robots, discovery %s (%5.0f messages, %.0f a second into each process):\n", n, hc.discovery,
-                Num(s.summary, {"link", "messages", "delivered"}), rate);
-    std::printf("      write to delivery beyond the delay  p50 %7.1f us   p99 %7.1f us   (write to take p50 %.1f us;"
-                " %.0f arrived before their contact's notice, %.0f left to the main thread)\n",
-                p50, p99, Num(s.summary, {"link", "bus_hop_wall_s", "p50"}) * 1e6,
-                Num(s.summary, {"link", "messages", "early"}), Num(s.summary, {"link", "messages", "handoffs"}));
-    std::printf("      ddsperf at %-6s beside it          p50 %7.1f us   p99 %7.1f us   ->  p50 = %.2fx ddsperf"
-                " (%.1fx ddsperf flat out on the idle machine)\n",
-                hz.c_str(), rp50, rp99, rp50 > 0 ? p50 / rp50 : -1, dp50 > 0 ? p50 / dp50 : -1);
+
+    std::printf("2. error of the emulated delay (const 1 s simulated, 24 robots, 400x)\n");
+    {
+      const SwarmRun s = Swarm("delay", {"--link-delay", "const:1", "--rtf", "400", "--domain", "223"}, 14);
+      const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
+      const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
+      std::printf("   |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us wall)   of 1 s\n", e50,
+                  e50 / 400 * 1e6, e99, e99 / 400 * 1e6);
+    }
+
+    std::printf("3. discovery, CPU and memory of N robot processes (+ world), 50x real time\n");
+    std::vector<int> sizes = {24, 50};
+    if (!quick) sizes.push_back(100);
+    for (int n : sizes) {
+      const SwarmRun s = Swarm("scale" + std::to_string(n),
+                               {"--modules", std::to_string(n), "--rtf", "50", "--domain", std::to_string(224 + n % 3)},
+                               n >= 100 ? 45 : 20);
+      std::printf("   %3d processes: discovered in %6.2f s   CPU %5.1f %% of 2 cores   RSS %6.0f MiB   PSS %6.0f MiB"
+                  "   (%s)\n",
+                  n, Num(s.summary, {"world", "discovery_wall_s"}), s.cpu_busy * 100, s.rss_mib, s.pss_mib,
+                  s.summary.contains("world") ? s.summary["world"]["end"].get<std::string>().c_str() : "no summary");
+    }
   }
 
-  std::printf("2. error of the emulated delay (const 1 s simulated, 24 robots, 400x)\n");
+  std::printf("4. DDS Security's cost: 24 robots, 400x, the same run insecure and --secure (3 pairs, alternating)\n");
   {
-    const SwarmRun s = Swarm("delay", {"--link-delay", "const:1", "--rtf", "400", "--domain", "223"}, 14);
-    const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
-    const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
-    std::printf("   |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us wall)   of 1 s\n", e50,
-                e50 / 400 * 1e6, e99, e99 / 400 * 1e6);
+    struct Sums {
+      double discovery = 0, hop50 = 0, hop99 = 0, bus50 = 0, cpu = 0;
+      int n = 0;
+    } plain, secure;
+    for (int pair = 0; pair < 3; ++pair) {
+      for (bool sec : {false, true}) {
+        std::vector<std::string> args = {"--rtf", "400", "--domain", "222", "--seed", std::to_string(pair + 1)};
+        if (sec) args.push_back("--secure");
+        const SwarmRun r = Swarm(sec ? "secure" : "plain", args, 14);
+        if (!r.summary.contains("world")) continue;
+        Sums& x = sec ? secure : plain;
+        x.discovery += Num(r.summary, {"world", "discovery_wall_s"});
+        x.hop50 += Num(r.summary, {"link", "hop_excess_wall_s", "p50"}) * 1e6;
+        x.hop99 += Num(r.summary, {"link", "hop_excess_wall_s", "p99"}) * 1e6;
+        x.bus50 += Num(r.summary, {"link", "bus_hop_wall_s", "p50"}) * 1e6;
+        x.cpu += r.cpu_busy * 100;
+        ++x.n;
+      }
+    }
+    auto row = [](const char* what, const Sums& x, const Sums& base) {
+      const double n = std::max(1, x.n), b = std::max(1, base.n);
+      std::printf("   %-9s discovery %5.2f s (%.2fx)  hop beyond the delay p50 %7.1f us (%.2fx) p99 %8.1f us (%.2fx)"
+                  "  write to take p50 %6.1f us (%.2fx)  CPU %5.1f %% (%.2fx)\n",
+                  what, x.discovery / n, (x.discovery / n) / (base.discovery / b), x.hop50 / n,
+                  (x.hop50 / n) / (base.hop50 / b), x.hop99 / n, (x.hop99 / n) / (base.hop99 / b), x.bus50 / n,
+                  (x.bus50 / n) / (base.bus50 / b), x.cpu / n, (x.cpu / n) / (base.cpu / b));
+    };
+    row("insecure", plain, plain);
+    row("secure", secure, plain);
   }
 
-  std::printf("3. discovery, CPU and memory of N robot processes (+ world), 50x real time\n");
-  std::vector<int> sizes = {24, 50};
-  if (!quick) sizes.push_back(100);
-  for (int n : sizes) {
-    const SwarmRun s = Swarm("scale" + std::to_string(n),
-                             {"--modules", std::to_string(n), "--rtf", "50", "--domain", std::to_string(224 + n % 3)},
-                             n >= 100 ? 45 : 20);
-    std::printf("   %3d processes: discovered in %6.2f s   CPU %5.1f %% of 2 cores   RSS %6.0f MiB   PSS %6.0f MiB"
-                "   (%s)\n",
-                n, Num(s.summary, {"world", "discovery_wall_s"}), s.cpu_busy * 100, s.rss_mib, s.pss_mib,
-                s.summary.contains("world") ? s.summary["world"]["end"].get<std::string>().c_str() : "no summary");
-  }
-
-  if (!quick) {
-    std::printf("4. scaling mode: 1,000 robots in 10 processes of 100, 50x real time\n");
+  if (!quick && !security_only) {
+    std::printf("5. scaling mode: 1,000 robots in 10 processes of 100, 50x real time\n");
     const SwarmRun s = Swarm("k1000", {"--modules", "1000", "--robots-per-process", "100", "--rtf", "50", "--domain",
                                        "228", "--encounter-rate", "20"},
                              40);

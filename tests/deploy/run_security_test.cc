@@ -47,7 +47,7 @@ std::string* RunSecurityTest::dir_ = nullptr;
 
 TEST_F(RunSecurityTest, TheRunsFilesAreWrittenPrivately) {
   EXPECT_EQ(fs::status(*dir_).permissions() & fs::perms::all, fs::perms::owner_all);
-  for (const char* name : {"world", "launcher", "monitor-0", "monitor-3", "agent-0", "agent-2"}) {
+  for (const char* name : {"world", "launcher", "monitor", "agent-0", "agent-2"}) {
     EXPECT_TRUE(fs::exists(fs::path(*dir_) / (std::string(name) + ".pem"))) << name;
     EXPECT_EQ(fs::status(fs::path(*dir_) / (std::string(name) + ".key.pem")).permissions() & fs::perms::all,
               fs::perms::owner_read | fs::perms::owner_write)

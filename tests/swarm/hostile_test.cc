@@ -138,10 +138,26 @@ class Spy {
     });
     return last;
   }
+  // World statuses heard from any participant but `own` (this process's
+  // rogues), since the last call.
+  int HeardFromOthers(const std::vector<dds_guid_t>& own) {
+    if (!status_) return 0;
+    if (!senders_) senders_.emplace(status_.get());
+    int n = 0;
+    bus::TakeAll<flotilla_dds_WorldStatus>(status_.get(), [&](const flotilla_dds_WorldStatus&,
+                                                              const dds_sample_info_t& info) {
+      const bus::Sender* from = senders_->Of(info.publication_handle);
+      bool mine = false;
+      for (const dds_guid_t& g : own) mine |= from && bus::SameParticipant(from->participant, g);
+      if (info.valid_data && !mine) ++n;
+    });
+    return n;
+  }
 
  private:
   std::optional<bus::Participant> pp_;
   bus::Entity status_;
+  std::optional<bus::Senders> senders_;
 };
 
 // One participant of the rogue: a writer of every topic, in every
@@ -310,6 +326,17 @@ class Rogue {
     return n;
   }
 
+  // Readers its writers have matched, summed: who would hear it (but its
+  // world status, which a Spy of this process reads).
+  int Matched() const {
+    int n = 0;
+    for (const bus::Entity* w : {&status_, &clock_, &latch_, &request_, &link_world_, &link_hosts_, &event_, &pose_,
+                                 &control_, &info_, &roster_}) {
+      if (*w) n += bus::MatchedReaders(w->get());
+    }
+    return n;
+  }
+
  private:
   static void Write(const bus::Entity& w, const void* sample) {
     if (w) dds_write(w.get(), sample);
@@ -424,6 +451,66 @@ TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
   std::printf("rogue: %llu rounds, %llu flooded; refused by the world %llu, by the agents %llu\n",
               static_cast<unsigned long long>(rounds), static_cast<unsigned long long>(flooded),
               static_cast<unsigned long long>(Sum(world)), static_cast<unsigned long long>(Sum(agents)));
+  Done({run.dir});
+  if (!::testing::Test::HasFailure()) fs::remove_all(base);
+}
+
+// With DDS Security (`--secure`) the same strangers are not refused: they
+// are never heard. Nothing of theirs reaches a process of the run (no
+// refused sample anywhere), none of their writers is matched, and a
+// stranger's reader hears nothing of the run, from before its start to its
+// end; the run assembles and its history and recording check.
+TEST(HostileTest, ASecureSwarmHearsNoStrangerAndAStrangerHearsNothing) {
+  constexpr int kDomain = 7;
+  const fs::path base = FreshDir("secure");
+  LaunchedRun run;
+  ASSERT_TRUE(run.Start(base / "run", kDomain, {"--rtf", "200", "--target-yield", "2", "--secure"}));
+  uint32_t run_id = 0;
+  for (int i = 0; i < 600 && run_id == 0 && !run.ended(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    run_id = RunIdOf(run.dir);
+  }
+  ASSERT_NE(run_id, 0u) << run.Log();
+  Spy spy(kDomain);
+  std::vector<std::unique_ptr<Rogue>> rogues;
+  rogues.push_back(std::make_unique<Rogue>(kDomain, bus::Identity{}, kRobots));
+  rogues.push_back(std::make_unique<Rogue>(kDomain, bus::Identity{bus::Role::kWorld, run_id, -1}, kRobots));
+  rogues.push_back(std::make_unique<Rogue>(kDomain, bus::Identity{bus::Role::kAgent, run_id, 3}, kRobots));
+  for (const auto& r : rogues) ASSERT_TRUE(r->ok());
+  std::vector<dds_guid_t> own;
+  for (const auto& r : rogues) own.push_back(r->guid());
+
+  std::mt19937_64 rng(43);
+  uint64_t rounds = 0, heard = 0;
+  int matched = 0;
+  const auto until = Clock::now() + std::chrono::seconds(150);
+  while (!run.ended() && Clock::now() < until && rounds < 20000) {
+    for (int i = 0; i < 50 && !run.ended(); ++i, ++rounds) {
+      for (const auto& r : rogues) r->Round(run_id, rng);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    for (const auto& r : rogues) matched = std::max(matched, r->Matched());
+    heard += static_cast<uint64_t>(spy.HeardFromOthers(own));
+  }
+  const int code = run.Wait(std::chrono::seconds(120));
+  EXPECT_GT(rounds, 10u);
+  EXPECT_EQ(matched, 0) << "a stranger's writer was matched by a reader of the run";
+  EXPECT_EQ(heard, 0u) << "a stranger heard the world's status";
+
+  EXPECT_EQ(code, 0) << run.Log();
+  const nlohmann::json w = ReadJson(run.dir / "world.json");
+  ASSERT_TRUE(w.is_object());
+  EXPECT_EQ(w["end"], "target_yield");
+  EXPECT_EQ(w["final_yield"], 2);
+  EXPECT_EQ(w["faults"]["wrong_structures"], 0);
+  std::string out;
+  EXPECT_EQ(Shell(kBin + " check --max-disagreement 120 " + (run.dir / "history.pb").string(), &out), 0) << out;
+  EXPECT_EQ(Shell(kBin + " check --max-disagreement 120 " + (run.dir / "recording.mcap").string(), &out), 0) << out;
+  const nlohmann::json s = ReadJson(run.dir / "summary.json");
+  ASSERT_TRUE(s.is_object());
+  EXPECT_EQ(Sum(s["rejected"]["world"]), 0u) << s["rejected"].dump();
+  EXPECT_EQ(Sum(s["rejected"]["agents"]), 0u) << s["rejected"].dump();
+  std::printf("secure: %llu rounds of forgeries by 3 strangers, none heard\n", static_cast<unsigned long long>(rounds));
   Done({run.dir});
   if (!::testing::Test::HasFailure()) fs::remove_all(base);
 }
