@@ -20,11 +20,19 @@ Status WriteFileAtomically(const std::string& path, const std::string& contents,
       std::remove(tmp.c_str());
       return Status::NotFound(path + ": cannot make it private (" + why + ")");
     }
+    errno = 0;
     out << contents;
     out.flush();
     if (!out) {
+      const std::string why = errno ? std::strerror(errno) : "an I/O error";
       std::remove(tmp.c_str());
-      return Status::DataLoss(path + ": write failed");
+      return Status::DataLoss(path + ": write failed (" + why + ")");
+    }
+    out.close();
+    if (!out) {
+      const std::string why = errno ? std::strerror(errno) : "an I/O error";
+      std::remove(tmp.c_str());
+      return Status::DataLoss(path + ": write failed (" + why + ")");
     }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {

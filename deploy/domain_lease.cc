@@ -1,14 +1,40 @@
 #include "deploy/domain_lease.h"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sys/file.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <string>
 
 namespace flotilla::deploy {
+
+int DiscoveryPort(uint32_t domain) { return 7400 + 250 * static_cast<int>(domain); }
+
+Status CheckDiscoveryPort(uint32_t domain) {
+  const int port = DiscoveryPort(domain);
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return Status::Unavailable(std::string("cannot open a UDP socket: ") + std::strerror(errno));
+  const int one = 1;
+  setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_port = htons(static_cast<uint16_t>(port));
+  sa.sin_addr.s_addr = htonl(INADDR_ANY);
+  const bool ok = bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0;
+  const int err = errno;
+  close(fd);
+  if (ok) return Status::Ok();
+  return Status::Unavailable("DDS domain " + std::to_string(domain) + "'s discovery port, UDP " + std::to_string(port) +
+                             ", is taken by another program (" + std::strerror(err) +
+                             "): give this run another --domain, or free the port");
+}
 
 StatusOr<DomainLease> DomainLease::Acquire() {
   const char* tmp = std::getenv("TMPDIR");
@@ -20,11 +46,14 @@ StatusOr<DomainLease> DomainLease::Acquire() {
     const std::string path = (dir / (std::to_string(id) + ".lock")).string();
     const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
     if (fd < 0) continue;
-    if (flock(fd, LOCK_EX | LOCK_NB) == 0) return DomainLease(id, fd);
+    if (flock(fd, LOCK_EX | LOCK_NB) == 0) {
+      if (CheckDiscoveryPort(id).ok()) return DomainLease(id, fd);
+    }
     close(fd);
   }
   return Status::Unavailable("every DDS domain id in " + std::to_string(kFirst) + ".." + std::to_string(kLast) +
-                             " is taken by a running flotilla run (give one with --domain)");
+                             " is taken by a running flotilla run or its port by another program (give one with "
+                             "--domain)");
 }
 
 DomainLease::~DomainLease() {

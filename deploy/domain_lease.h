@@ -11,10 +11,18 @@
 
 namespace flotilla::deploy {
 
+// The UDP port of a domain's discovery (DDSI's default port mapping:
+// 7400 + 250 x domain), which every participant of the domain binds.
+int DiscoveryPort(uint32_t domain);
+// Whether this host can still bind it as Cyclone does (shared with other
+// DDS participants, not with a program that holds it alone); if not, a
+// message that names the port and the cure.
+Status CheckDiscoveryPort(uint32_t domain);
+
 class DomainLease {
  public:
   static constexpr uint32_t kFirst = 100, kLast = 199;
-  // The first free id of [kFirst, kLast].
+  // The first free id of [kFirst, kLast] whose discovery port is free.
   static StatusOr<DomainLease> Acquire();
 
   DomainLease(DomainLease&& o) noexcept : id_(o.id_), fd_(std::exchange(o.fd_, -1)) {}

@@ -16,6 +16,9 @@ enum ExitCode : int {
   // The target yield the living robots allowed was reached, but robots were
   // lost on the way, so it was lowered below the run's own: not a full success.
   kExitTargetLowered = 6,
+  // The run's results could not be written (its folder's disk full, or made
+  // read-only): every file there is whole or absent, never half-written.
+  kExitNotWritten = 7,
 };
 
 inline int ExitCodeFor(const Status& s) {

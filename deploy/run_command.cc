@@ -176,6 +176,8 @@ Status LeaseAndPlan(const RunArgs& a, Launch& l) {
     if (!lease.ok()) return lease.status();
     l.lease.emplace(std::move(lease).value());
     l.domain = l.lease->id();
+  } else if (Status st = CheckDiscoveryPort(l.domain); !st.ok()) {
+    return st;
   }
   l.run_id = static_cast<uint32_t>((static_cast<uint64_t>(std::time(nullptr)) * 2654435761u) ^
                                    static_cast<uint64_t>(getpid())) | 1u;
@@ -476,7 +478,11 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     if (Status st = CheckFitsHost(ReadHostLimits(), processes, setup->agent.modules); !st.ok()) return fail(st);
   }
   if (Status st = MakeRunFolder(a, l); !st.ok()) return fail(st);
-  if (Status st = LeaseAndPlan(a, l); !st.ok()) return fail(st);
+  if (Status st = LeaseAndPlan(a, l); !st.ok()) {
+    // No free domain, or its port taken: the swarm never ran.
+    fail(st);
+    return st.code() == Status::Code::kUnavailable ? kExitSwarmFailed : ExitCodeFor(st);
+  }
   if (Status st = ConfigureDds(l); !st.ok()) return fail(st);
 
   InterruptWatcher interrupt;
@@ -535,15 +541,18 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   facts.dashboard_url = l.dashboard_url;
   facts.recording = l.recording;
   const nlohmann::json sum = Summarize(facts, group);
+  int final_code = code;
   if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
-    err << "flotilla run: " << st.message() << "\n";
+    err << "flotilla run: " << st.message() << "; the run's folder keeps only whole files (exit " << kExitNotWritten
+        << ")\n";
+    final_code = kExitNotWritten;
   }
   if (a.format == "json") {
     out << sum.dump(2) << "\n";
   } else {
     Report(sum, out);
   }
-  return code;
+  return final_code;
 }
 
 }  // namespace flotilla::deploy

@@ -1,5 +1,7 @@
 #include "deploy/run_summary.h"
 
+#include <filesystem>
+
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -94,7 +96,8 @@ int ExitForWorld(int world_code) {
     case kExitRunFailed:
     case kExitInterrupted:
     case kExitSwarmFailed:
-    case kExitTargetLowered: return world_code;
+    case kExitTargetLowered:
+    case kExitNotWritten: return world_code;
     default: return kExitSwarmFailed;
   }
 }
@@ -107,6 +110,7 @@ const char* OutcomeName(int code) {
     case kExitSwarmFailed: return "swarm failed (not discovered, or a process failed)";
     case kExitWorldDied: return "the world died mid-run";
     case kExitTargetLowered: return "a lowered target yield reached (robots were lost)";
+    case kExitNotWritten: return "the run's results could not all be written to its folder";
   }
   return "unknown";
 }
@@ -181,6 +185,10 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
   const int code = sum.value("exit_code", kExitSwarmFailed);
   const double wall = sum.value("wall_s", 0.0);
   out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
+  // Why the world would not start: another run, or a claimed process.
+  if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("conflict")) {
+    out << "  the world refused to start: " << sum["world"]["conflict"].get<std::string>() << "\n";
+  }
   if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("faults")) {
     const nlohmann::json& wj = sum["world"];
     out << "  yield " << wj["final_yield"] << "/" << wj["target_yield"] << " at " << Secs(wj["sim_s"].get<double>())
@@ -241,7 +249,16 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
     if (r.value("history_from_recording", false)) out << "; the history was rebuilt from it";
     out << ")\n";
   }
-  out << "  history " << dir << "/history.pb (flotilla check), summary " << dir << "/summary.json\n";
+  // Only what is there (a full disk leaves some out: each file is whole or absent).
+  const bool history = std::filesystem::exists(dir + "/history.pb"), summary = std::filesystem::exists(dir + "/summary.json");
+  if (history && summary) {
+    out << "  history " << dir << "/history.pb (flotilla check), summary " << dir << "/summary.json\n";
+  } else if (history || summary) {
+    out << "  " << (history ? "history " + dir + "/history.pb (flotilla check)" : "summary " + dir + "/summary.json")
+        << "; not written: " << (history ? "summary.json" : "history.pb") << "\n";
+  } else {
+    out << "  not written: history.pb, summary.json\n";
+  }
 }
 
 }  // namespace flotilla::deploy

@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
     if (st.ok()) st = WriteHistoryFile((dir / "history.pb").string(), p.ruleset(), {HistoryRun{0, r.history}});
     if (!st.ok()) {
       spdlog::error("{}", st.message());
-      return kExitRunFailed;
+      return kExitNotWritten;
     }
   }
   switch (r.end) {

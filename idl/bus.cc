@@ -89,7 +89,7 @@ StatusOr<Participant> Participant::Create(uint32_t domain, BusOptions options) {
   }
   if (pp < 0) {
     return Status::Unavailable("cannot create a DDS participant on domain " + std::to_string(domain) + ": " +
-                            dds_strretcode(pp) + " (is CYCLONEDDS_URI a valid configuration?)");
+                            dds_strretcode(pp) + " (is CYCLONEDDS_URI a valid configuration, and are the domain's UDP ports, from " + std::to_string(7400 + 250 * domain) + ", free?)");
   }
   p.pp_ = Entity(pp);
   p.o_ = options;

@@ -89,6 +89,15 @@ flotilla_test(hostile_tests
 target_compile_definitions(hostile_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(hostile_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
+# The fault matrix: a third of the agents killed, the launcher killed, a
+# full disk, a taken DDS port, two runs started at once.
+flotilla_test(fault_tests
+  SOURCES swarm/fault_test.cc
+  LIBS flotilla_deploy flotilla_bus
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
+target_compile_definitions(fault_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(fault_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
+
 # Processes against the in-process agent level (statistical; 30 swarm runs).
 flotilla_test(swarm_compare_tests
   SOURCES swarm/compare_test.cc
