@@ -22,6 +22,7 @@ flotilla_warnings(flotilla_files)
 add_library(flotilla_deploy STATIC
   check_command.cc
   dds_config.cc
+  delay_honesty.cc
   domain_lease.cc
   flow_command.cc
   interrupt.cc

@@ -27,6 +27,7 @@
 #include "deploy/run_observer.h"
 #include "idl/control_auth.h"
 #include "deploy/run_plan.h"
+#include "deploy/delay_honesty.h"
 #include "deploy/run_security.h"
 #include "deploy/run_summary.h"
 
@@ -43,7 +44,9 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--seed", o.seed, "Seed of the world's encounters and the robots' draws");
   cmd->add_option("--algo", o.algorithm, "Synthesize with this algorithm (singleton, linchpin, gs, rgs)");
   cmd->add_option("--smax", o.smax, "S_max for gs and rgs");
-  cmd->add_option("--rtf", o.real_time_factor, "Real-time factor: simulated seconds per wall second");
+  cmd->add_option("--rtf", o.real_time_factor,
+                  "Real-time factor: simulated seconds per wall second. The bus's own latency (about 2 ms p99) is "
+                  "multiplied by it: keep factor x 2 ms below a tenth of the smallest --link-delay (warned otherwise)");
   cmd->add_option("--robots-per-process", o.robots_per_process, "Robots hosted by each agent process (scaling mode if > 1)");
   cmd->add_option("--domain", o.domain_id, "DDS domain id (default: a free one in 100..199 is leased)");
   cmd->add_option("--discovery", o.discovery, "all (every process finds every other), hub (only the world; O(N)) or auto (hub above 32 processes)");
@@ -468,6 +471,12 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   auto setup = LoadSimSetup(a.scenario_path, a.overrides);
   if (!setup.ok()) return fail(setup.status());
   for (const std::string& w : setup->warnings) err << "flotilla run: warning: " << w << "\n";
+  // Before anything starts: the factor against the delays studied, from the
+  // bus's typical latency (the end of the run says what it measured).
+  if (auto w = DelayWarning(setup->swarm.real_time_factor, SmallestDelay(setup->agent.link.delay),
+                            setup->swarm.real_time_factor * kTypicalBusHopP99WallS, false)) {
+    err << "flotilla run: warning: " << *w << "\n";
+  }
   Launch l;
   l.setup = &*setup;
   if (Status st = FindPrograms(a, l); !st.ok()) return fail(st);
@@ -540,6 +549,8 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   facts.pose_robots = observer->pose_robots();
   facts.dashboard_url = l.dashboard_url;
   facts.recording = l.recording;
+  facts.smallest_delay_s = SmallestDelay(s.agent.link.delay);
+  facts.mean_delay_s = s.agent.link.delay.Mean();
   const nlohmann::json sum = Summarize(facts, group);
   int final_code = code;
   if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {

@@ -1,5 +1,7 @@
 #include "deploy/run_summary.h"
 
+#include "deploy/delay_honesty.h"
+
 #include <filesystem>
 
 #include <spdlog/spdlog.h>
@@ -175,6 +177,14 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
     link["bus_hop_wall_s"] = {{"p50", world::Quantile(bus_hop, 0.5)}, {"p99", world::Quantile(bus_hop, 0.99)}};
     link["delay_error_sim_s"] = {{"p50", world::Quantile(err_s, 0.5)}, {"p99", world::Quantile(err_s, 0.99)}};
   }
+  // Beside the error, the delays it is an error of, and whether the factor
+  // kept it within a tenth of the smallest (deploy/delay_honesty.h).
+  link["delay_sim_s"] = {{"smallest", f.smallest_delay_s}, {"mean", f.mean_delay_s}};
+  if (!err_s.empty() && f.smallest_delay_s > 0) {
+    const double p99 = world::Quantile(err_s, 0.99);
+    link["delay_honest"] = p99 <= kDelayErrorShare * f.smallest_delay_s;
+    if (auto w = DelayWarning(f.real_time_factor, f.smallest_delay_s, p99, true)) link["delay_warning"] = *w;
+  }
   sum["link"] = link;
   sum["poses"] = {{"samples", f.pose_samples}, {"robots", f.pose_robots}};
   if (!f.recording.empty()) sum["recording"] = RecordingSummary(f);
@@ -239,6 +249,13 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
         << Secs(link["hop_excess_wall_s"]["p50"].get<double>()) << ", p99 "
         << Secs(link["hop_excess_wall_s"]["p99"].get<double>()) << " (wall)\n";
   }
+  if (link.contains("delay_error_sim_s") && link["delay_sim_s"].value("smallest", 0.0) > 0) {
+    out << "  link delay error (simulated): p50 " << Secs(link["delay_error_sim_s"]["p50"].get<double>()) << ", p99 "
+        << Secs(link["delay_error_sim_s"]["p99"].get<double>()) << ", of delays from "
+        << Secs(link["delay_sim_s"]["smallest"].get<double>()) << " (mean "
+        << Secs(link["delay_sim_s"]["mean"].get<double>()) << ")\n";
+  }
+  if (link.contains("delay_warning")) out << "  warning: " << link["delay_warning"].get<std::string>() << "\n";
   if (!sum["ended_early"].empty()) out << "  ended early: " << sum["ended_early"].dump() << "\n";
   const std::string dir = sum.value("run_dir", "");
   if (sum.contains("recording")) {

@@ -28,6 +28,8 @@ struct RunFacts {
   size_t pose_robots = 0;
   std::string dashboard_url;
   std::filesystem::path recording;  // empty: not recorded
+  double smallest_delay_s = 0;      // of the link (deploy/delay_honesty.h); 0: none emulated
+  double mean_delay_s = 0;
 };
 
 // Reads the run folder (and the recording); writes history.pb from the
