@@ -61,6 +61,10 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Encounters per simulated second, whole swarm");
   cmd->add_option("--link-delay", o.link_delay, "Per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
   cmd->add_option("--loss", o.loss, "Probability a link message is lost");
+  cmd->add_option("--duplication", o.duplication, "Probability a link message arrives twice");
+  cmd->add_option("--reordering", o.reordering, "Probability a link message is overtaken");
+  cmd->add_option("--link-rate", o.link_rate_hz, "Link messages per second per connector (0: no limit)");
+  cmd->add_option("--unlink-rate", o.unlink_rate_hz, "Unlink attempts per bond per second");
   cmd->add_option("--retry", o.retry_s, "Retransmission interval, simulated seconds");
   cmd->add_option("--latch-timeout", o.latch_timeout_s, "Simulated seconds a contact may wait for both robots");
   cmd->add_flag("--dashboard{8350}", a.dashboard_port,
