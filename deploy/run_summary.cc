@@ -135,7 +135,9 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
   if (!f.dashboard_url.empty()) sum["dashboard"] = f.dashboard_url;
   if (auto wj = ReadJson(f.run_dir / "world.json")) sum["world"] = *wj;
   std::vector<double> hop, err_s, bus_hop;
-  uint64_t sent = 0, delivered = 0, dropped = 0, early_msgs = 0, handoffs = 0;
+  uint64_t sent = 0, delivered = 0, dropped = 0, early_msgs = 0, handoffs = 0, relayed = 0;
+  // Every process's controller counters and latch events, summed.
+  std::map<std::string, uint64_t> controller, latches;
   // Samples refused on the bus, by who refused them and why.
   std::map<std::string, uint64_t> refused_by_agents;
   nlohmann::json rejected = nlohmann::json::object();
@@ -158,6 +160,13 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
       sent += m.value("sent", uint64_t{0});
       delivered += m.value("delivered", uint64_t{0});
       dropped += m.value("dropped", uint64_t{0});
+      relayed += m.value("relayed", uint64_t{0});
+      if (aj->contains("controller") && (*aj)["controller"].is_object()) {
+        for (const auto& [k, n] : (*aj)["controller"].items()) {
+          if (n.is_number_unsigned()) controller[k] += n.get<uint64_t>();
+        }
+      }
+      for (const char* k : {"contacts", "releases", "halves"}) latches[k] += aj->value(k, uint64_t{0});
       if (aj->contains("rejected") && (*aj)["rejected"].is_object()) {
         for (const auto& [why, n] : (*aj)["rejected"].items()) refused_by_agents[why] += n.get<uint64_t>();
       }
@@ -170,8 +179,11 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
   sum["rejected"] = rejected;
   sum["ended_early"] = f.early;
   nlohmann::json link;
-  link["messages"] = {{"sent", sent}, {"delivered", delivered}, {"dropped", dropped}, {"early", early_msgs},
-                      {"handoffs", handoffs}};
+  link["messages"] = {{"sent", sent},         {"delivered", delivered}, {"dropped", dropped},
+                      {"early", early_msgs}, {"handoffs", handoffs},   {"relayed", relayed}};
+  nlohmann::json agents = {{"controller", controller}};
+  for (const auto& [k, n] : latches) agents[k] = n;
+  sum["agents"] = agents;
   if (!hop.empty()) {
     link["hop_excess_wall_s"] = {{"p50", world::Quantile(hop, 0.5)}, {"p99", world::Quantile(hop, 0.99)}};
     link["bus_hop_wall_s"] = {{"p50", world::Quantile(bus_hop, 0.5)}, {"p99", world::Quantile(bus_hop, 0.99)}};
@@ -256,6 +268,13 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
         << Secs(link["delay_sim_s"]["mean"].get<double>()) << ")\n";
   }
   if (link.contains("delay_warning")) out << "  warning: " << link["delay_warning"].get<std::string>() << "\n";
+  if (sum.contains("agents") && sum["agents"]["controller"].is_object() && !sum["agents"]["controller"].empty()) {
+    const nlohmann::json& c = sum["agents"]["controller"];
+    out << "  transactions (every robot): offers " << c.value("offers", 0) << ", halves committed "
+        << c.value("committed", 0) << ", aborted " << c.value("aborted", 0) << ", no rule " << c.value("no_rule", 0)
+        << ", busy " << c.value("busy_rejects", 0) << ", latches given up " << c.value("timeout_releases", 0)
+        << ", lost in doubt " << c.value("lost_latches", 0) << "\n";
+  }
   if (!sum["ended_early"].empty()) out << "  ended early: " << sum["ended_early"].dump() << "\n";
   const std::string dir = sum.value("run_dir", "");
   if (sum.contains("recording")) {
