@@ -39,6 +39,8 @@ add_library(flotilla_deploy STATIC
   run_summary.cc
   sim_command.cc
   sim_recording.cc
+  sweep.cc
+  run_study.cc
   synth_command.cc
   swarm_json.cc
   synth_report.cc

@@ -29,6 +29,7 @@
 #include "deploy/run_plan.h"
 #include "deploy/delay_honesty.h"
 #include "deploy/run_security.h"
+#include "deploy/run_study.h"
 #include "deploy/run_summary.h"
 
 namespace flotilla::deploy {
@@ -60,6 +61,12 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Encounters per simulated second, whole swarm");
   cmd->add_option("--link-delay", o.link_delay, "Per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
+  cmd->add_option("--runs", o.runs,
+                  "A study: this many runs, one after another, each its own processes and run folder under --out "
+                  "(seeds seed, seed+1, ...); study.csv and study.json sum them up");
+  cmd->add_option("--sweep", a.sweep,
+                  "A study at each value: KEY=V1,V2,... with KEY link.delay, link.loss, link.duplication, "
+                  "link.reordering, link.rate or encounter_rate (as flotilla sim --sweep; --runs at each)");
   cmd->add_option("--loss", o.loss, "Probability a link message is lost");
   cmd->add_option("--duplication", o.duplication, "Probability a link message arrives twice");
   cmd->add_option("--reordering", o.reordering, "Probability a link message is overtaken");
@@ -475,6 +482,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   auto setup = LoadSimSetup(a.scenario_path, a.overrides);
   if (!setup.ok()) return fail(setup.status());
   for (const std::string& w : setup->warnings) err << "flotilla run: warning: " << w << "\n";
+  if (IsStudy(a, *setup)) return RunStudy(a, *setup, out, err);
   // Before anything starts: the factor against the delays studied, from the
   // bus's typical latency (the end of the run says what it measured).
   if (auto w = DelayWarning(setup->swarm.real_time_factor, SmallestDelay(setup->agent.link.delay),

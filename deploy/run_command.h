@@ -25,6 +25,7 @@ struct RunArgs {
   std::string dashboard_port = "8350";  // its port: a number; 0 for any free one
   bool record = true;        // recording.mcap in the run folder
   bool record_links = false;
+  std::string sweep;         // a study: KEY=V1,V2,... (deploy/run_study.h)
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);

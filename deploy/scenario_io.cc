@@ -161,6 +161,7 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
                    std::to_string(setup.target.size()));
   }
   setup.ensemble.runs = ov.runs.value_or(sc.runs() ? static_cast<int>(sc.runs()) : 100);
+  setup.runs_given = ov.runs.has_value() || sc.runs() != 0;
   if (setup.ensemble.runs < 1) return bad(ov.runs ? "--runs" : map.At("runs"), "at least one run");
   setup.ensemble.seed = ov.seed.value_or(sc.has_seed() ? sc.seed() : 1);
   setup.ensemble.threads = ov.threads.value_or(0);

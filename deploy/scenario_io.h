@@ -49,6 +49,7 @@ struct SimSetup {
   pb::Ruleset ruleset_proto;        // the first ruleset, as written into history files
   SwarmOptions swarm;
   std::string scenario_path;        // as given (may be empty)
+  bool runs_given = false;          // --runs or the scenario's runs (not the default)
   // What the commands say before they run it (a ruleset file that may
   // never build the target, deploy/ruleset_check.h).
   std::vector<std::string> warnings;

@@ -7,6 +7,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -302,6 +303,47 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
   EXPECT_NE(text.find("agent-3 failed before the run started"), std::string::npos) << text;
   EXPECT_LT(took, 30.0) << "well before the 60 s discovery timeout";
   ExpectNoneLeft(dir);
+  Done(dir);
+}
+
+// A study of process swarms (--runs, --sweep): each run its own processes
+// and run folder, seeded seed, seed + 1; study.csv (a row per value),
+// study.svg and study.json summing them; every run's history checks. A bad
+// sweep is refused before anything runs.
+TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
+  const fs::path dir = FreshDir("study");
+  const Outcome bad = Shell(kBin + " run " + kSrc + "/deploy/scenarios/swarm_chain.textproto --sweep link.los=0,1 --out " +
+                            dir.string());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("unknown key \"link.los\""), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "study.json"));
+
+  const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_chain.textproto", dir, 16,
+                        {"--runs", "2", "--sweep", "link.loss=0,0.2", "--target-yield", "1",
+                         "--no-record"});
+  ASSERT_EQ(o.code, 0) << o.output;
+  const std::string csv = ReadText(dir / "study.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;
+  EXPECT_EQ(csv.rfind("ruleset,link.loss,runs,reached_target_fraction,", 0), 0u) << csv;
+  EXPECT_TRUE(fs::exists(dir / "study.svg"));
+  const nlohmann::json j = ReadJson(dir / "study.json");
+  ASSERT_EQ(j["values"].size(), 2u);
+  std::vector<std::string> seeds;
+  for (const nlohmann::json& v : j["values"]) {
+    ASSERT_EQ(v["runs"].size(), 2u);
+    EXPECT_EQ(v["summary"]["reached_target_fraction"], 1.0);
+    for (const nlohmann::json& r : v["runs"]) {
+      const fs::path run = r["run_dir"].get<std::string>();
+      EXPECT_EQ(r["exit_code"], 0);
+      const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
+      EXPECT_EQ(check.code, 0) << check.output;
+      const std::string plan = ReadText(run / "plan.textproto");
+      seeds.push_back(plan.substr(plan.find("seed: "), plan.find('\n', plan.find("seed: ")) - plan.find("seed: ")));
+      ExpectNoneLeft(run);
+    }
+  }
+  EXPECT_NE(seeds[0], seeds[1]) << "the runs of one value share a seed";
+  EXPECT_EQ(seeds[0], seeds[2]) << "the values' runs are not seeded alike";
   Done(dir);
 }
 
