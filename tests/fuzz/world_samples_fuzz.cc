@@ -4,12 +4,18 @@
 // those that hold applied as WorldHost applies them: a latch request to the
 // latch table (kept, bonded, released), a rule event to the run's recorder.
 // Contacts open, and robots die and come back, as the input says; at the
-// end the recorded history is checked. Properties: nothing crashes, and
-// the latch table never counts more unlinks than links.
+// end the recorded history is checked. Run controls are checked against
+// the run's key. Properties: nothing crashes; the latch table never counts
+// more unlinks than links; a run control is taken exactly when it is
+// signed with the key by its sender and newer than that sender's last.
+#include <array>
+#include <cstring>
+#include <map>
 #include <vector>
 
 #include "agent/sample_checks.h"
 #include "idl/bus.h"
+#include "idl/control_auth.h"
 #include "tests/fuzz/fuzz_input.h"
 #include "tests/fuzz/fuzz_swarm.h"
 #include "world/history.h"
@@ -26,10 +32,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   world::LatchTable table(sw.target, kModules);
   world::RunRecorder recorder(sw.rules, kModules, true);
   fuzz::FuzzInput in(data, size);
+  bus::ControlKey key{};
+  for (size_t i = 0; i < key.size(); ++i) key[i] = static_cast<uint8_t>(i * 7 + 1);
+  bus::ControlVerifier verifier(key);
+  std::map<uint8_t, uint64_t> newest;  // by sender (the first GUID byte; the rest 0)
   double t = 0;
   for (int step = 0; step < 4096 && !in.empty(); ++step) {
     t += 0.5;
-    switch (in.Below(6)) {
+    switch (in.Below(7)) {
       case 0: {  // the world's own encounter
         const int a = static_cast<int>(in.Below(kModules)), b = static_cast<int>(in.Below(kModules));
         const int sa = 1 + static_cast<int>(in.Below(n)), sb = 1 + static_cast<int>(in.Below(n));
@@ -106,6 +116,28 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         m.src_slot = static_cast<uint8_t>(in.Near(n));
         m.dst_slot = static_cast<uint8_t>(in.Near(n));
         (void)agent::RelayProblem(limits, m);
+        break;
+      }
+      case 6: {  // a run control: signed or not, altered or not, replayed or not
+        flotilla_dds_RunControl c{};
+        c.run_id = in.Take<uint32_t>();
+        c.command = static_cast<uint8_t>(in.Near(5));
+        c.real_time_factor = in.Take<double>();
+        c.seq = 1 + in.Below(64);
+        dds_guid_t sender{};
+        sender.v[0] = static_cast<uint8_t>(in.Below(4));
+        const uint8_t how = in.Take<uint8_t>();
+        const bool sign = how & 1, alter = how & 2;
+        if (sign) {
+          bus::SignControl(key, sender, c);
+        } else {
+          for (uint8_t& b : c.mac) b = in.Take<uint8_t>();
+        }
+        if (alter) c.run_id ^= 1;  // after signing: the signature no longer holds
+        const bool should = sign && !alter && c.seq > newest[sender.v[0]];
+        const bool took = verifier.Check(sender, c) == nullptr;
+        FUZZ_ASSERT(took == should);  // (a random MAC that holds would be a finding too)
+        if (took) newest[sender.v[0]] = c.seq;
         break;
       }
       default: {  // a robot's liveliness lost, or back
