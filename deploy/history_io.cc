@@ -50,6 +50,11 @@ Status WriteHistoryFile(const std::string& path, const pb::Ruleset& ruleset, con
       m->set_robot_b(static_cast<uint32_t>(b.robot_b));
       m->set_slot_b(static_cast<uint32_t>(b.slot_b));
     }
+    for (const world::RobotDeath& x : r.history.deaths) {
+      pb::LabelReset* m = rh->add_death();
+      m->set_t(x.t);
+      m->set_robot(static_cast<uint32_t>(x.robot));
+    }
     for (const world::LabelReset& x : r.history.resets) {
       pb::LabelReset* m = rh->add_reset();
       m->set_t(x.t);
@@ -112,6 +117,7 @@ StatusOr<LoadedHistory> ParseHistoryFile(const std::string& path, const std::str
                                   static_cast<int>(b.robot_b()), static_cast<int>(b.slot_b())});
     }
     for (const pb::LabelReset& x : rh.reset()) r.history.resets.push_back({x.t(), static_cast<int>(x.robot())});
+    for (const pb::LabelReset& x : rh.death()) r.history.deaths.push_back({x.t(), static_cast<int>(x.robot())});
     out.runs.push_back(std::move(r));
   }
   return out;

@@ -91,6 +91,16 @@ CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double m
         label[a.robot_c] = a.after_c;
         continue;
       }
+      // Its peer died before applying its half (given up by the world
+      // after the application, a lease later at most): a death, not a
+      // protocol fault. A peer the history does not name is any that died.
+      const bool peer_died = std::any_of(h.deaths.begin(), h.deaths.end(), [&](const RobotDeath& d) {
+        return (a.robot_p < 0 || d.robot == a.robot_p) && d.t >= a.t_c - max_disagreement_s;
+      });
+      if (peer_died) {
+        label[a.robot_c] = a.after_c;
+        continue;
+      }
       problem("robot " + std::to_string(a.robot_c) + " applied its half of " +
               synth::ToString(rules.rule(a.rule), n) + " but its peer never did");
       label[a.robot_c] = a.after_c;  // keep replaying what the robot holds

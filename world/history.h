@@ -38,11 +38,19 @@ struct LabelReset {
   int robot = -1;
 };
 
+// A robot the world gave up for dead (its process's liveliness lost): a
+// half it never applied is no protocol fault of its peer's.
+struct RobotDeath {
+  double t = 0;
+  int robot = -1;
+};
+
 struct History {
   int modules = 0;
   std::vector<Application> applications;  // in order of t_c
   std::vector<BondLoss> losses;           // in order of t
   std::vector<LabelReset> resets;         // in order of t
+  std::vector<RobotDeath> deaths;         // in order of t
   double end_time_s = 0;                  // when the run ended (0: unknown)
 };
 

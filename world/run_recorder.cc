@@ -66,6 +66,10 @@ void RunRecorder::OnReset(double t, int robot) {
   if (record_) resets_list_.push_back({t, robot});
 }
 
+void RunRecorder::OnDeath(double t, int robot) {
+  if (record_) deaths_.push_back({t, robot});
+}
+
 History RunRecorder::TakeHistory() {
   // A participant half whose coordinator half never came stands alone, as
   // the history's format has it: in the coordinator's place, peer missing.
@@ -87,6 +91,7 @@ History RunRecorder::TakeHistory() {
   std::stable_sort(resets_list_.begin(), resets_list_.end(),
                    [](const LabelReset& x, const LabelReset& y) { return x.t < y.t; });
   h.resets = std::move(resets_list_);
+  h.deaths = std::move(deaths_);
   txn_index_.clear();
   return h;
 }

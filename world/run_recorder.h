@@ -27,6 +27,8 @@ class RunRecorder {
   void OnBondLost(double t, int a, int sa, int b, int sb);
   // `robot` went back to the initial label (it lost a bond without a rule).
   void OnReset(double t, int robot);
+  // `robot` was given up for dead at simulated time t.
+  void OnDeath(double t, int robot);
 
   synth::Label label(int robot) const { return labels_[robot]; }
   uint64_t stale_firings() const { return stale_firings_; }
@@ -48,6 +50,7 @@ class RunRecorder {
   std::vector<Application> history_;
   std::vector<BondLoss> losses_;
   std::vector<LabelReset> resets_list_;
+  std::vector<RobotDeath> deaths_;
   std::unordered_map<uint64_t, size_t> txn_index_;
   uint64_t stale_firings_ = 0, bonds_lost_ = 0, resets_ = 0, halves_ = 0;
 };

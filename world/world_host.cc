@@ -603,6 +603,7 @@ class Host final : public WorldHost {
         // Liveliness lost (the process died) or the robot left.
         spdlog::warn("robot {} is gone: its latches are released", robot);
         r_.dead.push_back(robot);
+        recorder_.OnDeath(ToS(Now(bus::MonotonicNs())), robot);
         for (const LatchTable::Latch& L : table_.Kill(robot)) {
           ++r_.released_on_death;
           env_->OnReleased(L);

@@ -385,9 +385,9 @@ TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
   constexpr int kDomain = 208;
   const fs::path base = FreshDir("rogue");
   LaunchedRun run;
-  // At 200x the rogue is heard for the whole run (tens of seconds); two
+  // At 100x the rogue is heard for the whole run (tens of seconds); two
   // targets, not four (the last chains of a run take longest, and vary most).
-  ASSERT_TRUE(run.Start(base / "run", kDomain, {"--rtf", "200", "--target-yield", "2"}));
+  ASSERT_TRUE(run.Start(base / "run", kDomain, {"--rtf", "100", "--target-yield", "2"}));
   Spy spy(kDomain);
   ASSERT_TRUE(WaitRunning(spy, run, std::chrono::seconds(120))) << run.Log();
   const uint32_t run_id = RunIdOf(run.dir);
@@ -402,7 +402,15 @@ TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
   rogues.push_back(std::make_unique<Rogue>(kDomain, bus::Identity{bus::Role::kLauncher, run_id, -1}, kRobots));
   rogues.push_back(std::make_unique<Rogue>(kDomain, bus::Identity{bus::Role::kAgent, run_id + 1, 0}, kRobots));
   for (const auto& r : rogues) ASSERT_TRUE(r->ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // discovered by the swarm
+  // Heard by the swarm before the forgeries start (a loaded sanitizer build
+  // takes seconds to discover five new participants; a quick run could
+  // otherwise end before hearing any).
+  for (int i = 0; i < 300 && !run.ended(); ++i) {
+    bool all = true;
+    for (const auto& r : rogues) all &= r->Matched() > 0;
+    if (all) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   rogues[0]->ForeignRunInfo(run_id);
 
   std::mt19937_64 rng(42);
