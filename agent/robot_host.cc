@@ -474,14 +474,7 @@ class Host final : public RobotHost {
     if (s.type == kProbe) return;
     const int r = static_cast<int>(s.dst) - first_;
     if (r < 0 || r >= count_ || s.dst_slot < 1 || s.dst_slot >= robots_[r].ports.size()) return;
-    Message m;
-    m.type = static_cast<MsgType>(s.type);
-    m.kind = static_cast<TxnKind>(s.kind);
-    m.txn = s.txn;
-    m.label = {s.label_a, s.label_h};
-    m.rule = s.rule;
-    m.swapped = s.swapped;
-    m.reason = static_cast<RejectReason>(s.reason);
+    const Message m = MessageOf(s);
     const int64_t arrived = WallNs();
     Delivery d{s.deliver_ns, seq_++, r, s.dst_slot, s.contact, m, s.sent_wall_ns, s.delay_ns, arrived, clock_.segment()};
     if (s.src / static_cast<uint32_t>(c_.robots_per_host) != static_cast<uint32_t>(c_.host)) {

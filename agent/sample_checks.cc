@@ -1,6 +1,5 @@
 #include "agent/sample_checks.h"
 
-#include "agent/controller.h"
 #include "idl/bus.h"
 
 namespace flotilla::agent {
@@ -65,6 +64,31 @@ const char* RelayProblem(const SampleLimits& limits, const flotilla_dds_LinkMess
     return "robot or connector out of range";
   }
   return nullptr;
+}
+
+Message MessageOf(const flotilla_dds_LinkMessage& s) {
+  Message m;
+  m.type = static_cast<MsgType>(s.type);
+  m.kind = static_cast<TxnKind>(s.kind);
+  m.txn = s.txn;
+  m.label = {s.label_a, s.label_h};
+  m.rule = s.rule;
+  m.swapped = s.swapped;
+  m.reason = static_cast<RejectReason>(s.reason);
+  return m;
+}
+
+Effects::Applied AppliedOf(const flotilla_dds_RuleEvent& e) {
+  Effects::Applied ap;
+  ap.txn = e.txn;
+  ap.kind = static_cast<TxnKind>(e.kind);
+  ap.rule = e.rule;
+  ap.swapped = e.swapped;
+  ap.coordinator = e.coordinator;
+  ap.slot = e.slot;
+  ap.before = {e.before_a, e.before_n};
+  ap.after = {e.after_a, e.after_n};
+  return ap;
 }
 
 }  // namespace flotilla::agent

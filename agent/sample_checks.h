@@ -6,6 +6,7 @@
 // (the run's simulated time, sequence numbers) the hosts check themselves.
 #pragma once
 
+#include "agent/controller.h"
 #include "agent/sample_limits.h"
 #include "flotilla.h"
 
@@ -37,5 +38,9 @@ const char* LatchRequestProblem(const SampleLimits& limits, const flotilla_dds_L
 const char* RuleEventProblem(const SampleLimits& limits, const flotilla_dds_RuleEvent& e);
 // A link message for the world's relay.
 const char* RelayProblem(const SampleLimits& limits, const flotilla_dds_LinkMessage& m);
+
+// A checked sample decoded as the controller and the recorder take it.
+Message MessageOf(const flotilla_dds_LinkMessage& s);
+Effects::Applied AppliedOf(const flotilla_dds_RuleEvent& e);
 
 }  // namespace flotilla::agent

@@ -552,15 +552,7 @@ class Host final : public WorldHost {
         recorder_.OnReset(ToS(e.sim_time_ns), static_cast<int>(e.robot));
         return;
       }
-      agent::Effects::Applied ap;
-      ap.txn = e.txn;
-      ap.kind = static_cast<agent::TxnKind>(e.kind);
-      ap.rule = e.rule;
-      ap.swapped = e.swapped;
-      ap.coordinator = e.coordinator;
-      ap.slot = e.slot;
-      ap.before = {e.before_a, e.before_n};
-      ap.after = {e.after_a, e.after_n};
+      const agent::Effects::Applied ap = agent::AppliedOf(e);
       const int peer = static_cast<int>(e.peer);
       recorder_.OnApplied(static_cast<int>(e.robot), peer, ap, ToS(e.sim_time_ns), table_.assemblies());
     });

@@ -104,15 +104,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         Robot& r = robots[s.dst - static_cast<uint32_t>(here.first)];
         const Port& p = r.ports[s.dst_slot];
         if (s.contact != p.contact || s.src != p.peer || static_cast<int>(s.src_slot) != p.peer_slot) break;
-        agent::Message m;
-        m.type = static_cast<agent::MsgType>(s.type);
-        m.kind = static_cast<agent::TxnKind>(s.kind);
-        m.txn = s.txn;
-        m.label = {s.label_a, s.label_h};
-        m.rule = s.rule;
-        m.swapped = s.swapped;
-        m.reason = static_cast<agent::RejectReason>(s.reason);
-        r.c.OnMessage(s.dst_slot, m, out);
+        r.c.OnMessage(s.dst_slot, agent::MessageOf(s), out);
         Take(r, out);
         break;
       }

@@ -97,16 +97,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           recorder.OnReset(t, static_cast<int>(e.robot));
           break;
         }
-        agent::Effects::Applied ap;
-        ap.txn = e.txn;
-        ap.kind = static_cast<agent::TxnKind>(e.kind);
-        ap.rule = e.rule;
-        ap.swapped = e.swapped;
-        ap.coordinator = e.coordinator;
-        ap.slot = e.slot;
-        ap.before = {e.before_a, e.before_n};
-        ap.after = {e.after_a, e.after_n};
-        recorder.OnApplied(static_cast<int>(e.robot), static_cast<int>(e.peer), ap, t, table.assemblies());
+        recorder.OnApplied(static_cast<int>(e.robot), static_cast<int>(e.peer), agent::AppliedOf(e), t,
+                           table.assemblies());
         break;
       }
       case 4: {
