@@ -15,6 +15,7 @@
 #include <fstream>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include "deploy/atomic_file.h"
 #include "deploy/dds_config.h"
@@ -342,7 +343,11 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
   bool stop_sent = false, clock_ran = false;
   std::optional<std::pair<std::string, std::chrono::steady_clock::time_point>> first_early;
   std::optional<std::chrono::steady_clock::time_point> stop_at;
-  uint32_t last_yield = UINT32_MAX;
+  // A log (not a terminal) gets a line when the yield, its target or the
+  // living robots change, and at least once a minute, so that a run that
+  // is slow to finish still shows it is running.
+  std::tuple<uint32_t, uint32_t, uint32_t> last_line{UINT32_MAX, 0, 0};
+  double last_line_wall = 0;
   auto stop = [&] {
     observer.Stop();
     group.Signal(l.world, SIGTERM);
@@ -383,13 +388,16 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
             << st->max_yield << "  robots " << (st->state == 0 ? st->robots_discovered : st->robots_alive) << "/"
             << st->robots_expected << (st->state == 0 ? " discovered" : " alive") << "  links " << st->links
             << "  wall " << static_cast<int>(wall()) << " s" << state << "   " << std::flush;
-      } else if (a.format == "text" && st->state >= bus::kRunning && st->yield != last_yield) {
+      } else if (const auto line = std::make_tuple(st->yield, st->max_yield, st->robots_alive);
+                 a.format == "text" && st->state >= bus::kRunning &&
+                 (line != last_line || wall() - last_line_wall >= 60)) {
+        last_line = line;
+        last_line_wall = wall();
         out << "  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << st->yield << "/"
             << st->max_yield << "  robots alive " << st->robots_alive << "/" << st->robots_expected << "  links "
             << st->links << "\n"
             << std::flush;
       }
-      last_yield = st->yield;
     }
     const bool over_time = a.wall_limit_s > 0 && wall() > a.wall_limit_s;
     if ((interrupted.load() || over_time) && !stop_sent) {

@@ -430,7 +430,9 @@ class Host final : public WorldHost {
       if (from && bus::SameParticipant(from->participant, self_)) return;
       if (s.run_id == c_.run_id && from && from->id.role == bus::Role::kWorld) {
         if (!running_) {
-          r_.conflict = fmt::format("another world of run {} is on DDS domain {}", c_.run_id, c_.domain);
+          r_.conflict = fmt::format("another world of run {} is on DDS domain {}: another run with this run's id; give "
+                                    "this run another --domain",
+                                    c_.run_id, c_.domain);
         }
         rejected_.Count("run info", "another world of this run");
         return;

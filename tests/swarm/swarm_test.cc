@@ -183,7 +183,13 @@ TEST(SwarmTest, AnAgentStoppedForTenSecondsIsGivenUpThenTakenBack) {
   const fs::path dir = FreshDir("sigstop");
   constexpr int kDomain = 99;
   deploy::ProcessGroup launcher;
-  ASSERT_TRUE(Launch(launcher, dir, kDomain, {"--rtf", "100", "--retry", "5", "--latch-timeout", "300"}));
+  // The maximum yield takes every robot: the rest can be left in pieces
+  // that only unlinks take apart (three 4-chains of 12). At the default
+  // unlink rate an unlink fires about once in 28000 s per bond, which
+  // outlasted the test's 300 s wall (30000 s simulated) in one run of
+  // three under the sanitizers; here a bond tries one every 20 s.
+  ASSERT_TRUE(Launch(launcher, dir, kDomain,
+                     {"--rtf", "100", "--retry", "5", "--latch-timeout", "300", "--unlink-rate", "0.05"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   std::this_thread::sleep_for(std::chrono::seconds(1));
   const auto pids = Pids(dir);
