@@ -43,12 +43,17 @@ constexpr size_t kMaxSamples = 4096;  // latency samples kept (a reservoir)
 // their time, or ahead of their contact's notice): more is a flood.
 constexpr size_t kMaxWaitingPerConnector = 256;
 constexpr double kMaxAheadS = 1e4;  // a delivery time further ahead (simulated) is no link's
+// Virtual time: a round whose inputs are not all in after this long (wall)
+// has lost them (the world or a peer is gone).
+constexpr int64_t kRoundWaitNs = 60'000'000'000;
 
 class Host final : public RobotHost {
  public:
   Host(const HostConfig& c, bus::Participant pp)
       : c_(c), pp_(std::move(pp)), limits_(*c.rules, c.modules),
         rejected_("agent process " + std::to_string(c.host)) {
+    hosts_ = (c.modules + c.robots_per_host - 1) / c.robots_per_host;
+    links_to_.assign(static_cast<size_t>(hosts_), 0);
     first_ = c.host * c.robots_per_host;
     count_ = std::min(c.robots_per_host, c.modules - first_);
     here_ = HostedRobots{first_, count_, c.host, c.robots_per_host};
@@ -95,6 +100,23 @@ class Host final : public RobotHost {
     if (!wake_ || dds_waitset_attach(ws_.get(), wake_.get(), 0) != DDS_RETCODE_OK) {
       return Status::Unavailable("cannot wait on the bus");
     }
+    if (c_.virtual_time) {
+      auto g = pp_.Reader(bus::Topic::kTimeGrant, none);
+      if (!g.ok()) return g.status();
+      grant_r_ = std::move(g).value();
+      auto w = pp_.Writer(bus::Topic::kTimeReport, world);
+      if (!w.ok()) return w.status();
+      report_w_ = std::move(w).value();
+      grant_s_ = bus::Senders(grant_r_.get());
+      // In virtual time this thread takes everything itself: it waits on
+      // the grants and, within a round, on what the round must receive.
+      for (const bus::Entity* r : {&grant_r_, &link_r_, &latch_r_}) {
+        const dds_entity_t cond = dds_create_readcondition(r->get(), DDS_ANY_STATE);
+        if (cond < 0 || dds_waitset_attach(ws_.get(), cond, 0) != DDS_RETCODE_OK) {
+          return Status::Unavailable("cannot wait on the bus");
+        }
+      }
+    }
     return Status::Ok();
   }
 
@@ -117,19 +139,24 @@ class Host final : public RobotHost {
     // Cyclone's receive thread (no hand-off to this one: the hop latency the
     // benchmark measures, and a latch state is then seen before the peer's
     // first message over it); this thread keeps the clock and timers, and
-    // takes what the listener could not.
-    dds_listener_t* listener = dds_create_listener(this);
-    dds_lset_data_available(listener, &Host::OnBusData);
-    dds_set_listener(link_r_.get(), listener);
-    dds_set_listener(latch_r_.get(), listener);
-    dds_delete_listener(listener);
+    // takes what the listener could not. In virtual time this thread takes
+    // everything, round by round.
+    if (!c_.virtual_time) {
+      dds_listener_t* listener = dds_create_listener(this);
+      dds_lset_data_available(listener, &Host::OnBusData);
+      dds_set_listener(link_r_.get(), listener);
+      dds_set_listener(latch_r_.get(), listener);
+      dds_delete_listener(listener);
+    }
     HostEnd end = HostEnd::kInterrupted;
     bool world_seen = false;
     while (!stop.load(std::memory_order_relaxed)) {
       int64_t timeout = kIdleWaitNs;
       {
         HostLock lock(*this);
-        if (running_ && NextDue() != INT64_MAX) timeout = std::min(timeout, clock_.WallUntil(NextDue(), WallNs()));
+        if (running_ && !c_.virtual_time && NextDue() != INT64_MAX) {
+          timeout = std::min(timeout, clock_.WallUntil(NextDue(), WallNs()));
+        }
       }
       if (timeout > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout);
       dds_set_guardcondition(wake_.get(), false);
@@ -178,8 +205,15 @@ class Host final : public RobotHost {
         }
       }
       TakeRoster();
-      TakeLatchStates();
-      Pump();
+      if (c_.virtual_time) {
+        if (!TakeGrants()) {
+          end = HostEnd::kWorldGone;
+          break;
+        }
+      } else {
+        TakeLatchStates();
+        Pump();
+      }
       // Writers the listener wanted, opened here (with their probe).
       for (int host : wanted_writers_) LinkWriter(host);
       wanted_writers_.clear();
@@ -392,6 +426,106 @@ class Host final : public RobotHost {
     return true;
   }
 
+  // Virtual time (PROTOCOL.md): each grant from this run's world is a
+  // round, taken in order; false when a round cannot be completed.
+  bool TakeGrants() {
+    struct Grant {
+      uint64_t round;
+      int64_t time_ns;
+      uint64_t links, latches;
+    };
+    std::vector<Grant> got;
+    bus::TakeLoaned<flotilla_dds_TimeGrant>(grant_r_.get(), [&](const flotilla_dds_TimeGrant& g,
+                                                            const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (g.run_id != c_.run_id || !FromWorld(grant_s_.Of(info.publication_handle))) {
+        rejected_.Count("time grant", "not from this run's world");
+        return;
+      }
+      if (const char* why = TimeGrantProblem(hosts_, g)) {
+        rejected_.Count("time grant", why);
+        return;
+      }
+      const uint64_t last = got.empty() ? vt_round_ : got.back().round;
+      if (g.round <= last) {
+        rejected_.Count("time grant", "an old round");
+        return;
+      }
+      got.push_back({g.round, g.time_ns, g.links_to._buffer[c_.host], g.latches_to._buffer[c_.host]});
+    });
+    for (const Grant& g : got) {
+      running_ = true;
+      if (!RunRound(g.round, g.time_ns, g.links, g.latches)) return false;
+    }
+    return true;
+  }
+
+  // One round: wait until everything sent to this process before it is in
+  // (the grant's counts), then the world's latch states in the order
+  // written, the link messages of earlier rounds, and everything due up to
+  // the round's time; then the report.
+  bool RunRound(uint64_t round, int64_t time_ns, uint64_t want_links, uint64_t want_latches) {
+    const int64_t deadline = WallNs() + kRoundWaitNs;
+    for (;;) {
+      TakeRoundInputs();
+      if (links_in_ >= want_links && latches_in_ >= want_latches) break;
+      if (WallNs() > deadline) {
+        spdlog::error("virtual time: round {} still waits for {} link messages and {} latch states after {:.0f} s",
+                      round, want_links > links_in_ ? want_links - links_in_ : 0,
+                      want_latches > latches_in_ ? want_latches - latches_in_ : 0, ToS(kRoundWaitNs));
+        return false;
+      }
+      dds_waitset_wait(ws_.get(), nullptr, 0, kIdleWaitNs);
+    }
+    vt_round_ = round;
+    vt_now_ = std::max(vt_now_, time_ns);
+    for (const flotilla_dds_LatchState& s : pending_latches_) OnLatchState(s);
+    pending_latches_.clear();
+    size_t kept = 0;
+    for (const flotilla_dds_LinkMessage& m : arrived_) {
+      if (m.round < round) {
+        OnLink(m);
+      } else {
+        arrived_[kept++] = m;  // sent in this round, as this process ran it: the next one's
+      }
+    }
+    arrived_.resize(kept);
+    round_sent_ns_ = INT64_MAX;
+    ProcessDue();
+    flotilla_dds_TimeReport r{};
+    r.run_id = c_.run_id;
+    r.host = static_cast<uint32_t>(c_.host);
+    r.round = round;
+    r.next_ns = NextDue() == INT64_MAX ? INT64_MAX : std::max(NextDue(), vt_now_);
+    r.sent_ns = round_sent_ns_;
+    r.requests = requests_out_;
+    r.events = events_out_;
+    r.links_to._buffer = links_to_.data();
+    r.links_to._length = r.links_to._maximum = static_cast<uint32_t>(links_to_.size());
+    r.links_to._release = false;
+    return Write(report_w_.get(), &r, "time report");
+  }
+
+  // What a round receives, counted as its senders counted it: latch states
+  // from the world, link messages from this run's processes and the relay.
+  void TakeRoundInputs() {
+    bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(), [&](const flotilla_dds_LatchState& s,
+                                                             const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (FromWorld(latch_s_.Of(info.publication_handle))) ++latches_in_;
+      if (LatchHolds(s, info)) pending_latches_.push_back(s);
+    });
+    bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(), [&](const flotilla_dds_LinkMessage& s,
+                                                             const dds_sample_info_t& info) {
+      if (!info.valid_data || s.type == kProbe) return;
+      const bus::Sender* from = link_s_.Of(info.publication_handle);
+      if (from && (FromWorld(from) || (from->id.role == bus::Role::kAgent && from->id.run_id == c_.run_id))) {
+        ++links_in_;
+      }
+      if (LinkHolds(s, info)) arrived_.push_back(s);
+    });
+  }
+
   const HostStats& stats() const override { return stats_; }
   int first_robot() const override { return first_; }
   int robot_count() const override { return count_; }
@@ -421,7 +555,16 @@ class Host final : public RobotHost {
     int64_t sent_wall, delay_ns;
     int64_t arrived_wall;  // when the bus handed it to this host
     uint64_t segment;      // the clock's segment then
-    bool operator>(const Delivery& o) const { return at != o.at ? at > o.at : seq > o.seq; }
+    // Messages due at one time go in the order of their senders' numbering,
+    // not of their arrival, so that virtual time's rounds are repeatable.
+    uint32_t src_host;
+    uint64_t src_seq;
+    bool operator>(const Delivery& o) const {
+      if (at != o.at) return at > o.at;
+      if (src_host != o.src_host) return src_host > o.src_host;
+      if (src_seq != o.src_seq) return src_seq > o.src_seq;
+      return seq > o.seq;
+    }
   };
   struct TimerEv {
     int64_t at;
@@ -431,7 +574,7 @@ class Host final : public RobotHost {
     bool operator>(const TimerEv& o) const { return at != o.at ? at > o.at : seq > o.seq; }
   };
 
-  int64_t Now() { return clock_.Now(WallNs()); }
+  int64_t Now() { return c_.virtual_time ? vt_now_ : clock_.Now(WallNs()); }
 
   void OnLatchState(const flotilla_dds_LatchState& s) {
     const int r = static_cast<int>(s.robot) - first_;
@@ -476,7 +619,9 @@ class Host final : public RobotHost {
     if (r < 0 || r >= count_ || s.dst_slot < 1 || s.dst_slot >= robots_[r].ports.size()) return;
     const Message m = MessageOf(s);
     const int64_t arrived = WallNs();
-    Delivery d{s.deliver_ns, seq_++, r, s.dst_slot, s.contact, m, s.sent_wall_ns, s.delay_ns, arrived, clock_.segment()};
+    const uint32_t src_host = s.src / static_cast<uint32_t>(c_.robots_per_host);
+    Delivery d{s.deliver_ns, seq_++, r,       s.dst_slot, s.contact,      m, s.sent_wall_ns,
+               s.delay_ns,   arrived, clock_.segment(), src_host, s.seq};
     if (s.src / static_cast<uint32_t>(c_.robots_per_host) != static_cast<uint32_t>(c_.host)) {
       last_bus_hop_us_ = static_cast<uint32_t>(std::clamp<int64_t>((arrived - s.sent_wall_ns) / 1000, 1, UINT32_MAX));
     }
@@ -512,7 +657,7 @@ class Host final : public RobotHost {
         ++stats_.messages_delivered;
         // A message whose way spanned a pause or a new factor has no one
         // wall-clock delay to compare with: its latency is not sampled.
-        if (x.segment != clock_.segment() || clock_.rate() <= 0) {
+        if (c_.virtual_time || x.segment != clock_.segment() || clock_.rate() <= 0) {
           Handle(x.robot, [&](Controller& c, Effects& out) { c.OnMessage(x.slot, x.msg, out); });
           continue;
         }
@@ -620,7 +765,7 @@ class Host final : public RobotHost {
       e.sim_time_ns = now;
       e.seq = ++event_seq_;
       ++stats_.halves;
-      Write(event_w_.get(), &e, "rule event");
+      if (Write(event_w_.get(), &e, "rule event")) ++events_out_;
     }
     for (const Effects::Reset& x : out.resets) {
       flotilla_dds_RuleEvent e{};
@@ -630,7 +775,7 @@ class Host final : public RobotHost {
       e.before_n = x.before.n;
       e.sim_time_ns = now;
       e.seq = ++event_seq_;
-      Write(event_w_.get(), &e, "label reset");
+      if (Write(event_w_.get(), &e, "label reset")) ++events_out_;
     }
     for (const Effects::Send& s : out.sends) {
       Port& p = robot.ports[s.slot];
@@ -656,6 +801,7 @@ class Host final : public RobotHost {
         m.swapped = s.msg.swapped;
         m.reason = static_cast<uint8_t>(s.msg.reason);
         m.sent_wall_ns = WallNs();
+        m.round = vt_round_;
         if (peer_host == c_.host) {
           // A robot of this process (scaling mode): handed over in memory,
           // as composable nodes do; the emulated link still sets its arrival.
@@ -668,7 +814,10 @@ class Host final : public RobotHost {
                       m.type, m.kind, m.txn, m.reason, m.dst, m.dst_slot, m.contact);
         const dds_entity_t w = LinkWriter(peer_host);
         if (w == relay_w_.get()) ++stats_.relayed;
-        Write(w, &m, "link message");
+        if (Write(w, &m, "link message") && c_.virtual_time) {
+          ++links_to_[static_cast<size_t>(peer_host)];
+          round_sent_ns_ = std::min(round_sent_ns_, m.deliver_ns);
+        }
       }
     }
     const bool unlink_done = std::any_of(out.applied.begin(), out.applied.end(), [](const Effects::Applied& ap) {
@@ -684,7 +833,7 @@ class Host final : public RobotHost {
       q.keep = l.keep;
       q.reason = l.keep ? 0 : (unlink_done ? 1 : 2);
       q.sim_time_ns = now;
-      Write(request_w_.get(), &q, "latch request");
+      if (Write(request_w_.get(), &q, "latch request")) ++requests_out_;
     }
     for (const Effects::Timer& t : out.timers) timers_.push({now + ToNs(t.delay_s), seq_++, r, t.id});
     robot.dirty = true;
@@ -716,9 +865,10 @@ class Host final : public RobotHost {
     robot.dirty = false;
   }
 
-  void Write(dds_entity_t w, const void* sample, const char* what) {
+  bool Write(dds_entity_t w, const void* sample, const char* what) {
     const dds_return_t rc = dds_write(w, sample);
     if (rc != DDS_RETCODE_OK) spdlog::warn("cannot write a {}: {}", what, dds_strretcode(rc));
+    return rc == DDS_RETCODE_OK;
   }
 
   void Finish() {
@@ -738,7 +888,7 @@ class Host final : public RobotHost {
 
   const HostConfig c_;
   bus::Participant pp_;
-  int first_ = 0, count_ = 0;
+  int hosts_ = 0, first_ = 0, count_ = 0;
   std::vector<Robot> robots_;
   bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, relay_w_, ws_, wake_;
   // The main thread and the link listener share this host's state under mu_.
@@ -779,6 +929,20 @@ class Host final : public RobotHost {
   bus::Senders clock_s_, latch_s_, link_s_, roster_s_;
   HostStats stats_;
   Rng sample_rng_{0x5A3B1E5, 0};
+  // Virtual time: the round granted last and its time; what this process
+  // sent in all (link messages by process, latch requests, rule events) and
+  // the earliest delivery it sent in this round; what it received in all;
+  // what arrived for the next round.
+  bus::Entity grant_r_, report_w_;
+  bus::Senders grant_s_;
+  uint64_t vt_round_ = 0;
+  int64_t vt_now_ = 0;
+  std::vector<uint64_t> links_to_;
+  uint64_t requests_out_ = 0, events_out_ = 0;
+  int64_t round_sent_ns_ = INT64_MAX;
+  uint64_t links_in_ = 0, latches_in_ = 0;
+  std::vector<flotilla_dds_LatchState> pending_latches_;
+  std::vector<flotilla_dds_LinkMessage> arrived_;
 };
 
 }  // namespace

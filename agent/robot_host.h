@@ -38,6 +38,9 @@ struct HostConfig {
   bool direct_links = true;
   // A secure run's credentials of this process (deploy/run_security.h).
   std::optional<bus::SecurityFiles> security;
+  // Virtual time: simulated time moves only by the world's grants, round by
+  // round (PROTOCOL.md); the clock's factor does not apply.
+  bool virtual_time = false;
 };
 
 // What a host measured, for the run folder and the benchmark.

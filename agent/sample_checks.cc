@@ -12,6 +12,24 @@ const char* ClockProblem(const flotilla_dds_Clock& s) {
   return nullptr;
 }
 
+const char* TimeGrantProblem(int hosts, const flotilla_dds_TimeGrant& g) {
+  if (g.links_to._length != static_cast<uint32_t>(hosts) || g.latches_to._length != static_cast<uint32_t>(hosts) ||
+      (hosts > 0 && (!g.links_to._buffer || !g.latches_to._buffer))) {
+    return "counts not one per process";
+  }
+  if (g.round == 0 || g.time_ns < 0) return "impossible round or time";
+  return nullptr;
+}
+
+const char* TimeReportProblem(int hosts, const flotilla_dds_TimeReport& r) {
+  if (r.host >= static_cast<uint32_t>(hosts)) return "process out of range";
+  if (r.links_to._length != static_cast<uint32_t>(hosts) || (hosts > 0 && !r.links_to._buffer)) {
+    return "counts not one per process";
+  }
+  if (r.round == 0 || r.next_ns < 0 || r.sent_ns < 0) return "impossible round or time";
+  return nullptr;
+}
+
 const char* LatchStateProblem(const SampleLimits& limits, const HostedRobots& here, const flotilla_dds_LatchState& s) {
   if (!here.Hosts(s.robot) || !limits.Connector(s.slot) || !limits.Robot(s.peer) || s.peer == s.robot ||
       !limits.Connector(s.peer_slot) || s.state < 1 || s.state > 3 || s.contact == 0) {

@@ -25,6 +25,8 @@ struct HostedRobots {
 
 // Received by the robots.
 const char* ClockProblem(const flotilla_dds_Clock& s);
+// Virtual time: a grant to a swarm of `hosts` processes.
+const char* TimeGrantProblem(int hosts, const flotilla_dds_TimeGrant& g);
 const char* LatchStateProblem(const SampleLimits& limits, const HostedRobots& here, const flotilla_dds_LatchState& s);
 // A link message that is not a probe (a new writer's hello, which carries
 // nothing a controller reads).
@@ -36,6 +38,8 @@ const char* LinkMessageProblem(const SampleLimits& limits, const HostedRobots& h
 const char* StatusProblem(const SampleLimits& limits, const flotilla_dds_RobotStatus& s);
 const char* LatchRequestProblem(const SampleLimits& limits, const flotilla_dds_LatchRequest& q);
 const char* RuleEventProblem(const SampleLimits& limits, const flotilla_dds_RuleEvent& e);
+// Virtual time: a process's report, in a swarm of `hosts` processes.
+const char* TimeReportProblem(int hosts, const flotilla_dds_TimeReport& r);
 // A link message for the world's relay.
 const char* RelayProblem(const SampleLimits& limits, const flotilla_dds_LinkMessage& m);
 

@@ -41,6 +41,8 @@ add_library(flotilla_deploy STATIC
   sim_recording.cc
   sweep.cc
   run_study.cc
+  study_agents.cc
+  study_figures.cc
   synth_command.cc
   swarm_json.cc
   synth_report.cc

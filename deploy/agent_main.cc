@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   c.controller = plan->controller;
   c.link = plan->link;
   c.seed = p.seed();
+  c.virtual_time = p.virtual_time();
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
   auto security = PlannedSecurity(p, {SecureRole::kAgent, args.host});
   if (!security.ok()) {

@@ -48,13 +48,17 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--smax", o.smax, "S_max for gs and rgs");
   cmd->add_option("--rtf", o.real_time_factor,
                   "Real-time factor: simulated seconds per wall second. The bus's own latency (about 2 ms p99) is "
-                  "multiplied by it: keep factor x 2 ms below a tenth of the smallest --link-delay (warned otherwise)");
+                  "multiplied by it: keep factor x 2 ms below a tenth of the smallest --link-delay (warned otherwise), "
+                  "or use --virtual-time, where delays are exact");
   cmd->add_option("--robots-per-process", o.robots_per_process, "Robots hosted by each agent process (scaling mode if > 1)");
   cmd->add_option("--domain", o.domain_id, "DDS domain id (default: a free one in 100..199 is leased)");
   cmd->add_option("--discovery", o.discovery, "all (every process finds every other), hub (only the world; O(N)) or auto (hub above 32 processes)");
   cmd->add_option("--target-yield", o.target_yield, "Stop at this yield (default: the most the living robots allow)");
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
   cmd->add_option("--pose-rate", o.pose_rate_hz, "Spatial worlds: poses written per wall second (default 10)");
+  cmd->add_flag_callback("--virtual-time", [&o] { o.virtual_time = true; },
+                         "Virtual time (swarm.time \"virtual\"): the world grants time to the processes round by "
+                         "round; link delays are exact, --rtf does not apply, and a run is a function of its seed");
   cmd->add_flag_callback("--secure", [&o] { o.secure = true; },
                          "DDS Security: a certificate authority for the run, an identity and permissions per process; "
                          "only the run's processes join its domain, payloads encrypted (swarm.security)");
@@ -68,6 +72,9 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--sweep", a.sweep,
                   "A study at each value: KEY=V1,V2,... with KEY link.delay, link.loss, link.duplication, "
                   "link.reordering, link.rate or encounter_rate (as flotilla sim --sweep; --runs at each)");
+  cmd->add_flag("--compare-agents", a.compare_agents,
+               "A study: run the in-process agent level on each value too, seeded as the process runs, its figures "
+               "beside theirs (study.csv rows of level \"agents\")");
   cmd->add_option("--loss", o.loss, "Probability a link message is lost");
   cmd->add_option("--duplication", o.duplication, "Probability a link message arrives twice");
   cmd->add_option("--reordering", o.reordering, "Probability a link message is overtaken");
@@ -494,7 +501,8 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   // Before anything starts: the factor against the delays studied, from the
   // bus's typical latency (the end of the run says what it measured).
   if (auto w = DelayWarning(setup->swarm.real_time_factor, SmallestDelay(setup->agent.link.delay),
-                            setup->swarm.real_time_factor * kTypicalBusHopP99WallS, false)) {
+                            setup->swarm.real_time_factor * kTypicalBusHopP99WallS, false);
+      w && !setup->swarm.virtual_time) {
     err << "flotilla run: warning: " << *w << "\n";
   }
   Launch l;
@@ -522,7 +530,10 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   if (a.format == "text") {
     out << "flotilla run: " << s.agent.modules << " robots (" << s.target.size() << "-module target, yield up to "
         << l.max_yield << ") in " << l.hosts << " agent process" << (l.hosts == 1 ? "" : "es") << " + world, domain "
-        << l.domain << ", " << s.swarm.real_time_factor << "x real time" << (s.swarm.hub ? ", hub discovery" : "")
+        << l.domain << ", "
+        << (s.swarm.virtual_time ? std::string("virtual time")
+                                 : fmt::format("{}x real time", s.swarm.real_time_factor))
+        << (s.swarm.hub ? ", hub discovery" : "")
         << "\n"
         << "  run folder " << l.run_dir.string() << "\n";
     out.flush();
@@ -562,6 +573,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   facts.hub = s.swarm.hub;
   facts.robots_per_process = s.swarm.robots_per_process;
   facts.real_time_factor = s.swarm.real_time_factor;
+  facts.virtual_time = s.swarm.virtual_time;
   facts.exit_code = code;
   facts.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   facts.early = w.early;

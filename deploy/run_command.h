@@ -26,6 +26,7 @@ struct RunArgs {
   bool record = true;        // recording.mcap in the run folder
   bool record_links = false;
   std::string sweep;         // a study: KEY=V1,V2,... (deploy/run_study.h)
+  bool compare_agents = false;  // a study: the agent level's figures beside each value's
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);

@@ -171,17 +171,18 @@ std::vector<Access> AccessOf(const SecureProcess& p) {
   const std::string world = bus::kWorldPartition, hosts = "h*";
   switch (p.role) {
     case SecureRole::kWorld:
-      return {{true, {Topic::kClock, Topic::kRunInfo, Topic::kWorldStatus, Topic::kPose, Topic::kRoster}, {}},
+      return {{true, {Topic::kClock, Topic::kRunInfo, Topic::kWorldStatus, Topic::kPose, Topic::kRoster,
+                      Topic::kTimeGrant}, {}},
               {true, {Topic::kRuleEvent}, {world}},
               {true, {Topic::kLatchState, Topic::kLink}, {hosts}},
               {false, {Topic::kRobotStatus, Topic::kRunControl, Topic::kRunInfo}, {}},
-              {false, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink}, {world}}};
+              {false, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink, Topic::kTimeReport}, {world}}};
     case SecureRole::kAgent: {
       const std::string mine = bus::HostPartition(p.index);
       return {{true, {Topic::kRobotStatus}, {}},
-              {true, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink}, {world}},
+              {true, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink, Topic::kTimeReport}, {world}},
               {true, {Topic::kLink}, {hosts}},
-              {false, {Topic::kClock, Topic::kRoster}, {}},
+              {false, {Topic::kClock, Topic::kRoster, Topic::kTimeGrant}, {}},
               {false, {Topic::kLatchState, Topic::kLink}, {mine}}};
     }
     case SecureRole::kMonitor:

@@ -192,7 +192,12 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
   // Beside the error, the delays it is an error of, and whether the factor
   // kept it within a tenth of the smallest (deploy/delay_honesty.h).
   link["delay_sim_s"] = {{"smallest", f.smallest_delay_s}, {"mean", f.mean_delay_s}};
-  if (!err_s.empty() && f.smallest_delay_s > 0) {
+  sum["time"] = f.virtual_time ? "virtual" : "real";
+  if (f.virtual_time) {
+    // Every message arrives at the time its sender chose, by construction.
+    link["delay_error_sim_s"] = {{"p50", 0.0}, {"p99", 0.0}};
+    link["delay_honest"] = true;
+  } else if (!err_s.empty() && f.smallest_delay_s > 0) {
     const double p99 = world::Quantile(err_s, 0.99);
     link["delay_honest"] = p99 <= kDelayErrorShare * f.smallest_delay_s;
     if (auto w = DelayWarning(f.real_time_factor, f.smallest_delay_s, p99, true)) link["delay_warning"] = *w;
@@ -261,7 +266,9 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
         << Secs(link["hop_excess_wall_s"]["p50"].get<double>()) << ", p99 "
         << Secs(link["hop_excess_wall_s"]["p99"].get<double>()) << " (wall)\n";
   }
-  if (link.contains("delay_error_sim_s") && link["delay_sim_s"].value("smallest", 0.0) > 0) {
+  if (sum.value("time", "real") == "virtual") {
+    out << "  virtual time: every link delay exact (the world granted time round by round)\n";
+  } else if (link.contains("delay_error_sim_s") && link["delay_sim_s"].value("smallest", 0.0) > 0) {
     out << "  link delay error (simulated): p50 " << Secs(link["delay_error_sim_s"]["p50"].get<double>()) << ", p99 "
         << Secs(link["delay_error_sim_s"]["p99"].get<double>()) << ", of delays from "
         << Secs(link["delay_sim_s"]["smallest"].get<double>()) << " (mean "

@@ -21,6 +21,7 @@ struct RunFacts {
   int robots = 0, hosts = 0, robots_per_process = 1;
   bool hub = false;
   double real_time_factor = 0;
+  bool virtual_time = false;        // time granted round by round: delays exact
   int exit_code = 0;
   double wall_s = 0;
   std::vector<std::string> early;  // processes that ended before the world

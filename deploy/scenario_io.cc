@@ -323,6 +323,10 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
     return bad(ov.pose_rate_hz ? "--pose-rate" : map.At("swarm"), "the pose rate lies in (0, 100] per second");
   }
   so.security = ov.secure.value_or(sw.security());
+  if (!sw.time().empty() && sw.time() != "real" && sw.time() != "virtual") {
+    return bad(map.At("swarm"), "unknown swarm.time \"" + sw.time() + "\" (real or virtual)");
+  }
+  so.virtual_time = ov.virtual_time.value_or(sw.time() == "virtual");
   so.time_limit_s = ov.time_limit_s.value_or(sc.stop().time_limit_s());
   if (so.time_limit_s < 0) return bad(ov.time_limit_s ? "--time-limit" : map.At("stop"), "must be >= 0 (0: none)");
   setup.scenario_path = scenario_path;

@@ -34,6 +34,7 @@ struct SwarmOptions {
   double time_limit_s = 0;        // simulated; 0: none
   double pose_rate_hz = 10;       // spatial worlds: poses written per wall second
   bool security = false;          // DDS Security (deploy/run_security.h)
+  bool virtual_time = false;      // swarm.time "virtual": time granted round by round
 };
 
 struct SimSetup {
@@ -81,6 +82,7 @@ struct SimOverrides {
   std::optional<uint32_t> domain_id;
   std::optional<std::string> discovery;  // all | hub | auto
   std::optional<bool> secure;            // DDS Security
+  std::optional<bool> virtual_time;      // --virtual-time
 };
 
 // Loads `scenario_path` (may be empty: flags only) and applies `overrides`.

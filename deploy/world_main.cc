@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
   c.pose_rate_hz = p.pose_rate_hz() > 0 ? p.pose_rate_hz() : 10;
   c.observers = static_cast<int>(p.observers());
+  c.virtual_time = p.virtual_time();
   // Observers that join without the run folder learn the run from this.
   p.SerializeToString(&c.run_info);
   // Run controls are signed with the key the launcher left in the run folder.

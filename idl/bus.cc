@@ -19,11 +19,13 @@ const dds_topic_descriptor_t* Descriptor(Topic t) {
     case Topic::kRunControl: return &flotilla_dds_RunControl_desc;
     case Topic::kRunInfo: return &flotilla_dds_RunInfo_desc;
     case Topic::kRoster: return &flotilla_dds_Roster_desc;
+    case Topic::kTimeGrant: return &flotilla_dds_TimeGrant_desc;
+    case Topic::kTimeReport: return &flotilla_dds_TimeReport_desc;
   }
   return nullptr;
 }
 
-constexpr int kTopics = 11;
+constexpr int kTopics = 13;
 
 }  // namespace
 
@@ -40,6 +42,8 @@ const char* TopicName(Topic t) {
     case Topic::kRunControl: return "flotilla_run_control";
     case Topic::kRunInfo: return "flotilla_run_info";
     case Topic::kRoster: return "flotilla_roster";
+    case Topic::kTimeGrant: return "flotilla_time_grant";
+    case Topic::kTimeReport: return "flotilla_time_report";
   }
   return "";
 }
@@ -127,6 +131,8 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
     case Topic::kLatchState:
     case Topic::kLatchRequest:
     case Topic::kRuleEvent:
+    case Topic::kTimeGrant:
+    case Topic::kTimeReport:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
       dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);

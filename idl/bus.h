@@ -29,6 +29,8 @@ enum class Topic {
   kRunControl,
   kRunInfo,
   kRoster,
+  kTimeGrant,
+  kTimeReport,
 };
 const char* TopicName(Topic t);
 
@@ -129,7 +131,7 @@ class Participant {
 // Takes every available sample of type T from `reader`, calling f(sample,
 // info) for each (valid or not: info.valid_data tells), and returns how many.
 // Fixed-size types only (the samples are the caller's, uninitialized); a
-// type with a sequence (RunInfo) is taken with TakeLoaned.
+// type with a sequence (RunInfo, TimeGrant, TimeReport) is taken with TakeLoaned.
 template <typename T, typename F>
 int TakeAll(dds_entity_t reader, F&& f) {
   constexpr int kBatch = 64;

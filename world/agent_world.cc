@@ -73,6 +73,10 @@ class World {
     while (!queue_.empty()) {
       Event e = queue_.top();
       queue_.pop();
+      if (o_.time_limit_s > 0 && e.t > o_.time_limit_s) {
+        now_ = o_.time_limit_s;
+        break;
+      }
       now_ = e.t;
       if (o_.trace && now_ >= next_tick) {
         Tick(encounters);

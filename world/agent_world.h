@@ -44,6 +44,7 @@ struct AgentOptions {
   agent::ControllerOptions controller;
   bool record_history = false;
   int stop_at_yield = 0;            // end a run once its yield reaches this (0: never)
+  double time_limit_s = 0;          // end a run at this simulated time (0: only steps end it)
   AgentTrace* trace = nullptr;      // shown everything as it happens (one run's own)
 };
 

@@ -89,6 +89,21 @@ class Host final : public WorldHost {
       if (!l.ok()) return l.status();
       relay_w_.push_back(std::move(l).value());
     }
+    if (c_.virtual_time) {
+      auto g = pp_.Writer(bus::Topic::kTimeGrant, none);
+      if (!g.ok()) return g.status();
+      grant_w_ = std::move(g).value();
+      auto r = pp_.Reader(bus::Topic::kTimeReport, world);
+      if (!r.ok()) return r.status();
+      report_r_ = std::move(r).value();
+      report_s_ = bus::Senders(report_r_.get());
+      vt_.hosts.assign(static_cast<size_t>(hosts_), {});
+      for (VirtualTime::HostRound& h : vt_.hosts) h.links_to.assign(static_cast<size_t>(hosts_), 0);
+      vt_.links_to.assign(static_cast<size_t>(hosts_), 0);
+      vt_.latches_to.assign(static_cast<size_t>(hosts_), 0);
+      vt_.requests_in.assign(static_cast<size_t>(hosts_), 0);
+      vt_.events_in.assign(static_cast<size_t>(hosts_), 0);
+    }
     status_s_ = bus::Senders(status_r_.get());
     control_s_ = bus::Senders(control_r_.get());
     request_s_ = bus::Senders(request_r_.get());
@@ -105,7 +120,8 @@ class Host final : public WorldHost {
     if (lrc != DDS_RETCODE_OK) return Status::Unavailable("cannot listen for relayed links");
     PublishRunInfo();
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_, &info_r_}) {
+    for (const bus::Entity* r : {&status_r_, &control_r_, &request_r_, &event_r_, &info_r_, &report_r_}) {
+      if (!*r) continue;  // the reports: virtual time only
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
       if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
         return Status::Unavailable("cannot wait on the bus");
@@ -161,7 +177,7 @@ class Host final : public WorldHost {
     epoch_ = bus::MonotonicNs();
     clock_ = {epoch_, 0, c_.real_time_factor};
     running_ = true;
-    const double every = c_.sample_every_s > 0 ? c_.sample_every_s : (c_.time_limit_s > 0 ? c_.time_limit_s / 200 : 10);
+    if (c_.virtual_time) return RunVirtual(stop);
     double next_sample = 0;
     std::vector<Touch> touches;
     for (;;) {
@@ -176,27 +192,8 @@ class Host final : public WorldHost {
           behind = true;
           break;
         }
-        const int64_t te = ToNs(env_->next_time());
-        const int64_t td = deadlines_.empty() ? INT64_MAX : deadlines_.top().first;
-        const int64_t t = std::min(te, td);
-        if (t > now) break;
-        sim_ = t;
-        if (te <= td) {
-          touches.clear();
-          if (env_->Step(table_, touches)) ++r_.encounters;
-          for (const Touch& x : touches) {
-            if (table_.CanOpen(x.a, x.sa, x.b, x.sb)) OpenContact(x);
-          }
-        } else {
-          const uint64_t id = deadlines_.top().second;
-          deadlines_.pop();
-          const LatchTable::Latch* L = table_.Find(id);
-          if (L && !L->bonded) {
-            ++r_.timeout_releases;
-            ReleaseLatch(id, false);
-          }
-        }
-        Track();
+        if (NextWorldEvent() > now) break;
+        StepWorldEvent(touches);
       }
       // An environment slower than the clock (a large tank at a high
       // factor) falls behind it: say so once, with the cure.
@@ -212,11 +209,7 @@ class Host final : public WorldHost {
       TakeControl();
       TakeRunInfo();
       Track();
-      while (ToS(sim_) >= next_sample) {
-        r_.sample_time_s.push_back(next_sample);
-        r_.sample_yield.push_back(table_.assemblies().yield());
-        next_sample += every;
-      }
+      Sample(next_sample);
       const int target = TargetYield();
       if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
       if (c_.time_limit_s > 0 && ToS(sim_) >= c_.time_limit_s) return Finish(WorldEnd::kTimeLimit);
@@ -240,7 +233,7 @@ class Host final : public WorldHost {
         last_pose = wall;
       }
       // Sleep until the next event is due, or the bus has something.
-      const int64_t next = std::min(ToNs(env_->next_time()), deadlines_.empty() ? INT64_MAX : deadlines_.top().first);
+      const int64_t next = NextWorldEvent();
       int64_t wait = kMaxWaitNs;
       if (next != INT64_MAX && clock_.rate > 0) {
         wait = std::min<int64_t>(wait, static_cast<int64_t>(static_cast<double>(next - Now(bus::MonotonicNs())) /
@@ -251,7 +244,240 @@ class Host final : public WorldHost {
   }
 
  private:
-  int64_t Now(int64_t wall) const { return clock_.At(wall); }
+  // The yield at each sampling time up to now (simulated).
+  void Sample(double& next_sample) {
+    const double every = c_.sample_every_s > 0 ? c_.sample_every_s : (c_.time_limit_s > 0 ? c_.time_limit_s / 200 : 10);
+    while (ToS(sim_) >= next_sample) {
+      r_.sample_time_s.push_back(next_sample);
+      r_.sample_yield.push_back(table_.assemblies().yield());
+      next_sample += every;
+    }
+  }
+
+  // Virtual time (agent/PROTOCOL.md, "Virtual time"): rounds. The world
+  // steps its own events up to the earliest time a process has something
+  // due (stopping at the first that tells a robot something), grants that
+  // time with the counts of what each process must have received, waits for
+  // every living process's report and for the requests and events it
+  // counted, and applies those in the order of their processes.
+  WorldReport RunVirtual(const std::atomic<bool>& stop) {
+    double next_sample = 0;
+    std::vector<Touch> touches;
+    int64_t horizon = 0;  // the first round, at 0, has every process report its next event
+    int64_t last_clock = 0, last_status = 0, last_pose = 0;
+    spdlog::info("virtual time: rounds granted as fast as the processes report");
+    const int64_t limit = c_.time_limit_s > 0 ? ToNs(c_.time_limit_s) : INT64_MAX;
+    for (;;) {
+      // The world's own events up to the horizon (for a bounded wall time,
+      // so that the bus is served); a robot told something makes a round
+      // at that time.
+      const uint64_t told = vt_.latches_written;
+      const int64_t wall = bus::MonotonicNs();
+      bool more = false;
+      for (int n = 1; NextWorldEvent() <= std::min(horizon, limit) && vt_.latches_written == told; ++n) {
+        StepWorldEvent(touches);
+        if ((n & 63) == 0 && bus::MonotonicNs() - wall > kMaxCatchUpNs) {
+          more = true;
+          break;
+        }
+      }
+      int64_t at = horizon;
+      if (vt_.latches_written != told) {
+        at = sim_;
+        while (NextWorldEvent() == at) StepWorldEvent(touches);
+        more = false;
+      }
+      if (!more && at > limit) {
+        sim_ = std::max(sim_, limit);
+        Sample(next_sample);
+        return Finish(WorldEnd::kTimeLimit);
+      }
+      if (!more) sim_ = std::max(sim_, at);
+      Sample(next_sample);
+      // Between rounds: the bus, the run's controls (a pause holds the next
+      // grant), the stop conditions.
+      do {
+        TakeStatus();
+        TakeControl();
+        TakeRunInfo();
+        Serve(last_clock, last_status, last_pose);
+        if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
+        if (paused_) dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
+      } while (paused_);
+      const int target = TargetYield();
+      if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
+      if (more) continue;  // the world's own events go on first
+      // The round.
+      Grant();
+      while (!RoundDone()) {
+        dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
+        TakeReports();
+        TakeRequests();
+        TakeEvents();
+        TakeStatus();
+        TakeControl();
+        Serve(last_clock, last_status, last_pose);
+        if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
+      }
+      const uint64_t before = vt_.latches_written;
+      ApplyRound();
+      Track();
+      // The next round: at once if a robot was told something, else when
+      // the first process has something due.
+      horizon = vt_.latches_written != before ? sim_ : ProcessesNext();
+    }
+  }
+
+  // Clock, status and poses at their wall periods, while rounds go on.
+  void Serve(int64_t& last_clock, int64_t& last_status, int64_t& last_pose) {
+    const int64_t wall = bus::MonotonicNs();
+    if (wall - last_clock >= 10 * kClockPeriodNs) {
+      clock_ = {wall, sim_, 0};  // where the rounds stand; robots take time from the grants
+      PublishClock(paused_ ? bus::kPaused : bus::kRunning, 0);
+      last_clock = wall;
+    }
+    if (wall - last_status >= kStatusPeriodNs) {
+      PublishWorldStatus(paused_ ? bus::kPaused : bus::kRunning, 0);
+      last_status = wall;
+    }
+    if (wall - last_pose >= pose_period_ns_) {
+      PublishPoses();
+      last_pose = wall;
+    }
+  }
+
+  // A process takes part in the rounds while one of its robots lives.
+  bool Living(int host) const {
+    for (int r = host * c_.robots_per_host; r < std::min(c_.modules, (host + 1) * c_.robots_per_host); ++r) {
+      if (table_.alive(r)) return true;
+    }
+    return false;
+  }
+
+  void Grant() {
+    ++vt_.round;
+    std::fill(vt_.links_to.begin(), vt_.links_to.end(), 0);
+    for (const VirtualTime::HostRound& h : vt_.hosts) {
+      for (size_t k = 0; k < h.links_to.size(); ++k) vt_.links_to[k] += h.links_to[k];
+    }
+    flotilla_dds_TimeGrant g{};
+    g.run_id = c_.run_id;
+    g.round = vt_.round;
+    g.time_ns = sim_;
+    g.links_to._buffer = vt_.links_to.data();
+    g.links_to._length = g.links_to._maximum = static_cast<uint32_t>(vt_.links_to.size());
+    g.latches_to._buffer = vt_.latches_to.data();
+    g.latches_to._length = g.latches_to._maximum = static_cast<uint32_t>(vt_.latches_to.size());
+    if (const dds_return_t rc = dds_write(grant_w_.get(), &g); rc != DDS_RETCODE_OK) {
+      spdlog::warn("cannot write a time grant: {}", dds_strretcode(rc));
+    }
+  }
+
+  // Every living process has reported this round, and its requests and
+  // events of it are in.
+  bool RoundDone() const {
+    for (int h = 0; h < hosts_; ++h) {
+      const VirtualTime::HostRound& x = vt_.hosts[static_cast<size_t>(h)];
+      if (!Living(h)) continue;
+      if (x.round < vt_.round || vt_.requests_in[static_cast<size_t>(h)] < x.requests ||
+          vt_.events_in[static_cast<size_t>(h)] < x.events) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  void TakeReports() {
+    bus::TakeLoaned<flotilla_dds_TimeReport>(report_r_.get(), [&](const flotilla_dds_TimeReport& s,
+                                                               const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (s.run_id != c_.run_id) {
+        rejected_.Count("time report", "of another run");
+        return;
+      }
+      if (const char* why = agent::TimeReportProblem(hosts_, s)) {
+        rejected_.Count("time report", why);
+        return;
+      }
+      const bus::Sender* from = report_s_.Of(info.publication_handle);
+      const std::optional<dds_guid_t>& bound = host_pp_[s.host];
+      if (!from || !bound || !bus::SameParticipant(from->participant, *bound)) {
+        rejected_.Count("time report", "not from the process it names");
+        return;
+      }
+      VirtualTime::HostRound& h = vt_.hosts[s.host];
+      if (s.round <= h.round || s.round > vt_.round) {
+        rejected_.Count("time report", "not of a round granted since its last");
+        return;
+      }
+      h.round = s.round;
+      h.next_ns = s.next_ns;
+      h.sent_ns = s.sent_ns;
+      h.requests = s.requests;
+      h.events = s.events;
+      std::copy(s.links_to._buffer, s.links_to._buffer + s.links_to._length, h.links_to.begin());
+    });
+  }
+
+  // The round's rule events, then its latch requests, each in the order of
+  // their processes (and, within one, as it wrote them): the same whatever
+  // order the bus brought them in.
+  void ApplyRound() {
+    auto by_host = [&](const auto& a, const auto& b) { return HostOf(a.robot) < HostOf(b.robot); };
+    std::stable_sort(vt_.events.begin(), vt_.events.end(), by_host);
+    std::stable_sort(vt_.requests.begin(), vt_.requests.end(), by_host);
+    for (const flotilla_dds_RuleEvent& e : vt_.events) ApplyEvent(e);
+    for (const flotilla_dds_LatchRequest& q : vt_.requests) ApplyRequest(q);
+    vt_.events.clear();
+    vt_.requests.clear();
+  }
+
+  // Virtual time: the rule events taken as the run ends (none normally: a
+  // round's are applied at its end).
+  void ApplyLateEvents() {
+    for (const flotilla_dds_RuleEvent& e : vt_.events) ApplyEvent(e);
+    vt_.events.clear();
+  }
+
+  // The earliest time a living process has something due: its own next
+  // event, or a link message another sent it.
+  int64_t ProcessesNext() const {
+    int64_t t = INT64_MAX;
+    for (int h = 0; h < hosts_; ++h) {
+      if (!Living(h)) continue;
+      const VirtualTime::HostRound& x = vt_.hosts[static_cast<size_t>(h)];
+      t = std::min({t, x.next_ns, x.sent_ns});
+    }
+    return std::max(t, sim_);
+  }
+
+  // The environment's next event or the next latch deadline (simulated).
+  int64_t NextWorldEvent() const {
+    return std::min(ToNs(env_->next_time()), deadlines_.empty() ? INT64_MAX : deadlines_.top().first);
+  }
+  // Steps the earlier of the two, at its time.
+  void StepWorldEvent(std::vector<Touch>& touches) {
+    const int64_t te = ToNs(env_->next_time());
+    const int64_t td = deadlines_.empty() ? INT64_MAX : deadlines_.top().first;
+    sim_ = std::min(te, td);
+    if (te <= td) {
+      touches.clear();
+      if (env_->Step(table_, touches)) ++r_.encounters;
+      for (const Touch& x : touches) {
+        if (table_.CanOpen(x.a, x.sa, x.b, x.sb)) OpenContact(x);
+      }
+    } else {
+      const uint64_t id = deadlines_.top().second;
+      deadlines_.pop();
+      const LatchTable::Latch* L = table_.Find(id);
+      if (L && !L->bonded) {
+        ++r_.timeout_releases;
+        ReleaseLatch(id, false);
+      }
+    }
+    Track();
+  }
+  int64_t Now(int64_t wall) const { return c_.virtual_time ? sim_ : clock_.At(wall); }
   int TargetYield() const {
     const int most = table_.alive_count() / c_.target->size();
     return c_.target_yield > 0 ? c_.target_yield : most;
@@ -286,6 +512,12 @@ class Host final : public WorldHost {
       // Rule events: the world's own writer (of bond losses) is one of them.
       const int own = r == &event_r_ ? 1 : 0;
       if (static_cast<int>(m.current_count) < hosts_ + own) return false;
+    }
+    if (c_.virtual_time) {
+      dds_subscription_matched_status_t m{};
+      dds_get_subscription_matched_status(report_r_.get(), &m);
+      if (static_cast<int>(m.current_count) < hosts_) return false;
+      if (bus::MatchedReadersOfWritersTo(grant_w_.get(), status_r_.get()) < hosts_) return false;
     }
     // Clock readers of robots' processes (those that write robot status),
     // not of observers.
@@ -353,7 +585,12 @@ class Host final : public WorldHost {
     s.contact = id;
     s.state = state;
     s.sim_time_ns = sim_;
-    const dds_return_t rc = dds_write(latch_w_[robot / c_.robots_per_host].get(), &s);
+    const int host = robot / c_.robots_per_host;
+    const dds_return_t rc = dds_write(latch_w_[host].get(), &s);
+    if (rc == DDS_RETCODE_OK && c_.virtual_time) {
+      ++vt_.latches_to[static_cast<size_t>(host)];
+      ++vt_.latches_written;
+    }
     if (rc != DDS_RETCODE_OK && table_.alive(robot)) {
       spdlog::warn("cannot write a latch state to robot {}: {}", robot, dds_strretcode(rc));
     }
@@ -449,34 +686,45 @@ class Host final : public WorldHost {
     });
   }
 
+  // Latch requests: applied as they come in real time; in virtual time
+  // counted and kept for the end of the round.
   void TakeRequests() {
     bus::TakeAll<flotilla_dds_LatchRequest>(
         request_r_.get(), [&](const flotilla_dds_LatchRequest& q, const dds_sample_info_t& info) {
           if (!info.valid_data || !FromRobotsHost(request_s_, info, q.robot, "latch request")) return;
+          if (c_.virtual_time) ++vt_.requests_in[static_cast<size_t>(HostOf(q.robot))];
           if (const char* why = agent::LatchRequestProblem(limits_, q)) {
             rejected_.Count("latch request", why);
             return;
           }
-          if (!table_.alive(static_cast<int>(q.robot))) return;
-          const int robot = static_cast<int>(q.robot);
-          const LatchTable::Latch* L = table_.At(robot, q.slot);
-          if (!L || L->id != q.contact) return;  // an old contact's word
-          if (!q.keep) {
-            ReleaseLatch(q.contact, q.reason == 1);
-            return;
-          }
-          switch (table_.Keep(robot, q.slot, q.contact)) {
-            case LatchTable::KeepResult::kBonded: {
-              const LatchTable::Latch B = *table_.Find(q.contact);
-              env_->OnBonded(B);
-              SendLatch(B.a, B.sa, B.b, B.sb, B.id, 2);
-              SendLatch(B.b, B.sb, B.a, B.sa, B.id, 2);
-              break;
-            }
-            case LatchTable::KeepResult::kCannotBond: ReleaseLatch(q.contact, false); break;
-            default: break;
+          if (c_.virtual_time) {
+            vt_.requests.push_back(q);
+          } else {
+            ApplyRequest(q);
           }
         });
+  }
+
+  void ApplyRequest(const flotilla_dds_LatchRequest& q) {
+    if (!table_.alive(static_cast<int>(q.robot))) return;
+    const int robot = static_cast<int>(q.robot);
+    const LatchTable::Latch* L = table_.At(robot, q.slot);
+    if (!L || L->id != q.contact) return;  // an old contact's word
+    if (!q.keep) {
+      ReleaseLatch(q.contact, q.reason == 1);
+      return;
+    }
+    switch (table_.Keep(robot, q.slot, q.contact)) {
+      case LatchTable::KeepResult::kBonded: {
+        const LatchTable::Latch B = *table_.Find(q.contact);
+        env_->OnBonded(B);
+        SendLatch(B.a, B.sa, B.b, B.sb, B.id, 2);
+        SendLatch(B.b, B.sb, B.a, B.sa, B.id, 2);
+        break;
+      }
+      case LatchTable::KeepResult::kCannotBond: ReleaseLatch(q.contact, false); break;
+      default: break;
+    }
   }
 
   // Link messages a robot sent before its own writer to the peer's process
@@ -519,8 +767,7 @@ class Host final : public WorldHost {
 
   // A robot's half of a rule, or its reset: from its process, in order, and
   // with labels and connectors the ruleset can produce.
-  bool EventHolds(const flotilla_dds_RuleEvent& e, const dds_sample_info_t& info) {
-    if (!FromRobotsHost(event_s_, info, e.robot, "rule event")) return false;
+  bool EventHolds(const flotilla_dds_RuleEvent& e) {
     if (const char* why = agent::RuleEventProblem(limits_, e)) {
       rejected_.Count("rule event", why);
       return false;
@@ -549,15 +796,25 @@ class Host final : public WorldHost {
           from && bus::SameParticipant(from->participant, self_)) {
         return;
       }
-      if (!EventHolds(e, info)) return;
-      if (e.kind == bus::kResetEvent) {
-        recorder_.OnReset(ToS(e.sim_time_ns), static_cast<int>(e.robot));
-        return;
+      if (!FromRobotsHost(event_s_, info, e.robot, "rule event")) return;
+      if (c_.virtual_time) ++vt_.events_in[static_cast<size_t>(HostOf(e.robot))];
+      if (!EventHolds(e)) return;
+      if (c_.virtual_time) {
+        vt_.events.push_back(e);
+      } else {
+        ApplyEvent(e);
       }
-      const agent::Effects::Applied ap = agent::AppliedOf(e);
-      const int peer = static_cast<int>(e.peer);
-      recorder_.OnApplied(static_cast<int>(e.robot), peer, ap, ToS(e.sim_time_ns), table_.assemblies());
     });
+  }
+
+  void ApplyEvent(const flotilla_dds_RuleEvent& e) {
+    if (e.kind == bus::kResetEvent) {
+      recorder_.OnReset(ToS(e.sim_time_ns), static_cast<int>(e.robot));
+      return;
+    }
+    const agent::Effects::Applied ap = agent::AppliedOf(e);
+    const int peer = static_cast<int>(e.peer);
+    recorder_.OnApplied(static_cast<int>(e.robot), peer, ap, ToS(e.sim_time_ns), table_.assemblies());
   }
 
   void TakeStatus() {
@@ -775,6 +1032,7 @@ class Host final : public WorldHost {
     if (running_) {
       // Rule events already on their way belong to the run.
       TakeEvents();
+      ApplyLateEvents();
       r_.wall_s = ToS(bus::MonotonicNs() - epoch_);
     }
     r_.end = end;
@@ -800,6 +1058,7 @@ class Host final : public WorldHost {
     if (running_) {
       dds_sleepfor(DDS_MSECS(50));  // one more hop for what was sent as the stop went out
       TakeEvents();
+      ApplyLateEvents();
     }
     r_.bonds_lost = recorder_.bonds_lost();
     r_.label_resets = recorder_.resets();
@@ -853,6 +1112,24 @@ class Host final : public WorldHost {
   std::set<std::array<uint8_t, 16>> ready_observers_;  // participants of monitors that hear every process
   int64_t robots_seen_at_ = 0;                          // wall: every robot's status seen
   bool observers_warned_ = false;
+  // Virtual time: the rounds (RunVirtual).
+  struct VirtualTime {
+    struct HostRound {
+      uint64_t round = 0;  // its last report's
+      int64_t next_ns = INT64_MAX, sent_ns = INT64_MAX;
+      uint64_t requests = 0, events = 0;  // sent in all, as it counts them
+      std::vector<uint64_t> links_to;     // link messages it sent to each process, in all
+    };
+    uint64_t round = 0;
+    std::vector<HostRound> hosts;
+    std::vector<uint64_t> links_to, latches_to;     // what each process must have received
+    uint64_t latches_written = 0;
+    std::vector<uint64_t> requests_in, events_in;   // what each process's arrived
+    std::vector<flotilla_dds_LatchRequest> requests;  // this round's, to apply at its end
+    std::vector<flotilla_dds_RuleEvent> events;
+  } vt_;
+  bus::Entity grant_w_, report_r_;
+  bus::Senders report_s_;
 };
 
 }  // namespace

@@ -51,6 +51,9 @@ struct WorldConfig {
   double observer_wait_s = 10;
   // A secure run's world credentials (deploy/run_security.h).
   std::optional<bus::SecurityFiles> security;
+  // Virtual time: the world grants time to the processes round by round
+  // (agent/PROTOCOL.md) instead of running a clock at the factor.
+  bool virtual_time = false;
 };
 
 // How a run ended (the Clock topic's reason codes).

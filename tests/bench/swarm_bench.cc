@@ -7,10 +7,13 @@
 //   2. error of the emulated delay (const 1 s simulated) at arrival;
 //   3. discovery time, CPU and memory of 24, 50 and 100 robot processes;
 //   4. DDS Security's cost: discovery, hop latency and CPU, secure beside insecure;
-//   5. the scaling mode: 1,000 robots in 10 processes of 100.
+//   5. the scaling mode: 1,000 robots in 10 processes of 100;
+//   6. virtual time beside real time: the chain over a 1 s, lossy link, 24
+//      processes, the same seeds: simulated seconds per wall second, the
+//      delay error, and whether two virtual-time runs of a seed agree.
 //
-//   build/default/tests/bench/swarm_bench [--quick | --security]   (--quick: skips 100 and 1,000;
-//   --security: DDS Security's cost alone)
+//   build/default/tests/bench/swarm_bench [--quick | --security | --virtual [RUNS]]   (--quick: skips
+//   100 and 1,000; --security: DDS Security's cost alone; --virtual: section 6 alone, RUNS seeds)
 #include <signal.h>
 #include <unistd.h>
 
@@ -134,6 +137,7 @@ class Ddsperf {
 
 struct SwarmRun {
   nlohmann::json summary;
+  std::string history;   // history.pb's bytes
   double cpu_busy = -1;  // fraction of all cores while running
   double rss_mib = 0, pss_mib = 0;
 };
@@ -166,6 +170,7 @@ SwarmRun Swarm(const std::string& tag, const std::vector<std::string>& args, dou
   std::tie(r.rss_mib, r.pss_mib) = Memory(dir);
   g.WaitAll(wall_s + 60);
   r.summary = ReadJson(dir / "summary.json");
+  r.history = Slurp(dir / "history.pb");
   fs::remove_all(dir);
   return r;
 }
@@ -181,9 +186,51 @@ double Num(const nlohmann::json& j, std::initializer_list<const char*> path) {
 
 }  // namespace
 
+// Section 6: each seed run in real time at 100x and twice in virtual time,
+// to the same simulated time limit.
+void VirtualBesideReal(int seeds) {
+  std::printf("6. virtual time beside real time: the chain, 24 processes, link const:1 s, 20 %% loss, "
+              "to 3000 s simulated, %d seeds\n", seeds);
+  double real_rate = 0, virtual_rate = 0, real_err = 0;
+  int alike = 0, n = 0;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const std::vector<std::string> link = {"--link-delay", "const:1", "--loss",   "0.2",
+                                           "--time-limit", "3000",    "--domain", "222",
+                                           "--seed",       std::to_string(seed), "--no-record"};
+    std::vector<std::string> real = link, virt = link;
+    real.insert(real.end(), {"--rtf", "100"});
+    virt.push_back("--virtual-time");
+    const SwarmRun r = Swarm("real", real, 120);
+    const SwarmRun v1 = Swarm("virtual", virt, 300);
+    const SwarmRun v2 = Swarm("virtual", virt, 300);
+    const double rr = Num(r.summary, {"world", "sim_s"}) / std::max(1e-9, Num(r.summary, {"world", "wall_s"}));
+    const double vr = Num(v1.summary, {"world", "sim_s"}) / std::max(1e-9, Num(v1.summary, {"world", "wall_s"}));
+    const double err = Num(r.summary, {"link", "delay_error_sim_s", "p99"});
+    const bool same = !v1.history.empty() && v1.history == v2.history;
+    std::printf("   seed %d: real time at 100x %6.1f simulated s a wall s (delay error p99 %.3f s of 1 s); virtual "
+                "time %6.1f (%.2fx), its two runs %s\n",
+                seed, rr, err, vr, vr / std::max(1e-9, rr), same ? "identical" : "DIFFERENT");
+    real_rate += rr;
+    virtual_rate += vr;
+    real_err += err;
+    alike += same;
+    ++n;
+  }
+  if (n == 0) return;
+  std::printf("   mean: real time %.1f, virtual time %.1f simulated s a wall s (%.2fx real time at 100x); delay error "
+              "p99 %.3f s in real time, 0 in virtual time; %d of %d seeds gave identical virtual-time histories\n",
+              real_rate / n, virtual_rate / n, virtual_rate / std::max(1e-9, real_rate), real_err / n, alike, n);
+}
+
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   const bool security_only = argc > 1 && std::string(argv[1]) == "--security";
+  if (argc > 1 && std::string(argv[1]) == "--virtual") {
+    setvbuf(stdout, nullptr, _IOLBF, 0);
+    setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
+    VirtualBesideReal(argc > 2 ? std::max(1, std::atoi(argv[2])) : 3);
+    return 0;
+  }
   setvbuf(stdout, nullptr, _IOLBF, 0);  // figures as they come
   setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
 
@@ -300,5 +347,6 @@ int main(int argc, char** argv) {
                 Num(w, {"contacts"}), Num(w, {"links"}), Num(w, {"final_yield"}), s.cpu_busy * 100, s.rss_mib,
                 s.pss_mib, s.pss_mib / 1000);
   }
+  if (!security_only) VirtualBesideReal(quick ? 1 : 3);
   return 0;
 }

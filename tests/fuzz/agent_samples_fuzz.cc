@@ -9,6 +9,7 @@
 
 #include "agent/controller.h"
 #include "agent/sample_checks.h"
+#include "tests/fuzz/fuzz_files.h"
 #include "tests/fuzz/fuzz_input.h"
 #include "tests/fuzz/fuzz_swarm.h"
 
@@ -50,7 +51,24 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::FuzzInput in(data, size);
   agent::Effects out;
   for (int step = 0; step < 4096 && !in.empty(); ++step) {
-    switch (in.Below(4)) {
+    switch (in.Below(5)) {
+      case 4: {  // a virtual-time grant: counts of any length, read as the host reads them
+        constexpr int kHosts = fuzz::FuzzSwarm::kModules / fuzz::FuzzSwarm::kRobotsPerHost;
+        std::vector<uint64_t> links(in.Below(kHosts + 3)), latches(in.Below(kHosts + 3));
+        for (uint64_t& v : links) v = in.Take<uint64_t>();
+        for (uint64_t& v : latches) v = in.Take<uint64_t>();
+        flotilla_dds_TimeGrant g{};
+        g.round = in.Take<uint64_t>();
+        g.time_ns = in.Take<int64_t>();
+        g.links_to._buffer = links.data();
+        g.links_to._length = g.links_to._maximum = static_cast<uint32_t>(links.size());
+        g.latches_to._buffer = latches.data();
+        g.latches_to._length = g.latches_to._maximum = static_cast<uint32_t>(latches.size());
+        if (agent::TimeGrantProblem(kHosts, g)) break;
+        FUZZ_ASSERT(g.links_to._buffer[here.host] == links[static_cast<size_t>(here.host)]);
+        FUZZ_ASSERT(g.time_ns >= 0 && g.round > 0);
+        break;
+      }
       case 0: {
         flotilla_dds_Clock s{};
         s.run_id = in.Take<uint32_t>();

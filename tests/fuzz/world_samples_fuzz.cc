@@ -11,11 +11,13 @@
 #include <array>
 #include <cstring>
 #include <map>
+#include <algorithm>
 #include <vector>
 
 #include "agent/sample_checks.h"
 #include "idl/bus.h"
 #include "idl/control_auth.h"
+#include "tests/fuzz/fuzz_files.h"
 #include "tests/fuzz/fuzz_input.h"
 #include "tests/fuzz/fuzz_swarm.h"
 #include "world/history.h"
@@ -39,7 +41,24 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   double t = 0;
   for (int step = 0; step < 4096 && !in.empty(); ++step) {
     t += 0.5;
-    switch (in.Below(7)) {
+    switch (in.Below(8)) {
+      case 7: {  // a virtual-time report: counts of any length, read as the world reads them
+        constexpr int kHosts = kModules / fuzz::FuzzSwarm::kRobotsPerHost;
+        std::vector<uint64_t> links(in.Below(kHosts + 3));
+        for (uint64_t& v : links) v = in.Take<uint64_t>();
+        flotilla_dds_TimeReport r{};
+        r.host = in.Near(kHosts);
+        r.round = in.Take<uint64_t>();
+        r.next_ns = in.Take<int64_t>();
+        r.sent_ns = in.Take<int64_t>();
+        r.links_to._buffer = links.data();
+        r.links_to._length = r.links_to._maximum = static_cast<uint32_t>(links.size());
+        if (agent::TimeReportProblem(kHosts, r)) break;
+        std::vector<uint64_t> kept(kHosts);
+        std::copy(r.links_to._buffer, r.links_to._buffer + r.links_to._length, kept.begin());
+        FUZZ_ASSERT(r.host < static_cast<uint32_t>(kHosts) && r.next_ns >= 0 && r.sent_ns >= 0);
+        break;
+      }
       case 0: {  // the world's own encounter
         const int a = static_cast<int>(in.Below(kModules)), b = static_cast<int>(in.Below(kModules));
         const int sa = 1 + static_cast<int>(in.Below(n)), sb = 1 + static_cast<int>(in.Below(n));

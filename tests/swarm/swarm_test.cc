@@ -313,9 +313,10 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
 }
 
 // A study of process swarms (--runs, --sweep): each run its own processes
-// and run folder, seeded seed, seed + 1; study.csv (a row per value),
-// study.svg and study.json summing them; every run's history checks. A bad
-// sweep is refused before anything runs.
+// and run folder, seeded seed, seed + 1; study.csv (a row per value and
+// level), study.svg and study.json summing them, the agent level beside
+// (--compare-agents); every run's history checks. A bad sweep is refused
+// before anything runs.
 TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
   const fs::path dir = FreshDir("study");
   const Outcome bad = Shell(kBin + " run " + kSrc + "/deploy/scenarios/swarm_chain.textproto --sweep link.los=0,1 --out " +
@@ -326,11 +327,13 @@ TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
 
   const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_chain.textproto", dir, 16,
                         {"--runs", "2", "--sweep", "link.loss=0,0.2", "--target-yield", "1",
-                         "--no-record"});
+                         "--no-record", "--compare-agents"});
   ASSERT_EQ(o.code, 0) << o.output;
   const std::string csv = ReadText(dir / "study.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;
-  EXPECT_EQ(csv.rfind("ruleset,link.loss,runs,reached_target_fraction,", 0), 0u) << csv;
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5) << csv;  // a row per value and level
+  EXPECT_EQ(csv.rfind("ruleset,level,link.loss,runs,reached_target_fraction,", 0), 0u) << csv;
+  EXPECT_NE(csv.find(",processes,0.2000,2,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",agents,0.2000,2,"), std::string::npos) << csv;
   EXPECT_TRUE(fs::exists(dir / "study.svg"));
   const nlohmann::json j = ReadJson(dir / "study.json");
   ASSERT_EQ(j["values"].size(), 2u);
@@ -338,6 +341,10 @@ TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
   for (const nlohmann::json& v : j["values"]) {
     ASSERT_EQ(v["runs"].size(), 2u);
     EXPECT_EQ(v["summary"]["reached_target_fraction"], 1.0);
+    // The agent level, seeded as the runs, to the same target yield.
+    ASSERT_EQ(v["agents"]["runs"].size(), 2u);
+    EXPECT_EQ(v["agents"]["summary"]["reached_target_fraction"], 1.0);
+    EXPECT_EQ(v["agents"]["runs"][1]["seed"].get<uint64_t>(), v["agents"]["runs"][0]["seed"].get<uint64_t>() + 1);
     for (const nlohmann::json& r : v["runs"]) {
       const fs::path run = r["run_dir"].get<std::string>();
       EXPECT_EQ(r["exit_code"], 0);
@@ -350,6 +357,58 @@ TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
   }
   EXPECT_NE(seeds[0], seeds[1]) << "the runs of one value share a seed";
   EXPECT_EQ(seeds[0], seeds[2]) << "the values' runs are not seeded alike";
+  Done(dir);
+}
+
+// Virtual time: the world grants time round by round (agent/PROTOCOL.md),
+// so that a run is a function of its seed. Two runs of 8 processes over a
+// lossy, delayed, duplicating and reordering link give the same history,
+// byte for byte, and it checks; another seed gives another; summary.json
+// says the delays were exact.
+TEST(SwarmTest, VirtualTimeRunsAreAFunctionOfTheirSeed) {
+  const fs::path dir = FreshDir("virtual");
+  const std::vector<std::string> link = {"--virtual-time", "--link-delay", "uniform:0.2,1",  "--loss",
+                                         "0.2",            "--duplication", "0.1", "--reordering", "0.2",
+                                         "--no-record"};
+  std::vector<std::string> histories;
+  for (const std::string seed : {"3", "3", "4"}) {
+    const fs::path run = dir / ("run-" + std::to_string(histories.size()));
+    std::vector<std::string> args = link;
+    args.insert(args.end(), {"--seed", seed});
+    const Outcome o = swarm_testing::Run("tests/swarm/chain4_8.textproto", run, 17, args);
+    ASSERT_EQ(o.code, 0) << o.output;
+    EXPECT_NE(o.output.find("virtual time: every link delay exact"), std::string::npos) << o.output;
+    const nlohmann::json sum = ReadJson(run / "summary.json");
+    EXPECT_EQ(sum["time"], "virtual");
+    EXPECT_EQ(sum["link"]["delay_honest"], true);
+    EXPECT_GT(sum["link"]["messages"]["delivered"].get<uint64_t>(), 0u);
+    const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
+    EXPECT_EQ(check.code, 0) << check.output;
+    histories.push_back(ReadText(run / "history.pb"));
+    ExpectNoneLeft(run);
+  }
+  EXPECT_EQ(histories[0], histories[1]) << "one seed, two histories";
+  EXPECT_NE(histories[0], histories[2]) << "two seeds, one history";
+  Done(dir);
+}
+
+// Virtual time with 24 processes on the cross (four connectors used, two
+// update cascades): two runs with one seed build the same history.
+TEST(SwarmTest, VirtualTimeTwentyFourProcessesBuildTheCrossAlike) {
+  const fs::path dir = FreshDir("virtual-cross");
+  std::vector<std::string> histories;
+  for (int i = 0; i < 2; ++i) {
+    const fs::path run = dir / ("run-" + std::to_string(i));
+    const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_cross.textproto", run, 18,
+                                         {"--virtual-time", "--link-delay", "uniform:0.2,1", "--loss", "0.2",
+                                          "--target-yield", "2", "--no-record"});
+    ASSERT_EQ(o.code, 0) << o.output;
+    const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
+    EXPECT_EQ(check.code, 0) << check.output;
+    histories.push_back(ReadText(run / "history.pb"));
+    ExpectNoneLeft(run);
+  }
+  EXPECT_EQ(histories[0], histories[1]) << "one seed, two histories";
   Done(dir);
 }
 
