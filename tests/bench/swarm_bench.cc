@@ -4,7 +4,8 @@
 //      p99) in swarms of 4, 24 and 50 robot processes, beside ddsperf's
 //      one-way latency (ping/pong, same loopback configuration) flat out and
 //      at the rate at which the swarm's processes received, run right after;
-//   2. error of the emulated delay (const 1 s simulated) at arrival;
+//   2. error of the emulated delay (const 1 s simulated) at arrival, at 10x,
+//      100x and 400x, for 24 and 100 processes;
 //   3. discovery time, CPU and memory of 24, 50 and 100 robot processes;
 //   4. DDS Security's cost: discovery, hop latency and CPU, secure beside insecure;
 //   5. the scaling mode: 1,000 robots in 10 processes of 100;
@@ -278,13 +279,21 @@ int main(int argc, char** argv) {
                   hz.c_str(), rp50, rp99, rp50 > 0 ? p50 / rp50 : -1, dp50 > 0 ? p50 / dp50 : -1);
     }
 
-    std::printf("2. error of the emulated delay (const 1 s simulated, 24 robots, 400x)\n");
-    {
-      const SwarmRun s = Swarm("delay", {"--link-delay", "const:1", "--rtf", "400", "--domain", "223"}, 14);
-      const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
-      const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
-      std::printf("   |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us wall)   of 1 s\n", e50,
-                  e50 / 400 * 1e6, e99, e99 / 400 * 1e6);
+    std::printf("2. error of the emulated delay (const 1 s simulated) at arrival, real time, by factor and size\n");
+    for (int n : {24, 100}) {
+      if (quick && n > 24) continue;
+      for (int factor : {10, 100, 400}) {
+        const SwarmRun s = Swarm("delay" + std::to_string(n) + "x" + std::to_string(factor),
+                                 {"--link-delay", "const:1", "--rtf", std::to_string(factor), "--modules",
+                                  std::to_string(n), "--domain", "223", "--no-record"},
+                                 n > 24 ? 40 : 20);
+        const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
+        const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
+        std::printf("   %3d processes at %3dx: |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us "
+                    "wall) of 1 s   (%.0f messages)\n",
+                    n, factor, e50, e50 / factor * 1e6, e99, e99 / factor * 1e6,
+                    Num(s.summary, {"link", "messages", "delivered"}));
+      }
     }
 
     std::printf("3. discovery, CPU and memory of N robot processes (+ world), 50x real time\n");

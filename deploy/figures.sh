@@ -1,0 +1,133 @@
+#!/usr/bin/env bash
+# Regenerates, in place, the figures and tables README.md quotes from runs:
+# each one between the lines "<!-- figures:NAME -->" and
+# "<!-- /figures:NAME -->" of README.md, and the plots under
+# deploy/scenarios/. Run it from a built tree whenever behaviour changes, and
+# commit what it rewrote (git diff shows what moved).
+#
+#   deploy/figures.sh [--bin DIR] [NAME ...]
+#
+# NAME: paper (Figure 3 a, d), agents (the agent-level example), delay (the
+# propagation-delay table and plot), demo (the demo swarm), virtual (a
+# virtual-time swarm), study (a study with the agent level beside), tank
+# (Figure 3 b, e: about 15 minutes on 2 cores). Default: all but tank.
+# DIR: where flotilla is (default build/default/bin).
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bin="$root/build/default/bin"
+names=()
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --bin) bin="$(cd "$2" && pwd)"; shift 2 ;;
+    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "figures.sh: unknown option $1" >&2; exit 2 ;;
+    *) names+=("$1"); shift ;;
+  esac
+done
+[[ ${#names[@]} -gt 0 ]] || names=(paper agents delay demo virtual study)
+[[ -x "$bin/flotilla" ]] || { echo "figures.sh: no flotilla in $bin (build first, or give --bin)" >&2; exit 2; }
+
+cd "$root"
+work="$(mktemp -d /tmp/flotilla-figures-XXXXXX)"
+trap 'rm -rf "$work"' EXIT
+flotilla() { "$bin/flotilla" "$@"; }
+
+# A console block: each command shown as typed ("$ flotilla ..."), then what
+# it printed (stdout and stderr, as a terminal shows them).
+console() {
+  local out="$1"; shift
+  {
+    echo '```console'
+    for cmd in "$@"; do
+      echo "\$ $cmd"
+      eval "$cmd" 2>&1 || true
+    done
+    echo '```'
+  } > "$out"
+}
+
+# Replaces what README.md holds between the markers of NAME by FILE.
+replace() {
+  local name="$1" file="$2"
+  grep -qx "<!-- figures:$name -->" README.md || { echo "figures.sh: README.md has no figures:$name marker" >&2; exit 1; }
+  awk -v name="$name" -v file="$file" '
+    $0 == "<!-- figures:" name " -->" { print; while ((getline line < file) > 0) print line; skip = 1; next }
+    $0 == "<!-- /figures:" name " -->" { skip = 0 }
+    !skip { print }' README.md > "$work/README.md"
+  cat "$work/README.md" > README.md
+  echo "figures.sh: $name rewritten"
+}
+
+# 1234567.8 -> 1,234,568
+commas() { awk '{ n = sprintf("%.0f", $1); s = ""; while (length(n) > 3) { s = "," substr(n, length(n) - 2) s; n = substr(n, 1, length(n) - 3) } print n s }' <<< "$1"; }
+
+paper() {
+  console "$work/paper.md" "flotilla sim deploy/scenarios/paper_chain.textproto --csv $work/chain.csv --svg deploy/scenarios/paper_chain.svg"
+  sed -i "s|$work/||g" "$work/paper.md"
+  replace paper "$work/paper.md"
+  flotilla sim deploy/scenarios/paper_cross.textproto --svg deploy/scenarios/paper_cross.svg > /dev/null
+}
+
+agents() {
+  console "$work/agents.md" \
+    "flotilla sim --target deploy/targets/chain6.textproto --level agents --runs 20 --encounter-rate 0.4 --link-delay uniform:0.05,0.2 --loss 0.1 --history $work/h.pb" \
+    "flotilla check $work/h.pb"
+  sed -i "s|$work/||g" "$work/agents.md"
+  replace agents "$work/agents.md"
+}
+
+delay() {
+  flotilla sim deploy/scenarios/delay_chain.textproto --sweep link.delay=0,0.1,0.5,1,2 --csv "$work/delay.csv" \
+    --svg deploy/scenarios/delay_chain.svg > "$work/delay.txt"
+  {
+    echo '| hop delay (s) | reached the maximum | mean time to it (s) | median (s) | aborted transactions / run | stale-label firings / run | wrong structures / run |'
+    echo '|---|---|---|---|---|---|---|'
+    tail -n +2 "$work/delay.csv" | while IFS=, read -r _ value _ reached _ tmean tq50 wrong aborted _ stale _; do
+      printf '| %s | %.0f %% | %s | %s | %s | %.2f | %.2f |\n' "$(awk '{ printf "%g", $1 }' <<< "$value")" \
+        "$(awk '{ print $1 * 100 }' <<< "$reached")" "$(commas "$tmean")" "$(commas "$tq50")" "$(commas "$aborted")" \
+        "$stale" "$wrong"
+    done
+  } > "$work/delay.md"
+  replace delay "$work/delay.md"
+}
+
+demo() {
+  rm -rf runs/demo
+  console "$work/demo.md" "flotilla run deploy/scenarios/swarm_chain.textproto --out runs/demo" \
+    "flotilla check runs/demo/history.pb"
+  replace demo "$work/demo.md"
+}
+
+virtual() {
+  rm -rf runs/virtual
+  console "$work/virtual.md" "flotilla run deploy/scenarios/swarm_chain.textproto --virtual-time --link-delay const:1 --loss 0.2 --duplication 0.1 --reordering 0.1 --no-record --out runs/virtual"
+  replace virtual "$work/virtual.md"
+}
+
+study() {
+  rm -rf runs/study
+  console "$work/study.md" "flotilla run tests/swarm/chain4_8.textproto --runs 3 --sweep link.loss=0,0.2 --compare-agents --no-record --out runs/study"
+  replace study "$work/study.md"
+}
+
+tank() {
+  flotilla sim deploy/scenarios/tank_chain.textproto --svg deploy/scenarios/tank_chain.svg > "$work/tank_chain.txt"
+  flotilla sim deploy/scenarios/tank_cross.textproto --svg deploy/scenarios/tank_cross.svg > "$work/tank_cross.txt"
+  {
+    echo '```console'
+    for t in chain cross; do
+      echo "\$ flotilla sim deploy/scenarios/tank_$t.textproto --svg deploy/scenarios/tank_$t.svg"
+      cat "$work/tank_$t.txt"
+    done
+    echo '```'
+  } > "$work/tank.md"
+  replace tank "$work/tank.md"
+}
+
+for name in "${names[@]}"; do
+  case "$name" in
+    paper|agents|delay|demo|virtual|study|tank) "$name" ;;
+    *) echo "figures.sh: no figure \"$name\" (paper, agents, delay, demo, virtual, study, tank)" >&2; exit 2 ;;
+  esac
+done
