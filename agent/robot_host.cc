@@ -455,6 +455,11 @@ class Host final : public RobotHost {
     });
     for (const Grant& g : got) {
       running_ = true;
+      // Nothing new to receive and nothing due by then: this process sits
+      // the round out, as the world decides from the same grant.
+      if (g.links == granted_links_ && g.latches == granted_latches_ && NextDue() > g.time_ns) continue;
+      granted_links_ = g.links;
+      granted_latches_ = g.latches;
       if (!RunRound(g.round, g.time_ns, g.links, g.latches)) return false;
     }
     return true;
@@ -941,6 +946,7 @@ class Host final : public RobotHost {
   uint64_t requests_out_ = 0, events_out_ = 0;
   int64_t round_sent_ns_ = INT64_MAX;
   uint64_t links_in_ = 0, latches_in_ = 0;
+  uint64_t granted_links_ = UINT64_MAX, granted_latches_ = UINT64_MAX;  // the last grant taken part in
   std::vector<flotilla_dds_LatchState> pending_latches_;
   std::vector<flotilla_dds_LinkMessage> arrived_;
 };

@@ -34,6 +34,10 @@ CLI::App* AddSynthCommand(CLI::App& app, SynthArgs& a) {
   cmd->add_flag("--verify", a.verify,
                 "Explore every reachable configuration of a small swarm; exit 1 on deadlock, stable wrong "
                 "structures or a target that is not absorbing");
+  cmd->add_flag("--async", a.verify_async,
+                "With --verify: each update is a message in flight along a bond, delivered by a transition of its "
+                "own among links and unlinks anywhere; exit 1 also if a shape the instant model never forms is "
+                "reachable (the shortest trace to it is printed)");
   cmd->add_option("--modules", a.modules, "Swarm size: for the maximum yield (default 24) and --verify (default 2|V|)");
   cmd->add_option("--max-states", a.max_states, "--verify stops after this many states")->capture_default_str();
   return cmd;
@@ -97,11 +101,24 @@ int RunSynth(const SynthArgs& a, std::ostream& out, std::ostream& err) {
     report.invariants = synth::CheckInvariants(*target, *synthesis);
     failed |= !report.invariants->empty();
   }
+  if (a.verify_async && !a.verify) return fail(Status::InvalidArgument("--async goes with --verify"));
   if (a.verify) {
     synth::VerifyOptions vo;
     vo.modules = a.modules.value_or(2 * target->size());
     vo.max_states = a.max_states;
+    vo.async = a.verify_async;
     const auto start = std::chrono::steady_clock::now();
+    // A long exploration says how far it has come, every few seconds.
+    auto last = start;
+    vo.progress = [&](size_t found, size_t explored) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::seconds(5)) return;
+      last = now;
+      err << "flotilla synth: verify: " << found << " states found, " << explored << " explored ("
+          << static_cast<int>(std::chrono::duration<double>(now - start).count()) << " s; --max-states "
+          << a.max_states << ")\n"
+          << std::flush;
+    };
     auto v = synth::Verify(*report.ruleset, *target, vo);
     report.verify_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!v.ok()) return fail(v.status());

@@ -22,6 +22,7 @@ struct SynthArgs {
   std::string format = "paper";
   bool check = false;
   bool verify = false;
+  bool verify_async = false;  // --async: updates as messages in flight
   std::optional<int> modules;
   size_t max_states = 1'000'000;
 };

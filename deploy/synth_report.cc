@@ -75,8 +75,9 @@ std::string PaperText(const SynthReport& r) {
   }
   if (r.verify) {
     const synth::VerifyReport& v = *r.verify;
-    out += "verify: " + std::to_string(v.modules) + " modules, " + std::to_string(v.states) + " states, " +
-           std::to_string(v.transitions) + " transitions, " + Seconds(r.verify_seconds) + "\n";
+    out += std::string("verify") + (v.async ? " (asynchronous updates)" : "") + ": " + std::to_string(v.modules) +
+           " modules, " + std::to_string(v.states) + " states, " + std::to_string(v.transitions) + " transitions, " +
+           Seconds(r.verify_seconds) + "\n";
     if (!v.complete) out += "  INCOMPLETE: stopped at the state limit; raise --max-states\n";
     if (v.complete && v.max_yield > 0) {
       if (v.deadlocked_states == 0) {
@@ -92,6 +93,20 @@ std::string PaperText(const SynthReport& r) {
     } else {
       out += "  stable non-target structures (no rule can change them):\n";
       for (const std::string& s : v.stable_wrong) out += "    " + s + "\n";
+    }
+    if (v.async) {
+      if (v.wrong_shapes.empty()) {
+        out += "  no shape the instant model never forms\n";
+      } else {
+        out += "  WRONG STRUCTURES: shapes the instant model never forms:\n";
+        for (const std::string& s : v.wrong_shapes) out += "    " + s + "\n";
+      }
+      if (!v.trace.empty()) {
+        out += "  shortest trace to a wrong structure (" + std::to_string(v.trace.size() - 1) + " transitions):\n";
+        for (size_t i = 0; i < v.trace.size(); ++i) {
+          out += "    " + (i + 1 < v.trace.size() ? std::to_string(i + 1) + ". " : std::string()) + v.trace[i] + "\n";
+        }
+      }
     }
   }
   return out;
@@ -156,6 +171,9 @@ nlohmann::json Json(const SynthReport& r) {
                      {"example_deadlock", v.example_deadlock},
                      {"target_absorbing", v.target_absorbing},
                      {"stable_wrong", v.stable_wrong},
+                     {"async", v.async},
+                     {"wrong_shapes", v.wrong_shapes},
+                     {"trace", v.trace},
                      {"seconds", r.verify_seconds}};
   }
   return doc;

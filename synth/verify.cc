@@ -28,6 +28,13 @@ struct State {
   std::vector<std::string> keys;  // canonical key of each component, sorted
 };
 
+// A transition, as it acted on the components of the state it left.
+struct Move {
+  enum Kind { kLink, kUnlink, kUpdate } kind = kLink;
+  uint32_t rule = 0;
+  size_t a = 0, b = 0;  // the components (b: the second of a link)
+};
+
 void Append(std::string& out, int64_t v) {
   // Big-endian with the sign bit flipped, so byte order equals numeric order.
   const uint64_t u = static_cast<uint64_t>(v) ^ (1ull << 63);
@@ -38,8 +45,12 @@ void Append(std::string& out, int64_t v) {
 
 class Explorer {
  public:
-  Explorer(const Ruleset& rs, const Target& t, const VerifyOptions& o)
-      : rs_(rs), t_(t), o_(o), n_(t.connectors()), target_id_(ShapeIdOf(t.AsStructure())) {
+  // `instant_shapes`: asynchronous exploration, against the shapes the
+  // instant model forms.
+  Explorer(const Ruleset& rs, const Target& t, const VerifyOptions& o,
+           const std::set<ShapeId>* instant_shapes = nullptr)
+      : rs_(rs), t_(t), o_(o), n_(t.connectors()), target_id_(ShapeIdOf(t.AsStructure())),
+        async_(instant_shapes != nullptr), instant_shapes_(instant_shapes) {
     for (const Rule& r : rs.rules()) {
       if (r.kind != RuleKind::kLink) continue;
       link_lhs_.insert(r.lhs[0]);
@@ -51,27 +62,33 @@ class Explorer {
     VerifyReport rep;
     rep.modules = o_.modules;
     rep.max_yield = o_.modules / t_.size();
+    rep.async = async_;
     State init;
     for (int i = 0; i < o_.modules; ++i) init.comps.push_back({{Label{}}, {}});
     Normalize(init);
-    Intern(std::move(init));
+    Intern(std::move(init), -1, {});
     for (size_t s = 0; s < states_.size(); ++s) {
       if (states_.size() >= o_.max_states) {
         rep.complete = false;
         break;
       }
-      std::vector<State> next;
+      if (o_.progress && (s & 0xFFFF) == 0xFFFF) o_.progress(states_.size(), s);
+      std::vector<std::pair<State, Move>> next;
       if (Status st = Successors(states_[s], next); !st.ok()) return st;
       std::set<int> targets;  // distinct successor configurations
-      for (State& ns : next) targets.insert(Intern(std::move(ns)));
+      for (auto& [ns, move] : next) targets.insert(Intern(std::move(ns), static_cast<int>(s), move));
       for (int id : targets) edges_.push_back({static_cast<int>(s), id});
     }
     rep.states = states_.size();
     rep.transitions = edges_.size();
 
-    // Yield, stable wrong structures, absorbing targets.
+    // Yield, stable wrong structures, absorbing targets; asynchronously,
+    // shapes the instant model never forms, and the way to the first wrong
+    // structure (states are numbered in breadth-first order).
     std::vector<int> yield(states_.size(), 0);
     std::set<std::string> wrong_seen;
+    std::set<ShapeId> shapes_seen;
+    int first_wrong = -1;
     for (size_t s = 0; s < states_.size(); ++s) {
       const State& st = states_[s];
       for (size_t c = 0; c < st.comps.size(); ++c) {
@@ -79,12 +96,23 @@ class Explorer {
         const bool is_target = IsTarget(st.keys[c], comp);
         if (is_target) ++yield[s];
         const bool changeable = Changeable(comp);
-        if (is_target && changeable) rep.target_absorbing = false;
-        if (!is_target && !changeable && wrong_seen.insert(st.keys[c]).second) {
-          rep.stable_wrong.push_back(Describe(comp));
+        if (is_target && changeable && (!async_ || Quiescent(comp))) rep.target_absorbing = false;
+        bool wrong = false;
+        if (!is_target && !changeable) {
+          wrong = true;
+          if (wrong_seen.insert(st.keys[c]).second) rep.stable_wrong.push_back(Describe(comp));
         }
+        if (async_ && comp.size() > 1) {
+          const ShapeId shape = ShapeIdOf(StructOf(comp));
+          if (!instant_shapes_->count(shape)) {
+            wrong = true;
+            if (shapes_seen.insert(shape).second) rep.wrong_shapes.push_back(Describe(comp));
+          }
+        }
+        if (wrong && first_wrong < 0) first_wrong = static_cast<int>(s);
       }
     }
+    if (async_ && first_wrong >= 0) rep.trace = Trace(first_wrong);
     if (rep.complete && rep.max_yield > 0) {
       std::vector<std::vector<int>> back(states_.size());
       for (auto [from, to] : edges_) back[to].push_back(from);
@@ -114,8 +142,51 @@ class Explorer {
     return rep;
   }
 
+  // Every shape (unlabelled) of more than one module in the states found.
+  std::set<ShapeId> Shapes() const {
+    std::set<ShapeId> out;
+    std::set<std::string> keys;
+    for (const State& s : states_) {
+      for (size_t c = 0; c < s.comps.size(); ++c) {
+        if (s.comps[c].size() > 1 && keys.insert(s.keys[c]).second) out.insert(ShapeIdOf(StructOf(s.comps[c])));
+      }
+    }
+    return out;
+  }
+
  private:
   Structure StructOf(const Comp& c) const { return {n_, c.size(), c.bonds}; }
+
+  // No update rule matches a bond of it: nothing is in flight.
+  bool Quiescent(const Comp& c) const {
+    for (const StructBond& b : c.bonds) {
+      if (!rs_.Find(RuleKind::kUpdate, Rel(c.label[b.u], b.su, n_), Rel(c.label[b.v], b.sv, n_)).empty()) return false;
+    }
+    return true;
+  }
+
+  // The transitions from the initial state to `s`, one line each.
+  std::vector<std::string> Trace(int s) const {
+    std::vector<std::string> lines;
+    for (int at = s; parent_[at].first >= 0; at = parent_[at].first) {
+      const State& from = states_[parent_[at].first];
+      const Move& m = parent_[at].second;
+      const std::string rule = ToString(rs_.rule(m.rule), n_);
+      switch (m.kind) {
+        case Move::kLink:
+          lines.push_back("link " + rule + " joins [" + Describe(from.comps[m.a]) + "] and [" +
+                          Describe(from.comps[m.b]) + "]");
+          break;
+        case Move::kUnlink: lines.push_back("unlink " + rule + " cuts [" + Describe(from.comps[m.a]) + "]"); break;
+        case Move::kUpdate:
+          lines.push_back("update " + rule + " delivered in [" + Describe(from.comps[m.a]) + "]");
+          break;
+      }
+    }
+    std::reverse(lines.begin(), lines.end());
+    lines.push_back("reaches: " + DescribeState(states_[s]));
+    return lines;
+  }
 
   bool IsTarget(const std::string& key, const Comp& c) {
     if (c.size() != t_.size()) return false;
@@ -216,14 +287,17 @@ class Explorer {
     }
   }
 
-  int Intern(State s) {
+  int Intern(State s, int parent, const Move& move) {
     std::string key;
     for (const std::string& k : s.keys) {
       Append(key, static_cast<int64_t>(k.size()));
       key += k;
     }
     auto [it, fresh] = ids_.emplace(std::move(key), static_cast<int>(states_.size()));
-    if (fresh) states_.push_back(std::move(s));
+    if (fresh) {
+      states_.push_back(std::move(s));
+      parent_.push_back({parent, move});
+    }
     return it->second;
   }
 
@@ -317,7 +391,10 @@ class Explorer {
     return ns;
   }
 
-  Status Successors(const State& s, std::vector<State>& out) const {
+  // Asynchronously no closure: each update is delivered by a transition.
+  Status Settle(Comp& c) const { return async_ ? Status::Ok() : Closure(c); }
+
+  Status Successors(const State& s, std::vector<std::pair<State, Move>>& out) const {
     std::set<std::pair<std::string, std::string>> pairs_done;
     for (size_t i = 0; i < s.comps.size(); ++i) {
       for (size_t j = i + 1; j < s.comps.size(); ++j) {
@@ -338,10 +415,10 @@ class Explorer {
                   if (Overlaps(u)) continue;
                   u.label[x] = WriteBack(r.rhs[m.swapped ? 1 : 0], cx, n_);
                   u.label[y + off] = WriteBack(r.rhs[m.swapped ? 0 : 1], cy, n_);
-                  if (Status st = Closure(u); !st.ok()) return st;
+                  if (Status st = Settle(u); !st.ok()) return st;
                   std::vector<Comp> add;
                   add.push_back(std::move(u));
-                  out.push_back(Replace(s, {i, j}, std::move(add)));
+                  out.push_back({Replace(s, {i, j}, std::move(add)), {Move::kLink, m.rule, i, j}});
                 }
               }
             }
@@ -363,10 +440,27 @@ class Explorer {
           cut.label[b.v] = WriteBack(r.rhs[m.swapped ? 0 : 1], b.sv, n_);
           std::vector<Comp> parts = Split(cut);
           for (Comp& p : parts) {
-            if (Status st = Closure(p); !st.ok()) return st;
+            if (Status st = Settle(p); !st.ok()) return st;
           }
-          out.push_back(Replace(s, {i}, std::move(parts)));
+          out.push_back({Replace(s, {i}, std::move(parts)), {Move::kUnlink, m.rule, i, 0}});
         }
+        if (!async_) continue;
+        // An update in flight along this bond, delivered.
+        const auto updates = rs_.Find(RuleKind::kUpdate, Rel(c.label[b.u], b.su, n_), Rel(c.label[b.v], b.sv, n_));
+        for (const Match& m : updates) {
+          if (m.rule != updates[0].rule) {
+            return Status::InvalidArgument("two update rules match one bond: " + ToString(rs_.rule(updates[0].rule), n_) +
+                                           " and " + ToString(rs_.rule(m.rule), n_));
+          }
+        }
+        if (updates.empty()) continue;
+        const Rule& r = rs_.rule(updates[0].rule);
+        Comp next = c;
+        next.label[b.u] = WriteBack(r.rhs[updates[0].swapped ? 1 : 0], b.su, n_);
+        next.label[b.v] = WriteBack(r.rhs[updates[0].swapped ? 0 : 1], b.sv, n_);
+        std::vector<Comp> add;
+        add.push_back(std::move(next));
+        out.push_back({Replace(s, {i}, std::move(add)), {Move::kUpdate, updates[0].rule, i, 0}});
       }
     }
     return Status::Ok();
@@ -408,8 +502,11 @@ class Explorer {
   const int n_;
   const ShapeId target_id_;
   std::set<RelLabel> link_lhs_;
+  const bool async_;
+  const std::set<ShapeId>* instant_shapes_;
   std::unordered_map<std::string, int> ids_;
   std::deque<State> states_;
+  std::vector<std::pair<int, Move>> parent_;  // how each state was first reached (-1: the initial one)
   std::vector<std::pair<int, int>> edges_;
   std::unordered_map<std::string, bool> is_target_;
 };
@@ -425,7 +522,18 @@ StatusOr<VerifyReport> Verify(const Ruleset& rs, const Target& t, const VerifyOp
                                       " but the target has N = " + std::to_string(t.connectors()));
   }
   if (options.modules < 1) return Status::InvalidArgument("verification needs at least one module");
-  return Explorer(rs, t, options).Run();
+  if (!options.async) return Explorer(rs, t, options).Run();
+  // Asynchronous: first the shapes the instant model forms.
+  VerifyOptions instant = options;
+  instant.async = false;
+  Explorer first(rs, t, instant);
+  auto base = first.Run();
+  if (!base.ok()) return base.status();
+  if (!base->complete) {
+    return Status::FailedPrecondition("the instant model's exploration stopped at the state limit; raise it");
+  }
+  const std::set<ShapeId> shapes = first.Shapes();
+  return Explorer(rs, t, options, &shapes).Run();
 }
 
 }  // namespace flotilla::synth

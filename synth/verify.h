@@ -1,10 +1,14 @@
 // Exhaustive verification of a ruleset on a small swarm: every configuration
 // reachable from isolated modules, up to rotation, translation and the
 // identity of modules, under the microscopic model's actions (link with
-// geometry, unlink, instant update closure).
+// geometry, unlink, instant update closure). Asynchronous (`async`): an
+// update is a message in flight along a bond, and its delivery a transition
+// of its own, interleaved with links and unlinks anywhere in the swarm, as
+// when updates take time to propagate.
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,6 +21,9 @@ namespace flotilla::synth {
 struct VerifyOptions {
   int modules = 0;                  // swarm size M (>= 1)
   size_t max_states = 1'000'000;    // stop exploring beyond this many states
+  bool async = false;               // updates delivered one at a time, interleaved
+  // Called now and then on long explorations: states found, states explored.
+  std::function<void(size_t, size_t)> progress = nullptr;
 };
 
 struct VerifyReport {
@@ -34,9 +41,19 @@ struct VerifyReport {
   // reachable states (labelled, with their cells).
   std::vector<std::string> stable_wrong;
   // A finished target is never changed by any rule: no unlink or update
-  // applies to it and no link rule matches one of its free connectors.
+  // applies to it and no link rule matches one of its free connectors (in
+  // the asynchronous model, once its updates have all been delivered).
   bool target_absorbing = true;
-  bool ok() const { return complete && deadlocked_states == 0 && stable_wrong.empty() && target_absorbing; }
+  // Asynchronous: components of a shape the instant model never forms.
+  bool async = false;
+  std::vector<std::string> wrong_shapes;
+  // Asynchronous: the shortest sequence of transitions from isolated modules
+  // to the first wrong structure found (a wrong shape or a stable
+  // non-target), one line each.
+  std::vector<std::string> trace;
+  bool ok() const {
+    return complete && deadlocked_states == 0 && stable_wrong.empty() && target_absorbing && wrong_shapes.empty();
+  }
 };
 
 // Explores the configurations of `options.modules` modules running `rs` for

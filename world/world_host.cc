@@ -368,6 +368,16 @@ class Host final : public WorldHost {
     g.links_to._length = g.links_to._maximum = static_cast<uint32_t>(vt_.links_to.size());
     g.latches_to._buffer = vt_.latches_to.data();
     g.latches_to._length = g.latches_to._maximum = static_cast<uint32_t>(vt_.latches_to.size());
+    // A process with nothing new to receive and nothing due by then sits the
+    // round out (it decides so from the grant as the world does here): most
+    // rounds concern the two robots of one contact.
+    for (size_t h = 0; h < vt_.hosts.size(); ++h) {
+      VirtualTime::HostRound& x = vt_.hosts[h];
+      x.involved = vt_.links_to[h] != x.granted_links || vt_.latches_to[h] != x.granted_latches || x.next_ns <= sim_;
+      if (!x.involved) continue;
+      x.granted_links = vt_.links_to[h];
+      x.granted_latches = vt_.latches_to[h];
+    }
     if (const dds_return_t rc = dds_write(grant_w_.get(), &g); rc != DDS_RETCODE_OK) {
       spdlog::warn("cannot write a time grant: {}", dds_strretcode(rc));
     }
@@ -378,7 +388,7 @@ class Host final : public WorldHost {
   bool RoundDone() const {
     for (int h = 0; h < hosts_; ++h) {
       const VirtualTime::HostRound& x = vt_.hosts[static_cast<size_t>(h)];
-      if (!Living(h)) continue;
+      if (!Living(h) || !x.involved) continue;
       if (x.round < vt_.round || vt_.requests_in[static_cast<size_t>(h)] < x.requests ||
           vt_.events_in[static_cast<size_t>(h)] < x.events) {
         return false;
@@ -440,13 +450,15 @@ class Host final : public WorldHost {
   }
 
   // The earliest time a living process has something due: its own next
-  // event, or a link message another sent it.
+  // event, or a link message another sent it in this round (one sent
+  // earlier is its receiver's next event since).
   int64_t ProcessesNext() const {
     int64_t t = INT64_MAX;
     for (int h = 0; h < hosts_; ++h) {
       if (!Living(h)) continue;
       const VirtualTime::HostRound& x = vt_.hosts[static_cast<size_t>(h)];
-      t = std::min({t, x.next_ns, x.sent_ns});
+      t = std::min(t, x.next_ns);
+      if (x.round == vt_.round) t = std::min(t, x.sent_ns);
     }
     return std::max(t, sim_);
   }
@@ -1119,6 +1131,10 @@ class Host final : public WorldHost {
       int64_t next_ns = INT64_MAX, sent_ns = INT64_MAX;
       uint64_t requests = 0, events = 0;  // sent in all, as it counts them
       std::vector<uint64_t> links_to;     // link messages it sent to each process, in all
+      // What the last grant it took part in said it must have received, and
+      // whether it takes part in this one.
+      uint64_t granted_links = UINT64_MAX, granted_latches = UINT64_MAX;
+      bool involved = false;
     };
     uint64_t round = 0;
     std::vector<HostRound> hosts;

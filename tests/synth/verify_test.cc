@@ -106,5 +106,48 @@ TEST(VerifyTest, RandomTreesUnderRgs) {
   }
 }
 
+// Asynchronous updates (updates delivered one at a time, among links
+// anywhere): RGS on the chain of 4 lets a dimer link to the end of a
+// 4-chain whose update has not arrived, a 6-chain the instant model never
+// forms; the shortest trace is the five transitions that do it.
+TEST(VerifyTest, AsyncUpdatesLetRgsBuildAChainTooLong) {
+  const Target t = testing::Named("chain4");
+  const Ruleset rs = Synth(t, Algorithm::kRgs);
+  VerifyOptions o{8};
+  o.async = true;
+  auto r = Verify(rs, t, o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r->async);
+  EXPECT_FALSE(r->ok());
+  ASSERT_FALSE(r->wrong_shapes.empty());
+  EXPECT_EQ(r->wrong_shapes[0].rfind("6 modules:", 0), 0u) << r->wrong_shapes[0];
+  ASSERT_EQ(r->trace.size(), 6u);  // five transitions, then the state reached
+  for (size_t i = 0; i < 5; ++i) EXPECT_EQ(r->trace[i].rfind("link ", 0), 0u) << r->trace[i];
+  EXPECT_NE(r->trace[5].find("6 modules"), std::string::npos) << r->trace[5];
+  // The instant model on the same swarm builds no such thing.
+  const VerifyReport instant = Check(rs, t, 8);
+  EXPECT_TRUE(instant.ok()) << instant.example_deadlock;
+  EXPECT_TRUE(instant.trace.empty());
+}
+
+// A ruleset without updates (Linchpin) has nothing in flight: the
+// asynchronous exploration is the instant one, and safe.
+TEST(VerifyTest, AsyncUpdatesChangeNothingWithoutUpdates) {
+  for (const char* name : {"chain6", "cross6"}) {
+    const Target t = testing::Named(name);
+    const Ruleset rs = Synth(t, Algorithm::kLinchpin);
+    VerifyOptions o{2 * t.size()};
+    const VerifyReport instant = Check(rs, t, o.modules);
+    o.async = true;
+    auto r = Verify(rs, t, o);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_EQ(r->states, instant.states) << name;
+    EXPECT_EQ(r->transitions, instant.transitions) << name;
+    EXPECT_TRUE(r->wrong_shapes.empty()) << name;
+    EXPECT_TRUE(r->trace.empty()) << name;
+    EXPECT_EQ(r->ok(), instant.ok()) << name;
+  }
+}
+
 }  // namespace
 }  // namespace flotilla::synth
