@@ -13,8 +13,8 @@
 //      processes, the same seeds: simulated seconds per wall second, the
 //      delay error, and whether two virtual-time runs of a seed agree.
 //
-//   build/default/tests/bench/swarm_bench [--quick | --security | --virtual [RUNS]]   (--quick: skips
-//   100 and 1,000; --security: DDS Security's cost alone; --virtual: section 6 alone, RUNS seeds)
+//   build/default/tests/bench/swarm_bench [--quick | --security | --delay | --virtual [RUNS]]   (--quick:
+//   skips 100 and 1,000; --security, --delay: section 4, 2 alone; --virtual: section 6 alone, RUNS seeds)
 #include <signal.h>
 #include <unistd.h>
 
@@ -187,6 +187,26 @@ double Num(const nlohmann::json& j, std::initializer_list<const char*> path) {
 
 }  // namespace
 
+// Section 2: the emulated delay's error at arrival in real time.
+void DelayError(bool quick) {
+  std::printf("2. error of the emulated delay (const 1 s simulated) at arrival, real time, by factor and size\n");
+  for (int n : {24, 100}) {
+    if (quick && n > 24) continue;
+    for (int factor : {10, 100, 400}) {
+      const SwarmRun s = Swarm("delay" + std::to_string(n) + "x" + std::to_string(factor),
+                               {"--link-delay", "const:1", "--rtf", std::to_string(factor), "--modules",
+                                std::to_string(n), "--domain", "223", "--no-record"},
+                               n > 24 ? 40 : 20);
+      const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
+      const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
+      std::printf("   %3d processes at %3dx: |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us "
+                  "wall) of 1 s   (%.0f messages)\n",
+                  n, factor, e50, e50 / factor * 1e6, e99, e99 / factor * 1e6,
+                  Num(s.summary, {"link", "messages", "delivered"}));
+    }
+  }
+}
+
 // Section 6: each seed run in real time at 100x and twice in virtual time,
 // to the same simulated time limit.
 void VirtualBesideReal(int seeds) {
@@ -226,6 +246,12 @@ void VirtualBesideReal(int seeds) {
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   const bool security_only = argc > 1 && std::string(argv[1]) == "--security";
+  if (argc > 1 && std::string(argv[1]) == "--delay") {
+    setvbuf(stdout, nullptr, _IOLBF, 0);
+    setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
+    DelayError(false);
+    return 0;
+  }
   if (argc > 1 && std::string(argv[1]) == "--virtual") {
     setvbuf(stdout, nullptr, _IOLBF, 0);
     setenv("CYCLONEDDS_URI", ("file://" + kSrc + "/deploy/cyclonedds.xml").c_str(), 1);
@@ -279,22 +305,7 @@ int main(int argc, char** argv) {
                   hz.c_str(), rp50, rp99, rp50 > 0 ? p50 / rp50 : -1, dp50 > 0 ? p50 / dp50 : -1);
     }
 
-    std::printf("2. error of the emulated delay (const 1 s simulated) at arrival, real time, by factor and size\n");
-    for (int n : {24, 100}) {
-      if (quick && n > 24) continue;
-      for (int factor : {10, 100, 400}) {
-        const SwarmRun s = Swarm("delay" + std::to_string(n) + "x" + std::to_string(factor),
-                                 {"--link-delay", "const:1", "--rtf", std::to_string(factor), "--modules",
-                                  std::to_string(n), "--domain", "223", "--no-record"},
-                                 n > 24 ? 40 : 20);
-        const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
-        const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
-        std::printf("   %3d processes at %3dx: |arrival - intended| p50 %.4f s (%.0f us wall)   p99 %.4f s (%.0f us "
-                    "wall) of 1 s   (%.0f messages)\n",
-                    n, factor, e50, e50 / factor * 1e6, e99, e99 / factor * 1e6,
-                    Num(s.summary, {"link", "messages", "delivered"}));
-      }
-    }
+    DelayError(quick);
 
     std::printf("3. discovery, CPU and memory of N robot processes (+ world), 50x real time\n");
     std::vector<int> sizes = {24, 50};

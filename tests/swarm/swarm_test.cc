@@ -412,6 +412,25 @@ TEST(SwarmTest, VirtualTimeTwentyFourProcessesBuildTheCrossAlike) {
   Done(dir);
 }
 
+// Virtual time in the Bullet tank: 24 processes, the world stepping its
+// physics between rounds; two runs with one seed build the same history.
+TEST(SwarmTest, VirtualTimeInTheTankRunsAlike) {
+  const fs::path dir = FreshDir("virtual-tank");
+  std::vector<std::string> histories;
+  for (int i = 0; i < 2; ++i) {
+    const fs::path run = dir / ("run-" + std::to_string(i));
+    const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_tank.textproto", run, 20,
+                                         {"--virtual-time", "--target-yield", "1", "--no-record"});
+    ASSERT_EQ(o.code, 0) << o.output;
+    const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
+    EXPECT_EQ(check.code, 0) << check.output;
+    histories.push_back(ReadText(run / "history.pb"));
+    ExpectNoneLeft(run);
+  }
+  EXPECT_EQ(histories[0], histories[1]) << "one seed, two histories";
+  Done(dir);
+}
+
 // An independent DDS implementation reads the bus: a Fast DDS subscriber
 // (types by fastddsgen from the same IDL) hears the status of all 24 robots.
 TEST(SwarmTest, FastDdsReadsTheRobotStatusOfARunningSwarm) {
