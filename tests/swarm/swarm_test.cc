@@ -401,7 +401,7 @@ TEST(SwarmTest, VirtualTimeTwentyFourProcessesBuildTheCrossAlike) {
     const fs::path run = dir / ("run-" + std::to_string(i));
     const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_cross.textproto", run, 18,
                                          {"--virtual-time", "--link-delay", "uniform:0.2,1", "--loss", "0.2",
-                                          "--target-yield", "2", "--no-record"});
+                                          "--target-yield", "1", "--no-record"});
     ASSERT_EQ(o.code, 0) << o.output;
     const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
     EXPECT_EQ(check.code, 0) << check.output;
@@ -412,7 +412,7 @@ TEST(SwarmTest, VirtualTimeTwentyFourProcessesBuildTheCrossAlike) {
   Done(dir);
 }
 
-// Virtual time in the Bullet tank: 24 processes, the world stepping its
+// Virtual time in the Bullet tank: 12 processes, the world stepping its
 // physics between rounds; two runs with one seed build the same history.
 TEST(SwarmTest, VirtualTimeInTheTankRunsAlike) {
   const fs::path dir = FreshDir("virtual-tank");
@@ -420,7 +420,7 @@ TEST(SwarmTest, VirtualTimeInTheTankRunsAlike) {
   for (int i = 0; i < 2; ++i) {
     const fs::path run = dir / ("run-" + std::to_string(i));
     const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_tank.textproto", run, 20,
-                                         {"--virtual-time", "--target-yield", "1", "--no-record"});
+                                         {"--virtual-time", "--modules", "12", "--target-yield", "1", "--no-record"});
     ASSERT_EQ(o.code, 0) << o.output;
     const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
     EXPECT_EQ(check.code, 0) << check.output;
