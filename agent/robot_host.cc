@@ -109,10 +109,17 @@ class Host final : public RobotHost {
       report_w_ = std::move(w).value();
       grant_s_ = bus::Senders(grant_r_.get());
       // In virtual time this thread takes everything itself: it waits on
-      // the grants and, within a round, on what the round must receive.
-      for (const bus::Entity* r : {&grant_r_, &link_r_, &latch_r_}) {
-        const dds_entity_t cond = dds_create_readcondition(r->get(), DDS_ANY_STATE);
-        if (cond < 0 || dds_waitset_attach(ws_.get(), cond, 0) != DDS_RETCODE_OK) {
+      // the grants and, within a round, on what the round must receive (on
+      // a waitset of its own: between rounds link messages and latch states
+      // wait untaken, and would keep the main one awake).
+      round_ws_ = bus::Entity(dds_create_waitset(pp_.get()));
+      struct Wait {
+        const bus::Entity* reader;
+        const bus::Entity* waitset;
+      };
+      for (const Wait& on : {Wait{&grant_r_, &ws_}, Wait{&link_r_, &round_ws_}, Wait{&latch_r_, &round_ws_}}) {
+        const dds_entity_t cond = dds_create_readcondition(on.reader->get(), DDS_ANY_STATE);
+        if (cond < 0 || dds_waitset_attach(on.waitset->get(), cond, 0) != DDS_RETCODE_OK) {
           return Status::Unavailable("cannot wait on the bus");
         }
       }
@@ -473,14 +480,22 @@ class Host final : public RobotHost {
     const int64_t deadline = WallNs() + kRoundWaitNs;
     for (;;) {
       TakeRoundInputs();
-      if (links_in_ >= want_links && latches_in_ >= want_latches) break;
+      // Before the first report, the world's readers of what this process
+      // writes are matched on this side too: a reliable writer sends
+      // nothing to a reader it has not matched yet, and a round would wait
+      // for it for ever.
+      if (!writers_matched_) {
+        writers_matched_ = bus::MatchedReaders(request_w_.get()) > 0 && bus::MatchedReaders(event_w_.get()) > 0 &&
+                           bus::MatchedReaders(report_w_.get()) > 0;
+      }
+      if (writers_matched_ && links_in_ >= want_links && latches_in_ >= want_latches) break;
       if (WallNs() > deadline) {
         spdlog::error("virtual time: round {} still waits for {} link messages and {} latch states after {:.0f} s",
                       round, want_links > links_in_ ? want_links - links_in_ : 0,
                       want_latches > latches_in_ ? want_latches - latches_in_ : 0, ToS(kRoundWaitNs));
         return false;
       }
-      dds_waitset_wait(ws_.get(), nullptr, 0, kIdleWaitNs);
+      dds_waitset_wait(round_ws_.get(), nullptr, 0, kIdleWaitNs);
     }
     vt_round_ = round;
     vt_now_ = std::max(vt_now_, time_ns);
@@ -938,7 +953,7 @@ class Host final : public RobotHost {
   // sent in all (link messages by process, latch requests, rule events) and
   // the earliest delivery it sent in this round; what it received in all;
   // what arrived for the next round.
-  bus::Entity grant_r_, report_w_;
+  bus::Entity grant_r_, report_w_, round_ws_;
   bus::Senders grant_s_;
   uint64_t vt_round_ = 0;
   int64_t vt_now_ = 0;
@@ -947,6 +962,7 @@ class Host final : public RobotHost {
   int64_t round_sent_ns_ = INT64_MAX;
   uint64_t links_in_ = 0, latches_in_ = 0;
   uint64_t granted_links_ = UINT64_MAX, granted_latches_ = UINT64_MAX;  // the last grant taken part in
+  bool writers_matched_ = false;
   std::vector<flotilla_dds_LatchState> pending_latches_;
   std::vector<flotilla_dds_LinkMessage> arrived_;
 };

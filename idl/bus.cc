@@ -124,6 +124,8 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
     case Topic::kRunControl:
     case Topic::kRunInfo:
     case Topic::kRoster:
+    case Topic::kTimeGrant:
+    case Topic::kTimeReport:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
       dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
@@ -131,8 +133,6 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
     case Topic::kLatchState:
     case Topic::kLatchRequest:
     case Topic::kRuleEvent:
-    case Topic::kTimeGrant:
-    case Topic::kTimeReport:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
       dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
