@@ -27,11 +27,12 @@ InterruptWatcher::InterruptWatcher() {
   });
 }
 
+// The signals stay blocked: a stop that arrives while the process winds
+// down (writing its results, or the sanitizers' exit-time leak check) must
+// not turn a finished run into one killed by SIGTERM.
 InterruptWatcher::~InterruptWatcher() {
   done_.store(true);
   thread_.join();
-  const sigset_t set = Signals();
-  pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
 }
 
 }  // namespace flotilla::deploy

@@ -1,6 +1,7 @@
 // Turns SIGINT and SIGTERM into a flag, without a global: while an
 // InterruptWatcher lives, the signals are blocked in every thread started
-// after it and a watcher thread takes them with sigtimedwait.
+// after it and a watcher thread takes them with sigtimedwait. They stay
+// blocked after it ends, so that the process ends with its own exit code.
 #pragma once
 
 #include <atomic>

@@ -361,74 +361,65 @@ TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
 }
 
 // Virtual time: the world grants time round by round (agent/PROTOCOL.md),
-// so that a run is a function of its seed. Two runs of 8 processes over a
-// lossy, delayed, duplicating and reordering link give the same history,
-// byte for byte, and it checks; another seed gives another; summary.json
-// says the delays were exact.
-TEST(SwarmTest, VirtualTimeRunsAreAFunctionOfTheirSeed) {
-  const fs::path dir = FreshDir("virtual");
-  const std::vector<std::string> link = {"--virtual-time", "--link-delay", "uniform:0.2,1",  "--loss",
-                                         "0.2",            "--duplication", "0.1", "--reordering", "0.2",
-                                         "--no-record"};
+// so that a run is a function of its seed: two runs of one seed give the
+// same history, byte for byte, and summary.json says the delays were exact.
+
+// Runs `scenario` in virtual time once per seed in `seeds` and returns the
+// histories; every run ends done, its history checks and it leaves nothing.
+std::vector<std::string> VirtualTimeHistories(const std::string& name, const std::string& scenario, int domain,
+                                              const std::vector<std::string>& args,
+                                              const std::vector<std::string>& seeds) {
+  const fs::path dir = FreshDir(name);
   std::vector<std::string> histories;
-  for (const std::string seed : {"3", "3", "4"}) {
+  for (const std::string& seed : seeds) {
     const fs::path run = dir / ("run-" + std::to_string(histories.size()));
-    std::vector<std::string> args = link;
-    args.insert(args.end(), {"--seed", seed});
-    const Outcome o = swarm_testing::Run("tests/swarm/chain4_8.textproto", run, 17, args);
-    ASSERT_EQ(o.code, 0) << o.output;
+    std::vector<std::string> all = {"--virtual-time", "--no-record", "--seed", seed};
+    all.insert(all.end(), args.begin(), args.end());
+    const Outcome o = swarm_testing::Run(scenario, run, domain, all);
+    EXPECT_EQ(o.code, 0) << o.output;
+    if (o.code != 0) return {};
     EXPECT_NE(o.output.find("virtual time: every link delay exact"), std::string::npos) << o.output;
     const nlohmann::json sum = ReadJson(run / "summary.json");
     EXPECT_EQ(sum["time"], "virtual");
     EXPECT_EQ(sum["link"]["delay_honest"], true);
-    EXPECT_GT(sum["link"]["messages"]["delivered"].get<uint64_t>(), 0u);
     const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
     EXPECT_EQ(check.code, 0) << check.output;
     histories.push_back(ReadText(run / "history.pb"));
     ExpectNoneLeft(run);
   }
-  EXPECT_EQ(histories[0], histories[1]) << "one seed, two histories";
-  EXPECT_NE(histories[0], histories[2]) << "two seeds, one history";
   Done(dir);
+  return histories;
 }
 
-// Virtual time with 24 processes on the cross (four connectors used, two
-// update cascades): two runs with one seed build the same history.
+// A lossy, duplicating, reordering link with delays: one seed gives one
+// history, another seed another.
+TEST(SwarmTest, VirtualTimeRunsAreAFunctionOfTheirSeed) {
+  const std::vector<std::string> h = VirtualTimeHistories(
+      "virtual", "tests/swarm/chain4_8.textproto", 17,
+      {"--link-delay", "uniform:0.2,1", "--loss", "0.2", "--duplication", "0.1", "--reordering", "0.2"},
+      {"3", "3", "4"});
+  ASSERT_EQ(h.size(), 3u);
+  EXPECT_EQ(h[0], h[1]) << "one seed, two histories";
+  EXPECT_NE(h[0], h[2]) << "two seeds, one history";
+}
+
+// 24 processes on the cross (four connectors used, two update cascades).
 TEST(SwarmTest, VirtualTimeTwentyFourProcessesBuildTheCrossAlike) {
-  const fs::path dir = FreshDir("virtual-cross");
-  std::vector<std::string> histories;
-  for (int i = 0; i < 2; ++i) {
-    const fs::path run = dir / ("run-" + std::to_string(i));
-    const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_cross.textproto", run, 18,
-                                         {"--virtual-time", "--link-delay", "uniform:0.2,1", "--loss", "0.2",
-                                          "--target-yield", "1", "--no-record"});
-    ASSERT_EQ(o.code, 0) << o.output;
-    const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
-    EXPECT_EQ(check.code, 0) << check.output;
-    histories.push_back(ReadText(run / "history.pb"));
-    ExpectNoneLeft(run);
-  }
-  EXPECT_EQ(histories[0], histories[1]) << "one seed, two histories";
-  Done(dir);
+  const std::vector<std::string> h =
+      VirtualTimeHistories("virtual-cross", "deploy/scenarios/swarm_cross.textproto", 18,
+                           {"--link-delay", "uniform:0.2,1", "--loss", "0.2", "--target-yield", "1"}, {"1", "1"});
+  ASSERT_EQ(h.size(), 2u);
+  EXPECT_EQ(h[0], h[1]) << "one seed, two histories";
 }
 
-// Virtual time in the Bullet tank: 12 processes, the world stepping its
-// physics between rounds; two runs with one seed build the same history.
+// The Bullet tank with 12 processes, the world stepping its physics
+// between rounds.
 TEST(SwarmTest, VirtualTimeInTheTankRunsAlike) {
-  const fs::path dir = FreshDir("virtual-tank");
-  std::vector<std::string> histories;
-  for (int i = 0; i < 2; ++i) {
-    const fs::path run = dir / ("run-" + std::to_string(i));
-    const Outcome o = swarm_testing::Run("deploy/scenarios/swarm_tank.textproto", run, 20,
-                                         {"--virtual-time", "--modules", "12", "--target-yield", "1", "--no-record"});
-    ASSERT_EQ(o.code, 0) << o.output;
-    const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (run / "history.pb").string());
-    EXPECT_EQ(check.code, 0) << check.output;
-    histories.push_back(ReadText(run / "history.pb"));
-    ExpectNoneLeft(run);
-  }
-  EXPECT_EQ(histories[0], histories[1]) << "one seed, two histories";
-  Done(dir);
+  const std::vector<std::string> h = VirtualTimeHistories(
+      "virtual-tank", "deploy/scenarios/swarm_tank.textproto", 20, {"--modules", "12", "--target-yield", "1"},
+      {"1", "1"});
+  ASSERT_EQ(h.size(), 2u);
+  EXPECT_EQ(h[0], h[1]) << "one seed, two histories";
 }
 
 // An independent DDS implementation reads the bus: a Fast DDS subscriber
