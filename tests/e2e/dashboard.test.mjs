@@ -117,7 +117,11 @@ test('a live tank swarm: robots drawn, the yield changes, select, pause, resume,
     assert.ok(resumed.run.t > still.run.t);
     await page.waitForTimeout(1500);
     await page.screenshot({ path: join(out, 'dashboard.png') });
-    // A new factor, then stop from the page.
+    // Paused again, so that the swarm (all its dimers in about 150 s
+    // simulated) cannot finish before the page stops it: a new factor, then
+    // stop from the page.
+    await page.click('#pause');
+    await until('the run paused again', async () => (await state(page)).run?.state === 'paused', 10000);
     await page.fill('#rtf-input', '25');
     await page.click('#rtf-set');
     await until('the factor at 25', async () => (await state(page)).run?.rtf === 25, 10000);
