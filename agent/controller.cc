@@ -5,6 +5,12 @@
 
 namespace flotilla::agent {
 
+namespace {
+// A message of the locked protocol: its type and the lock's id.
+Message LockMessage(MsgType type, uint64_t lock) { return {type, TxnKind::kLink, lock, {}, 0, false, RejectReason::kBusy, 0}; }
+constexpr size_t kEndedLocksKept = 64;
+}  // namespace
+
 Controller::Controller(uint32_t id, const synth::Ruleset& rules, const ControllerOptions& options, uint64_t seed)
     : id_(id), rules_(rules), o_(options), n_(rules.connectors()), rng_(seed, id), ports_(rules.connectors() + 1) {}
 
@@ -30,7 +36,10 @@ void Controller::Release(int slot, Effects& out) {
   // it in the meantime: an offer that comes late over it must not be taken,
   // or both robots would apply a link whose latch the world then releases
   // (on our word), leaving them with the labels of a bond that is not there.
-  if (ports_[slot].state == Port::kContact) ports_[slot].state = Port::kFree;
+  if (ports_[slot].state == Port::kContact) {
+    ports_[slot].state = Port::kFree;
+    if (lock_ && lock_->parent == 0 && lock_->link_slot == slot) lock_->release = true;  // the link is off
+  }
 }
 
 double Controller::RetryInterval(int tries) const {
@@ -51,6 +60,18 @@ void Controller::OnContact(int slot, uint32_t peer, int /*peer_slot*/, Effects& 
   p = Port{};
   p.state = Port::kContact;
   p.peer = peer;
+  if (o_.locked) {
+    // One link or unlink at a time in a sub-assembly, and only a quiescent
+    // one: a robot that is locked or still has work refuses the contact.
+    if (lock_ || !Idle()) {
+      Release(slot, out);
+      ++counters_.lock_failed;
+      return;
+    }
+    if (id_ > peer) p.contact_timer = SetTimer(Purpose::kContact, slot, o_.contact_timeout_s, out);
+    BeginLock(slot, 0, out);
+    return;
+  }
   if (id_ < peer) {  // the lower id coordinates the link
     work_.push_back({TxnKind::kLink, slot});
     TryStartWork(out);
@@ -67,8 +88,11 @@ void Controller::Start(TxnKind kind, int slot, Effects& out) {
   t.coordinator = true;
   t.phase = Txn::kOffered;
   const synth::RelLabel mine = synth::Rel(label_, slot, n_);
-  t.last = {MsgType::kOffer, kind, t.id, mine, 0, false, RejectReason::kBusy};
+  t.last = {MsgType::kOffer, kind, t.id, mine, 0, false, RejectReason::kBusy, lock_ ? lock_->id : 0};
   txn_ = t;
+  if (lock_ && lock_->parent == 0 && lock_->txn == 0 && (kind == TxnKind::kLink) == (lock_->link_slot == slot)) {
+    lock_->txn = t.id;  // the transaction the lock was taken for
+  }
   if (o_.test_apply_without_acceptance && kind == TxnKind::kLink) {
     // Broken on purpose: take the first link rule with our label on one side
     // and apply our half now, without waiting for the peer.
@@ -96,6 +120,7 @@ void Controller::TryStartWork(Effects& out) {
     if (ports_[w.slot].state != need) continue;
     Start(w.kind, w.slot, out);
   }
+  TryEndLock(out);
 }
 
 void Controller::QueueUpdates(int except_slot) {
@@ -106,8 +131,166 @@ void Controller::QueueUpdates(int except_slot) {
 }
 
 void Controller::Finish(Effects& out) {
+  const uint64_t done = txn_ ? txn_->id : 0;
   txn_.reset();
+  if (lock_ && lock_->parent == 0 && done != 0 && lock_->txn == done) lock_->release = true;
   TryStartWork(out);
+}
+
+void Controller::SetLockTimer(Purpose p, int tries, Effects& out) {
+  lock_->tries = tries;
+  lock_->timer = SetTimer(p, 0, RetryInterval(tries), out);
+}
+
+// Takes the lock of this robot's sub-assembly, as its root, for a link on
+// `link_slot` or an unlink of `unlink_slot`: passed along every bond, each
+// module answers once its subtree has.
+void Controller::BeginLock(int link_slot, int unlink_slot, Effects& out) {
+  Lock l;
+  l.id = (static_cast<uint64_t>(id_) << 32) | next_lock_++;
+  l.link_slot = link_slot;
+  l.unlink_slot = unlink_slot;
+  for (int s = 1; s <= n_; ++s) {
+    if (ports_[s].state == Port::kBonded) l.children.insert(s);
+  }
+  l.awaiting = l.children;
+  lock_ = l;
+  for (int s : lock_->children) Send(s, LockMessage(MsgType::kLock, lock_->id), out);
+  if (lock_->awaiting.empty()) {
+    LockAnswered(out);
+  } else {
+    SetLockTimer(Purpose::kLockRetry, 1, out);
+  }
+}
+
+void Controller::LockAnswered(Effects& out) {
+  Lock& l = *lock_;
+  l.timer = 0;
+  if (l.parent != 0) {
+    l.answered = true;
+    Send(l.parent, LockMessage(l.failed ? MsgType::kLockFailed : MsgType::kLocked, l.id), out);
+    return;
+  }
+  if (l.failed) {
+    ++counters_.lock_failed;
+    if (l.link_slot && ports_[l.link_slot].state == Port::kContact) Release(l.link_slot, out);
+    l.release = true;
+    TryEndLock(out);
+    return;
+  }
+  l.acquired = true;
+  LockAcquired(out);
+}
+
+// The root's sub-assembly is locked and quiescent: its transaction may go.
+void Controller::LockAcquired(Effects& out) {
+  const int slot = lock_->link_slot ? lock_->link_slot : lock_->unlink_slot;
+  const Port::State need = lock_->link_slot ? Port::kContact : Port::kBonded;
+  if (ports_[slot].state != need) {  // the contact or the bond is gone meanwhile
+    lock_->release = true;
+    TryEndLock(out);
+    return;
+  }
+  if (lock_->unlink_slot || id_ < ports_[slot].peer) {
+    work_.push_back({lock_->link_slot ? TxnKind::kLink : TxnKind::kUnlink, slot});
+    TryStartWork(out);
+  } else if (held_offer_) {  // the coordinator's offer came first
+    const Message m = *held_offer_;
+    held_offer_.reset();
+    OnMessage(slot, m, out);
+  }
+}
+
+// Ends this robot's part in its lock once it is released and idle (every
+// update it had to pass on delivered), and passes the Unlock on.
+void Controller::TryEndLock(Effects& out) {
+  if (!lock_ || !lock_->release || !Idle()) return;
+  const uint64_t id = lock_->id;
+  for (int s : lock_->children) {
+    if (ports_[s].state == Port::kBonded) unlocking_[s] = id;
+  }
+  ended_locks_.push_back(id);
+  if (ended_locks_.size() > kEndedLocksKept) ended_locks_.pop_front();
+  lock_.reset();
+  held_offer_.reset();
+  unlock_tries_ = 1;
+  SendUnlocks(out);
+}
+
+void Controller::SendUnlocks(Effects& out) {
+  for (auto it = unlocking_.begin(); it != unlocking_.end();) {
+    if (ports_[it->first].state != Port::kBonded) {
+      it = unlocking_.erase(it);
+      continue;
+    }
+    Send(it->first, LockMessage(MsgType::kUnlock, it->second), out);
+    ++it;
+  }
+  unlock_timer_ = unlocking_.empty() ? 0 : SetTimer(Purpose::kUnlockRetry, 0, RetryInterval(unlock_tries_), out);
+}
+
+void Controller::OnLockMessage(int slot, const Message& m, Effects& out) {
+  const bool ended = std::find(ended_locks_.begin(), ended_locks_.end(), m.txn) != ended_locks_.end();
+  switch (m.type) {
+    case MsgType::kLock: {
+      if (lock_ && lock_->id == m.txn) {  // again: our answer was lost, or is on its way
+        if (lock_->answered && lock_->parent == slot) {
+          Send(slot, LockMessage(lock_->failed ? MsgType::kLockFailed : MsgType::kLocked, m.txn), out);
+        }
+        return;
+      }
+      if (std::find(refused_locks_.begin(), refused_locks_.end(), m.txn) != refused_locks_.end()) {
+        Send(slot, LockMessage(MsgType::kLockFailed, m.txn), out);  // our answer was lost
+        return;
+      }
+      if (ended || ports_[slot].state != Port::kBonded) return;  // a late copy
+      if (lock_ || !Idle()) {
+        Send(slot, LockMessage(MsgType::kLockFailed, m.txn), out);
+        refused_locks_.push_back(m.txn);  // never to be taken later
+        if (refused_locks_.size() > kEndedLocksKept) refused_locks_.pop_front();
+        return;
+      }
+      Lock l;
+      l.id = m.txn;
+      l.parent = slot;
+      for (int s = 1; s <= n_; ++s) {
+        if (s != slot && ports_[s].state == Port::kBonded) l.children.insert(s);
+      }
+      l.awaiting = l.children;
+      lock_ = l;
+      for (int s : lock_->children) Send(s, LockMessage(MsgType::kLock, m.txn), out);
+      if (lock_->awaiting.empty()) {
+        LockAnswered(out);
+      } else {
+        SetLockTimer(Purpose::kLockRetry, 1, out);
+      }
+      return;
+    }
+    case MsgType::kLocked:
+    case MsgType::kLockFailed:
+      if (!lock_ || lock_->id != m.txn || !lock_->awaiting.erase(slot)) return;
+      lock_->failed |= m.type == MsgType::kLockFailed;
+      if (lock_->awaiting.empty()) LockAnswered(out);
+      return;
+    case MsgType::kUnlock:
+      Send(slot, LockMessage(MsgType::kUnlocked, m.txn), out);
+      if (lock_ && lock_->id == m.txn) {
+        if (lock_->parent == slot) {
+          lock_->release = true;
+          TryEndLock(out);
+        }
+      } else if (!ended) {  // overtook its Lock: that one must not be taken
+        ended_locks_.push_back(m.txn);
+        if (ended_locks_.size() > kEndedLocksKept) ended_locks_.pop_front();
+      }
+      return;
+    case MsgType::kUnlocked: {
+      auto it = unlocking_.find(slot);
+      if (it != unlocking_.end() && it->second == m.txn) unlocking_.erase(it);
+      return;
+    }
+    default: return;
+  }
 }
 
 // Applies this robot's half of the transaction's rule.
@@ -133,6 +316,10 @@ void Controller::ApplyHalf(bool coordinator, Effects& out) {
 }
 
 void Controller::OnMessage(int slot, const Message& m, Effects& out) {
+  if (m.type >= MsgType::kLock) {
+    if (o_.locked) OnLockMessage(slot, m, out);
+    return;
+  }
   Port& port = ports_[slot];
   const bool mine = txn_ && txn_->id == m.txn && txn_->slot == slot;
   switch (m.type) {
@@ -147,6 +334,22 @@ void Controller::OnMessage(int slot, const Message& m, Effects& out) {
       // The coordinator releases a rejected link's latch (and, if it went
       // silent, our contact timer does).
       auto reject = [&](RejectReason why) { Send(slot, {MsgType::kReject, m.kind, m.txn, {}, 0, false, why}, out); };
+      if (o_.locked) {
+        if (m.kind == TxnKind::kLink) {
+          // A link waits for our lock; an offer before it is answered after.
+          if (!lock_ || lock_->parent != 0 || lock_->link_slot != slot) return;
+          if (!lock_->acquired) {
+            held_offer_ = m;
+            return;
+          }
+        } else if (lock_ ? lock_->id != m.lock && slot != lock_->link_slot : m.kind == TxnKind::kUnlink) {
+          // An update from outside our lock (it would change a label the
+          // lock vouched for), or an unlink not under one.
+          ++counters_.busy_rejects;
+          reject(RejectReason::kBusy);
+          return;
+        }
+      }
       if (txn_) {
         ++counters_.busy_rejects;
         reject(RejectReason::kBusy);
@@ -174,6 +377,7 @@ void Controller::OnMessage(int slot, const Message& m, Effects& out) {
       t.last = {MsgType::kAccept, m.kind, m.txn, synth::Rel(label_, slot, n_), pick.rule, pick.swapped,
                 RejectReason::kBusy};
       txn_ = t;
+      if (lock_ && lock_->parent == 0 && m.kind == TxnKind::kLink) lock_->txn = m.txn;
       port.contact_timer = 0;
       Send(slot, t.last, out);
       txn_->timer = SetTimer(Purpose::kRetry, slot, o_.retry_s, out);
@@ -220,6 +424,7 @@ void Controller::OnMessage(int slot, const Message& m, Effects& out) {
       if (txn_->coordinator && txn_->kind == TxnKind::kUpdate && m.reason == RejectReason::kBusy) {
         // The neighbour is busy; the check is still due. Try again a little later.
         SetTimer(Purpose::kBackoff, slot, o_.backoff_s * rng_.Uniform(), out);
+        backoff_.insert(slot);
       }
       if (m.reason == RejectReason::kBusy || m.reason == RejectReason::kAbort) {
         ++counters_.aborted;
@@ -233,6 +438,10 @@ void Controller::OnMessage(int slot, const Message& m, Effects& out) {
       if (mine && !txn_->coordinator && txn_->phase == Txn::kAccepted) {
         ApplyHalf(false, out);
         if (txn_->kind == TxnKind::kUnlink) Release(slot, out);  // the participant lets go last
+        if (txn_->kind == TxnKind::kUnlink && lock_ && lock_->parent == slot) {
+          lock_->parent = 0;  // cut off from the root: this part's lock is ours to end
+          lock_->release = true;
+        }
         const TxnKind kind = txn_->kind;
         Send(slot, {MsgType::kDone, kind, m.txn, {}, 0, false, RejectReason::kBusy}, out);
         port.last_done = m.txn;
@@ -247,6 +456,7 @@ void Controller::OnMessage(int slot, const Message& m, Effects& out) {
       if (mine && txn_->coordinator && txn_->phase == Txn::kCommitted) Finish(out);
       return;
     }
+    default: return;  // the locked protocol's, handled above
   }
 }
 
@@ -259,7 +469,9 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
   switch (info.purpose) {
     case Purpose::kRetry: {
       if (!txn_ || txn_->timer != id) return;
-      if (txn_->tries < (txn_->phase == Txn::kOffered ? o_.max_tries : o_.max_commit_tries)) {
+      // A locked link's participant answers once its own lock is taken.
+      const bool patient = txn_->phase != Txn::kOffered || (o_.locked && txn_->kind == TxnKind::kLink);
+      if (txn_->tries < (patient ? o_.max_commit_tries : o_.max_tries)) {
         ++txn_->tries;
         Send(txn_->slot, txn_->last, out);
         txn_->timer = SetTimer(Purpose::kRetry, txn_->slot, RetryInterval(txn_->tries), out);
@@ -272,7 +484,10 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
         // starved of CPU (or a long burst of loss) must not leave its label
         // stale for good. A dead peer's latch is released by the world,
         // which ends this.
-        if (txn_->kind == TxnKind::kUpdate) SetTimer(Purpose::kBackoff, txn_->slot, o_.backoff_s * rng_.Uniform(), out);
+        if (txn_->kind == TxnKind::kUpdate) {
+          SetTimer(Purpose::kBackoff, txn_->slot, o_.backoff_s * rng_.Uniform(), out);
+          backoff_.insert(txn_->slot);
+        }
         ++counters_.aborted;
       } else {
         Release(txn_->slot, out);
@@ -286,19 +501,52 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
       if (port.state == Port::kContact && port.contact_timer == id && !(txn_ && txn_->slot == info.slot)) {
         Release(info.slot, out);
         ++counters_.aborted;
+        TryEndLock(out);
       }
       return;
     case Purpose::kUnlink:
       if (port.state != Port::kBonded || port.unlink_timer != id) return;
+      if (o_.locked) {
+        if (!lock_ && Idle()) BeginLock(0, info.slot, out);  // not quiescent: this tick is thinned out
+        StartUnlinkClock(info.slot, out);
+        return;
+      }
       if (!txn_) work_.push_back({TxnKind::kUnlink, info.slot});  // busy: this tick is thinned out
       StartUnlinkClock(info.slot, out);
       TryStartWork(out);
       return;
     case Purpose::kBackoff:
+      backoff_.erase(info.slot);
       if (port.state == Port::kBonded && update_pending_.insert(info.slot).second) {
         work_.push_back({TxnKind::kUpdate, info.slot});
       }
       TryStartWork(out);
+      return;
+    case Purpose::kLockRetry:
+      if (!lock_ || lock_->timer != id || lock_->awaiting.empty()) return;
+      if (lock_->tries >= o_.max_commit_tries) {  // silent children: taken for not quiescent
+        lock_->failed = true;
+        lock_->awaiting.clear();
+        LockAnswered(out);
+        return;
+      }
+      for (int s : lock_->awaiting) Send(s, LockMessage(MsgType::kLock, lock_->id), out);
+      SetLockTimer(Purpose::kLockRetry, lock_->tries + 1, out);
+      return;
+    case Purpose::kUnlockRetry:
+      if (id != unlock_timer_) return;
+      unlock_timer_ = 0;
+      if (++unlock_tries_ > o_.max_commit_tries) {
+        // A child that never acknowledges is taken for dead, as in doubt: its
+        // bond goes, and the fragment starts again (OnReleased).
+        for (const auto& [s, lock] : unlocking_) {
+          if (ports_[s].state == Port::kBonded) Release(s, out);
+          ++counters_.timeout_releases;
+        }
+        unlocking_.clear();
+        return;
+      }
+      SendUnlocks(out);
       return;
   }
 }
@@ -306,8 +554,14 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
 void Controller::OnReleased(int slot, Effects& out) {
   Port& port = ports_[slot];
   const bool lost = port.state == Port::kBonded;  // an unlink frees its port before the release
+  if (port.state == Port::kContact && lock_ && lock_->parent == 0 && lock_->link_slot == slot) {
+    lock_->release = true;  // the contact is over
+  }
   port = Port{};
   if (txn_ && txn_->slot == slot) {
+    // A lock's own transaction ends here when its latch goes first (the
+    // participant of an unlink lets go before its Done arrives).
+    if (lock_ && lock_->parent == 0 && lock_->txn == txn_->id) lock_->release = true;
     if (txn_->phase == Txn::kCommitted && txn_->kind != TxnKind::kUnlink) {
       ++counters_.lost_latches;  // our half is applied, the peer's may not be
     } else if (txn_->phase != Txn::kCommitted) {
@@ -325,6 +579,11 @@ void Controller::OnReleased(int slot, Effects& out) {
       out.latches.push_back({s, false});
       ports_[s] = Port{};  // its release, when it comes, is no loss of ours
     }
+    // Every lock of the fragment goes with it: its modules all start again.
+    lock_.reset();
+    held_offer_.reset();
+    unlocking_.clear();
+    backoff_.clear();
     if (label_ != synth::Label{}) {
       out.resets.push_back({label_});
       label_ = synth::Label{};

@@ -19,7 +19,9 @@
 namespace flotilla::agent {
 
 enum class TxnKind : uint8_t { kLink, kUpdate, kUnlink };
-enum class MsgType : uint8_t { kOffer, kAccept, kReject, kCommit, kDone };
+// kLock .. kUnlocked: the locked protocol's (ControllerOptions::locked);
+// their `txn` is the lock's id.
+enum class MsgType : uint8_t { kOffer, kAccept, kReject, kCommit, kDone, kLock, kLocked, kLockFailed, kUnlock, kUnlocked };
 enum class RejectReason : uint8_t { kBusy, kNoRule, kDeclined, kAbort };
 
 // What crosses a latched connector.
@@ -31,6 +33,7 @@ struct Message {
   uint32_t rule = 0;      // Accept: the rule chosen
   bool swapped = false;   // Accept: its orientation, the coordinator taken as x
   RejectReason reason = RejectReason::kBusy;
+  uint64_t lock = 0;      // Offer (locked protocol): the lock its sender holds, 0 for none
 };
 
 struct ControllerOptions {
@@ -46,6 +49,11 @@ struct ControllerOptions {
   double unlink_rate_hz = 0;      // Poisson rate of unlink attempts per bond (the lower id keeps it)
   double p_rev = 0.01;            // probability of an unlink rule without its own p
   double backoff_s = 0.1;         // a busy-rejected update is retried after up to this long
+  // The locked protocol (agent/PROTOCOL.md "The locked protocol"): a link or
+  // an unlink goes ahead only once each sub-assembly it touches is locked
+  // and quiescent (every update delivered), so that no rule fires on a
+  // label an update has not reached yet, whatever the link's delay.
+  bool locked = false;
   // TEST HOOK: a deliberately broken coordinator that applies its half of a
   // link before the participant has accepted. For checker tests only.
   bool test_apply_without_acceptance = false;
@@ -103,6 +111,7 @@ struct ControllerCounters {
   uint64_t timeout_releases = 0;   // latches given up because the peer went silent
   uint64_t lost_latches = 0;       // latches released while a committed half waited for the other
   uint64_t resets = 0;             // back to the initial label after a bond was lost without a rule
+  uint64_t lock_failed = 0;        // locked protocol: links and unlinks given up, their sub-assembly not quiescent
 };
 
 class Controller {
@@ -125,6 +134,7 @@ class Controller {
   uint32_t id() const { return id_; }
   synth::Label label() const { return label_; }
   bool busy() const { return txn_.has_value(); }
+  bool locked() const { return lock_.has_value(); }  // the locked protocol: in a lock of its sub-assembly
   bool bonded(int slot) const { return ports_[slot].state == Port::kBonded; }
   const ControllerCounters& counters() const { return counters_; }
 
@@ -149,7 +159,24 @@ class Controller {
     bool applied_early = false;  // test hook
     Message last;                // what to retransmit
   };
-  enum class Purpose { kRetry, kContact, kUnlink, kBackoff };
+  // Locked protocol: this robot's part in one lock of its sub-assembly, a
+  // tree rooted at the robot that takes it for a link or an unlink.
+  struct Lock {
+    uint64_t id = 0;
+    int parent = 0;           // the slot towards the root; 0 at the root
+    int link_slot = 0;        // root of a link: the contact (its peer's updates cross it)
+    int unlink_slot = 0;      // root of an unlink: the bond to cut
+    uint64_t txn = 0;         // root: the transaction it was taken for
+    std::set<int> children;   // slots it was passed on to
+    std::set<int> awaiting;   // children that have not answered
+    bool failed = false;      // a module of the subtree was not quiescent
+    bool acquired = false;    // root: every module answered locked
+    bool answered = false;    // (not the root) its answer is sent
+    bool release = false;     // Unlock heard (root: its transaction over); ends once idle
+    int tries = 0;
+    uint64_t timer = 0;
+  };
+  enum class Purpose { kRetry, kContact, kUnlink, kBackoff, kLockRetry, kUnlockRetry };
   struct TimerInfo {
     Purpose purpose;
     int slot;
@@ -166,6 +193,17 @@ class Controller {
   void StartUnlinkClock(int slot, Effects& out);
   void Release(int slot, Effects& out);
   synth::RuleKind RuleKindOf(TxnKind k) const;
+  // The locked protocol.
+  // Nothing to do or to pass on: no transaction, no update due, no Unlock
+  // that its child has not acknowledged (that child is still locked).
+  bool Idle() const { return !txn_ && work_.empty() && backoff_.empty() && unlocking_.empty(); }
+  void BeginLock(int link_slot, int unlink_slot, Effects& out);
+  void OnLockMessage(int slot, const Message& m, Effects& out);
+  void LockAnswered(Effects& out);  // every child answered
+  void LockAcquired(Effects& out);  // root: go ahead with its transaction
+  void TryEndLock(Effects& out);
+  void SendUnlocks(Effects& out);
+  void SetLockTimer(Purpose p, int tries, Effects& out);
 
   const uint32_t id_;
   const synth::Ruleset& rules_;
@@ -181,6 +219,15 @@ class Controller {
   };
   std::deque<Work> work_;
   std::set<int> update_pending_;
+  std::set<int> backoff_;  // bonds whose update is retried after a backoff
+  std::optional<Lock> lock_;
+  std::optional<Message> held_offer_;            // a link offer that came before our lock
+  std::unordered_map<int, uint64_t> unlocking_;  // child slot -> lock whose Unlock it has not acknowledged
+  uint64_t unlock_timer_ = 0;
+  int unlock_tries_ = 0;
+  std::deque<uint64_t> ended_locks_;    // recent, so that a late Lock is not taken again
+  std::deque<uint64_t> refused_locks_;  // recent, answered LockFailed (again, if asked again)
+  uint64_t next_lock_ = 1;
   std::unordered_map<uint64_t, TimerInfo> timers_;
   uint64_t next_timer_ = 1;
   uint64_t next_txn_ = 1;

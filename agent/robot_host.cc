@@ -820,6 +820,7 @@ class Host final : public RobotHost {
         m.rule = s.msg.rule;
         m.swapped = s.msg.swapped;
         m.reason = static_cast<uint8_t>(s.msg.reason);
+        m.lock = s.msg.lock;
         m.sent_wall_ns = WallNs();
         m.round = vt_round_;
         if (peer_host == c_.host) {
@@ -903,6 +904,7 @@ class Host final : public RobotHost {
       stats_.counters.busy_rejects += k.busy_rejects;
       stats_.counters.timeout_releases += k.timeout_releases;
       stats_.counters.lost_latches += k.lost_latches;
+      stats_.counters.lock_failed += k.lock_failed;
     }
   }
 

@@ -45,7 +45,7 @@ const char* LinkMessageProblem(const SampleLimits& limits, const HostedRobots& h
       !limits.Connector(s.src_slot)) {
     return "robot or connector out of range";
   }
-  if (s.type > static_cast<uint8_t>(MsgType::kDone) || s.kind > static_cast<uint8_t>(TxnKind::kUnlink) ||
+  if (s.type > static_cast<uint8_t>(MsgType::kUnlocked) || s.kind > static_cast<uint8_t>(TxnKind::kUnlink) ||
       s.reason > static_cast<uint8_t>(RejectReason::kAbort) || !limits.LabelA(s.label_a) ||
       !limits.ConnectorOrNone(s.label_h) || (s.rule != 0 && !limits.Rule(s.rule))) {
     return "impossible message, label or rule";
@@ -93,6 +93,7 @@ Message MessageOf(const flotilla_dds_LinkMessage& s) {
   m.rule = s.rule;
   m.swapped = s.swapped;
   m.reason = static_cast<RejectReason>(s.reason);
+  m.lock = s.lock;
   return m;
 }
 

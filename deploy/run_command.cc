@@ -82,6 +82,8 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--unlink-rate", o.unlink_rate_hz, "Unlink attempts per bond per second");
   cmd->add_option("--retry", o.retry_s, "Retransmission interval, simulated seconds");
   cmd->add_option("--latch-timeout", o.latch_timeout_s, "Simulated seconds a contact may wait for both robots");
+  cmd->add_option("--protocol", o.protocol,
+                  "plain (default) or locked (links wait for quiescent sub-assemblies: no stale-label firings)");
   cmd->add_flag("--dashboard{8350}", a.dashboard_port,
                 "Start the live dashboard with the run and print its URL (--dashboard=PORT; default 8350, or any "
                 "free port if that one is taken; 0: any free port)");
@@ -533,7 +535,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
         << l.domain << ", "
         << (s.swarm.virtual_time ? std::string("virtual time")
                                  : fmt::format("{}x real time", s.swarm.real_time_factor))
-        << (s.swarm.hub ? ", hub discovery" : "")
+        << (s.swarm.hub ? ", hub discovery" : "") << (s.agent.controller.locked ? ", locked protocol" : "")
         << "\n"
         << "  run folder " << l.run_dir.string() << "\n";
     out.flush();
@@ -574,6 +576,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   facts.robots_per_process = s.swarm.robots_per_process;
   facts.real_time_factor = s.swarm.real_time_factor;
   facts.virtual_time = s.swarm.virtual_time;
+  facts.locked = s.agent.controller.locked;
   facts.exit_code = code;
   facts.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   facts.early = w.early;

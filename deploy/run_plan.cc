@@ -38,6 +38,7 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   l->set_rate_hz(s.agent.link.rate_hz);
   p.set_retry_s(s.agent.controller.retry_s);
   p.set_latch_timeout_s(s.agent.latch_timeout_s);
+  p.set_locked(s.agent.controller.locked);
   const double pairs = 0.5 * s.agent.modules * (s.agent.modules - 1);
   p.set_unlink_rate_hz(s.agent.unlink_rate_hz.value_or(s.agent.encounter_rate_hz / pairs));
   p.set_p_rev(s.agent.controller.p_rev);
@@ -156,6 +157,8 @@ StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map
   plan.controller.retry_s = p.retry_s() > 0 ? p.retry_s() : 0.5;
   plan.controller.p_rev = p.p_rev();
   plan.controller.unlink_rate_hz = p.unlink_rate_hz();
+  plan.controller.locked = p.locked();
+  plan.controller.contact_timeout_s = p.latch_timeout_s() > 0 ? p.latch_timeout_s() : 30;
   return plan;
 }
 

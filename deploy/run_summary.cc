@@ -193,6 +193,7 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
   // kept it within a tenth of the smallest (deploy/delay_honesty.h).
   link["delay_sim_s"] = {{"smallest", f.smallest_delay_s}, {"mean", f.mean_delay_s}};
   sum["time"] = f.virtual_time ? "virtual" : "real";
+  sum["protocol"] = f.locked ? "locked" : "plain";
   if (f.virtual_time) {
     // Every message arrives at the time its sender chose, by construction.
     link["delay_error_sim_s"] = {{"p50", 0.0}, {"p99", 0.0}};

@@ -22,6 +22,7 @@ struct RunFacts {
   bool hub = false;
   double real_time_factor = 0;
   bool virtual_time = false;        // time granted round by round: delays exact
+  bool locked = false;              // the locked protocol (agent/PROTOCOL.md)
   int exit_code = 0;
   double wall_s = 0;
   std::vector<std::string> early;  // processes that ended before the world

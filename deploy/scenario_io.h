@@ -76,6 +76,7 @@ struct SimOverrides {
   std::optional<double> encounter_rate_hz, loss, duplication, reordering, link_rate_hz, retry_s, latch_timeout_s,
       unlink_rate_hz;
   std::optional<std::string> link_delay;
+  std::optional<std::string> protocol;  // plain | locked
   // The process swarm.
   std::optional<double> real_time_factor, time_limit_s, pose_rate_hz;
   std::optional<int> robots_per_process, target_yield;

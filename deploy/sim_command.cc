@@ -361,6 +361,8 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--retry", o.retry_s, "Agents: retransmission interval, seconds (default 0.5)");
   cmd->add_option("--latch-timeout", o.latch_timeout_s, "Agents: seconds a contact may wait for both robots (default 30)");
   cmd->add_option("--unlink-rate", o.unlink_rate_hz, "Agents: unlink attempts per bond per second (default: as pair mode)");
+  cmd->add_option("--protocol", o.protocol,
+                  "Agents: plain (default) or locked (links wait for quiescent sub-assemblies: no stale-label firings)");
   cmd->add_option("--history", a.history_path, "Agents: write every run's rule applications (for flotilla check)");
   cmd->add_option("--record", a.record_path,
                   "Agents: record run 0 as MCAP, as a swarm of processes records (flotilla replay, Foxglove)");

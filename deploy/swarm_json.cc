@@ -81,7 +81,7 @@ nlohmann::json HostStatsJson(const agent::HostStats& s, int host, int first_robo
   j["controller"] = {{"offers", c.offers},       {"committed", c.committed},
                      {"aborted", c.aborted},     {"no_rule", c.no_rule},
                      {"busy_rejects", c.busy_rejects}, {"timeout_releases", c.timeout_releases},
-                     {"lost_latches", c.lost_latches}};
+                     {"lost_latches", c.lost_latches}, {"lock_failed", c.lock_failed}};
   j["rejected"] = s.rejected;
   return j;
 }

@@ -38,6 +38,11 @@ CLI::App* AddSynthCommand(CLI::App& app, SynthArgs& a) {
                 "With --verify: each update is a message in flight along a bond, delivered by a transition of its "
                 "own among links and unlinks anywhere; exit 1 also if a shape the instant model never forms is "
                 "reachable (the shortest trace to it is printed)");
+  cmd->add_option("--protocol", a.protocol,
+                  "With --verify --async: plain (default) or locked (a link or unlink only between components "
+                  "with no update in flight, as the locked protocol of the robots guarantees)")
+      ->check(CLI::IsMember({"plain", "locked"}))
+      ->capture_default_str();
   cmd->add_option("--modules", a.modules, "Swarm size: for the maximum yield (default 24) and --verify (default 2|V|)");
   cmd->add_option("--max-states", a.max_states, "--verify stops after this many states")->capture_default_str();
   return cmd;
@@ -102,11 +107,15 @@ int RunSynth(const SynthArgs& a, std::ostream& out, std::ostream& err) {
     failed |= !report.invariants->empty();
   }
   if (a.verify_async && !a.verify) return fail(Status::InvalidArgument("--async goes with --verify"));
+  if (a.protocol == "locked" && !a.verify_async) {
+    return fail(Status::InvalidArgument("--protocol locked goes with --verify --async (instant updates never wait)"));
+  }
   if (a.verify) {
     synth::VerifyOptions vo;
     vo.modules = a.modules.value_or(2 * target->size());
     vo.max_states = a.max_states;
     vo.async = a.verify_async;
+    vo.locked = a.protocol == "locked";
     const auto start = std::chrono::steady_clock::now();
     // A long exploration says how far it has come, every few seconds.
     auto last = start;

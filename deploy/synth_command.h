@@ -23,6 +23,7 @@ struct SynthArgs {
   bool check = false;
   bool verify = false;
   bool verify_async = false;  // --async: updates as messages in flight
+  std::string protocol = "plain";  // --protocol locked: links and unlinks only between quiescent components
   std::optional<int> modules;
   size_t max_states = 1'000'000;
 };

@@ -75,7 +75,7 @@ std::string PaperText(const SynthReport& r) {
   }
   if (r.verify) {
     const synth::VerifyReport& v = *r.verify;
-    out += std::string("verify") + (v.async ? " (asynchronous updates)" : "") + ": " + std::to_string(v.modules) +
+    out += std::string("verify") + (v.async ? (v.locked ? " (asynchronous updates, locked protocol)" : " (asynchronous updates)") : "") + ": " + std::to_string(v.modules) +
            " modules, " + std::to_string(v.states) + " states, " + std::to_string(v.transitions) + " transitions, " +
            Seconds(r.verify_seconds) + "\n";
     if (!v.complete) out += "  INCOMPLETE: stopped at the state limit; raise --max-states\n";
@@ -172,6 +172,7 @@ nlohmann::json Json(const SynthReport& r) {
                      {"target_absorbing", v.target_absorbing},
                      {"stable_wrong", v.stable_wrong},
                      {"async", v.async},
+                     {"locked", v.locked},
                      {"wrong_shapes", v.wrong_shapes},
                      {"trace", v.trace},
                      {"seconds", r.verify_seconds}};

@@ -50,7 +50,7 @@ class Explorer {
   Explorer(const Ruleset& rs, const Target& t, const VerifyOptions& o,
            const std::set<ShapeId>* instant_shapes = nullptr)
       : rs_(rs), t_(t), o_(o), n_(t.connectors()), target_id_(ShapeIdOf(t.AsStructure())),
-        async_(instant_shapes != nullptr), instant_shapes_(instant_shapes) {
+        async_(instant_shapes != nullptr), locked_(async_ && o.locked), instant_shapes_(instant_shapes) {
     for (const Rule& r : rs.rules()) {
       if (r.kind != RuleKind::kLink) continue;
       link_lhs_.insert(r.lhs[0]);
@@ -63,6 +63,7 @@ class Explorer {
     rep.modules = o_.modules;
     rep.max_yield = o_.modules / t_.size();
     rep.async = async_;
+    rep.locked = locked_;
     State init;
     for (int i = 0; i < o_.modules; ++i) init.comps.push_back({{Label{}}, {}});
     Normalize(init);
@@ -400,6 +401,7 @@ class Explorer {
       for (size_t j = i + 1; j < s.comps.size(); ++j) {
         if (!pairs_done.insert({s.keys[i], s.keys[j]}).second) continue;
         const Comp &a = s.comps[i], &b = s.comps[j];
+        if (locked_ && !(Quiescent(a) && Quiescent(b))) continue;
         for (int x = 0; x < a.size(); ++x) {
           for (int cx : FreeSlots(a, x)) {
             const RelLabel rx = Rel(a.label[x], cx, n_);
@@ -430,9 +432,13 @@ class Explorer {
     for (size_t i = 0; i < s.comps.size(); ++i) {
       if (!comps_done.insert(s.keys[i]).second) continue;
       const Comp& c = s.comps[i];
+      const bool may_unlink = !locked_ || Quiescent(c);
       for (size_t bi = 0; bi < c.bonds.size(); ++bi) {
         const StructBond& b = c.bonds[bi];
-        for (const Match& m : rs_.Find(RuleKind::kUnlink, Rel(c.label[b.u], b.su, n_), Rel(c.label[b.v], b.sv, n_))) {
+        const std::span<const Match> unlinks =
+            may_unlink ? rs_.Find(RuleKind::kUnlink, Rel(c.label[b.u], b.su, n_), Rel(c.label[b.v], b.sv, n_))
+                       : std::span<const Match>{};
+        for (const Match& m : unlinks) {
           const Rule& r = rs_.rule(m.rule);
           Comp cut = c;
           cut.bonds.erase(cut.bonds.begin() + static_cast<long>(bi));
@@ -503,6 +509,7 @@ class Explorer {
   const ShapeId target_id_;
   std::set<RelLabel> link_lhs_;
   const bool async_;
+  const bool locked_;  // links and unlinks wait for quiescent components
   const std::set<ShapeId>* instant_shapes_;
   std::unordered_map<std::string, int> ids_;
   std::deque<State> states_;

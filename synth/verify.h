@@ -22,6 +22,9 @@ struct VerifyOptions {
   int modules = 0;                  // swarm size M (>= 1)
   size_t max_states = 1'000'000;    // stop exploring beyond this many states
   bool async = false;               // updates delivered one at a time, interleaved
+  // With async: the locked protocol's guarantee (agent/PROTOCOL.md): a link
+  // or an unlink only between components with no update in flight.
+  bool locked = false;
   // Called now and then on long explorations: states found, states explored.
   std::function<void(size_t, size_t)> progress = nullptr;
 };
@@ -46,6 +49,7 @@ struct VerifyReport {
   bool target_absorbing = true;
   // Asynchronous: components of a shape the instant model never forms.
   bool async = false;
+  bool locked = false;  // links and unlinks only between quiescent components
   std::vector<std::string> wrong_shapes;
   // Asynchronous: the shortest sequence of transitions from isolated modules
   // to the first wrong structure found (a wrong shape or a stable

@@ -70,7 +70,8 @@ flotilla_test(monitor_tests
 
 flotilla_test(agent_tests
   SOURCES agent/link_model_test.cc agent/controller_test.cc agent/sim_clock_test.cc agent/sample_limits_test.cc
-  LIBS flotilla_agent)
+          agent/locked_protocol_test.cc
+  LIBS flotilla_agent flotilla_synth)
 
 # The swarm of processes end to end. Each test starts 25 processes; they run
 # one at a time (RESOURCE_LOCK), so that two swarms never share the 2 cores.

@@ -214,6 +214,9 @@ class World {
     links_.emplace(id, Link{agent::LinkDirection(&o_.link), agent::LinkDirection(&o_.link)});
     Push(Make(Event::kLatchDeadline, now_ + o_.latch_timeout_s, t.a, t.sa, id));
     Handle(t.a, [&](agent::Controller& c, agent::Effects& out) { c.OnContact(t.sa, static_cast<uint32_t>(t.b), t.sb, out); });
+    // The first robot may have refused it (the locked protocol): then the
+    // other never hears of it.
+    if (!table_.Find(id)) return;
     Handle(t.b, [&](agent::Controller& c, agent::Effects& out) { c.OnContact(t.sb, static_cast<uint32_t>(t.a), t.sa, out); });
   }
 

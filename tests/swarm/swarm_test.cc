@@ -422,6 +422,33 @@ TEST(SwarmTest, VirtualTimeInTheTankRunsAlike) {
   EXPECT_EQ(h[0], h[1]) << "one seed, two histories";
 }
 
+// The locked protocol with real processes, in virtual time: over a 2 s,
+// lossy, duplicating link, two runs of one seed give one history, it checks,
+// and no rule fired on a stale label.
+TEST(SwarmTest, TheLockedProtocolRunsInVirtualTime) {
+  const fs::path dir = FreshDir("locked");
+  std::vector<std::string> histories;
+  for (int i = 0; i < 2; ++i) {
+    const fs::path run = dir / ("run-" + std::to_string(i));
+    const Outcome o = swarm_testing::Run("tests/swarm/chain4_8.textproto", run, 21,
+                                         {"--virtual-time", "--protocol", "locked", "--link-delay", "const:2", "--loss",
+                                          "0.2", "--duplication", "0.1", "--reordering", "0.1", "--no-record",
+                                          "--seed", "5"});
+    ASSERT_EQ(o.code, 0) << o.output;
+    EXPECT_NE(o.output.find("locked protocol"), std::string::npos) << o.output;
+    const nlohmann::json sum = ReadJson(run / "summary.json");
+    EXPECT_EQ(sum["protocol"], "locked");
+    EXPECT_EQ(sum["world"]["faults"]["wrong_structures"], 0);
+    EXPECT_EQ(sum["world"]["faults"]["stale_firings"], 0);
+    const Outcome check = Shell(kBin + " check --max-disagreement 600 " + (run / "history.pb").string());
+    EXPECT_EQ(check.code, 0) << check.output;
+    histories.push_back(ReadText(run / "history.pb"));
+    ExpectNoneLeft(run);
+  }
+  EXPECT_EQ(histories[0], histories[1]) << "one seed, two histories";
+  Done(dir);
+}
+
 // An independent DDS implementation reads the bus: a Fast DDS subscriber
 // (types by fastddsgen from the same IDL) hears the status of all 24 robots.
 TEST(SwarmTest, FastDdsReadsTheRobotStatusOfARunningSwarm) {

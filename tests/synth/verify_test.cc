@@ -149,5 +149,43 @@ TEST(VerifyTest, AsyncUpdatesChangeNothingWithoutUpdates) {
   }
 }
 
+// The locked protocol's guarantee (a link or an unlink only between
+// components with no update in flight): every shipped RGS ruleset that the
+// asynchronous model finds unsafe is safe again, with S_max 2 to 4.
+TEST(VerifyTest, TheLockedProtocolMakesAsyncRgsSafe) {
+  for (const char* name : {"chain4", "chain6", "cross6", "tripod7"}) {
+    const Target t = testing::Named(name);
+    for (int smax : {2, 3, 4}) {
+      const Ruleset rs = Synth(t, Algorithm::kRgs, smax);
+      VerifyOptions o{12};
+      o.async = true;
+      o.locked = true;
+      auto r = Verify(rs, t, o);
+      ASSERT_TRUE(r.ok()) << r.status();
+      EXPECT_TRUE(r->locked);
+      EXPECT_TRUE(r->ok()) << name << " S_max " << smax << ": "
+                           << (r->wrong_shapes.empty() ? r->example_deadlock : r->wrong_shapes[0]);
+      EXPECT_TRUE(r->trace.empty()) << name << " S_max " << smax;
+    }
+  }
+}
+
+// ... and random trees of 4 to 6 modules, with twice their size in modules
+// (README "Propagation delay" gives larger ones, measured).
+TEST(VerifyTest, TheLockedProtocolMakesAsyncRgsSafeOnRandomTrees) {
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
+    const Target t = RandomTree(4 + static_cast<int>(seed % 3), seed);
+    for (int smax : {2, 3}) {
+      VerifyOptions o{2 * t.size()};
+      o.async = true;
+      o.locked = true;
+      auto r = Verify(Synth(t, Algorithm::kRgs, smax), t, o);
+      ASSERT_TRUE(r.ok()) << r.status();
+      EXPECT_TRUE(r->ok()) << t.name() << " S_max " << smax << ": "
+                           << (r->wrong_shapes.empty() ? r->example_deadlock : r->wrong_shapes[0]);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace flotilla::synth

@@ -57,6 +57,43 @@ TEST(AgentWorldTest, LossyLinksStillAssembleAndTheHistoryChecks) {
   EXPECT_EQ(reached + stale_runs, 100);
 }
 
+// The locked protocol (agent/PROTOCOL.md): a link or unlink waits until its
+// sub-assemblies are locked and quiescent. At a 10 s hop delay with 20 %
+// loss, duplication and reordering, plain RGS fires link rules on stale
+// labels and builds wrong structures; locked, the same runs build none, and
+// every history checks.
+TEST(AgentWorldTest, TheLockedProtocolBuildsNoWrongStructureAtLongDelays) {
+  const synth::Target t = synth::testing::Named("chain6");
+  const synth::Ruleset rs = Rgs(t);
+  AgentOptions a;
+  a.steps = 40000;
+  a.sample_every = 10000;
+  a.stop_at_yield = 4;
+  a.record_history = true;
+  a.encounter_rate_hz = 0.4;
+  a.latch_timeout_s = 600;
+  a.controller.contact_timeout_s = 600;
+  a.controller.retry_s = 5;
+  a.link.delay = *agent::ParseDelay("const:10");
+  a.link.loss = a.link.duplication = a.link.reordering = 0.2;
+  uint64_t plain_wrong = 0, locked_wrong = 0, locked_stale = 0, locked_yield = 0;
+  for (uint64_t run = 0; run < 30; ++run) {
+    a.controller.locked = false;
+    plain_wrong += RunAgents(rs, t, a, 11, run).faults.wrong_structures;
+    a.controller.locked = true;
+    const AgentRunResult r = RunAgents(rs, t, a, 11, run);
+    const CheckReport rep = CheckHistory(r.history, rs, 600.0);
+    EXPECT_TRUE(rep.ok()) << "run " << run << ": " << rep.problems.front();
+    locked_wrong += r.faults.wrong_structures;
+    locked_stale += r.faults.stale_firings;
+    locked_yield += r.run.final_yield;
+  }
+  EXPECT_GT(plain_wrong, 0u) << "the plain protocol should show the fault here";
+  EXPECT_EQ(locked_wrong, 0u);
+  EXPECT_EQ(locked_stale, 0u);
+  EXPECT_GT(locked_yield, 30u) << "the locked runs assemble";
+}
+
 TEST(AgentWorldTest, TheCheckerCatchesABrokenController) {
   const synth::Target t = synth::testing::Named("chain6");
   const synth::Ruleset rs = Rgs(t);
