@@ -63,14 +63,13 @@ void Controller::OnContact(int slot, uint32_t peer, int /*peer_slot*/, Effects& 
   if (o_.locked) {
     // One link or unlink at a time in a sub-assembly, and only a quiescent
     // one: a robot that is locked or still has work refuses the contact.
+    // The offer goes first, unlocked: most contacts match no rule, and only
+    // one that does is worth locking two sub-assemblies for.
     if (lock_ || !Idle()) {
       Release(slot, out);
       ++counters_.lock_failed;
       return;
     }
-    if (id_ > peer) p.contact_timer = SetTimer(Purpose::kContact, slot, o_.contact_timeout_s, out);
-    BeginLock(slot, 0, out);
-    return;
   }
   if (id_ < peer) {  // the lower id coordinates the link
     work_.push_back({TxnKind::kLink, slot});
@@ -90,9 +89,6 @@ void Controller::Start(TxnKind kind, int slot, Effects& out) {
   const synth::RelLabel mine = synth::Rel(label_, slot, n_);
   t.last = {MsgType::kOffer, kind, t.id, mine, 0, false, RejectReason::kBusy, lock_ ? lock_->id : 0};
   txn_ = t;
-  if (lock_ && lock_->parent == 0 && lock_->txn == 0 && (kind == TxnKind::kLink) == (lock_->link_slot == slot)) {
-    lock_->txn = t.id;  // the transaction the lock was taken for
-  }
   if (o_.test_apply_without_acceptance && kind == TxnKind::kLink) {
     // Broken on purpose: take the first link rule with our label on one side
     // and apply our half now, without waiting for the peer.
@@ -150,9 +146,12 @@ void Controller::BeginLock(int link_slot, int unlink_slot, Effects& out) {
   l.id = (static_cast<uint64_t>(id_) << 32) | next_lock_++;
   l.link_slot = link_slot;
   l.unlink_slot = unlink_slot;
+  if (txn_) l.txn = txn_->id;  // the coordinator's, accepted by its peer
   for (int s = 1; s <= n_; ++s) {
-    if (ports_[s].state == Port::kBonded) l.children.insert(s);
+    if (ports_[s].state == Port::kBonded && s != unlink_slot) l.children.insert(s);
   }
+  // The unlink's peer is locked too (it has accepted, and joins as such).
+  if (unlink_slot) l.children.insert(unlink_slot);
   l.awaiting = l.children;
   lock_ = l;
   for (int s : lock_->children) Send(s, LockMessage(MsgType::kLock, lock_->id), out);
@@ -173,8 +172,19 @@ void Controller::LockAnswered(Effects& out) {
   }
   if (l.failed) {
     ++counters_.lock_failed;
-    if (l.link_slot && ports_[l.link_slot].state == Port::kContact) Release(l.link_slot, out);
     l.release = true;
+    if (txn_ && txn_->coordinator && txn_->id == l.txn) {  // the accepted transaction is off
+      Send(txn_->slot, {MsgType::kReject, txn_->kind, txn_->id, {}, 0, false, RejectReason::kAbort}, out);
+      if (txn_->kind == TxnKind::kLink) Release(txn_->slot, out);
+      ++counters_.aborted;
+      held_accept_.reset();
+      Finish(out);
+      return;
+    }
+    if (held_offer_) {  // the participant's: the coordinator may let go at once
+      Send(l.link_slot, {MsgType::kReject, TxnKind::kLink, held_offer_->txn, {}, 0, false, RejectReason::kBusy}, out);
+    }
+    if (l.link_slot && ports_[l.link_slot].state == Port::kContact) Release(l.link_slot, out);
     TryEndLock(out);
     return;
   }
@@ -191,10 +201,13 @@ void Controller::LockAcquired(Effects& out) {
     TryEndLock(out);
     return;
   }
-  if (lock_->unlink_slot || id_ < ports_[slot].peer) {
-    work_.push_back({lock_->link_slot ? TxnKind::kLink : TxnKind::kUnlink, slot});
-    TryStartWork(out);
-  } else if (held_offer_) {  // the coordinator's offer came first
+  // What waited for the lock: the coordinator's peer's Accept, or the
+  // participant's offer.
+  if (held_accept_) {
+    const Message m = *held_accept_;
+    held_accept_.reset();
+    OnMessage(slot, m, out);
+  } else if (held_offer_) {
     const Message m = *held_offer_;
     held_offer_.reset();
     OnMessage(slot, m, out);
@@ -213,6 +226,7 @@ void Controller::TryEndLock(Effects& out) {
   if (ended_locks_.size() > kEndedLocksKept) ended_locks_.pop_front();
   lock_.reset();
   held_offer_.reset();
+  held_accept_.reset();
   unlock_tries_ = 1;
   SendUnlocks(out);
 }
@@ -244,7 +258,13 @@ void Controller::OnLockMessage(int slot, const Message& m, Effects& out) {
         return;
       }
       if (ended || ports_[slot].state != Port::kBonded) return;  // a late copy
-      if (lock_ || !Idle()) {
+      // The accepted peer of the root's unlink joins while it waits for the
+      // commit (that wait is the lock's own transaction).
+      const bool unlink_peer = txn_ && txn_->kind == TxnKind::kUnlink && !txn_->coordinator &&
+                               txn_->phase == Txn::kAccepted && txn_->slot == slot &&
+                               ports_[slot].peer == (m.txn >> 32) && work_.empty() && backoff_.empty() &&
+                               unlocking_.empty();
+      if (lock_ || !(Idle() || unlink_peer)) {
         Send(slot, LockMessage(MsgType::kLockFailed, m.txn), out);
         refused_locks_.push_back(m.txn);  // never to be taken later
         if (refused_locks_.size() > kEndedLocksKept) refused_locks_.pop_front();
@@ -335,18 +355,33 @@ void Controller::OnMessage(int slot, const Message& m, Effects& out) {
       // silent, our contact timer does).
       auto reject = [&](RejectReason why) { Send(slot, {MsgType::kReject, m.kind, m.txn, {}, 0, false, why}, out); };
       if (o_.locked) {
-        if (m.kind == TxnKind::kLink) {
-          // A link waits for our lock; an offer before it is answered after.
-          if (!lock_ || lock_->parent != 0 || lock_->link_slot != slot) return;
-          if (!lock_->acquired) {
-            held_offer_ = m;
-            return;
-          }
-        } else if (lock_ ? lock_->id != m.lock && slot != lock_->link_slot : m.kind == TxnKind::kUnlink) {
-          // An update from outside our lock (it would change a label the
-          // lock vouched for), or an unlink not under one.
+        const bool ours = lock_ && lock_->parent == 0 && lock_->link_slot == slot && m.kind == TxnKind::kLink;
+        if (ours && !lock_->acquired) {  // a copy, while we lock
+          held_offer_ = m;
+          return;
+        }
+        // Inside a lock, only its own updates (and those that cross the link
+        // being made); no other link or unlink.
+        const bool refused = lock_ && !ours && (m.kind != TxnKind::kUpdate || (lock_->id != m.lock && slot != lock_->link_slot));
+        if (refused) {
           ++counters_.busy_rejects;
           reject(RejectReason::kBusy);
+          return;
+        }
+        if (m.kind == TxnKind::kLink && !ours && !txn_) {
+          // A link that a rule allows: lock our sub-assembly first, then
+          // answer (a free robot's lock is taken at once).
+          if (rules_.Find(synth::RuleKind::kLink, m.label, synth::Rel(label_, slot, n_)).empty()) {
+            reject(RejectReason::kNoRule);
+            return;
+          }
+          if (!Idle()) {
+            ++counters_.busy_rejects;
+            reject(RejectReason::kBusy);
+            return;
+          }
+          held_offer_ = m;
+          BeginLock(slot, 0, out);
           return;
         }
       }
@@ -394,8 +429,28 @@ void Controller::OnMessage(int slot, const Message& m, Effects& out) {
         Send(slot, txn_->last, out);
         return;
       }
-      // Locked since the offer, so our label is the one we offered; the
-      // participant is locked since it accepted.
+      if (o_.locked && txn_->kind != TxnKind::kUpdate && !(lock_ && lock_->acquired && lock_->txn == txn_->id)) {
+        // The peer accepted (locked, for a link): now our own lock, then
+        // the commit, once our labels are quiescent.
+        if (!lock_) {
+          if (!work_.empty() || !backoff_.empty() || !unlocking_.empty()) {  // not quiescent: give up
+            Send(slot, {MsgType::kReject, txn_->kind, txn_->id, {}, 0, false, RejectReason::kAbort}, out);
+            if (txn_->kind == TxnKind::kLink) Release(slot, out);
+            ++counters_.aborted;
+            ++counters_.lock_failed;
+            Finish(out);
+            return;
+          }
+          held_accept_ = m;
+          BeginLock(txn_->kind == TxnKind::kLink ? slot : 0, txn_->kind == TxnKind::kUnlink ? slot : 0, out);
+        } else if (!lock_->acquired && lock_->txn == txn_->id) {
+          held_accept_ = m;  // a copy, while we lock
+        }
+        return;
+      }
+      // Locked since the offer (plain) or since the lock (locked), so our
+      // label is the one the rule needs; the participant is locked since it
+      // accepted.
       bool valid = false;
       for (const synth::Match& mt : rules_.Find(RuleKindOf(txn_->kind), synth::Rel(label_, slot, n_), m.label)) {
         valid |= mt.rule == m.rule && mt.swapped == m.swapped;
@@ -469,8 +524,8 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
   switch (info.purpose) {
     case Purpose::kRetry: {
       if (!txn_ || txn_->timer != id) return;
-      // A locked link's participant answers once its own lock is taken.
-      const bool patient = txn_->phase != Txn::kOffered || (o_.locked && txn_->kind == TxnKind::kLink);
+      // A locked link's or unlink's peer answers once the locks are taken.
+      const bool patient = txn_->phase != Txn::kOffered || (o_.locked && txn_->kind != TxnKind::kUpdate);
       if (txn_->tries < (patient ? o_.max_commit_tries : o_.max_tries)) {
         ++txn_->tries;
         Send(txn_->slot, txn_->last, out);
@@ -506,12 +561,8 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
       return;
     case Purpose::kUnlink:
       if (port.state != Port::kBonded || port.unlink_timer != id) return;
-      if (o_.locked) {
-        if (!lock_ && Idle()) BeginLock(0, info.slot, out);  // not quiescent: this tick is thinned out
-        StartUnlinkClock(info.slot, out);
-        return;
-      }
-      if (!txn_) work_.push_back({TxnKind::kUnlink, info.slot});  // busy: this tick is thinned out
+      // Busy (locked protocol: not quiescent): this tick is thinned out.
+      if (o_.locked ? !lock_ && Idle() : !txn_) work_.push_back({TxnKind::kUnlink, info.slot});
       StartUnlinkClock(info.slot, out);
       TryStartWork(out);
       return;
@@ -582,6 +633,7 @@ void Controller::OnReleased(int slot, Effects& out) {
     // Every lock of the fragment goes with it: its modules all start again.
     lock_.reset();
     held_offer_.reset();
+    held_accept_.reset();
     unlocking_.clear();
     backoff_.clear();
     if (label_ != synth::Label{}) {

@@ -165,7 +165,7 @@ class Controller {
     uint64_t id = 0;
     int parent = 0;           // the slot towards the root; 0 at the root
     int link_slot = 0;        // root of a link: the contact (its peer's updates cross it)
-    int unlink_slot = 0;      // root of an unlink: the bond to cut
+    int unlink_slot = 0;      // root of an unlink: the bond to cut (its peer is locked too)
     uint64_t txn = 0;         // root: the transaction it was taken for
     std::set<int> children;   // slots it was passed on to
     std::set<int> awaiting;   // children that have not answered
@@ -221,7 +221,8 @@ class Controller {
   std::set<int> update_pending_;
   std::set<int> backoff_;  // bonds whose update is retried after a backoff
   std::optional<Lock> lock_;
-  std::optional<Message> held_offer_;            // a link offer that came before our lock
+  std::optional<Message> held_offer_;            // participant: the link offer our lock is taken for
+  std::optional<Message> held_accept_;           // coordinator: the Accept our lock is taken for
   std::unordered_map<int, uint64_t> unlocking_;  // child slot -> lock whose Unlock it has not acknowledged
   uint64_t unlock_timer_ = 0;
   int unlock_tries_ = 0;

@@ -10,7 +10,9 @@
 # NAME: paper (Figure 3 a, d), agents (the agent-level example), delay (the
 # propagation-delay table and plot), demo (the demo swarm), virtual (a
 # virtual-time swarm), study (a study with the agent level beside), tank
-# (Figure 3 b, e: about 15 minutes on 2 cores). Default: all but tank.
+# (Figure 3 b, e: about 15 minutes on 2 cores), propagation (propagation
+# delay at the agent level, plain and locked: about 15 minutes). Default:
+# all but tank and propagation.
 # DIR: where flotilla is (default build/default/bin).
 set -euo pipefail
 
@@ -20,7 +22,7 @@ names=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --bin) bin="$(cd "$2" && pwd)"; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "figures.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac
@@ -111,6 +113,62 @@ study() {
   replace study "$work/study.md"
 }
 
+# Propagation delay at the agent level (README "Propagation delay"): the
+# chain of six with 20 % loss, duplication and reordering, timeouts long
+# enough for 10 s hops; RGS with the plain and the locked protocol beside
+# Linchpin against the hop delay, then plain RGS against loss, encounter
+# rate and S_max. About 15 minutes on 2 cores.
+propagation() {
+  local common="deploy/scenarios/delay_chain.textproto --latch-timeout 600 --retry 5 --loss 0.2 --duplication 0.2 --reordering 0.2"
+  # A CSV row per ruleset and value -> a table row; $1: the protocol's name.
+  rows() {
+    tail -n +2 "$2" | while IFS=, read -r ruleset value _ reached _ _ tq50 wrong _ _ stale _; do
+      printf '| %s | %s | %s | %.0f %% | %s | %.2f | %.2f |\n' "$ruleset" "$1" "$(awk '{ printf "%g", $1 }' <<< "$value")" \
+        "$(awk '{ print $1 * 100 }' <<< "$reached")" "$(awk '{ exit !($1 > 0) }' <<< "$reached" && commas "$tq50" || echo never)" \
+        "$stale" "$wrong"
+    done
+  }
+  header() {
+    echo "| ruleset | protocol | $1 | reached the maximum | median time to it (s) | stale-label firings / run | wrong structures / run |"
+    echo '|---|---|---|---|---|---|---|'
+  }
+  flotilla sim $common --runs 100 --compare rgs,linchpin --sweep link.delay=0,1,2,5,10 --csv "$work/p_plain.csv" \
+    --svg deploy/scenarios/propagation_plain.svg > /dev/null
+  flotilla sim $common --runs 100 --algo rgs --protocol locked --sweep link.delay=0,1,2,5,10 --csv "$work/p_locked.csv" \
+    --svg deploy/scenarios/propagation_locked.svg > /dev/null
+  { header "hop delay (s)"; rows plain "$work/p_plain.csv"; rows locked "$work/p_locked.csv"; } > "$work/p_delay.md"
+  replace propagation-delay "$work/p_delay.md"
+  flotilla sim $common --runs 100 --algo rgs --link-delay 1 --sweep link.loss=0,0.2,0.4 --csv "$work/p_loss.csv" > /dev/null
+  flotilla sim $common --runs 100 --algo rgs --link-delay 1 --sweep encounter_rate=0.1,0.4,1.6 --csv "$work/p_rate.csv" > /dev/null
+  { header "loss (hop delay 1 s)"; rows plain "$work/p_loss.csv"; } > "$work/p_loss.md"
+  { header "encounters / s (hop delay 1 s)"; rows plain "$work/p_rate.csv"; } > "$work/p_rate.md"
+  replace propagation-loss "$work/p_loss.md"
+  replace propagation-rate "$work/p_rate.md"
+  {
+    echo '| target | S_max | protocol | reached the maximum | median time to it (s) | stale-label firings / run | wrong structures / run |'
+    echo '|---|---|---|---|---|---|---|'
+    for t in chain6 cross6; do
+      for smax in 1 2 3 4; do
+        for proto in plain locked; do
+          flotilla sim $common --runs 100 --target deploy/targets/$t.textproto --algo rgs --smax $smax --protocol $proto --link-delay 2 \
+            --sweep link.delay=2 --csv "$work/p_s.csv" > /dev/null
+          tail -n +2 "$work/p_s.csv" | while IFS=, read -r _ _ _ reached _ _ tq50 wrong _ _ stale _; do
+            printf '| %s | %s | %s | %.0f %% | %s | %.2f | %.2f |\n' "$t" "$smax" "$proto" "$(awk '{ print $1 * 100 }' <<< "$reached")" \
+              "$(awk '{ exit !($1 > 0) }' <<< "$reached" && commas "$tq50" || echo never)" "$stale" "$wrong"
+          done
+        done
+      done
+    done
+  } > "$work/p_smax.md"
+  replace propagation-smax "$work/p_smax.md"
+  # The locked protocol's safety, 1,000 runs at the longest delay.
+  console "$work/p_thousand.md" \
+    "flotilla sim $common --runs 1000 --protocol locked --link-delay 10 --history $work/locked.pb" \
+    "flotilla check --max-disagreement 600 $work/locked.pb"
+  sed -i "s|$work/||g" "$work/p_thousand.md"
+  replace propagation-thousand "$work/p_thousand.md"
+}
+
 tank() {
   flotilla sim deploy/scenarios/tank_chain.textproto --svg deploy/scenarios/tank_chain.svg > "$work/tank_chain.txt"
   flotilla sim deploy/scenarios/tank_cross.textproto --svg deploy/scenarios/tank_cross.svg > "$work/tank_cross.txt"
@@ -127,7 +185,7 @@ tank() {
 
 for name in "${names[@]}"; do
   case "$name" in
-    paper|agents|delay|demo|virtual|study|tank) "$name" ;;
-    *) echo "figures.sh: no figure \"$name\" (paper, agents, delay, demo, virtual, study, tank)" >&2; exit 2 ;;
+    paper|agents|delay|demo|virtual|study|tank|propagation) "$name" ;;
+    *) echo "figures.sh: no figure \"$name\" (paper, agents, delay, demo, virtual, study, tank, propagation)" >&2; exit 2 ;;
   esac
 done

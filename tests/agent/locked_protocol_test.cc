@@ -164,13 +164,15 @@ TEST(LockedProtocolTest, TwoDimersJoinUnderTheirLocks) {
   EXPECT_EQ(Labels(net), kChain4Final) << "an update reached each partner";
 }
 
-// While the dimer's lock is being taken (its Lock on the way to the partner),
-// the partner is asked for another contact: locked, it refuses at once.
+// While the join is being locked, the partner is asked for another contact:
+// locked, it refuses at once.
 TEST(LockedProtocolTest, ALockedModuleRefusesAnotherContact) {
   const synth::Ruleset rs = Rgs("chain4", 2);
   Net net(rs, 5, Locked(), 1.0);
-  ASSERT_TRUE(DimersThenJoin(net));  // robot 1 locks robot 2, robot 4 locks robot 3
-  net.Run(1.5);
+  // Robot 1 offers (t 0); robot 4 finds a rule, locks robot 3 (t 1-3) and
+  // accepts; robot 1 then locks robot 2 (its Lock arrives at t 5).
+  ASSERT_TRUE(DimersThenJoin(net));
+  net.Run(5.5);
   ASSERT_TRUE(net.robot(2).locked());
   net.Contact(2, 3, 5, 1);
   EXPECT_FALSE(net.bonded(2, 3)) << "the locked robot let the contact go";

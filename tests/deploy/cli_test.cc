@@ -71,6 +71,23 @@ TEST(CliTest, VerifyReportsTheBrokenPrintedCrossRulesetAsDeadlocking) {
   EXPECT_NE(r.out.find("DEADLOCK"), std::string::npos) << r.out;
 }
 
+// The asynchronous verifier finds plain RGS on the chain unsafe (exit 1, a
+// trace) and the locked protocol's guarantee safe (exit 0); the protocol
+// needs --async.
+TEST(CliTest, VerifyAsyncUnderTheLockedProtocol) {
+  const std::string chain = Source("deploy/targets/chain6.textproto");
+  Result r = Flotilla("synth " + chain + " --verify --async --modules 12");
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("shortest trace to a wrong structure"), std::string::npos) << r.out;
+  r = Flotilla("synth " + chain + " --verify --async --protocol locked --modules 12");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("verify (asynchronous updates, locked protocol)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no shape the instant model never forms"), std::string::npos) << r.out;
+  r = Flotilla("synth " + chain + " --verify --protocol locked");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--protocol locked goes with --verify --async"), std::string::npos) << r.err;
+}
+
 TEST(CliTest, JsonIsOneDocument) {
   const Result r = Flotilla("synth " + Source("deploy/targets/abs6.textproto") + " --format json");
   ASSERT_EQ(r.code, 0) << r.err;

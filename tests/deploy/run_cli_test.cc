@@ -39,6 +39,14 @@ TEST(RunCliTest, BadSwarmValuesNameTheirPlace) {
   r = Flotilla("run " + TempDir() + "/no_such.textproto");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("no_such.textproto"), std::string::npos) << r.err;
+  const std::string protocol = Write("bad_protocol.textproto", "target_file: \"" + kChain +
+                                                                   "\"\nmodules: 12\nagents { protocol: \"lockd\" }\n");
+  r = Flotilla("run " + protocol);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(protocol + ":3:1: unknown protocol \"lockd\" (plain or locked)"), std::string::npos) << r.err;
+  r = Flotilla("sim " + Source("deploy/scenarios/delay_chain.textproto") + " --protocol safe");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--protocol: unknown protocol \"safe\" (plain or locked)"), std::string::npos) << r.err;
 }
 
 // What a new user tried: each is refused before anything starts, with the
