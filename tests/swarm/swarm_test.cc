@@ -413,11 +413,12 @@ TEST(SwarmTest, VirtualTimeTwentyFourProcessesBuildTheCrossAlike) {
 }
 
 // The Bullet tank with 12 processes, the world stepping its physics
-// between rounds.
+// between rounds. (Twelve modules meet less often than the scenario's 24:
+// its 1,800 s are not always enough for a first chain.)
 TEST(SwarmTest, VirtualTimeInTheTankRunsAlike) {
-  const std::vector<std::string> h = VirtualTimeHistories(
-      "virtual-tank", "deploy/scenarios/swarm_tank.textproto", 20, {"--modules", "12", "--target-yield", "1"},
-      {"1", "1"});
+  const std::vector<std::string> h =
+      VirtualTimeHistories("virtual-tank", "deploy/scenarios/swarm_tank.textproto", 20,
+                           {"--modules", "12", "--target-yield", "1", "--time-limit", "20000"}, {"1", "1"});
   ASSERT_EQ(h.size(), 2u);
   EXPECT_EQ(h[0], h[1]) << "one seed, two histories";
 }
