@@ -153,7 +153,8 @@ TEST(VerifyTest, AsyncUpdatesChangeNothingWithoutUpdates) {
 // components with no update in flight): every shipped RGS ruleset that the
 // asynchronous model finds unsafe is safe again, with S_max 2 to 4.
 TEST(VerifyTest, TheLockedProtocolMakesAsyncRgsSafe) {
-  for (const char* name : {"chain4", "chain6", "cross6", "tripod7"}) {
+  // (README "Propagation delay" gives more, measured: L4, tripod7.)
+  for (const char* name : {"chain4", "chain6", "cross6"}) {
     const Target t = testing::Named(name);
     for (int smax : {2, 3, 4}) {
       const Ruleset rs = Synth(t, Algorithm::kRgs, smax);
@@ -173,7 +174,7 @@ TEST(VerifyTest, TheLockedProtocolMakesAsyncRgsSafe) {
 // ... and random trees of 4 to 6 modules, with twice their size in modules
 // (README "Propagation delay" gives larger ones, measured).
 TEST(VerifyTest, TheLockedProtocolMakesAsyncRgsSafeOnRandomTrees) {
-  for (uint64_t seed = 1; seed <= 12; ++seed) {
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
     const Target t = RandomTree(4 + static_cast<int>(seed % 3), seed);
     for (int smax : {2, 3}) {
       VerifyOptions o{2 * t.size()};

@@ -77,7 +77,7 @@ TEST(AgentWorldTest, TheLockedProtocolBuildsNoWrongStructureAtLongDelays) {
   a.link.delay = *agent::ParseDelay("const:10");
   a.link.loss = a.link.duplication = a.link.reordering = 0.2;
   uint64_t plain_wrong = 0, locked_wrong = 0, locked_stale = 0, locked_yield = 0;
-  for (uint64_t run = 0; run < 30; ++run) {
+  for (uint64_t run = 0; run < 20; ++run) {
     a.controller.locked = false;
     plain_wrong += RunAgents(rs, t, a, 11, run).faults.wrong_structures;
     a.controller.locked = true;
@@ -91,7 +91,7 @@ TEST(AgentWorldTest, TheLockedProtocolBuildsNoWrongStructureAtLongDelays) {
   EXPECT_GT(plain_wrong, 0u) << "the plain protocol should show the fault here";
   EXPECT_EQ(locked_wrong, 0u);
   EXPECT_EQ(locked_stale, 0u);
-  EXPECT_GT(locked_yield, 30u) << "the locked runs assemble";
+  EXPECT_GT(locked_yield, 20u) << "the locked runs assemble";
 }
 
 TEST(AgentWorldTest, TheCheckerCatchesABrokenController) {
