@@ -147,11 +147,10 @@ void Controller::BeginLock(int link_slot, int unlink_slot, Effects& out) {
   l.link_slot = link_slot;
   l.unlink_slot = unlink_slot;
   if (txn_) l.txn = txn_->id;  // the coordinator's, accepted by its peer
+  // Every bond, the unlink's too: its accepted peer joins the lock.
   for (int s = 1; s <= n_; ++s) {
-    if (ports_[s].state == Port::kBonded && s != unlink_slot) l.children.insert(s);
+    if (ports_[s].state == Port::kBonded) l.children.insert(s);
   }
-  // The unlink's peer is locked too (it has accepted, and joins as such).
-  if (unlink_slot) l.children.insert(unlink_slot);
   l.awaiting = l.children;
   lock_ = l;
   for (int s : lock_->children) Send(s, LockMessage(MsgType::kLock, lock_->id), out);
