@@ -137,10 +137,11 @@ class Host final : public RobotHost {
       const int hosts = (c_.modules + c_.robots_per_host - 1) / c_.robots_per_host;
       if (c_.direct_links && static_cast<size_t>(hosts) <= kLinkWriterCache) {
         for (int h = 0; h < hosts; ++h) {
-        if (h != c_.host) LinkWriter(h);
+          if (h != c_.host) LinkWriter(h);
+        }
       }
-      }
-      for (int i = 0; i < count_; ++i) PublishStatus(i);
+      // Written once the writers are matched (MayAnnounce).
+      for (Robot& r : robots_) r.dirty = true;
     }
     // Link messages and latch states are handled where they arrive, on
     // Cyclone's receive thread (no hand-off to this one: the hop latency the
@@ -228,7 +229,8 @@ class Host final : public RobotHost {
         for (Robot& r : robots_) r.dirty = true;
         last_refresh_ = wall;
       }
-      for (int i = 0; i < count_; ++i) {
+      if (!announced_) announced_ = MayAnnounce(start);
+      for (int i = 0; i < count_ && announced_; ++i) {
         if (robots_[i].dirty) PublishStatus(i);
       }
     }
@@ -484,10 +486,7 @@ class Host final : public RobotHost {
       // writes are matched on this side too: a reliable writer sends
       // nothing to a reader it has not matched yet, and a round would wait
       // for it for ever.
-      if (!writers_matched_) {
-        writers_matched_ = bus::MatchedReaders(request_w_.get()) > 0 && bus::MatchedReaders(event_w_.get()) > 0 &&
-                           bus::MatchedReaders(report_w_.get()) > 0;
-      }
+      if (!writers_matched_) writers_matched_ = WritersMatched() && bus::MatchedReaders(report_w_.get()) > 0;
       if (writers_matched_ && links_in_ >= want_links && latches_in_ >= want_latches) break;
       if (WallNs() > deadline) {
         spdlog::error("virtual time: round {} still waits for {} link messages and {} latch states after {:.0f} s",
@@ -785,7 +784,7 @@ class Host final : public RobotHost {
       e.sim_time_ns = now;
       e.seq = ++event_seq_;
       ++stats_.halves;
-      if (Write(event_w_.get(), &e, "rule event")) ++events_out_;
+      WriteEvent(e);
     }
     for (const Effects::Reset& x : out.resets) {
       flotilla_dds_RuleEvent e{};
@@ -795,7 +794,8 @@ class Host final : public RobotHost {
       e.before_n = x.before.n;
       e.sim_time_ns = now;
       e.seq = ++event_seq_;
-      if (Write(event_w_.get(), &e, "label reset")) ++events_out_;
+      spdlog::info("robot {} takes its initial label again (it was ({},{}))", id, x.before.a, x.before.n);
+      WriteEvent(e);
     }
     for (const Effects::Send& s : out.sends) {
       Port& p = robot.ports[s.slot];
@@ -860,6 +860,26 @@ class Host final : public RobotHost {
     robot.dirty = true;
   }
 
+  // The world's readers of what this process writes, and the recording
+  // monitors' reader of rule events, matched on this side: a reliable
+  // writer sends nothing to a reader it has not matched yet, even one that
+  // has matched it (discovery is not symmetric), so a first rule event
+  // written before would be missing from the recording.
+  bool WritersMatched() const {
+    return bus::MatchedReaders(request_w_.get()) > 0 && bus::MatchedReaders(event_w_.get()) >= 1 + c_.observers;
+  }
+
+  // Whether the robots may announce themselves: their writers matched, or
+  // the wait for the monitors over (one that died does not hold the run).
+  bool MayAnnounce(int64_t start) {
+    if (WritersMatched()) return true;
+    if (ToS(WallNs() - start) < c_.observer_wait_s + 1) return false;
+    spdlog::warn("after {:.0f} s, rule events reach {} readers, not the world and {} monitors: the robots announce "
+                 "themselves anyway",
+                 c_.observer_wait_s + 1, bus::MatchedReaders(event_w_.get()), c_.observers);
+    return true;
+  }
+
   void PublishStatus(int r) {
     Robot& robot = robots_[r];
     flotilla_dds_RobotStatus s{};
@@ -884,6 +904,13 @@ class Host final : public RobotHost {
     s.aborted = static_cast<uint32_t>(robot.c.counters().aborted);
     Write(status_w_.get(), &s, "robot status");
     robot.dirty = false;
+  }
+
+  // Rule events are durable (idl/README.md): one written while the world's
+  // reader is not matched (a process stopped past the world's lease) reaches
+  // it when it is matched again.
+  void WriteEvent(const flotilla_dds_RuleEvent& e) {
+    if (Write(event_w_.get(), &e, e.kind == bus::kResetEvent ? "label reset" : "rule event")) ++events_out_;
   }
 
   bool Write(dds_entity_t w, const void* sample, const char* what) {
@@ -965,6 +992,7 @@ class Host final : public RobotHost {
   uint64_t links_in_ = 0, latches_in_ = 0;
   uint64_t granted_links_ = UINT64_MAX, granted_latches_ = UINT64_MAX;  // the last grant taken part in
   bool writers_matched_ = false;
+  bool announced_ = false;  // the robots' first status written (MayAnnounce)
   std::vector<flotilla_dds_LatchState> pending_latches_;
   std::vector<flotilla_dds_LinkMessage> arrived_;
 };

@@ -41,6 +41,12 @@ struct HostConfig {
   // Virtual time: simulated time moves only by the world's grants, round by
   // round (PROTOCOL.md); the clock's factor does not apply.
   bool virtual_time = false;
+  // Monitors started with the run (recording it). The robots announce
+  // themselves (their first status, which the world's discovery waits for)
+  // only once this process's rule events reach the world and each of them,
+  // or after observer_wait_s (wall), as the world waits for them.
+  int observers = 0;
+  double observer_wait_s = 10;
 };
 
 // What a host measured, for the run folder and the benchmark.

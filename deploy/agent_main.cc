@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   c.link = plan->link;
   c.seed = p.seed();
   c.virtual_time = p.virtual_time();
+  c.observers = static_cast<int>(p.observers());
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
   auto security = PlannedSecurity(p, {SecureRole::kAgent, args.host});
   if (!security.ok()) {

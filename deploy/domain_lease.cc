@@ -12,15 +12,19 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 namespace flotilla::deploy {
 
 int DiscoveryPort(uint32_t domain) { return 7400 + 250 * static_cast<int>(domain); }
 
-Status CheckDiscoveryPort(uint32_t domain) {
-  const int port = DiscoveryPort(domain);
+namespace {
+
+// Whether a UDP port can be bound as Cyclone binds its multicast ports
+// (shared, SO_REUSEADDR); errno's text if not.
+std::string BindProblem(int port) {
   const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return Status::Unavailable(std::string("cannot open a UDP socket: ") + std::strerror(errno));
+  if (fd < 0) return std::string("cannot open a UDP socket: ") + std::strerror(errno);
   const int one = 1;
   setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   sockaddr_in sa{};
@@ -30,10 +34,22 @@ Status CheckDiscoveryPort(uint32_t domain) {
   const bool ok = bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0;
   const int err = errno;
   close(fd);
-  if (ok) return Status::Ok();
-  return Status::Unavailable("DDS domain " + std::to_string(domain) + "'s discovery port, UDP " + std::to_string(port) +
-                             ", is taken by another program (" + std::strerror(err) +
-                             "): give this run another --domain, or free the port");
+  return ok ? std::string() : std::strerror(err);
+}
+
+}  // namespace
+
+Status CheckDiscoveryPort(uint32_t domain) {
+  // The discovery port and the data port beside it (DDSI's d0 and d2).
+  const int port = DiscoveryPort(domain);
+  for (const auto& [p, what] : {std::pair{port, "discovery"}, {port + 1, "data"}}) {
+    const std::string why = BindProblem(p);
+    if (why.empty()) continue;
+    return Status::Unavailable("DDS domain " + std::to_string(domain) + "'s " + what + " port, UDP " +
+                               std::to_string(p) + ", is taken by another program (" + why +
+                               "): give this run another --domain, or free the port");
+  }
+  return Status::Ok();
 }
 
 StatusOr<DomainLease> DomainLease::Acquire() {

@@ -51,11 +51,13 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
                   "multiplied by it: keep factor x 2 ms below a tenth of the smallest --link-delay (warned otherwise), "
                   "or use --virtual-time, where delays are exact");
   cmd->add_option("--robots-per-process", o.robots_per_process, "Robots hosted by each agent process (scaling mode if > 1)");
-  cmd->add_option("--domain", o.domain_id, "DDS domain id (default: a free one in 100..199 is leased)");
+  cmd->add_option("--domain", o.domain_id, "DDS domain id (default: a free one in 60..101 is leased)");
   cmd->add_option("--discovery", o.discovery, "all (every process finds every other), hub (only the world; O(N)) or auto (hub above 32 processes)");
   cmd->add_option("--target-yield", o.target_yield, "Stop at this yield (default: the most the living robots allow)");
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
   cmd->add_option("--pose-rate", o.pose_rate_hz, "Spatial worlds: poses written per wall second (default 10)");
+  cmd->add_option("--discovery-timeout", o.discovery_timeout_s,
+                  "Wall seconds the world waits for every robot before the clock starts (default 60)");
   cmd->add_flag_callback("--virtual-time", [&o] { o.virtual_time = true; },
                          "Virtual time (swarm.time \"virtual\"): the world grants time to the processes round by "
                          "round; link delays are exact, --rtf does not apply, and a run is a function of its seed");

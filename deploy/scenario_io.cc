@@ -305,7 +305,8 @@ class SetupLoader {
                         "swarm.real_time_factor");
       if (!v.ok()) return v.status();
       so.real_time_factor = *v;
-      v = Positive(std::nullopt, sw.discovery_timeout_s(), 60.0, "", map_.At("swarm"), "swarm.discovery_timeout_s");
+      v = Positive(ov_.discovery_timeout_s, sw.discovery_timeout_s(), 60.0, "--discovery-timeout", map_.At("swarm"),
+                   "swarm.discovery_timeout_s");
       if (!v.ok()) return v.status();
       so.discovery_timeout_s = *v;
       if (sw.liveliness_lease_s() != 0) {

@@ -78,7 +78,7 @@ struct SimOverrides {
   std::optional<std::string> link_delay;
   std::optional<std::string> protocol;  // plain | locked
   // The process swarm.
-  std::optional<double> real_time_factor, time_limit_s, pose_rate_hz;
+  std::optional<double> real_time_factor, time_limit_s, pose_rate_hz, discovery_timeout_s;
   std::optional<int> robots_per_process, target_yield;
   std::optional<uint32_t> domain_id;
   std::optional<std::string> discovery;  // all | hub | auto

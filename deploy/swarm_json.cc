@@ -45,6 +45,7 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["applications"] = r.history.applications.size();
   j["dead_robots"] = r.dead;
   j["released_on_death"] = r.released_on_death;
+  j["events_redelivered"] = r.events_redelivered;
   j["revived_robots"] = r.revived;
   j["undiscovered_robots"] = r.undiscovered;
   if (!r.conflict.empty()) j["conflict"] = r.conflict;

@@ -132,9 +132,16 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
       break;
     case Topic::kLatchState:
     case Topic::kLatchRequest:
-    case Topic::kRuleEvent:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+      break;
+    case Topic::kRuleEvent:
+      // Durable: a process stopped past the world's lease, back before the
+      // world's endpoints are matched again on both sides, would lose what
+      // it wrote meanwhile (a label reset); the world drops the repeats.
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
       break;
     case Topic::kLink:
@@ -188,8 +195,10 @@ StatusOr<Entity> Participant::ObserverReader(Topic t, const std::vector<std::str
     case Topic::kLatchRequest:
     case Topic::kRuleEvent:
       // Their writers keep all until acknowledged: a reliable observer that
-      // stalls or dies would fill their caches and block them.
+      // stalls or dies would fill their caches and block them. Volatile: a
+      // late joiner learns the run from statuses, not from every past event.
       dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 4096);
       break;
     default: break;  // keep-last writers overwrite: a slow reader holds nobody back

@@ -792,8 +792,10 @@ class Host final : public WorldHost {
       rejected_.Count("rule event", "time out of the run");
       return false;
     }
+    // From the process that hosts the robot (FromRobotsHost): a repeat is
+    // its durable history, delivered again after a new match.
     if (!event_seq_[HostOf(e.robot)].Accept(e.seq)) {
-      rejected_.Count("rule event", "repeated or too old (sequence number)");
+      ++r_.events_redelivered;
       return false;
     }
     return true;
@@ -861,7 +863,14 @@ class Host final : public WorldHost {
         return;
       }
       // Before the clock runs a robot cannot hold a latch; one that is gone
-      // for good fails the discovery instead.
+      // (its process died or stopped) is unseen again, so that the clock
+      // never starts without it: the discovery waits for its return.
+      if (!running_ && info.instance_state != DDS_IST_ALIVE && seen_[robot]) {
+        spdlog::warn("robot {} was lost before the start", robot);
+        seen_[robot] = 0;
+        --discovered_;
+        return;
+      }
       if (running_ && info.instance_state != DDS_IST_ALIVE && seen_[robot] && table_.alive(robot)) {
         // Liveliness lost (the process died) or the robot left.
         spdlog::warn("robot {} is gone: its latches are released", robot);

@@ -86,6 +86,7 @@ struct WorldReport {
   std::vector<int> dead;         // robots whose liveliness was lost, in order
   std::vector<int> revived;      // robots given up for dead whose liveliness returned
   uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died
+  uint64_t events_redelivered = 0;  // rule events heard again (durable history after a new match), dropped
   std::vector<int> undiscovered; // robots never seen (if the discovery timed out)
   std::string conflict;          // kConflict: what was found on the domain
   // Samples refused ("topic: why" -> count): out of range, from a sender

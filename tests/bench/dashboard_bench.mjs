@@ -89,7 +89,7 @@ stop { target_yield: 0 time_limit_s: 1000000 }
 
 async function measure(ctx, name, opts, fpsCeiling) {
   const dir = mkdtempSync('/tmp/flotilla-bench-');
-  const run = spawn(bin, ['run', scenario(dir, opts), '--out', join(dir, 'run'), '--domain', '229', '--dashboard=0',
+  const run = spawn(bin, ['run', scenario(dir, opts), '--out', join(dir, 'run'), '--domain', '51', '--dashboard=0',
     '--wall-limit', String(opts.wall ?? 240)], { stdio: ['ignore', 'pipe', 'pipe'] });
   let output = '';
   run.stdout.on('data', (d) => { output += d; });

@@ -268,7 +268,7 @@ void Beside(bool record) {
   const double cpu0 = ChildCpuSeconds();
   const std::string cmd = std::string(FLOTILLA_BIN) + " run " + FLOTILLA_SOURCE_DIR +
                           "/deploy/scenarios/swarm_chain.textproto --modules 100 --rtf 50 --wall-limit 40 "
-                          "--domain 206 --format json --out " + dir.string() + (record ? "" : " --no-record") +
+                          "--domain 28 --format json --out " + dir.string() + (record ? "" : " --no-record") +
                           " > /dev/null 2>&1";
   if (std::system(cmd.c_str()) == -1) return;
   const double cpu = ChildCpuSeconds() - cpu0;

@@ -195,7 +195,7 @@ void DelayError(bool quick) {
     for (int factor : {10, 100, 400}) {
       const SwarmRun s = Swarm("delay" + std::to_string(n) + "x" + std::to_string(factor),
                                {"--link-delay", "const:1", "--rtf", std::to_string(factor), "--modules",
-                                std::to_string(n), "--domain", "223", "--no-record"},
+                                std::to_string(n), "--domain", "45", "--no-record"},
                                n > 24 ? 40 : 20);
       const double e50 = Num(s.summary, {"link", "delay_error_sim_s", "p50"});
       const double e99 = Num(s.summary, {"link", "delay_error_sim_s", "p99"});
@@ -216,7 +216,7 @@ void VirtualBesideReal(int seeds) {
   int alike = 0, n = 0;
   for (int seed = 1; seed <= seeds; ++seed) {
     const std::vector<std::string> link = {"--link-delay", "const:1", "--loss",   "0.2",
-                                           "--time-limit", "3000",    "--domain", "222",
+                                           "--time-limit", "3000",    "--domain", "44",
                                            "--seed",       std::to_string(seed), "--no-record"};
     std::vector<std::string> real = link, virt = link;
     real.insert(real.end(), {"--rtf", "100"});
@@ -263,7 +263,7 @@ int main(int argc, char** argv) {
 
   if (!security_only) {
     std::printf("1. link hop latency beyond the emulated delay, beside ddsperf (one-way, same config)\n");
-    const auto [dp50, dp99] = Ddsperf(220, 5).Finish();
+    const auto [dp50, dp99] = Ddsperf(42, 5).Finish();
     std::printf("   ddsperf ping/pong flat out, idle machine:   p50 %7.1f us   p99 %7.1f us\n", dp50, dp99);
     // An idle receiver wakes far more slowly than a busy one (this VM: ~40 us
     // at 500 Hz, ~175 us at 25 Hz), so each swarm is set beside ddsperf at the
@@ -276,7 +276,7 @@ int main(int argc, char** argv) {
     for (const HopCase& hc : {HopCase{4, "all"}, HopCase{24, "all"}, HopCase{50, "hub"}}) {
       if (quick && hc.robots > 24) continue;
       const int n = hc.robots;
-      const std::vector<std::string> args = {"--modules", std::to_string(n), "--rtf", "400", "--domain", "222",
+      const std::vector<std::string> args = {"--modules", std::to_string(n), "--rtf", "400", "--domain", "44",
                                              "--discovery", hc.discovery};
       const double limit = n > 24 ? 30 : 14;
       const SwarmRun first = Swarm("rate" + std::to_string(n), args, limit);
@@ -312,7 +312,7 @@ int main(int argc, char** argv) {
     if (!quick) sizes.push_back(100);
     for (int n : sizes) {
       const SwarmRun s = Swarm("scale" + std::to_string(n),
-                               {"--modules", std::to_string(n), "--rtf", "50", "--domain", std::to_string(224 + n % 3)},
+                               {"--modules", std::to_string(n), "--rtf", "50", "--domain", std::to_string(46 + n % 3)},
                                n >= 100 ? 45 : 20);
       std::printf("   %3d processes: discovered in %6.2f s   CPU %5.1f %% of 2 cores   RSS %6.0f MiB   PSS %6.0f MiB"
                   "   (%s)\n",
@@ -329,7 +329,7 @@ int main(int argc, char** argv) {
     } plain, secure;
     for (int pair = 0; pair < 3; ++pair) {
       for (bool sec : {false, true}) {
-        std::vector<std::string> args = {"--rtf", "400", "--domain", "222", "--seed", std::to_string(pair + 1)};
+        std::vector<std::string> args = {"--rtf", "400", "--domain", "44", "--seed", std::to_string(pair + 1)};
         if (sec) args.push_back("--secure");
         const SwarmRun r = Swarm(sec ? "secure" : "plain", args, 14);
         if (!r.summary.contains("world")) continue;
@@ -357,7 +357,7 @@ int main(int argc, char** argv) {
   if (!quick && !security_only) {
     std::printf("5. scaling mode: 1,000 robots in 10 processes of 100, 50x real time\n");
     const SwarmRun s = Swarm("k1000", {"--modules", "1000", "--robots-per-process", "100", "--rtf", "50", "--domain",
-                                       "228", "--encounter-rate", "20"},
+                                       "50", "--encounter-rate", "20"},
                              40);
     const nlohmann::json& w = s.summary.contains("world") ? s.summary["world"] : nlohmann::json();
     std::printf("   discovered in %.2f s; %.0f s simulated in %.1f s wall (%.1fx); %.0f encounters, %.0f contacts, "

@@ -82,11 +82,11 @@ TEST(DdsConfigTest, HubConfigurationsAreTakenByCyclone) {
   }
   EXPECT_NE(HubConfig(HubRole::kObserver, 7, 2).find("<ParticipantIndex>2</ParticipantIndex>"), std::string::npos);
   // A participant starts with each (on a domain of its own).
-  for (const std::string& cfg : {HubConfig(HubRole::kWorld, 200), HubConfig(HubRole::kAgent, 200),
-                                 HubConfig(HubRole::kObserver, 200, 1)}) {
+  for (const std::string& cfg : {HubConfig(HubRole::kWorld, 22), HubConfig(HubRole::kAgent, 22),
+                                 HubConfig(HubRole::kObserver, 22, 1)}) {
     const std::string path = Write("hub.xml", cfg);
     setenv("CYCLONEDDS_URI", ("file://" + path).c_str(), 1);
-    auto pp = flotilla::bus::Participant::Create(200);
+    auto pp = flotilla::bus::Participant::Create(22);
     EXPECT_TRUE(pp.ok()) << pp.status().message() << "\n" << cfg;
   }
 }

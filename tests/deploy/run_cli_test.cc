@@ -36,6 +36,11 @@ TEST(RunCliTest, BadSwarmValuesNameTheirPlace) {
   r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --discovery mesh");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--discovery: unknown discovery \"mesh\" (auto, all or hub)"), std::string::npos) << r.err;
+  r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --discovery-timeout -1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--discovery-timeout: swarm.discovery_timeout_s must be a positive number, not -1"),
+            std::string::npos)
+      << r.err;
   r = Flotilla("run " + TempDir() + "/no_such.textproto");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("no_such.textproto"), std::string::npos) << r.err;

@@ -60,7 +60,7 @@ const state = (page) => page.evaluate(() => {
 
 test('a live tank swarm: robots drawn, the yield changes, select, pause, resume, stop', { timeout: 300000 }, async () => {
   const dir = mkdtempSync('/tmp/flotilla-e2e-tank-');
-  const run = start(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '230',
+  const run = start(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '52',
     '--dashboard=0', '--wall-limit', '200']);
   const ctx = await browser();
   try {
@@ -142,7 +142,7 @@ test('a monitor started after the run began catches up, and its end changes noth
   const dir = mkdtempSync('/tmp/flotilla-e2e-late-');
   const runDir = join(dir, 'run');
   const run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', runDir,
-    '--domain', '231', '--rtf', '200', '--wall-limit', '45']);
+    '--domain', '53', '--rtf', '200', '--wall-limit', '45']);
   const ctx = await browser();
   try {
     await until('links in the run', () => /yield [1-9]/.test(run.output), 120000);
@@ -163,7 +163,10 @@ test('a monitor started after the run began catches up, and its end changes noth
     await mon.ended;
     const end = await run.ended;
     assert.ok(end.code === 0 || end.code === 1, `the run ends as it would have (exit ${end.code}):\n${run.output}`);
-    const check = start(['check', join(runDir, 'history.pb')]);
+    // At 200x a hop's wall milliseconds are simulated tenths of seconds, and
+    // a monitor joining mid-run adds discovery traffic: the halves of a
+    // transaction may lie further apart than check's default 10 s.
+    const check = start(['check', '--max-disagreement', '120', join(runDir, 'history.pb')]);
     assert.equal((await check.ended).code, 0, `the history checks:\n${check.output}`);
   } finally {
     await ctx.close();
@@ -175,7 +178,7 @@ test('a monitor started after the run began catches up, and its end changes noth
 
 test('a monitor started before the run waits for it and learns it from the bus', { timeout: 300000 }, async () => {
   const dir = mkdtempSync('/tmp/flotilla-e2e-early-');
-  const mon = start(['--domain', '232', '--listen', '127.0.0.1:0'], 'flotilla-monitor');
+  const mon = start(['--domain', '54', '--listen', '127.0.0.1:0'], 'flotilla-monitor');
   const ctx = await browser();
   let run;
   try {
@@ -185,7 +188,7 @@ test('a monitor started before the run waits for it and learns it from the bus',
     await until('the page to say it waits', () => page.evaluate(() =>
       window.flotilla.connected && window.flotilla.state.run?.state === 'no run'), 15000);
     run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', join(dir, 'run'),
-      '--domain', '232', '--wall-limit', '20']);
+      '--domain', '54', '--wall-limit', '20']);
     const s = await until('the run on the page', async () => {
       const v = await state(page);
       return v.hello === 'well-mixed' && v.seen === 24 && v.run?.state === 'running' ? v : null;

@@ -3,7 +3,7 @@
 // monitor of a live tank run and to a replay of its recording, is told of
 // the channels with their Protobuf schemas, subscribes, and decodes the
 // messages (protobufjs) as Foxglove would; both subprotocols are echoed.
-// Run by ctest with FLOTILLA_BIN; its swarm on DDS domain 205.
+// Run by ctest with FLOTILLA_BIN; its swarm on DDS domain 27.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
@@ -75,7 +75,7 @@ test('Foxglove clients see a live tank run and its replay', { timeout: 300000 },
   const dir = mkdtempSync('/tmp/flotilla-e2e-foxglove-');
   let run, replay;
   try {
-    run = start(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '205',
+    run = start(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '27',
       '--dashboard=0', '--wall-limit', '40']);
     const url = await until('the dashboard URL', () => urlIn(run));
     const live = await listen(url, ['/flotilla/robot_status', '/tank/scene', '/flotilla/world_status'], 20);

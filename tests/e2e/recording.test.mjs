@@ -2,7 +2,7 @@
 // indexed reader, through the summary and message indexes, and the
 // streaming reader, record by record), zstd by @foxglove/wasm-zstd, and
 // every payload decoded by protobufjs with the schema the channel
-// advertises. Run by ctest with FLOTILLA_BIN; its swarm on DDS domain 202.
+// advertises. Run by ctest with FLOTILLA_BIN; its swarm on DDS domain 24.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
@@ -43,7 +43,7 @@ test('a tank run\'s recording reads in @mcap/core, as the run counted it, and de
   await zstd.isLoaded;
   const dir = mkdtempSync('/tmp/flotilla-e2e-rec-');
   try {
-    const r = await run(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '202',
+    const r = await run(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '24',
       '--rtf', '20', '--wall-limit', '60']);
     assert.ok(r.code === 0 || r.code === 1, `the run ends (exit ${r.code}):\n${r.output}`);
     const summary = JSON.parse(readFileSync(join(dir, 'run', 'summary.json'), 'utf8'));

@@ -3,7 +3,7 @@
 // moment (the sub-assemblies, and the tracker's yield equal to the world's
 // then), a step goes to the next rule event, play moves on; a recording cut
 // short says what it lost and still plays. Run by ctest with FLOTILLA_BIN
-// and FLOTILLA_E2E_OUT; its swarm on DDS domain 204, the replay published
+// and FLOTILLA_E2E_OUT; its swarm on DDS domain 26, the replay published
 // (--publish) on 207.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -59,7 +59,7 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
   let replay;
   try {
     const run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', join(dir, 'run'),
-      '--domain', '204', '--wall-limit', '15']);
+      '--domain', '26', '--wall-limit', '15']);
     const code = await run.ended;
     assert.ok(code === 0 || code === 1, `the run ends (exit ${code}):\n${run.output}`);
     replay = start(['replay', join(dir, 'run', 'recording.mcap'), '--listen', '127.0.0.1:0', '--paused']);
@@ -126,7 +126,7 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
     const pub = start(['replay', join(dir, 'run', 'recording.mcap'), '--listen', '127.0.0.1:0', '--speed', '400',
       '--publish', '207']);
     await until('the publishing replay', () => urlIn(pub));
-    const mon = spawn(bin.replace(/flotilla$/, 'flotilla-monitor'), ['--domain', '207', '--listen', '127.0.0.1:0'],
+    const mon = spawn(bin.replace(/flotilla$/, 'flotilla-monitor'), ['--domain', '29', '--listen', '127.0.0.1:0'],
       { stdio: ['ignore', 'pipe', 'pipe'] });
     mon.output = '';
     mon.stdout.on('data', (d) => { mon.output += d; });

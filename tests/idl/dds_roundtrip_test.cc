@@ -9,7 +9,7 @@
 
 namespace {
 
-constexpr dds_domainid_t kDomain = 201;  // tests/README.md lists every test's domain id
+constexpr dds_domainid_t kDomain = 23;  // tests/README.md lists every test's domain id
 
 TEST(DdsRoundTripTest, RobotStatusCrossesTheBus) {
   // The project's loopback configuration (toolchain.md section 1).

@@ -67,7 +67,7 @@ void ExpectOneDistribution(const std::string& extra, int domain, const deploy::S
               mean_in, mean_proc, ks.d, ks.p_value);
 }
 
-TEST(SwarmCompareTest, ProcessesAndInProcessAgreeOnAssemblyTime) { ExpectOneDistribution("", 215, {}, false); }
+TEST(SwarmCompareTest, ProcessesAndInProcessAgreeOnAssemblyTime) { ExpectOneDistribution("", 37, {}, false); }
 
 TEST(SwarmCompareTest, ProcessesInVirtualTimeAndInProcessAgreeOverADelayedLossyLink) {
   deploy::SimOverrides link;

@@ -382,7 +382,7 @@ bool HasKeyStartingWith(const nlohmann::json& counts, const std::string& prefix)
 }
 
 TEST(HostileTest, ASwarmUnderARogueParticipantAssemblesAndCountsWhatItRefused) {
-  constexpr int kDomain = 208;
+  constexpr int kDomain = 30;
   const fs::path base = FreshDir("rogue");
   LaunchedRun run;
   // At 100x the rogue is heard for the whole run (tens of seconds); two
@@ -472,7 +472,10 @@ TEST(HostileTest, ASecureSwarmHearsNoStrangerAndAStrangerHearsNothing) {
   constexpr int kDomain = 7;
   const fs::path base = FreshDir("secure");
   LaunchedRun run;
-  ASSERT_TRUE(run.Start(base / "run", kDomain, {"--rtf", "200", "--target-yield", "2", "--secure"}));
+  // DDS Security's handshakes (two per pair of the 25 processes) take a
+  // while under the sanitizers on a busy host: a longer wait for them.
+  ASSERT_TRUE(run.Start(base / "run", kDomain,
+                        {"--rtf", "200", "--target-yield", "2", "--secure", "--discovery-timeout", "240"}));
   uint32_t run_id = 0;
   for (int i = 0; i < 600 && run_id == 0 && !run.ended(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -491,8 +494,8 @@ TEST(HostileTest, ASecureSwarmHearsNoStrangerAndAStrangerHearsNothing) {
   std::mt19937_64 rng(43);
   uint64_t rounds = 0, heard = 0;
   int matched = 0;
-  const auto until = Clock::now() + std::chrono::seconds(150);
-  while (!run.ended() && Clock::now() < until && rounds < 20000) {
+  const auto until = Clock::now() + std::chrono::seconds(300);
+  while (!run.ended() && Clock::now() < until && rounds < 40000) {
     for (int i = 0; i < 50 && !run.ended(); ++i, ++rounds) {
       for (const auto& r : rogues) r->Round(run_id, rng);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -524,7 +527,7 @@ TEST(HostileTest, ASecureSwarmHearsNoStrangerAndAStrangerHearsNothing) {
 }
 
 TEST(HostileTest, ASecondRunOnTheSameDomainRefusesToStartAndTheFirstGoesOn) {
-  constexpr int kDomain = 209;
+  constexpr int kDomain = 31;
   const fs::path base = FreshDir("two-runs");
   LaunchedRun first, second;
   // The first runs slowly enough (20x) to be there for the whole test, and

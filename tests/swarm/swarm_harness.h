@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -77,6 +78,28 @@ inline std::map<std::string, pid_t> Pids(const fs::path& dir) {
   pid_t pid;
   while (in >> name >> pid) m[name] = pid;
   return m;
+}
+
+// A child of `parent` whose command line holds `args` in a row; 0: none.
+inline pid_t ChildWithArgs(pid_t parent, const std::vector<std::string>& args) {
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    const size_t close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 1));
+    std::string state;
+    pid_t ppid = 0;
+    if (!(rest >> state >> ppid) || ppid != parent) continue;
+    std::ifstream cmd(e.path() / "cmdline");
+    std::vector<std::string> argv;
+    for (std::string a; std::getline(cmd, a, '\0');) argv.push_back(a);
+    if (std::search(argv.begin(), argv.end(), args.begin(), args.end()) != argv.end()) return std::stoi(name);
+  }
+  return 0;
 }
 
 // Every process the run started is gone (reaped by the launcher).

@@ -59,16 +59,16 @@ void ExpectAssembles(const std::string& scenario, const std::string& tag, int do
 }
 
 TEST(SwarmTest, TwentyFourProcessesAssembleTheChain) {
-  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "chain", 210, 1);
+  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "chain", 32, 1);
 }
 
 TEST(SwarmTest, TwentyFourProcessesAssembleTheCross) {
-  ExpectAssembles("deploy/scenarios/swarm_cross.textproto", "cross", 211, 1);
+  ExpectAssembles("deploy/scenarios/swarm_cross.textproto", "cross", 33, 1);
 }
 
 // Scaling mode: six robots per process, each still its own robot on the bus.
 TEST(SwarmTest, ScalingModeHostsSeveralRobotsPerProcess) {
-  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "scaling", 212, 6);
+  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "scaling", 34, 6);
 }
 
 // Hub discovery (the default above 32 processes; forced here on 24): only
@@ -76,7 +76,7 @@ TEST(SwarmTest, ScalingModeHostsSeveralRobotsPerProcess) {
 // and the swarm still builds every chain, with a valid history.
 TEST(SwarmTest, HubDiscoveryRelaysEveryLinkAndAssembles) {
   const fs::path dir = FreshDir("hub");
-  const Outcome o = flotilla::Run("deploy/scenarios/swarm_chain.textproto", dir, 219, {"--discovery", "hub"});
+  const Outcome o = flotilla::Run("deploy/scenarios/swarm_chain.textproto", dir, 41, {"--discovery", "hub"});
   ASSERT_EQ(o.code, 0) << o.output;
   EXPECT_NE(o.output.find("hub discovery"), std::string::npos) << o.output;
   const nlohmann::json w = ReadJson(dir / "world.json");
@@ -104,7 +104,7 @@ TEST(SwarmTest, TwentyFourProcessesAssembleInTheTank) {
   // build far less): 20x leaves the world time to serve the bus. Ten
   // simulated minutes see some links; a first chain, often but not always.
   const Outcome o = Shell(kBin + " run " + kSrc + "/deploy/scenarios/swarm_tank.textproto --out " + dir.string() +
-                          " --domain 218 --rtf 20 --retry 5 --latch-timeout 300 --time-limit 600");
+                          " --domain 40 --rtf 20 --retry 5 --latch-timeout 300 --time-limit 600");
   ASSERT_TRUE(o.code == 0 || o.code == 1) << o.output;  // yield 1, or the time limit
   const nlohmann::json w = ReadJson(dir / "world.json");
   EXPECT_TRUE(w["end"] == "target_yield" || w["end"] == "time_limit") << w["end"];
@@ -123,7 +123,7 @@ TEST(SwarmTest, TwentyFourProcessesAssembleInTheTank) {
 // liveliness, releases its latches, and the 23 left build the 3 chains they can.
 TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   const fs::path dir = FreshDir("kill");
-  constexpr int kDomain = 213;
+  constexpr int kDomain = 35;
   deploy::ProcessGroup launcher;
   // At 200x: the world notices a death a lease (1 s wall) later, 200 s
   // simulated, well before the others could finish (at 1000x they
@@ -181,7 +181,7 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
 // a robot that came back is not listed as lost.
 TEST(SwarmTest, AnAgentStoppedForTenSecondsIsGivenUpThenTakenBack) {
   const fs::path dir = FreshDir("sigstop");
-  constexpr int kDomain = 99;
+  constexpr int kDomain = 55;
   deploy::ProcessGroup launcher;
   // The maximum yield takes every robot: the rest can be left in pieces
   // that only unlinks take apart (three 4-chains of 12). At the default
@@ -228,7 +228,7 @@ TEST(SwarmTest, AnAgentStoppedForTenSecondsIsGivenUpThenTakenBack) {
 TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
   const fs::path dir = FreshDir("term");
   deploy::ProcessGroup launcher;
-  ASSERT_TRUE(Launch(launcher, dir, 214, {"--rtf", "50"}));
+  ASSERT_TRUE(Launch(launcher, dir, 36, {"--rtf", "50"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   launcher.Signal(0, SIGTERM);
   ASSERT_TRUE(launcher.WaitAll(30));
@@ -251,7 +251,7 @@ TEST(SwarmTest, SigtermStopsEveryProcessCleanly) {
 TEST(SwarmTest, AWorldKilledMidRunLosesNothing) {
   const fs::path dir = FreshDir("world-kill");
   deploy::ProcessGroup launcher;
-  ASSERT_TRUE(Launch(launcher, dir, 203, {"--rtf", "200"}));
+  ASSERT_TRUE(Launch(launcher, dir, 25, {"--rtf", "200"}));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   // Until a first target formed (the progress line may say 1, or more if
   // several formed between two looks).
@@ -291,20 +291,31 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
   const fs::path dir = FreshDir("startup");
   deploy::ProcessGroup procs;
   const auto t0 = std::chrono::steady_clock::now();
-  ASSERT_TRUE(Launch(procs, dir, 217));
-  std::map<std::string, pid_t> pids;
-  while (!pids.count("agent-3") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    pids = Pids(dir);
+  ASSERT_TRUE(Launch(procs, dir, 39));
+  // Killed as soon as it is spawned (processes.txt comes only after the
+  // last one, by when agent 3 may have been discovered).
+  pid_t victim = 0;
+  while (victim == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
+    victim = ChildWithArgs(procs.children()[0].pid, {"--host", "3"});
+    if (victim == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
-  ASSERT_TRUE(pids.count("agent-3"));
-  ASSERT_EQ(kill(pids.at("agent-3"), SIGKILL), 0);
-  ASSERT_TRUE(procs.WaitAll(40));
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::string text = ReadText(dir / "launcher.log");
-  if (ReadText(dir / "world.log").find("clock starts") != std::string::npos) {
+  ASSERT_NE(victim, 0);
+  ASSERT_EQ(kill(victim, SIGKILL), 0);
+  // Until the launcher ends, or the clock starts: then the kill came after
+  // the start (this thread was starved on a loaded host), and the run,
+  // which would go on without robot 3, is stopped.
+  const auto clock_started = [&] { return ReadText(dir / "world.log").find("clock starts") != std::string::npos; };
+  bool ended = false;
+  for (int i = 0; i < 200 && !ended && !clock_started(); ++i) ended = procs.WaitAll(0.2);
+  if (!ended && clock_started()) {
+    procs.SignalAll(SIGTERM);
+    ASSERT_TRUE(procs.WaitAll(60));
     GTEST_SKIP() << "the clock started before the kill";
   }
+  ASSERT_TRUE(ended) << ReadText(dir / "launcher.log");
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string text = ReadText(dir / "launcher.log");
+  if (clock_started()) GTEST_SKIP() << "the clock started before the kill";
   EXPECT_EQ(procs.children()[0].exit_code, 4) << text;
   EXPECT_NE(text.find("agent-3 failed before the run started"), std::string::npos) << text;
   EXPECT_LT(took, 30.0) << "well before the 60 s discovery timeout";
@@ -455,11 +466,11 @@ TEST(SwarmTest, TheLockedProtocolRunsInVirtualTime) {
 TEST(SwarmTest, FastDdsReadsTheRobotStatusOfARunningSwarm) {
   const fs::path dir = FreshDir("fastdds");
   deploy::ProcessGroup procs;
-  ASSERT_TRUE(Launch(procs, dir, 216, {"--rtf", "20"}));
+  ASSERT_TRUE(Launch(procs, dir, 38, {"--rtf", "20"}));
   // Debian's Fast DDS 2.9 deletes its StatisticsReaderImpl through a base of
   // another size on teardown; under the sanitizer build that one (not ours)
   // is let pass.
-  const Outcome o = Shell("ASAN_OPTIONS=new_delete_type_mismatch=0 " + std::string(FASTDDS_READER) + " 216 24 60");
+  const Outcome o = Shell("ASAN_OPTIONS=new_delete_type_mismatch=0 " + std::string(FASTDDS_READER) + " 38 24 60");
   procs.Signal(0, SIGTERM);
   ASSERT_TRUE(procs.WaitAll(30));
   EXPECT_EQ(o.code, 0) << o.output;
