@@ -124,7 +124,7 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
   // --publish: the replay on a DDS domain, seen by a live monitor there as a run.
   {
     const pub = start(['replay', join(dir, 'run', 'recording.mcap'), '--listen', '127.0.0.1:0', '--speed', '400',
-      '--publish', '207']);
+      '--publish', '29']);
     await until('the publishing replay', () => urlIn(pub));
     const mon = spawn(bin.replace(/flotilla$/, 'flotilla-monitor'), ['--domain', '29', '--listen', '127.0.0.1:0'],
       { stdio: ['ignore', 'pipe', 'pipe'] });

@@ -30,9 +30,18 @@ namespace fs = std::filesystem;
 
 using namespace swarm_testing;
 
+// The locked protocol (agent/PROTOCOL.md): at 1000x a millisecond of bus
+// latency is a simulated second, enough for plain RGS to fire now and then
+// on a label an update has not reached yet (README "Propagation delay"),
+// and a wrong structure traps 24 robots short of the target until the time
+// limit (seen once in a CI run: one stale firing, yield 2 of 4 at 200,000 s).
+const std::vector<std::string> kLocked = {"--protocol", "locked"};
+
 void ExpectAssembles(const std::string& scenario, const std::string& tag, int domain, int robots_per_process) {
   const fs::path dir = FreshDir(tag);
-  const Outcome o = Run(scenario, dir, domain, {"--robots-per-process", std::to_string(robots_per_process)});
+  std::vector<std::string> extra = {"--robots-per-process", std::to_string(robots_per_process)};
+  extra.insert(extra.end(), kLocked.begin(), kLocked.end());
+  const Outcome o = Run(scenario, dir, domain, extra);
   ASSERT_EQ(o.code, 0) << o.output;
   const nlohmann::json w = ReadJson(dir / "world.json");
   EXPECT_EQ(w["end"], "target_yield");
@@ -41,6 +50,8 @@ void ExpectAssembles(const std::string& scenario, const std::string& tag, int do
   EXPECT_GT(w["applications"].get<int>(), 20);
   const nlohmann::json s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["exit_code"], 0);
+  EXPECT_EQ(s["protocol"], "locked");
+  EXPECT_EQ(w["faults"]["stale_firings"], 0);
   EXPECT_EQ(s["agent_processes"], (24 + robots_per_process - 1) / robots_per_process);
   EXPECT_TRUE(s["ended_early"].empty()) << s["ended_early"].dump();
   EXPECT_GT(s["link"]["messages"]["delivered"].get<int>(), 100);
@@ -73,10 +84,11 @@ TEST(SwarmTest, ScalingModeHostsSeveralRobotsPerProcess) {
 
 // Hub discovery (the default above 32 processes; forced here on 24): only
 // the world is a discovery peer, every link message goes through its relay,
-// and the swarm still builds every chain, with a valid history.
+// and the swarm still builds every chain (locked, as above), with a valid history.
 TEST(SwarmTest, HubDiscoveryRelaysEveryLinkAndAssembles) {
   const fs::path dir = FreshDir("hub");
-  const Outcome o = flotilla::Run("deploy/scenarios/swarm_chain.textproto", dir, 41, {"--discovery", "hub"});
+  const Outcome o =
+      flotilla::Run("deploy/scenarios/swarm_chain.textproto", dir, 41, {"--discovery", "hub", "--protocol", "locked"});
   ASSERT_EQ(o.code, 0) << o.output;
   EXPECT_NE(o.output.find("hub discovery"), std::string::npos) << o.output;
   const nlohmann::json w = ReadJson(dir / "world.json");
