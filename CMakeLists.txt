@@ -12,6 +12,11 @@ option(FLOTILLA_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
 # The fuzz preset: every library instrumented for libFuzzer (clang only),
 # and of the tests only the fuzz targets (tests/fuzz).
 option(FLOTILLA_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+option(FLOTILLA_PYTHON "Build the Python module (python/: import flotilla)" ON)
+if(FLOTILLA_PYTHON)
+  # The module is a shared object over the static libraries.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FlotillaWarnings)
@@ -43,6 +48,9 @@ add_subdirectory(agent)
 add_subdirectory(world)
 add_subdirectory(monitor)
 add_subdirectory(deploy)
+if(FLOTILLA_PYTHON AND NOT FLOTILLA_FUZZ)
+  add_subdirectory(python)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

@@ -18,6 +18,16 @@ target_include_directories(flotilla_files PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_files PUBLIC flotilla_world flotilla_agent flotilla_synth flotilla_proto flotilla_bus)
 flotilla_warnings(flotilla_files)
 
+# What the commands print as JSON and text of a synthesis and a simulation,
+# shared with the Python module (python/).
+add_library(flotilla_reports STATIC
+  sim_json.cc
+  synth_report.cc
+)
+target_include_directories(flotilla_reports PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_reports PUBLIC flotilla_files flotilla_world flotilla_synth)
+flotilla_warnings(flotilla_reports)
+
 # Launching: the `flotilla` command and the programs it starts.
 add_library(flotilla_deploy STATIC
   check_command.cc
@@ -45,11 +55,10 @@ add_library(flotilla_deploy STATIC
   study_figures.cc
   synth_command.cc
   swarm_json.cc
-  synth_report.cc
 )
 target_include_directories(flotilla_deploy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_deploy PUBLIC
-  flotilla_files flotilla_monitor_app flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
+  flotilla_reports flotilla_files flotilla_monitor_app flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
   spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
 flotilla_warnings(flotilla_deploy)
 

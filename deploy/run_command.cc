@@ -77,6 +77,9 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_flag("--compare-agents", a.compare_agents,
                "A study: run the in-process agent level on each value too, seeded as the process runs, its figures "
                "beside theirs (study.csv rows of level \"agents\")");
+  cmd->add_flag("--resume", a.resume,
+                "A study: keep the runs an earlier study left in --out that ended under the plan this one gives "
+                "them (an interrupted study, or more runs or values), and run only the rest");
   cmd->add_option("--loss", o.loss, "Probability a link message is lost");
   cmd->add_option("--duplication", o.duplication, "Probability a link message arrives twice");
   cmd->add_option("--reordering", o.reordering, "Probability a link message is overtaken");

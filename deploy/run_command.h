@@ -27,6 +27,7 @@ struct RunArgs {
   bool record_links = false;
   std::string sweep;         // a study: KEY=V1,V2,... (deploy/run_study.h)
   bool compare_agents = false;  // a study: the agent level's figures beside each value's
+  bool resume = false;       // a study: keep the runs an earlier one left in out_dir under the same plan
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);

@@ -3,18 +3,24 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <tuple>
 
+#include <google/protobuf/util/message_differencer.h>
+
 #include "deploy/atomic_file.h"
 #include "deploy/exit_code.h"
 #include "deploy/interrupt.h"
+#include "deploy/run_plan.h"
 #include "deploy/study_agents.h"
 #include "deploy/study_figures.h"
 #include "deploy/sweep.h"
+#include "deploy/textproto.h"
 #include "monitor/line_plot.h"
+#include "world/yield_stats.h"
 
 namespace flotilla::deploy {
 namespace {
@@ -56,7 +62,10 @@ StatusOr<Plan> PlanStudy(const RunArgs& a, const SimSetup& s) {
   p.dir = StudyDir(a, s);
   p.ruleset = s.rulesets.empty() ? "ruleset" : s.rulesets[0].name;
   p.key = p.sweep.key.empty() ? "value" : p.sweep.key;
-  if (fs::exists(p.dir / "study.json")) return Status::FailedPrecondition(p.dir.string() + " already holds a study");
+  if (fs::exists(p.dir / "study.json") && !a.resume) {
+    return Status::FailedPrecondition(p.dir.string() + " already holds a study: give another --out, or --resume to "
+                                                       "keep its runs and run the rest");
+  }
   std::error_code ec;
   fs::create_directories(p.dir, ec);
   if (ec) return Status::Unavailable("cannot create " + p.dir.string() + ": " + ec.message());
@@ -87,6 +96,48 @@ void PrintValue(const Plan& p, size_t vi, const char* level, const ValueSummary&
       << " per run\n";
 }
 
+// --resume: what an earlier study left in a run's folder. A run is kept
+// when it ended (its summary written, not interrupted) under the plan this
+// study gives it; the lease, the run's id and whether it was watched or
+// recorded do not change what was run.
+struct Kept {
+  std::optional<RunFigures> figures;  // none: run it (again)
+};
+
+StatusOr<Kept> KeptRun(const RunArgs& r, const fs::path& dir) {
+  Kept k;
+  if (!fs::exists(dir)) return k;
+  const fs::path plan_path = dir / "plan.textproto", summary_path = dir / "summary.json";
+  if (fs::exists(plan_path)) {
+    auto setup = LoadSimSetup(r.scenario_path, r.overrides);
+    if (!setup.ok()) return setup.status();
+    auto old = LoadTextproto<pb::RunPlan>(plan_path.string());
+    if (!old.ok()) return old.status();
+    pb::RunPlan was = old->message, now = MakeRunPlan(*setup, 0, 0, dir.string());
+    for (pb::RunPlan* plan : {&was, &now}) {
+      plan->clear_run_id();
+      plan->clear_domain_id();
+      plan->clear_observers();
+    }
+    if (!google::protobuf::util::MessageDifferencer::Equals(was, now)) {
+      return Status::FailedPrecondition(plan_path.string() +
+                                        ": a run of another plan (another scenario or other flags): give another --out");
+    }
+    std::ifstream in(summary_path);
+    const nlohmann::json sum = nlohmann::json::parse(in, nullptr, false);
+    if (sum.is_object() && sum.contains("exit_code") && sum["exit_code"].is_number_integer() &&
+        sum["exit_code"].get<int>() != kExitInterrupted) {
+      k.figures = FiguresOfRunDir(dir, sum["exit_code"].get<int>());
+      return k;
+    }
+  }
+  // Started and cut short (or never planned): this study's own, run again.
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  if (ec) return Status::Unavailable("cannot clear " + dir.string() + " to run it again: " + ec.message());
+  return k;
+}
+
 // The process swarms of one value, one after another.
 struct ValueRuns {
   std::vector<RunFigures> figures;
@@ -108,15 +159,28 @@ StatusOr<ValueRuns> RunProcesses(const RunArgs& a, const SimSetup& s, const Plan
                              : p.dir / ("value-" + std::to_string(vi)) / ("run-" + std::to_string(j));
     r.out_dir = dir.string();
     r.format = "text";
-    std::ostringstream report;
-    const int rc = RunRun(r, report, err);
-    if (fs::exists(dir)) (void)WriteFileAtomically((dir / "report.txt").string(), report.str());
-    const RunFigures& f = v.figures.emplace_back(FiguresOfRunDir(dir, rc));
+    std::optional<RunFigures> kept;
+    if (a.resume) {
+      auto k = KeptRun(r, dir);
+      if (!k.ok()) return k.status();
+      kept = std::move(k->figures);
+    }
+    int rc = 0;
+    if (kept) {
+      rc = kept->exit_code;
+      v.figures.push_back(std::move(*kept));
+    } else {
+      std::ostringstream report;
+      rc = RunRun(r, report, err);
+      if (fs::exists(dir)) (void)WriteFileAtomically((dir / "report.txt").string(), report.str());
+      v.figures.push_back(FiguresOfRunDir(dir, rc));
+    }
+    const RunFigures& f = v.figures.back();
     out << "  " << (p.sweep.key.empty() ? std::string() : ValueText(p, vi) + ", ") << "run " << j + 1 << "/"
         << p.runs << ": exit " << rc << ", yield " << Num(f.final_yield, 0) << ", "
         << (f.target_yield_time_s >= 0 ? "target at " + Num(f.target_yield_time_s, 0) + " s"
                                        : std::string("target not reached"))
-        << " (" << Num(f.wall_s, 0) << " s wall)\n"
+        << " (" << Num(f.wall_s, 0) << " s wall" << (kept ? ", kept from the earlier study" : "") << ")\n"
         << std::flush;
     if (rc == kExitInterrupted) v.interrupted = true;
     if (rc != kExitDone && v.code == kExitDone) v.code = rc;
@@ -142,6 +206,37 @@ StatusOr<AgentRuns> RunAgentLevel(const RunArgs& a, const SimSetup& s, const Pla
   r.figures = AgentLevelFigures(*at, p.runs, &interrupt.interrupted());
   r.interrupted = interrupt.interrupted().load();
   return r;
+}
+
+// Whether the two levels' times to the target are one distribution: the
+// two-sample Kolmogorov-Smirnov test over the runs that reached it (a
+// process run does not replay its agent-level twin event for event, so
+// agreement is in distribution; README "Virtual time").
+nlohmann::json Agreement(const Plan& p, size_t vi, const std::vector<RunFigures>& processes,
+                         const std::vector<RunFigures>& agents, std::ostream& out) {
+  auto times = [](const std::vector<RunFigures>& runs) {
+    std::vector<double> t;
+    for (const RunFigures& f : runs) {
+      if (f.target_yield_time_s >= 0) t.push_back(f.target_yield_time_s);
+    }
+    return t;
+  };
+  const std::vector<double> a = times(processes), b = times(agents);
+  nlohmann::json j = {{"statistic", "time to the target yield (runs that reached it)"},
+                      {"processes_timed", a.size()},
+                      {"agents_timed", b.size()}};
+  out << "  " << ValueText(p, vi) << ": the levels' times to the target, ";
+  if (a.size() < 2 || b.size() < 2) {
+    j["ks_d"] = j["ks_p"] = nullptr;
+    out << "too few runs reached it to compare\n";
+    return j;
+  }
+  const world::KsResult ks = world::KolmogorovSmirnov(a, b);
+  j["ks_d"] = ks.d;
+  j["ks_p"] = ks.p_value;
+  out << "Kolmogorov-Smirnov D " << Num(ks.d, 3) << ", p " << Num(ks.p_value, 3) << " (" << a.size() << " and "
+      << b.size() << " runs)" << (ks.p_value < 0.01 ? ": they differ (p < 0.01)" : "") << "\n";
+  return j;
 }
 
 // study.csv, study.json and study.svg as they fill in, value by value.
@@ -173,6 +268,7 @@ void AddValue(const Plan& p, size_t vi, const std::vector<RunFigures>& processes
   if (agents) {
     auto [summary, runs] = add("agents", *agents, w.agents_yield, w.agents_time);
     entry["agents"] = {{"summary", summary}, {"runs", runs}};
+    entry["agreement"] = Agreement(p, vi, processes, *agents, out);
   }
   w.values.push_back(entry);
 }

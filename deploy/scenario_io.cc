@@ -61,7 +61,9 @@ class SetupLoader {
   // file carries its own, used when no other is given) and the rulesets.
   Status Rulesets(SimSetup& setup) const {
     std::optional<StatusOr<synth::Target>> target;
-    if (!ov_.target_path.empty()) {
+    if (ov_.target) {
+      target = *ov_.target;
+    } else if (!ov_.target_path.empty()) {
       target = LoadTarget(ov_.target_path);
     } else if (sc_.has_target()) {
       target = TargetFromProto(sc_.target(), map_.Nested("target"));
@@ -75,7 +77,10 @@ class SetupLoader {
     const std::string ruleset_path = !ov_.ruleset_path.empty()                      ? ov_.ruleset_path
                                      : (!algo_flags && !sc_.ruleset_file().empty()) ? Resolve(path_, sc_.ruleset_file())
                                                                                     : std::string();
-    if (!ruleset_path.empty()) {
+    if (ov_.ruleset) {
+      if (!target) return Status::InvalidArgument("a ruleset without its target");
+      setup.rulesets.push_back(*ov_.ruleset);
+    } else if (!ruleset_path.empty()) {
       auto f = LoadRuleset(ruleset_path);
       if (!f.ok()) return f.status();
       if (!target) target = f->target;
@@ -130,7 +135,7 @@ class SetupLoader {
     }
     // A ruleset from a file (perhaps edited by hand) is checked; synthesized
     // ones hold the invariants by construction (flotilla synth --check).
-    if (!ruleset_path.empty()) {
+    if (!ov_.ruleset && !ruleset_path.empty()) {
       setup.warnings = RulesetWarnings(setup.rulesets.front().ruleset, setup.target, ruleset_path);
     }
     return Status::Ok();

@@ -60,6 +60,10 @@ struct SimSetup {
 struct SimOverrides {
   std::string target_path;
   std::string ruleset_path;
+  // In-memory stand-ins for the target and ruleset files (the Python
+  // module's objects), taken as those files would be.
+  std::optional<synth::Target> target;
+  std::optional<NamedRuleset> ruleset;
   std::vector<std::string> compare;  // algorithm names
   std::optional<std::string> algorithm;
   std::optional<int> smax;

@@ -17,6 +17,7 @@ packages=(
   libssl-dev openssl           # run controls signed with the run's key (HMAC); DDS Security certificates
   chromium                     # the browser tests (driven by playwright-core from tests/e2e)
   clang-14 libclang-rt-14-dev  # the fuzz preset: libFuzzer and its sanitizers (tests/fuzz)
+  python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
 )
 
 missing=()

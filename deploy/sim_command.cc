@@ -14,6 +14,7 @@
 #include "deploy/atomic_file.h"
 #include "deploy/exit_code.h"
 #include "deploy/history_io.h"
+#include "deploy/sim_json.h"
 #include "deploy/sim_recording.h"
 #include "deploy/interrupt.h"
 #include "deploy/progress_bar.h"
@@ -35,10 +36,6 @@ std::string DistText(const world::Distribution& d) {
   if (d.count == 0) return "never";
   return "mean " + Fixed(d.mean, 0) + ", 10/50/90 % " + Fixed(d.q10, 0) + " / " + Fixed(d.q50, 0) + " / " +
          Fixed(d.q90, 0) + " (" + std::to_string(d.count) + " runs)";
-}
-
-nlohmann::json DistJson(const world::Distribution& d) {
-  return {{"count", d.count}, {"mean", d.mean}, {"sd", d.sd}, {"q10", d.q10}, {"q50", d.q50}, {"q90", d.q90}};
 }
 
 struct Result {
@@ -234,35 +231,13 @@ Status WriteSvg(const std::string& path, const SimSetup& s, const std::vector<Re
 
 // The summary as JSON ("flotilla.sim.v1").
 void PrintJson(const SimSetup& s, const std::vector<Result>& results, bool interrupted, std::ostream& out) {
-  nlohmann::json doc = {{"format", "flotilla.sim.v1"},
-                        {"level", s.agents ? "agents" : "micro"},
-                        {"world", s.tank ? "tank" : "well-mixed"},
-                        {"target", s.target.name()},
-                        {"modules", s.micro.modules},
-                        {"mode", world::NameOf(s.micro.mode)},
-                        {"p_rev", s.micro.p_rev},
-                        {"steps", s.micro.steps},
-                        {"seed", s.ensemble.seed},
-                        {"interrupted", interrupted},
-                        {"rulesets", nlohmann::json::array()}};
+  nlohmann::json doc = SimDocumentJson(s, interrupted);
   for (const Result& r : results) {
-    nlohmann::json curve = nlohmann::json::array();
-    for (const world::YieldPoint& p : r.summary.curve) curve.push_back({{"step", p.step}, {"yield", DistJson(p.yield)}});
-    doc["rulesets"].push_back({{"name", r.name},
-                               {"runs", r.summary.runs},
-                               {"max_yield", r.summary.max_yield},
-                               {"reached_max_fraction", r.summary.reached_max_fraction},
-                               {"first_target_step", DistJson(r.summary.first_target_step)},
-                               {"max_yield_step", DistJson(r.summary.max_yield_step)},
-                               {"formation_events", DistJson(r.summary.formation_events)},
-                               {"unlink_events", DistJson(r.summary.unlink_events)},
-                               {"wrong_structures", r.summary.wrong_structures},
-                               {"seconds", r.seconds},
-                               {"curve", std::move(curve)}});
+    doc["rulesets"].push_back(EnsembleJson(r.name, r.summary, r.seconds));
     if (r.agents) {
       nlohmann::json& j = doc["rulesets"].back();
-      j["max_yield_time_s"] = DistJson(r.max_yield_time_s);
-      j["first_target_time_s"] = DistJson(r.first_target_time_s);
+      j["max_yield_time_s"] = DistributionJson(r.max_yield_time_s);
+      j["first_target_time_s"] = DistributionJson(r.first_target_time_s);
       j["sample_time_s"] = r.sample_time_s;
       j["faults"] = {{"wrong_structures", r.faults.wrong_structures},
                      {"aborted", r.faults.aborted},

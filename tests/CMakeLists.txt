@@ -75,10 +75,12 @@ flotilla_test(agent_tests
 
 # The swarm of processes end to end. Each test starts 25 processes; they run
 # one at a time (RESOURCE_LOCK), so that two swarms never share the 2 cores.
+# They start first (COST): with the lock, only one slot can run them, and the
+# other takes the in-process tests beside them rather than after them.
 flotilla_test(swarm_tests
   SOURCES swarm/swarm_test.cc
   LIBS flotilla_deploy flotilla_bus
-  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
 target_compile_definitions(swarm_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
@@ -86,7 +88,7 @@ add_dependencies(swarm_tests flotilla flotilla-agent flotilla-world flotilla-mon
 flotilla_test(hostile_tests
   SOURCES swarm/hostile_test.cc
   LIBS flotilla_deploy flotilla_bus
-  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
 target_compile_definitions(hostile_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(hostile_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
@@ -95,7 +97,7 @@ add_dependencies(hostile_tests flotilla flotilla-agent flotilla-world flotilla-m
 flotilla_test(fault_tests
   SOURCES swarm/fault_test.cc
   LIBS flotilla_deploy flotilla_bus
-  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600)
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
 target_compile_definitions(fault_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(fault_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
@@ -103,7 +105,7 @@ add_dependencies(fault_tests flotilla flotilla-agent flotilla-world flotilla-mon
 flotilla_test(swarm_compare_tests
   SOURCES swarm/compare_test.cc
   LIBS flotilla_deploy
-  PROPERTIES RESOURCE_LOCK swarm LABELS statistical TIMEOUT 900)
+  PROPERTIES RESOURCE_LOCK swarm LABELS statistical TIMEOUT 900 COST 1000)
 target_compile_definitions(swarm_compare_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(swarm_compare_tests flotilla flotilla-agent flotilla-world)
 
@@ -133,15 +135,25 @@ add_test(NAME dashboard_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e
 add_test(NAME recording_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/recording.test.mjs)
 set_tests_properties(recording_e2e PROPERTIES
   ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>"
-  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600)
+  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600 COST 1000)
 add_test(NAME replay_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/replay.test.mjs)
 set_tests_properties(replay_e2e PROPERTIES
   ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_E2E_OUT=${CMAKE_CURRENT_BINARY_DIR}/e2e-output"
-  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600)
+  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600 COST 1000)
 add_test(NAME foxglove_e2e COMMAND ${NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/foxglove.test.mjs)
 set_tests_properties(foxglove_e2e PROPERTIES
   ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>"
-  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600)
+  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 600 COST 1000)
 set_tests_properties(dashboard_e2e PROPERTIES
   ENVIRONMENT "FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_E2E_OUT=${CMAKE_CURRENT_BINARY_DIR}/e2e-output"
-  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 900)
+  RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 900 COST 1000)
+
+# The Python module (python/) under pytest, against the command line's own
+# output for the same seeds.
+if(FLOTILLA_PYTHON)
+  add_test(NAME python_tests
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_tests PROPERTIES
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+    LABELS python TIMEOUT 300)
+endif()

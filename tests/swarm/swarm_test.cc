@@ -187,28 +187,32 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   Done(dir);
 }
 
-// An agent stopped (SIGSTOP) for 10 s at 100x outlives its lease: given up
-// for dead, then back when continued. The run says which: the full target
-// reached (exit 0), or a lowered one while the robot was away (exit 6), and
-// a robot that came back is not listed as lost.
-TEST(SwarmTest, AnAgentStoppedForTenSecondsIsGivenUpThenTakenBack) {
+// An agent stopped (SIGSTOP) for 4 s outlives its 1 s lease: given up for
+// dead, then back when continued. The locked protocol, as in the other
+// real-time assembly tests: plain RGS's rare stale firing could trap the
+// swarm short of the target (it did, once in CI, under the sanitizers).
+// The run says which: the full target reached (exit 0), or a lowered one
+// while the robot was away (exit 6), and a robot that came back is not
+// listed as lost.
+TEST(SwarmTest, AnAgentStoppedPastItsLeaseIsGivenUpThenTakenBack) {
   const fs::path dir = FreshDir("sigstop");
   constexpr int kDomain = 55;
   deploy::ProcessGroup launcher;
   // The maximum yield takes every robot: the rest can be left in pieces
   // that only unlinks take apart (three 4-chains of 12). At the default
   // unlink rate an unlink fires about once in 28000 s per bond, which
-  // outlasted the test's 300 s wall (30000 s simulated) in one run of
-  // three under the sanitizers; here a bond tries one every 20 s.
+  // outlasted the test's wall limit in one run of three under the
+  // sanitizers; here a bond tries one every 20 s.
   ASSERT_TRUE(Launch(launcher, dir, kDomain,
-                     {"--rtf", "100", "--retry", "5", "--latch-timeout", "300", "--unlink-rate", "0.05"}));
+                     {"--rtf", "300", "--retry", "5", "--latch-timeout", "300", "--unlink-rate", "0.05", "--protocol",
+                      "locked"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   std::this_thread::sleep_for(std::chrono::seconds(1));
   const auto pids = Pids(dir);
   ASSERT_TRUE(pids.count("agent-5"));
   const pid_t victim = pids.at("agent-5");
   ASSERT_EQ(kill(victim, SIGSTOP), 0);
-  std::this_thread::sleep_for(std::chrono::seconds(10));
+  std::this_thread::sleep_for(std::chrono::seconds(4));
   kill(victim, SIGCONT);
 
   ASSERT_TRUE(launcher.WaitAll(300)) << "the run did not end";
@@ -338,8 +342,9 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
 // A study of process swarms (--runs, --sweep): each run its own processes
 // and run folder, seeded seed, seed + 1; study.csv (a row per value and
 // level), study.svg and study.json summing them, the agent level beside
-// (--compare-agents); every run's history checks. A bad sweep is refused
-// before anything runs.
+// (--compare-agents) with the Kolmogorov-Smirnov test of the two; every
+// run's history checks. A bad sweep is refused before anything runs, and a
+// study resumed (--resume) keeps the runs it had.
 TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
   const fs::path dir = FreshDir("study");
   const Outcome bad = Shell(kBin + " run " + kSrc + "/deploy/scenarios/swarm_chain.textproto --sweep link.los=0,1 --out " +
@@ -380,6 +385,44 @@ TEST(SwarmTest, AStudySweepsTheLossOverRunsOfProcesses) {
   }
   EXPECT_NE(seeds[0], seeds[1]) << "the runs of one value share a seed";
   EXPECT_EQ(seeds[0], seeds[2]) << "the values' runs are not seeded alike";
+  for (const nlohmann::json& v : j["values"]) {
+    // The two levels set side by side: the test of one distribution.
+    EXPECT_EQ(v["agreement"]["processes_timed"], 2) << v["agreement"].dump();
+    EXPECT_TRUE(v["agreement"]["ks_p"].is_number()) << v["agreement"].dump();
+  }
+  EXPECT_NE(o.output.find("the levels' times to the target, Kolmogorov-Smirnov D"), std::string::npos) << o.output;
+
+  // Again into the same folder: refused, unless --resume, which keeps the
+  // runs that ended under the same plan and runs only the new ones.
+  const Outcome again = swarm_testing::Run("deploy/scenarios/swarm_chain.textproto", dir, 16,
+                                           {"--runs", "2", "--sweep", "link.loss=0,0.2", "--target-yield", "1", "--no-record"});
+  EXPECT_EQ(again.code, 2) << again.output;
+  EXPECT_NE(again.output.find("already holds a study: give another --out, or --resume"), std::string::npos)
+      << again.output;
+  const Outcome other = swarm_testing::Run("deploy/scenarios/swarm_chain.textproto", dir, 16,
+                                           {"--runs", "2", "--sweep", "link.loss=0,0.2", "--target-yield", "1",
+                                            "--no-record", "--encounter-rate", "2", "--resume"});
+  EXPECT_EQ(other.code, 2) << other.output;
+  EXPECT_NE(other.output.find("a run of another plan"), std::string::npos) << other.output;
+  const Outcome more = swarm_testing::Run("deploy/scenarios/swarm_chain.textproto", dir, 16,
+                                          {"--runs", "3", "--sweep", "link.loss=0,0.2", "--target-yield", "1",
+                                           "--no-record", "--resume"});
+  ASSERT_EQ(more.code, 0) << more.output;
+  size_t kept = 0;
+  for (size_t at = more.output.find("kept from the earlier study"); at != std::string::npos;
+       at = more.output.find("kept from the earlier study", at + 1)) {
+    ++kept;
+  }
+  EXPECT_EQ(kept, 4u) << more.output;
+  const nlohmann::json k = ReadJson(dir / "study.json");
+  for (size_t vi = 0; vi < 2; ++vi) {
+    ASSERT_EQ(k["values"][vi]["runs"].size(), 3u);
+    EXPECT_EQ(k["values"][vi]["runs"][0], j["values"][vi]["runs"][0]);  // read back as it was
+    EXPECT_FALSE(k["values"][vi].contains("agents"));
+    const fs::path third = k["values"][vi]["runs"][2]["run_dir"].get<std::string>();
+    const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (third / "history.pb").string());
+    EXPECT_EQ(check.code, 0) << check.output;
+  }
   Done(dir);
 }
 
