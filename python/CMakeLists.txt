@@ -10,6 +10,8 @@ endif()
 set(PYBIND11_FINDPYTHON ON)
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
+# The interpreter the tests run the module with (tests/CMakeLists.txt).
+set(FLOTILLA_PYTHON_EXECUTABLE "${Python_EXECUTABLE}" PARENT_SCOPE)
 
 pybind11_add_module(flotilla_python MODULE module.cc synth_bindings.cc sim_bindings.cc)
 set_target_properties(flotilla_python PROPERTIES

@@ -152,7 +152,7 @@ set_tests_properties(dashboard_e2e PROPERTIES
 # output for the same seeds.
 if(FLOTILLA_PYTHON)
   add_test(NAME python_tests
-    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    COMMAND ${FLOTILLA_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_tests PROPERTIES
     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
     LABELS python TIMEOUT 300)
