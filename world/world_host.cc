@@ -224,7 +224,9 @@ class Host final : public WorldHost {
         last_clock = wall;
       }
       if (wall - last_status >= kStatusPeriodNs || announce) {
-        PublishWorldStatus(state, 0);
+        // Paused, but an environment behind the clock still steps up to
+        // where it stops: running, as far as anyone watching can tell.
+        PublishWorldStatus(paused_ && sim_ < clock_.anchor_sim_ns ? static_cast<uint8_t>(bus::kRunning) : state, 0);
         last_status = wall;
       }
       if (announce) clock_changed_ = false;
