@@ -5,24 +5,31 @@
 # deploy/scenarios/. Run it from a built tree whenever behaviour changes, and
 # commit what it rewrote (git diff shows what moved).
 #
-#   deploy/figures.sh [--bin DIR] [NAME ...]
+#   deploy/figures.sh [--bin DIR] [--keep-runs] [NAME ...]
 #
 # NAME: paper (Figure 3 a, d), agents (the agent-level example), delay (the
 # propagation-delay table and plot), demo (the demo swarm), virtual (a
 # virtual-time swarm), study (a study with the agent level beside), tank
 # (Figure 3 b, e: about 15 minutes on 2 cores), propagation (propagation
-# delay at the agent level, plain and locked: about 15 minutes). Default:
-# all but tank and propagation.
+# delay at the agent level, plain and locked: about 15 minutes),
+# delay-study (the propagation-delay study with processes in virtual time,
+# 80 runs of 24 processes beside the agent level: about an hour). Default:
+# all but tank, propagation and delay-study.
 # DIR: where flotilla is (default build/default/bin).
+# --keep-runs: delay-study resumes the study runs/delay-study holds
+# (flotilla run --resume) instead of running it afresh: only when nothing
+# that changes a run changed since those runs.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="$root/build/default/bin"
 names=()
+keep_runs=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --bin) bin="$(cd "$2" && pwd)"; shift 2 ;;
-    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --keep-runs) keep_runs=1; shift ;;
+    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "figures.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac
@@ -169,6 +176,31 @@ propagation() {
   replace propagation-thousand "$work/p_thousand.md"
 }
 
+# The propagation-delay study with processes (issue 16's question): 24
+# robot processes in virtual time, the hop delay swept, 20 runs a value, the
+# agent level beside on the same seeds; its table and plot.
+delay-study() {
+  local cmd="flotilla run deploy/scenarios/delay_chain.textproto --virtual-time --sweep link.delay=0,0.5,1,2 --runs 20 --compare-agents --no-record --out runs/delay-study"
+  if [[ $keep_runs == 1 ]]; then cmd="$cmd --resume"; else rm -rf runs/delay-study; fi
+  eval "$cmd" > "$work/delay_study.txt" 2>&1 || { cat "$work/delay_study.txt" >&2; exit 1; }
+  cp runs/delay-study/study.svg deploy/scenarios/delay_study.svg
+  {
+    echo '```console'
+    echo "\$ ${cmd% --resume}"
+    grep -v ', run [0-9]*/' "$work/delay_study.txt"
+    echo '```'
+    echo
+    echo '| hop delay (s) | level | reached the maximum | mean time to it (s) | median (s) | aborted transactions / run | stale-label firings / run | wrong structures / run |'
+    echo '|---|---|---|---|---|---|---|---|'
+    tail -n +2 runs/delay-study/study.csv | while IFS=, read -r _ level value _ reached _ tmean tq50 wrong aborted _ stale _; do
+      printf '| %s | %s | %.0f %% | %s | %s | %s | %.2f | %.2f |\n' "$(awk '{ printf "%g", $1 }' <<< "$value")" "$level" \
+        "$(awk '{ print $1 * 100 }' <<< "$reached")" "$(commas "$tmean")" "$(commas "$tq50")" "$(commas "$aborted")" \
+        "$stale" "$wrong"
+    done
+  } > "$work/delay_study.md"
+  replace delay-study "$work/delay_study.md"
+}
+
 tank() {
   flotilla sim deploy/scenarios/tank_chain.textproto --svg deploy/scenarios/tank_chain.svg > "$work/tank_chain.txt"
   flotilla sim deploy/scenarios/tank_cross.textproto --svg deploy/scenarios/tank_cross.svg > "$work/tank_cross.txt"
@@ -185,7 +217,7 @@ tank() {
 
 for name in "${names[@]}"; do
   case "$name" in
-    paper|agents|delay|demo|virtual|study|tank|propagation) "$name" ;;
-    *) echo "figures.sh: no figure \"$name\" (paper, agents, delay, demo, virtual, study, tank, propagation)" >&2; exit 2 ;;
+    paper|agents|delay|demo|virtual|study|tank|propagation|delay-study) "$name" ;;
+    *) echo "figures.sh: no figure \"$name\" (paper, agents, delay, demo, virtual, study, tank, propagation, delay-study)" >&2; exit 2 ;;
   esac
 done
