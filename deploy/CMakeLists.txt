@@ -18,14 +18,16 @@ target_include_directories(flotilla_files PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_files PUBLIC flotilla_world flotilla_agent flotilla_synth flotilla_proto flotilla_bus)
 flotilla_warnings(flotilla_files)
 
-# What the commands print as JSON and text of a synthesis and a simulation,
-# shared with the Python module (python/).
+# What the commands run, print and read back of a synthesis, a simulation
+# and a run, shared with the Python module (python/).
 add_library(flotilla_reports STATIC
+  recording_history_io.cc
+  sim_ensemble.cc
   sim_json.cc
   synth_report.cc
 )
 target_include_directories(flotilla_reports PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(flotilla_reports PUBLIC flotilla_files flotilla_world flotilla_synth)
+target_link_libraries(flotilla_reports PUBLIC flotilla_files flotilla_monitor flotilla_world flotilla_synth)
 flotilla_warnings(flotilla_reports)
 
 # Launching: the `flotilla` command and the programs it starts.

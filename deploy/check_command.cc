@@ -1,13 +1,9 @@
 #include "deploy/check_command.h"
 
-#include <cstring>
-#include <fstream>
-
 #include "deploy/exit_code.h"
 #include "deploy/history_io.h"
-#include "deploy/run_plan.h"
+#include "deploy/recording_history_io.h"
 #include "monitor/mcap_reader.h"
-#include "monitor/recording_history.h"
 
 namespace flotilla::deploy {
 
@@ -23,35 +19,18 @@ CLI::App* AddCheckCommand(CLI::App& app, CheckArgs& a) {
 
 namespace {
 
-bool IsRecording(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char magic[8] = {};
-  in.read(magic, 8);
-  return in.gcount() == 8 && std::memcmp(magic, monitor::mcap::kMagic, 8) == 0;
-}
-
 // A recording's rule events as the history the world would have written.
-StatusOr<LoadedHistory> LoadRecordingHistory(const std::string& path, std::ostream& out) {
+StatusOr<LoadedHistory> ReadRecordingHistory(const std::string& path, std::ostream& out) {
   auto r = monitor::McapReader::Open(path);
   if (!r.ok()) return r.status();
   if (!(*r)->integrity().complete) out << path << ": " << (*r)->integrity().what << "; checking what it holds\n";
-  auto plan = monitor::PlanOfRecording(**r);
-  if (!plan.ok()) return plan.status().WithPrefix(path);
-  auto loaded = CheckRunPlan(*plan, SourceMap(path + " (its run plan)", nullptr, nullptr));
-  if (!loaded.ok()) return loaded.status();
-  auto h = monitor::HistoryFromRecording(**r, loaded->ruleset.ruleset, loaded->ruleset.target,
-                                         static_cast<int>(loaded->proto.modules()));
-  if (!h.ok()) return h.status().WithPrefix(path);
-  LoadedHistory out_h;
-  out_h.ruleset = loaded->ruleset;
-  out_h.runs.push_back(HistoryRun{0, std::move(h).value()});
-  return out_h;
+  return LoadRecordingHistory(**r, path);
 }
 
 }  // namespace
 
 int RunCheck(const CheckArgs& a, std::ostream& out, std::ostream& err) {
-  auto h = IsRecording(a.history_path) ? LoadRecordingHistory(a.history_path, out) : LoadHistoryFile(a.history_path);
+  auto h = IsRecording(a.history_path) ? ReadRecordingHistory(a.history_path, out) : LoadHistoryFile(a.history_path);
   if (!h.ok()) {
     err << "flotilla check: " << h.status().message() << "\n";
     return ExitCodeFor(h.status());

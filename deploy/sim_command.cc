@@ -14,6 +14,7 @@
 #include "deploy/atomic_file.h"
 #include "deploy/exit_code.h"
 #include "deploy/history_io.h"
+#include "deploy/sim_ensemble.h"
 #include "deploy/sim_json.h"
 #include "deploy/sim_recording.h"
 #include "deploy/interrupt.h"
@@ -38,87 +39,18 @@ std::string DistText(const world::Distribution& d) {
          Fixed(d.q90, 0) + " (" + std::to_string(d.count) + " runs)";
 }
 
-struct Result {
-  std::string name;
-  world::EnsembleSummary summary;
-  double seconds = 0;
-  bool agents = false;
-  // Agent level only.
-  world::Distribution max_yield_time_s, first_target_time_s;
-  std::vector<double> sample_time_s;  // mean simulated time at each sample
-  world::AgentFaults faults;          // summed over runs
-  std::vector<HistoryRun> histories;
-};
-
-// One ensemble of one ruleset under one setup.
-StatusOr<Result> RunOne(const SimSetup& s, const NamedRuleset& r, const InterruptWatcher& interrupt,
-                        const std::string& label, bool keep_history, bool& interrupted,
-                        world::AgentTrace* trace = nullptr) {
-  Result res;
-  res.name = r.name;
-  res.agents = s.agents;
-  const auto start = std::chrono::steady_clock::now();
-  world::Ensemble e;
-  std::vector<world::AgentRunResult> extras;
-  {
-    ProgressBar bar(stderr, label);
-    auto progress = [&bar](int done, int total) { bar.Update(done, total); };
-    if (s.agents) {
-      extras.resize(static_cast<size_t>(s.ensemble.runs));
-      world::AgentOptions ao = s.agent;
-      ao.record_history = keep_history;
-      e = world::RunEnsemble(
-          [&](uint64_t i) {
-            world::AgentOptions mine = ao;
-            if (i == 0) mine.trace = trace;  // run 0 only: the recording holds one run
-            extras[i] = world::RunAgents(r.ruleset, s.target, mine, s.ensemble.seed, i, &interrupt.interrupted());
-            world::RunResult run = extras[i].run;
-            return run;
-          },
-          s.ensemble, &interrupt.interrupted(), progress);
-    } else {
-      e = world::RunEnsemble(r.ruleset, s.target, s.micro, s.ensemble, &interrupt.interrupted(), progress);
-    }
-  }
-  for (const world::RunResult& run : e.runs) {
-    if (!run.status.ok()) return run.status.WithPrefix("ruleset " + r.name);
-  }
-  interrupted |= e.interrupted;
-  res.summary = world::Summarize(e, s.micro, s.target.size());
-  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (s.agents) {
-    std::vector<double> tmax, tfirst;
-    std::vector<double> tsum;
-    std::vector<int> tcount;
-    for (size_t i = 0; i < extras.size(); ++i) {
-      const world::AgentRunResult& x = extras[i];
-      if (x.run.interrupted || x.sample_time_s.empty()) continue;
-      if (x.max_yield_time_s >= 0) tmax.push_back(x.max_yield_time_s);
-      if (x.first_target_time_s >= 0) tfirst.push_back(x.first_target_time_s);
-      for (size_t k = 0; k < x.sample_time_s.size(); ++k) {
-        if (tsum.size() <= k) {
-          tsum.push_back(0);
-          tcount.push_back(0);
-        }
-        tsum[k] += x.sample_time_s[k];
-        ++tcount[k];
-      }
-      world::AgentFaults& f = res.faults;
-      f.wrong_structures += x.faults.wrong_structures;
-      f.aborted += x.faults.aborted;
-      f.timeout_releases += x.faults.timeout_releases;
-      f.lost_latches += x.faults.lost_latches;
-      f.stale_firings += x.faults.stale_firings;
-      f.bonds_lost += x.faults.bonds_lost;
-      f.label_resets += x.faults.label_resets;
-      f.messages += x.faults.messages;
-      f.numerical_resets += x.faults.numerical_resets;
-      if (keep_history) res.histories.push_back({static_cast<uint32_t>(i), x.history});
-    }
-    res.max_yield_time_s = world::Describe(tmax);
-    res.first_target_time_s = world::Describe(tfirst);
-    for (size_t k = 0; k < tsum.size(); ++k) res.sample_time_s.push_back(tsum[k] / tcount[k]);
-  }
+// One ensemble of one ruleset under one setup, with a bar on stderr.
+StatusOr<SimEnsemble> RunOne(const SimSetup& s, const NamedRuleset& r, const InterruptWatcher& interrupt,
+                             const std::string& label, bool keep_history, bool& interrupted,
+                             world::AgentTrace* trace = nullptr) {
+  ProgressBar bar(stderr, label);
+  SimEnsembleOptions o;
+  o.stop = &interrupt.interrupted();
+  o.progress = [&bar](int done, int total) { bar.Update(done, total); };
+  o.keep_history = keep_history;
+  o.trace = trace;
+  auto res = RunSimEnsemble(s, r, o);
+  if (res.ok()) interrupted |= res->ensemble.interrupted;
   return res;
 }
 
@@ -192,10 +124,10 @@ int RunSweep(const SimArgs& a, const SimSetup& s, const InterruptWatcher& interr
 }
 
 // The yield curves as CSV.
-Status WriteCsv(const std::string& path, const SimSetup& s, const std::vector<Result>& results) {
+Status WriteCsv(const std::string& path, const SimSetup& s, const std::vector<SimEnsemble>& results) {
   const bool agents = s.agents;
   std::string csv = std::string("ruleset,step,") + (agents ? "time_s," : "") + "runs,mean,sd,q10,q50,q90\n";
-  for (const Result& r : results) {
+  for (const SimEnsemble& r : results) {
     for (size_t k = 0; k < r.summary.curve.size(); ++k) {
       const world::YieldPoint& p = r.summary.curve[k];
       csv += r.name + "," + std::to_string(p.step) + "," +
@@ -208,9 +140,9 @@ Status WriteCsv(const std::string& path, const SimSetup& s, const std::vector<Re
 }
 
 // The yield curves plotted as SVG.
-Status WriteSvg(const std::string& path, const SimSetup& s, const std::vector<Result>& results) {
+Status WriteSvg(const std::string& path, const SimSetup& s, const std::vector<SimEnsemble>& results) {
   std::vector<monitor::YieldSeries> series;
-  for (const Result& r : results) {
+  for (const SimEnsemble& r : results) {
     series.push_back({r.name, r.summary.curve});
     // In the tank a step is a physics step: plot against simulated seconds.
     if (s.tank) {
@@ -230,30 +162,14 @@ Status WriteSvg(const std::string& path, const SimSetup& s, const std::vector<Re
 }
 
 // The summary as JSON ("flotilla.sim.v1").
-void PrintJson(const SimSetup& s, const std::vector<Result>& results, bool interrupted, std::ostream& out) {
+void PrintJson(const SimSetup& s, const std::vector<SimEnsemble>& results, bool interrupted, std::ostream& out) {
   nlohmann::json doc = SimDocumentJson(s, interrupted);
-  for (const Result& r : results) {
-    doc["rulesets"].push_back(EnsembleJson(r.name, r.summary, r.seconds));
-    if (r.agents) {
-      nlohmann::json& j = doc["rulesets"].back();
-      j["max_yield_time_s"] = DistributionJson(r.max_yield_time_s);
-      j["first_target_time_s"] = DistributionJson(r.first_target_time_s);
-      j["sample_time_s"] = r.sample_time_s;
-      j["faults"] = {{"wrong_structures", r.faults.wrong_structures},
-                     {"aborted", r.faults.aborted},
-                     {"timeout_releases", r.faults.timeout_releases},
-                     {"lost_latches", r.faults.lost_latches},
-                     {"stale_firings", r.faults.stale_firings},
-                     {"bonds_lost", r.faults.bonds_lost},
-                     {"label_resets", r.faults.label_resets},
-                     {"messages", r.faults.messages}};
-    }
-  }
+  for (const SimEnsemble& r : results) doc["rulesets"].push_back(SimEnsembleJson(r));
   out << doc.dump(2) << "\n";
 }
 
 // The summary as text.
-void PrintText(const SimSetup& s, const std::vector<Result>& results, std::ostream& out) {
+void PrintText(const SimSetup& s, const std::vector<SimEnsemble>& results, std::ostream& out) {
   if (s.tank) {
     const world::TankModel& m = s.agent.tank.model;
     out << "target " << s.target.name() << ": " << s.micro.modules << " robots in the tank (radius "
@@ -268,7 +184,7 @@ void PrintText(const SimSetup& s, const std::vector<Result>& results, std::ostre
     out << "target " << s.target.name() << ": " << s.micro.modules << " modules, " << world::NameOf(s.micro.mode)
         << " mode, p_rev " << s.micro.p_rev << ", " << s.micro.steps << " steps, seed " << s.ensemble.seed << "\n";
   }
-  for (const Result& r : results) {
+  for (const SimEnsemble& r : results) {
     const world::EnsembleSummary& m = r.summary;
     if (m.runs == 0 || m.curve.empty()) {
       out << r.name << ": no run finished\n";
@@ -374,7 +290,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
     recording = std::move(r).value();
   }
   bool interrupted = false;
-  std::vector<Result> results;
+  std::vector<SimEnsemble> results;
   for (const NamedRuleset& r : s.rulesets) {
     if (interrupt.interrupted().load()) break;
     spdlog::info("{}: {} runs of {} steps, {} modules", r.name, s.ensemble.runs, s.micro.steps, s.micro.modules);
@@ -387,7 +303,9 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
     if (Status st = recording->Close(); !st.ok()) return fail(st);
   }
   if (!a.history_path.empty() && !results.empty()) {
-    if (Status st = WriteHistoryFile(a.history_path, s.ruleset_proto, results.front().histories); !st.ok()) {
+    std::vector<HistoryRun> histories;
+    for (AgentRun& run : results.front().agent_runs) histories.push_back({run.index, std::move(run.result.history)});
+    if (Status st = WriteHistoryFile(a.history_path, s.ruleset_proto, histories); !st.ok()) {
       return fail(st);
     }
   }

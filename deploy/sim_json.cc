@@ -36,4 +36,21 @@ nlohmann::json EnsembleJson(const std::string& name, const world::EnsembleSummar
           {"curve", std::move(curve)}};
 }
 
+nlohmann::json SimEnsembleJson(const SimEnsemble& e) {
+  nlohmann::json j = EnsembleJson(e.name, e.summary, e.seconds);
+  if (!e.agents) return j;
+  j["max_yield_time_s"] = DistributionJson(e.max_yield_time_s);
+  j["first_target_time_s"] = DistributionJson(e.first_target_time_s);
+  j["sample_time_s"] = e.sample_time_s;
+  j["faults"] = {{"wrong_structures", e.faults.wrong_structures},
+                 {"aborted", e.faults.aborted},
+                 {"timeout_releases", e.faults.timeout_releases},
+                 {"lost_latches", e.faults.lost_latches},
+                 {"stale_firings", e.faults.stale_firings},
+                 {"bonds_lost", e.faults.bonds_lost},
+                 {"label_resets", e.faults.label_resets},
+                 {"messages", e.faults.messages}};
+  return j;
+}
+
 }  // namespace flotilla::deploy

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "deploy/scenario_io.h"
+#include "deploy/sim_ensemble.h"
 #include "world/yield_stats.h"
 
 namespace flotilla::deploy {
@@ -19,5 +20,8 @@ nlohmann::json SimDocumentJson(const SimSetup& s, bool interrupted);
 // One ruleset's ensemble, as an entry of "rulesets" (the agent level adds
 // its own fields to it).
 nlohmann::json EnsembleJson(const std::string& name, const world::EnsembleSummary& summary, double seconds);
+
+// The same entry with the agent level's fields when it ran at that level.
+nlohmann::json SimEnsembleJson(const SimEnsemble& e);
 
 }  // namespace flotilla::deploy

@@ -13,7 +13,7 @@ find_package(pybind11 CONFIG REQUIRED)
 # The interpreter the tests run the module with (tests/CMakeLists.txt).
 set(FLOTILLA_PYTHON_EXECUTABLE "${Python_EXECUTABLE}" PARENT_SCOPE)
 
-pybind11_add_module(flotilla_python MODULE module.cc synth_bindings.cc sim_bindings.cc)
+pybind11_add_module(flotilla_python MODULE module.cc columns.cc synth_bindings.cc sim_bindings.cc run_bindings.cc)
 set_target_properties(flotilla_python PROPERTIES
   OUTPUT_NAME _flotilla
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/flotilla)
@@ -22,7 +22,7 @@ target_link_libraries(flotilla_python PRIVATE flotilla_files flotilla_reports)
 flotilla_warnings(flotilla_python)
 
 # The pure-Python face of the package, beside the module.
-set(FLOTILLA_PY_SOURCES flotilla/__init__.py)
+set(FLOTILLA_PY_SOURCES flotilla/__init__.py flotilla/_tables.py flotilla/runs.py)
 foreach(f ${FLOTILLA_PY_SOURCES})
   add_custom_command(
     OUTPUT ${PROJECT_BINARY_DIR}/python/${f}

@@ -45,5 +45,6 @@ struct Ruleset {
 
 void BindSynth(pybind11::module_& m);
 void BindSim(pybind11::module_& m);
+void BindRuns(pybind11::module_& m);
 
 }  // namespace flotilla::python

@@ -9,4 +9,5 @@ PYBIND11_MODULE(_flotilla, m) {
   pybind11::register_exception<flotilla::python::Error>(m, "Error", PyExc_ValueError);
   flotilla::python::BindSynth(m);
   flotilla::python::BindSim(m);
+  flotilla::python::BindRuns(m);
 }

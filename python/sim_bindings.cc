@@ -1,56 +1,98 @@
-// The microscopic model for Python: flotilla.simulate over
-// deploy/scenario_io.h (the setup resolved, defaulted and checked as
-// `flotilla sim` resolves its flags) and world/ensemble.h, with the yield
-// curves as numpy arrays and the summary `flotilla sim --format json`
-// prints. The GIL is released while the runs go; Ctrl-C stops them.
+// Simulation for Python: flotilla.simulate over deploy/scenario_io.h (the
+// setup resolved, defaulted and checked as `flotilla sim` resolves its
+// flags) and deploy/sim_ensemble.h (the runs, at the microscopic or the
+// agent level, well-mixed or in the tank), with per-run numpy arrays and
+// the summary `flotilla sim --format json` prints. The GIL is released while
+// the runs go; Ctrl-C stops them.
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 #include <atomic>
-#include <chrono>
+#include <cmath>
+#include <functional>
+#include <map>
 
 #include "deploy/scenario_io.h"
+#include "deploy/sim_ensemble.h"
 #include "deploy/sim_json.h"
 #include "python/bindings.h"
-#include "world/ensemble.h"
-#include "world/yield_stats.h"
+#include "python/columns.h"
 
 namespace flotilla::python {
 namespace {
 
 namespace py = pybind11;
 
-struct SimKwargs {
-  std::optional<int> modules, runs, threads;
-  std::optional<uint64_t> steps, sample_every, seed;
-  std::optional<std::string> mode;
-  std::optional<double> p_rev;
-  bool reverse_p_rev = false;
+// Python's keyword arguments (those not None), as `flotilla sim`'s flags.
+struct SimRequest {
+  deploy::SimOverrides overrides;
   std::optional<int> stop_at_yield;
+  bool history = false;
 };
 
-deploy::SimSetup Resolve(const Ruleset& r, const SimKwargs& k) {
-  deploy::SimOverrides o;
+SimRequest ReadOptions(const py::dict& options) {
+  SimRequest q;
+  deploy::SimOverrides& o = q.overrides;
+  using Setter = std::function<void(const py::handle&)>;
+  const std::map<std::string, Setter> setters = {
+      {"modules", [&](const py::handle& v) { o.modules = v.cast<int>(); }},
+      {"runs", [&](const py::handle& v) { o.runs = v.cast<int>(); }},
+      {"steps", [&](const py::handle& v) { o.steps = v.cast<uint64_t>(); }},
+      {"mode", [&](const py::handle& v) { o.mode = v.cast<std::string>(); }},
+      {"p_rev", [&](const py::handle& v) { o.p_rev = v.cast<double>(); }},
+      {"seed", [&](const py::handle& v) { o.seed = v.cast<uint64_t>(); }},
+      {"threads", [&](const py::handle& v) { o.threads = v.cast<int>(); }},
+      {"sample_every", [&](const py::handle& v) { o.sample_every = v.cast<uint64_t>(); }},
+      {"reverse_p_rev", [&](const py::handle& v) { o.reverse_p_rev = v.cast<bool>(); }},
+      {"stop_at_yield", [&](const py::handle& v) { q.stop_at_yield = v.cast<int>(); }},
+      {"level", [&](const py::handle& v) { o.level = v.cast<std::string>(); }},
+      {"world", [&](const py::handle& v) { o.world = v.cast<std::string>(); }},
+      {"duration", [&](const py::handle& v) { o.duration_s = v.cast<double>(); }},
+      {"flow", [&](const py::handle& v) { o.flow_path = py::str(v).cast<std::string>(); }},
+      {"encounter_rate", [&](const py::handle& v) { o.encounter_rate_hz = v.cast<double>(); }},
+      // A number of seconds, or the command line's spec ("uniform:0.1,0.5").
+      {"link_delay", [&](const py::handle& v) { o.link_delay = py::str(v).cast<std::string>(); }},
+      {"loss", [&](const py::handle& v) { o.loss = v.cast<double>(); }},
+      {"duplication", [&](const py::handle& v) { o.duplication = v.cast<double>(); }},
+      {"reordering", [&](const py::handle& v) { o.reordering = v.cast<double>(); }},
+      {"link_rate", [&](const py::handle& v) { o.link_rate_hz = v.cast<double>(); }},
+      {"retry", [&](const py::handle& v) { o.retry_s = v.cast<double>(); }},
+      {"latch_timeout", [&](const py::handle& v) { o.latch_timeout_s = v.cast<double>(); }},
+      {"unlink_rate", [&](const py::handle& v) { o.unlink_rate_hz = v.cast<double>(); }},
+      {"protocol", [&](const py::handle& v) { o.protocol = v.cast<std::string>(); }},
+      {"history", [&](const py::handle& v) { q.history = v.cast<bool>(); }},
+  };
+  for (const auto& [key, value] : options) {
+    const std::string k = py::str(key).cast<std::string>();
+    auto it = setters.find(k);
+    if (it == setters.end()) throw py::type_error("simulate() got an unexpected keyword argument '" + k + "'");
+    if (value.is_none()) continue;
+    try {
+      it->second(value);
+    } catch (const py::cast_error&) {
+      throw py::type_error("simulate(): " + k + " must be a " +
+                           (k == "mode" || k == "level" || k == "world" || k == "protocol" ? "str" : "number") +
+                           ", not " + py::str(py::type::of(value)).cast<std::string>());
+    }
+  }
+  return q;
+}
+
+deploy::SimSetup Resolve(const Ruleset& r, const SimRequest& q) {
+  deploy::SimOverrides o = q.overrides;
   o.target = r.target;
   o.ruleset = deploy::NamedRuleset{r.name, r.ruleset};
-  o.modules = k.modules;
-  o.runs = k.runs;
-  o.threads = k.threads;
-  o.steps = k.steps;
-  o.sample_every = k.sample_every;
-  o.seed = k.seed;
-  o.mode = k.mode;
-  o.p_rev = k.p_rev;
-  o.reverse_p_rev = k.reverse_p_rev;
   deploy::SimSetup s = Take(deploy::LoadSimSetup("", o));
-  if (k.stop_at_yield) {
+  if (q.stop_at_yield) {
     const int most = s.micro.modules / s.target.size();
-    if (*k.stop_at_yield < 0 || *k.stop_at_yield > most) {
-      throw Error("stop_at_yield " + std::to_string(*k.stop_at_yield) + " is more than " +
+    if (*q.stop_at_yield < 0 || *q.stop_at_yield > most) {
+      throw Error("stop_at_yield " + std::to_string(*q.stop_at_yield) + " is more than " +
                   std::to_string(s.micro.modules) + " modules allow (" + std::to_string(most) + ")");
     }
-    s.micro.stop_at_yield = *k.stop_at_yield;
+    s.micro.stop_at_yield = *q.stop_at_yield;
+    s.agent.stop_at_yield = *q.stop_at_yield;
   }
+  if (q.history && !s.agents) throw Error("history needs the agent level (level=\"agents\")");
   return s;
 }
 
@@ -58,79 +100,140 @@ deploy::SimSetup Resolve(const Ruleset& r, const SimKwargs& k) {
 // this thread about ten times a second, with the GIL; so are Python's signal
 // handlers, and a KeyboardInterrupt (or the callback's exception) stops the
 // runs and is raised once they have stopped.
-world::Ensemble RunWithoutGil(const deploy::SimSetup& s, const py::object& progress) {
+deploy::SimEnsemble RunWithoutGil(const deploy::SimSetup& s, bool history, const py::object& progress) {
   std::atomic<bool> stop{false};
   bool raised = false;
-  world::Ensemble e;
+  deploy::SimEnsembleOptions o;
+  o.stop = &stop;
+  o.keep_history = history;
+  o.progress = [&](int done, int total) {
+    py::gil_scoped_acquire gil;
+    if (raised) return;
+    if (PyErr_CheckSignals() != 0) {
+      raised = true;
+    } else if (!progress.is_none()) {
+      try {
+        progress(done, total);
+      } catch (py::error_already_set& err) {
+        err.restore();
+        raised = true;
+      }
+    }
+    if (raised) stop = true;
+  };
+  StatusOr<deploy::SimEnsemble> e = Status::Internal("not run");
   {
     py::gil_scoped_release nogil;
-    e = world::RunEnsemble(s.rulesets.front().ruleset, s.target, s.micro, s.ensemble, &stop, [&](int done, int total) {
-      py::gil_scoped_acquire gil;
-      if (raised) return;
-      if (PyErr_CheckSignals() != 0) {
-        raised = true;
-      } else if (!progress.is_none()) {
-        try {
-          progress(done, total);
-        } catch (py::error_already_set& err) {
-          err.restore();
-          raised = true;
-        }
-      }
-      if (raised) stop = true;
-    });
+    e = deploy::RunSimEnsemble(s, s.rulesets.front(), o);
   }
   if (raised) throw py::error_already_set();
-  return e;
+  return Take(std::move(e));
 }
 
-template <typename T>
-py::array_t<T> Column(const std::vector<world::RunResult>& runs, T (*of)(const world::RunResult&)) {
-  py::array_t<T> a(static_cast<py::ssize_t>(runs.size()));
-  auto v = a.template mutable_unchecked<1>();
-  for (size_t i = 0; i < runs.size(); ++i) v(static_cast<py::ssize_t>(i)) = of(runs[i]);
-  return a;
-}
-
-py::dict Simulate(const Ruleset& r, const SimKwargs& k, const py::object& progress) {
-  const deploy::SimSetup s = Resolve(r, k);
-  const auto start = std::chrono::steady_clock::now();
-  const world::Ensemble e = RunWithoutGil(s, progress);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  for (const world::RunResult& run : e.runs) {
-    if (!run.status.ok()) Check(run.status.WithPrefix("ruleset " + r.name));
-  }
-
-  // Every run samples the yield at steps 0, sample_every, ... (a run that
-  // stopped at its yield keeps it: the curve stays flat from there).
+// The yield of every run at each sample (a run that stopped at its yield
+// keeps it: its curve stays flat from there), and for the agent level the
+// simulated time of each sample (NaN after a run's end).
+void AddCurves(const deploy::SimSetup& s, const deploy::SimEnsemble& e, py::dict& out) {
   const uint64_t every = s.micro.sample_every;
   const size_t samples = static_cast<size_t>(s.micro.steps / every) + 1;
-  py::array_t<uint64_t> steps(static_cast<py::ssize_t>(samples));
-  for (size_t j = 0; j < samples; ++j) steps.mutable_at(static_cast<py::ssize_t>(j)) = j * every;
-  py::array_t<uint16_t> yields({static_cast<py::ssize_t>(e.runs.size()), static_cast<py::ssize_t>(samples)});
+  const size_t runs = e.ensemble.runs.size();
+  std::vector<uint64_t> steps(samples);
+  for (size_t j = 0; j < samples; ++j) steps[j] = j * every;
+  out["steps"] = Array(steps);
+  py::array_t<uint16_t> yields({static_cast<py::ssize_t>(runs), static_cast<py::ssize_t>(samples)});
   auto y = yields.mutable_unchecked<2>();
-  for (size_t i = 0; i < e.runs.size(); ++i) {
-    const std::vector<uint16_t>& curve = e.runs[i].yield;
+  for (size_t i = 0; i < runs; ++i) {
+    const std::vector<uint16_t>& curve = e.ensemble.runs[i].yield;
+    const uint16_t last = curve.empty() ? 0 : curve.back();
     for (size_t j = 0; j < samples; ++j) {
-      const uint16_t last = curve.empty() ? 0 : curve.back();
       y(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(j)) = j < curve.size() ? curve[j] : last;
     }
   }
-
-  nlohmann::json doc = deploy::SimDocumentJson(s, e.interrupted);
-  doc["rulesets"].push_back(deploy::EnsembleJson(r.name, world::Summarize(e, s.micro, s.target.size()), seconds));
-  py::dict out;
-  out["steps"] = steps;
   out["yields"] = yields;
-  out["first_target_step"] = Column<int64_t>(e.runs, [](const world::RunResult& x) { return x.first_target_step; });
-  out["max_yield_step"] = Column<int64_t>(e.runs, [](const world::RunResult& x) { return x.max_yield_step; });
-  out["final_yield"] = Column<int32_t>(e.runs, [](const world::RunResult& x) { return int32_t{x.final_yield}; });
-  out["links"] = Column<uint64_t>(e.runs, [](const world::RunResult& x) { return x.counters.links; });
-  out["unlinks"] = Column<uint64_t>(e.runs, [](const world::RunResult& x) { return x.counters.unlinks; });
-  out["wrong_structures"] =
-      Column<uint64_t>(e.runs, [](const world::RunResult& x) { return x.counters.wrong_structures; });
+  if (!e.agents) return;
+  py::array_t<double> times({static_cast<py::ssize_t>(runs), static_cast<py::ssize_t>(samples)});
+  auto t = times.mutable_unchecked<2>();
+  for (size_t i = 0; i < runs; ++i) {
+    const std::vector<double>& at = e.agent_runs[i].result.sample_time_s;
+    for (size_t j = 0; j < samples; ++j) {
+      t(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(j)) = j < at.size() ? at[j] : std::nan("");
+    }
+  }
+  out["times"] = times;
+}
+
+template <typename T, typename F>
+py::array_t<T> PerRun(const std::vector<world::RunResult>& runs, F of) {
+  std::vector<T> v;
+  v.reserve(runs.size());
+  for (const world::RunResult& r : runs) v.push_back(static_cast<T>(of(r)));
+  return Array(v);
+}
+
+template <typename T, typename F>
+py::array_t<T> PerAgentRun(const std::vector<deploy::AgentRun>& runs, F of) {
+  std::vector<T> v;
+  v.reserve(runs.size());
+  for (const deploy::AgentRun& r : runs) v.push_back(static_cast<T>(of(r.result)));
+  return Array(v);
+}
+
+// The agent level's own per-run figures: when (NaN where never), the
+// faults, and each run's history if asked.
+void AddAgentRuns(const deploy::SimEnsemble& e, bool history, py::dict& out) {
+  using R = world::AgentRunResult;
+  auto when = [](double t) { return t >= 0 ? t : std::nan(""); };
+  const std::vector<deploy::AgentRun>& runs = e.agent_runs;
+  std::vector<uint32_t> index;
+  for (const deploy::AgentRun& r : runs) index.push_back(r.index);
+  out["run_index"] = Array(index);
+  out["first_target_time"] = PerAgentRun<double>(runs, [&](const R& x) { return when(x.first_target_time_s); });
+  out["max_yield_time"] = PerAgentRun<double>(runs, [&](const R& x) { return when(x.max_yield_time_s); });
+  out["end_time"] = PerAgentRun<double>(runs, [](const R& x) { return x.end_time_s; });
+  py::dict faults;
+  faults["wrong_structures"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.wrong_structures; });
+  faults["aborted"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.aborted; });
+  faults["timeout_releases"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.timeout_releases; });
+  faults["lost_latches"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.lost_latches; });
+  faults["stale_firings"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.stale_firings; });
+  faults["bonds_lost"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.bonds_lost; });
+  faults["label_resets"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.label_resets; });
+  faults["messages"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.messages; });
+  faults["numerical_resets"] = PerAgentRun<uint64_t>(runs, [](const R& x) { return x.faults.numerical_resets; });
+  out["faults"] = faults;
+  if (history) {
+    py::list histories;
+    for (const deploy::AgentRun& r : runs) {
+      py::dict h = HistoryColumns(r.result.history);
+      h["run"] = r.index;
+      histories.append(h);
+    }
+    out["histories"] = histories;
+  }
+}
+
+py::dict Simulate(const Ruleset& r, const py::dict& options, const py::object& progress) {
+  const SimRequest q = ReadOptions(options);
+  const deploy::SimSetup s = Resolve(r, q);
+  const deploy::SimEnsemble e = RunWithoutGil(s, q.history, progress);
+
+  py::dict out;
+  out["level"] = s.agents ? "agents" : "micro";
+  out["world"] = s.tank ? "tank" : "well-mixed";
+  AddCurves(s, e, out);
+  const std::vector<world::RunResult>& runs = e.ensemble.runs;
+  using RR = world::RunResult;
+  out["first_target_step"] = PerRun<int64_t>(runs, [](const RR& x) { return x.first_target_step; });
+  out["max_yield_step"] = PerRun<int64_t>(runs, [](const RR& x) { return x.max_yield_step; });
+  out["final_yield"] = PerRun<int32_t>(runs, [](const RR& x) { return x.final_yield; });
+  out["links"] = PerRun<uint64_t>(runs, [](const RR& x) { return x.counters.links; });
+  out["unlinks"] = PerRun<uint64_t>(runs, [](const RR& x) { return x.counters.unlinks; });
+  out["wrong_structures"] = PerRun<uint64_t>(runs, [](const RR& x) { return x.counters.wrong_structures; });
+  if (e.agents) AddAgentRuns(e, q.history, out);
   out["max_yield"] = s.micro.modules / s.target.size();
   out["seed"] = s.ensemble.seed;
+  nlohmann::json doc = deploy::SimDocumentJson(s, e.ensemble.interrupted);
+  doc["rulesets"].push_back(deploy::SimEnsembleJson(e));
   out["summary_json"] = doc.dump();
   return out;
 }
@@ -138,28 +241,7 @@ py::dict Simulate(const Ruleset& r, const SimKwargs& k, const py::object& progre
 }  // namespace
 
 void BindSim(py::module_& m) {
-  m.def(
-      "_simulate",
-      [](const Ruleset& r, std::optional<int> modules, std::optional<int> runs, std::optional<uint64_t> steps,
-         std::optional<std::string> mode, std::optional<double> p_rev, std::optional<uint64_t> seed,
-         std::optional<int> threads, std::optional<uint64_t> sample_every, bool reverse_p_rev,
-         std::optional<int> stop_at_yield, const py::object& progress) {
-        SimKwargs k;
-        k.modules = modules;
-        k.runs = runs;
-        k.steps = steps;
-        k.mode = mode;
-        k.p_rev = p_rev;
-        k.seed = seed;
-        k.threads = threads;
-        k.sample_every = sample_every;
-        k.reverse_p_rev = reverse_p_rev;
-        k.stop_at_yield = stop_at_yield;
-        return Simulate(r, k, progress);
-      },
-      py::arg("ruleset"), py::arg("modules"), py::arg("runs"), py::arg("steps"), py::arg("mode"), py::arg("p_rev"),
-      py::arg("seed"), py::arg("threads"), py::arg("sample_every"), py::arg("reverse_p_rev"), py::arg("stop_at_yield"),
-      py::arg("progress"));
+  m.def("_simulate", &Simulate, py::arg("ruleset"), py::arg("options"), py::arg("progress"));
 }
 
 }  // namespace flotilla::python

@@ -5,6 +5,7 @@
 
 #include <google/protobuf/text_format.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -190,7 +191,8 @@ void SaveRuleset(const Ruleset& r, const std::string& path) {
 
 void BindSynth(py::module_& m) {
   py::class_<synth::Target>(m, "Target")
-      .def_static("load", [](const std::string& path) { return Take(deploy::LoadTarget(path)); }, py::arg("path"))
+      .def_static("load", [](const std::filesystem::path& path) { return Take(deploy::LoadTarget(path.string())); },
+                  py::arg("path"))
       .def_static("from_cells", &TargetFromCells, py::arg("cells"), py::arg("bonds") = py::none(),
                   py::arg("connectors") = 4, py::arg("name") = "target")
       .def_property_readonly("name", &synth::Target::name)
@@ -209,8 +211,8 @@ void BindSynth(py::module_& m) {
                                return out;
                              })
       .def("text", &TargetText)
-      .def("save", [](const synth::Target& t, const std::string& path) {
-        Check(deploy::WriteFileAtomically(path, TargetText(t)));
+      .def("save", [](const synth::Target& t, const std::filesystem::path& path) {
+        Check(deploy::WriteFileAtomically(path.string(), TargetText(t)));
       }, py::arg("path"));
 
   py::class_<Ruleset>(m, "Ruleset")

@@ -16,6 +16,9 @@ function(flotilla_test name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   flotilla_warnings(${name})
   target_compile_definitions(${name} PRIVATE FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(FLOTILLA_SANITIZE)
+    target_compile_definitions(${name} PRIVATE FLOTILLA_SANITIZED)  # tests/test_sizes.h
+  endif()
   if(T_PROPERTIES)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${T_PROPERTIES})
   else()
@@ -149,11 +152,17 @@ set_tests_properties(dashboard_e2e PROPERTIES
   RESOURCE_LOCK swarm LABELS "e2e;swarm" TIMEOUT 900 COST 1000)
 
 # The Python module (python/) under pytest, against the command line's own
-# output for the same seeds.
+# output for the same seeds, and the examples on small sizes; the run and
+# study folders of real swarms (tests/python/swarm) one swarm at a time.
 if(FLOTILLA_PYTHON)
+  set(FLOTILLA_PYTEST_ENV
+    "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_SOURCE_DIR=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg")
   add_test(NAME python_tests
-    COMMAND ${FLOTILLA_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
-  set_tests_properties(python_tests PROPERTIES
-    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;FLOTILLA_BIN=$<TARGET_FILE:flotilla>;FLOTILLA_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-    LABELS python TIMEOUT 300)
+    COMMAND ${FLOTILLA_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider --ignore=${CMAKE_CURRENT_SOURCE_DIR}/python/swarm
+            ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_tests PROPERTIES ENVIRONMENT "${FLOTILLA_PYTEST_ENV}" LABELS python TIMEOUT 300)
+  add_test(NAME python_swarm_tests
+    COMMAND ${FLOTILLA_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/swarm)
+  set_tests_properties(python_swarm_tests PROPERTIES ENVIRONMENT "${FLOTILLA_PYTEST_ENV}"
+    RESOURCE_LOCK swarm LABELS "python;swarm" TIMEOUT 600 COST 1000)
 endif()

@@ -59,6 +59,20 @@ struct AgentFaults {
   uint64_t label_resets = 0;        // robots back to the initial label after such a loss
   uint64_t messages = 0;            // messages sent over links
   uint64_t numerical_resets = 0;    // tank: bodies put back after a NaN
+
+  // Summed over runs.
+  AgentFaults& operator+=(const AgentFaults& o) {
+    wrong_structures += o.wrong_structures;
+    aborted += o.aborted;
+    timeout_releases += o.timeout_releases;
+    lost_latches += o.lost_latches;
+    stale_firings += o.stale_firings;
+    bonds_lost += o.bonds_lost;
+    label_resets += o.label_resets;
+    messages += o.messages;
+    numerical_resets += o.numerical_resets;
+    return *this;
+  }
 };
 
 struct AgentRunResult {

@@ -8,6 +8,9 @@ re-implementation), so that a seed gives the same numbers here as there::
     rgs = flotilla.synthesize(chain, algo="rgs", smax=2)
     sim = flotilla.simulate(rgs, modules=24, runs=100, steps=100000, seed=1)
     sim.yields.mean(axis=0)      # the mean yield curve, at sim.steps
+    agents = flotilla.simulate(rgs, level="agents", link_delay=0.5, runs=20)
+    agents.times, agents.faults["aborted"]
+    run = flotilla.Run("runs/demo")   # a run folder: its summary, history, recording as tables
 
 Errors are ``flotilla.Error`` (a ValueError) with the command line's
 messages, file:line:col for a bad file.
@@ -19,8 +22,11 @@ import sys
 import numpy as np
 
 from . import _flotilla
+from ._tables import frame, maybe_frame, table
+from .runs import History, Recording, Run, Study, load_history
 
-__all__ = ["Error", "Target", "Ruleset", "Simulation", "synthesize", "simulate"]
+__all__ = ["Error", "Target", "Ruleset", "Simulation", "synthesize", "simulate", "History", "Recording", "Run",
+           "Study", "load_history", "frame"]
 
 Error = _flotilla.Error
 Target = _flotilla.Target
@@ -83,16 +89,25 @@ def synthesize(target, algo="rgs", smax=2, root=0, flip=()):
 
 
 class Simulation:
-    """An ensemble of the microscopic model.
+    """An ensemble: the microscopic model, or the agent level (robot controllers on virtual time).
 
-    steps: the sampled steps (encounters), shape (samples,);
-    yields: the yield of every run at each, shape (runs, samples), uint16;
+    steps: the sampled steps, shape (samples,): encounters, or physics steps in the tank;
+    yields: the yield of every run at each, shape (runs, samples), uint16 (flat after a run stopped);
     first_target_step, max_yield_step: per run, -1 where never reached;
     final_yield, links, unlinks, wrong_structures: per run;
     summary: what ``flotilla sim --format json`` prints of the same runs.
+
+    The agent level adds: times, the simulated seconds of each sample, shape (runs, samples)
+    (NaN after a run ended); first_target_time, max_yield_time, end_time: per run, seconds
+    (NaN where never); faults: per run, a dict of arrays (aborted, stale_firings, wrong_structures,
+    timeout_releases, lost_latches, bonds_lost, label_resets, messages, numerical_resets);
+    run_index: which random stream (seed, i) each row drew from; histories: with
+    ``history=True``, each run's History.
     """
 
     def __init__(self, raw):
+        self.level = raw["level"]
+        self.world = raw["world"]
         self.steps = raw["steps"]
         self.yields = raw["yields"]
         self.first_target_step = raw["first_target_step"]
@@ -104,6 +119,14 @@ class Simulation:
         self.max_yield = raw["max_yield"]
         self.seed = raw["seed"]
         self.summary = json.loads(raw["summary_json"])
+        agents = self.level == "agents"
+        self.times = raw["times"] if agents else None
+        self.first_target_time = raw["first_target_time"] if agents else None
+        self.max_yield_time = raw["max_yield_time"] if agents else None
+        self.end_time = raw["end_time"] if agents else None
+        self.faults = raw["faults"] if agents else None
+        self.run_index = raw["run_index"] if agents else np.arange(self.yields.shape[0], dtype=np.uint32)
+        self.histories = [History(h) for h in raw["histories"]] if "histories" in raw else None
 
     @property
     def runs(self):
@@ -113,11 +136,30 @@ class Simulation:
         """The mean yield at each sampled step."""
         return self.yields.mean(axis=0)
 
+    def mean_time(self):
+        """Agent level: the mean simulated time of each sample (over the runs still going)."""
+        if self.times is None:
+            raise ValueError("the microscopic model has no simulated time: its steps are encounters")
+        return np.nanmean(self.times, axis=0) if self.runs else np.full(len(self.steps), np.nan)
+
     def reached_max_fraction(self):
         return float(np.mean(self.max_yield_step >= 0)) if self.runs else 0.0
 
+    def per_run(self, as_frame=False):
+        """One row a run: run, final_yield, first_target_step, max_yield_step, links, unlinks,
+        wrong_structures, and at the agent level the times and every fault."""
+        columns = {"run": self.run_index, "final_yield": self.final_yield,
+                   "first_target_step": self.first_target_step, "max_yield_step": self.max_yield_step,
+                   "links": self.links, "unlinks": self.unlinks, "wrong_structures": self.wrong_structures}
+        if self.level == "agents":
+            columns.update(first_target_time=self.first_target_time, max_yield_time=self.max_yield_time,
+                           end_time=self.end_time)
+            columns.update({k: v for k, v in self.faults.items() if k != "wrong_structures"})
+        return maybe_frame(table(columns), as_frame)
+
     def __repr__(self):
-        return f"<flotilla.Simulation {self.runs} runs x {len(self.steps)} samples, max yield {self.max_yield}>"
+        where = "" if self.level == "micro" else f" ({self.level}, {self.world})"
+        return f"<flotilla.Simulation{where} {self.runs} runs x {len(self.steps)} samples, max yield {self.max_yield}>"
 
 
 def _progress_printer(stream):
@@ -148,19 +190,36 @@ def _progress(progress):
 
 
 def simulate(ruleset, modules=None, runs=None, steps=None, mode=None, p_rev=None, seed=None, threads=None,
-             sample_every=None, reverse_p_rev=False, stop_at_yield=None, progress=None):
-    """Runs the microscopic model (the paper's well-mixed encounters) ``runs`` times.
+             sample_every=None, reverse_p_rev=False, stop_at_yield=None, progress=None, *, level=None, world=None,
+             duration=None, flow=None, encounter_rate=None, link_delay=None, loss=None, duplication=None,
+             reordering=None, link_rate=None, retry=None, latch_timeout=None, unlink_rate=None, protocol=None,
+             history=False):
+    """Runs an ensemble of ``runs`` runs: the microscopic model (the paper's well-mixed encounters),
+    or with ``level="agents"`` one controller per robot exchanging labels over emulated links.
 
-    Defaults are the command line's (24 modules, 100 runs, 100,000 steps, "pair" mode, p_rev 0.01,
-    seed 1, every core); run i draws from the random stream (seed, i), so a seed gives the numbers
-    ``flotilla sim`` gives, whatever ``threads``. ``mode``: "pair", "pw-edge" or "pw-sweep".
-    ``stop_at_yield``: end a run once its yield reaches it. ``progress``: True or False for a bar on
-    stderr (default: when stderr is a terminal or a notebook), or a callable (done, total).
-    The GIL is released while the runs go; Ctrl-C (a notebook's stop) stops them and raises
-    KeyboardInterrupt.
+    Every argument is the ``flotilla sim`` flag of that name, with its default (24 modules, 100 runs,
+    100,000 steps, "pair" mode, p_rev 0.01, seed 1, every core); run i draws from the random stream
+    (seed, i), so a seed gives the numbers ``flotilla sim`` gives, whatever ``threads``.
+    ``mode``: "pair", "pw-edge" or "pw-sweep". ``stop_at_yield``: end a run once its yield reaches it.
+
+    The agent level: ``world`` "well-mixed" (default) or "tank" (the Bullet tank: ``duration``
+    simulated seconds a run, ``flow`` a flow-field CSV); ``encounter_rate`` (whole swarm, per second);
+    the link: ``link_delay`` (seconds, or a spec such as "uniform:0.1,0.5" or "exp:0.5"), ``loss``,
+    ``duplication``, ``reordering``, ``link_rate``, ``retry``; ``latch_timeout``, ``unlink_rate``;
+    ``protocol`` "plain" or "locked"; ``history=True`` keeps every run's History.
+
+    ``progress``: True or False for a bar on stderr (default: when stderr is a terminal or a
+    notebook), or a callable (done, total). The GIL is released while the runs go; Ctrl-C (a
+    notebook's stop) stops them and raises KeyboardInterrupt.
     """
     if not isinstance(ruleset, Ruleset):
         raise TypeError("simulate() takes a flotilla.Ruleset (from flotilla.synthesize or Ruleset.load)")
-    raw = _flotilla._simulate(ruleset._native, modules, runs, steps, mode, p_rev, seed, threads, sample_every,
-                              reverse_p_rev, stop_at_yield, _progress(progress))
+    options = dict(modules=modules, runs=runs, steps=steps, mode=mode, p_rev=p_rev, seed=seed, threads=threads,
+                   sample_every=sample_every, reverse_p_rev=reverse_p_rev, stop_at_yield=stop_at_yield, level=level,
+                   world=world, duration=duration, flow=None if flow is None else str(flow),
+                   encounter_rate=encounter_rate, link_delay=link_delay, loss=loss, duplication=duplication,
+                   reordering=reordering, link_rate=link_rate, retry=retry, latch_timeout=latch_timeout,
+                   unlink_rate=unlink_rate, protocol=protocol, history=history)
+    raw = _flotilla._simulate(ruleset._native, {k: v for k, v in options.items() if v is not None},
+                              _progress(progress))
     return Simulation(raw)

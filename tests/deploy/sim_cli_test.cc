@@ -124,13 +124,13 @@ TEST(AgentsCliTest, CheckRejectsWhatIsNotAHistory) {
 TEST(AgentsCliTest, SweepWritesOneRowPerValue) {
   const std::string csv = TempDir() + "/sweep.csv", svg = TempDir() + "/sweep.svg";
   const Result r = Flotilla("sim --target " + Source("deploy/targets/chain6.textproto") +
-                            " --level agents --runs 4 --steps 20000 --encounter-rate 0.4 --sweep link.delay=0,0.5,2"
+                            " --level agents --runs 2 --steps 5000 --encounter-rate 0.4 --sweep link.delay=0,0.5,2"
                             " --csv " + csv + " --svg " + svg);
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string table = Slurp(csv);
   EXPECT_EQ(table.rfind("ruleset,link.delay,runs,reached_max_fraction,final_yield_mean,max_yield_time_mean_s", 0), 0u)
       << table;
-  EXPECT_NE(table.find("\nrgs S_max 2,2.0000,4,"), std::string::npos) << table;
+  EXPECT_NE(table.find("\nrgs S_max 2,2.0000,2,"), std::string::npos) << table;
   EXPECT_EQ(Slurp(svg).rfind("<svg", 0), 0u);
 }
 

@@ -2,7 +2,6 @@
 answers for the same inputs and seeds (ctest runs this with PYTHONPATH at
 the build's python/ and FLOTILLA_BIN at its flotilla)."""
 
-import json
 import os
 import signal
 import subprocess
@@ -13,25 +12,10 @@ import numpy as np
 import pytest
 
 import flotilla
+from cli import BIN, cli_json, target, without_seconds
 
-BIN = os.environ["FLOTILLA_BIN"]
-SRC = os.environ["FLOTILLA_SOURCE_DIR"]
-CHAIN = os.path.join(SRC, "deploy/targets/chain6.textproto")
-CROSS = os.path.join(SRC, "deploy/targets/cross6.textproto")
-
-
-def cli_json(*args):
-    out = subprocess.run([BIN, *args, "--format", "json"], check=True, capture_output=True, text=True).stdout
-    return json.loads(out)
-
-
-def without_seconds(doc):
-    """A JSON document without its wall-clock fields."""
-    if isinstance(doc, dict):
-        return {k: without_seconds(v) for k, v in doc.items() if k != "seconds"}
-    if isinstance(doc, list):
-        return [without_seconds(v) for v in doc]
-    return doc
+CHAIN = target("chain6")
+CROSS = target("cross6")
 
 
 # Targets ------------------------------------------------------------------

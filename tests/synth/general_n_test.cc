@@ -10,6 +10,7 @@
 #include "synth/synthesis.h"
 #include "synth/verify.h"
 #include "tests/synth/test_targets.h"
+#include "tests/test_sizes.h"
 
 namespace flotilla::synth {
 namespace {
@@ -53,8 +54,9 @@ Synthesis Synth(const Target& t, int smax) {
 }
 
 TEST(GeneralNTest, RandomTreesKeepTheInvariantsAndVerify) {
+  const uint64_t seeds = static_cast<uint64_t>(flotilla::testing::Sized(8, 4));  // sizes 3-6 either way
   for (int n : {2, 3, 5, 6}) {
-    for (uint64_t seed = 1; seed <= 8; ++seed) {
+    for (uint64_t seed = 1; seed <= seeds; ++seed) {
       const Target t = RandomSlotTree(n, 3 + static_cast<int>(seed % 4), seed);
       for (int smax : {1, 2, 3}) {
         const Synthesis s = Synth(t, smax);

@@ -6,6 +6,7 @@
 
 #include "synth/synthesis.h"
 #include "tests/synth/test_targets.h"
+#include "tests/test_sizes.h"
 #include "world/ensemble.h"
 #include "world/history.h"
 #include "world/yield_stats.h"
@@ -41,8 +42,9 @@ TEST(AgentWorldTest, LossyLinksStillAssembleAndTheHistoryChecks) {
   // make a wrong structure: that is the propagation-delay fault, rare at this
   // rate. Every run without one must reach the maximum yield.
   int reached = 0, stale_runs = 0;
-  for (uint64_t run = 0; run < 100; ++run) {
-    const AgentRunResult r = RunAgents(rs, t, a, 5, run);
+  const int runs = flotilla::testing::Sized(100, 25);
+  for (int run = 0; run < runs; ++run) {
+    const AgentRunResult r = RunAgents(rs, t, a, 5, static_cast<uint64_t>(run));
     const CheckReport rep = CheckHistory(r.history, rs, 10.0);
     EXPECT_TRUE(rep.ok()) << "run " << run << ": " << rep.problems.front();
     EXPECT_GT(rep.applications, 20u);
@@ -54,7 +56,7 @@ TEST(AgentWorldTest, LossyLinksStillAssembleAndTheHistoryChecks) {
     reached += r.run.final_yield == 4;
   }
   EXPECT_LE(stale_runs, 5);
-  EXPECT_EQ(reached + stale_runs, 100);
+  EXPECT_EQ(reached + stale_runs, runs);
 }
 
 // The locked protocol (agent/PROTOCOL.md): a link or unlink waits until its

@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Update-rule propagation delay from Python: 24 robots at the agent level
+build the Lily chain with RGS (S_max 2) over a lossy link whose per-hop
+delay is swept, under the plain and the locked protocol; plotted are the
+time to the target and the faults against the delay.
+
+    PYTHONPATH=build/default/python python3 examples/delay_sweep.py       # delay_sweep.png
+    PYTHONPATH=build/default/python python3 examples/delay_sweep.py --runs 4 --delays 0,1 --out /tmp
+
+The link and the robots are deploy/scenarios/delay_chain.textproto's, so a
+value here is `flotilla sim deploy/scenarios/delay_chain.textproto
+--link-delay D --runs N` (and `--protocol locked`).
+"""
+
+import argparse
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+import flotilla  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+# delay_chain.textproto's robots and link, the delay aside.
+SCENARIO = dict(modules=24, steps=100_000, sample_every=1000, level="agents", encounter_rate=0.4, retry=0.25,
+                latch_timeout=30, loss=0.05, duplication=0.02, reordering=0.05)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--runs", type=int, default=50)
+    p.add_argument("--delays", default="0,0.1,0.5,1,2", help="per-hop delays (s), comma-separated")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."))
+    a = p.parse_args()
+    delays = [float(d) for d in a.delays.split(",")]
+
+    rgs = flotilla.synthesize(ROOT / "deploy" / "targets" / "chain6.textproto", algo="rgs", smax=2)
+    fig, (time_ax, fault_ax) = plt.subplots(1, 2, figsize=(10, 4))
+    for protocol, colour in (("plain", "tab:red"), ("locked", "tab:green")):
+        median, q10, q90, aborted, stale, reached = [], [], [], [], [], []
+        for d in delays:
+            sim = flotilla.simulate(rgs, runs=a.runs, seed=a.seed, link_delay=d, protocol=protocol, **SCENARIO)
+            t = sim.max_yield_time[~np.isnan(sim.max_yield_time)]
+            median.append(np.median(t) if len(t) else np.nan)
+            q10.append(np.percentile(t, 10) if len(t) else np.nan)
+            q90.append(np.percentile(t, 90) if len(t) else np.nan)
+            aborted.append(sim.faults["aborted"].mean())
+            stale.append(sim.faults["stale_firings"].mean())
+            reached.append(sim.reached_max_fraction())
+            print(f"{protocol} delay {d:g} s: {100 * reached[-1]:.0f} % of runs at the target, median time "
+                  f"{median[-1]:.0f} s, aborted {aborted[-1]:.1f} and stale-label firings {stale[-1]:.2f} a run")
+        time_ax.fill_between(delays, q10, q90, color=colour, alpha=0.15, linewidth=0)
+        time_ax.plot(delays, median, "o-", color=colour, label=f"{protocol}: median (10-90 % shaded)")
+        fault_ax.plot(delays, aborted, "o-", color=colour, label=f"{protocol}: aborted transactions")
+        fault_ax.plot(delays, stale, "s--", color=colour, label=f"{protocol}: stale-label firings")
+    time_ax.set(xlabel="per-hop delay (s)", ylabel="simulated time to the maximum yield (s)")
+    fault_ax.set(xlabel="per-hop delay (s)", ylabel="per run", yscale="symlog")
+    for ax in (time_ax, fault_ax):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.suptitle(f"chain of 6, 24 robots, RGS (S_max 2), lossy link, {a.runs} runs a point")
+    fig.tight_layout()
+    a.out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(a.out / "delay_sweep.png", dpi=120)
+    print(f"wrote {a.out / 'delay_sweep.png'}")
+
+
+if __name__ == "__main__":
+    main()
