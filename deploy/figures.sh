@@ -187,16 +187,26 @@ delay-study() {
   {
     echo '```console'
     echo "\$ ${cmd% --resume}"
-    grep -v ', run [0-9]*/' "$work/delay_study.txt"
+    grep -v ', run [0-9]*/' "$work/delay_study.txt" | sed "s|$root/||g"
     echo '```'
     echo
-    echo '| hop delay (s) | level | reached the maximum | mean time to it (s) | median (s) | aborted transactions / run | stale-label firings / run | wrong structures / run |'
+    # The median of aborted transactions beside the mean: a run trapped
+    # short of the target by a wrong structure keeps trying to the time
+    # limit, and its count swamps the mean of the other 19.
+    echo '| hop delay (s) | level | reached the maximum | mean time to it (s) | median (s) | aborted transactions / run: mean (median) | stale-label firings / run | wrong structures / run |'
     echo '|---|---|---|---|---|---|---|---|'
-    tail -n +2 runs/delay-study/study.csv | while IFS=, read -r _ level value _ reached _ tmean tq50 wrong aborted _ stale _; do
-      printf '| %s | %s | %.0f %% | %s | %s | %s | %.2f | %.2f |\n' "$(awk '{ printf "%g", $1 }' <<< "$value")" "$level" \
-        "$(awk '{ print $1 * 100 }' <<< "$reached")" "$(commas "$tmean")" "$(commas "$tq50")" "$(commas "$aborted")" \
-        "$stale" "$wrong"
-    done
+    /usr/bin/python3 - runs/delay-study/study.json <<'PY'
+import json, statistics, sys
+study = json.load(open(sys.argv[1]))
+def commas(v):
+    return f"{v:,.0f}"
+for v in study["values"]:
+    for level, runs, s in (("processes", v["runs"], v["summary"]), ("agents", v["agents"]["runs"], v["agents"]["summary"])):
+        median = statistics.median(r["aborted"] for r in runs) if runs else 0
+        print(f"| {v['value']:g} | {level} | {100 * s['reached_target_fraction']:.0f} % | {commas(s['target_yield_time_mean_s'])} | "
+              f"{commas(s['target_yield_time_q50_s'])} | {commas(s['aborted_per_run'])} ({commas(median)}) | "
+              f"{s['stale_firings_per_run']:.2f} | {s['wrong_structures_per_run']:.2f} |")
+PY
   } > "$work/delay_study.md"
   replace delay-study "$work/delay_study.md"
 }
