@@ -7,9 +7,10 @@ time to the target and the faults against the delay.
     PYTHONPATH=build/default/python python3 examples/delay_sweep.py       # delay_sweep.png
     PYTHONPATH=build/default/python python3 examples/delay_sweep.py --runs 4 --delays 0,1 --out /tmp
 
-The link and the robots are deploy/scenarios/delay_chain.textproto's, so a
-value here is `flotilla sim deploy/scenarios/delay_chain.textproto
---link-delay D --runs N` (and `--protocol locked`).
+The robots, the link and the ruleset are
+deploy/scenarios/delay_chain.textproto's, so a value here is `flotilla sim
+deploy/scenarios/delay_chain.textproto --link-delay D --runs N` (and
+`--protocol locked`).
 """
 
 import argparse
@@ -24,9 +25,7 @@ import numpy as np  # noqa: E402
 import flotilla  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-# delay_chain.textproto's robots and link, the delay aside.
-SCENARIO = dict(modules=24, steps=100_000, sample_every=1000, level="agents", encounter_rate=0.4, retry=0.25,
-                latch_timeout=30, loss=0.05, duplication=0.02, reordering=0.05)
+SCENARIO = ROOT / "deploy" / "scenarios" / "delay_chain.textproto"
 
 
 def main():
@@ -38,28 +37,31 @@ def main():
     a = p.parse_args()
     delays = [float(d) for d in a.delays.split(",")]
 
-    rgs = flotilla.synthesize(ROOT / "deploy" / "targets" / "chain6.textproto", algo="rgs", smax=2)
-    fig, (time_ax, fault_ax) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (time_ax, abort_ax, fault_ax) = plt.subplots(1, 3, figsize=(14, 4))
     for protocol, colour in (("plain", "tab:red"), ("locked", "tab:green")):
-        median, q10, q90, aborted, stale, reached = [], [], [], [], [], []
+        median, q10, q90, aborted, stale, wrong, reached = [], [], [], [], [], [], []
         for d in delays:
-            sim = flotilla.simulate(rgs, runs=a.runs, seed=a.seed, link_delay=d, protocol=protocol, **SCENARIO)
+            sim = flotilla.simulate(scenario=SCENARIO, runs=a.runs, seed=a.seed, link_delay=d, protocol=protocol)
             t = sim.max_yield_time[~np.isnan(sim.max_yield_time)]
             median.append(np.median(t) if len(t) else np.nan)
             q10.append(np.percentile(t, 10) if len(t) else np.nan)
             q90.append(np.percentile(t, 90) if len(t) else np.nan)
             aborted.append(sim.faults["aborted"].mean())
             stale.append(sim.faults["stale_firings"].mean())
+            wrong.append(sim.faults["wrong_structures"].mean())
             reached.append(sim.reached_max_fraction())
             print(f"{protocol} delay {d:g} s: {100 * reached[-1]:.0f} % of runs at the target, median time "
                   f"{median[-1]:.0f} s, aborted {aborted[-1]:.1f} and stale-label firings {stale[-1]:.2f} a run")
         time_ax.fill_between(delays, q10, q90, color=colour, alpha=0.15, linewidth=0)
         time_ax.plot(delays, median, "o-", color=colour, label=f"{protocol}: median (10-90 % shaded)")
-        fault_ax.plot(delays, aborted, "o-", color=colour, label=f"{protocol}: aborted transactions")
-        fault_ax.plot(delays, stale, "s--", color=colour, label=f"{protocol}: stale-label firings")
+        abort_ax.plot(delays, aborted, "o-", color=colour, label=protocol)
+        fault_ax.plot(delays, stale, "o-", color=colour, label=f"{protocol}: stale-label firings")
+        fault_ax.plot(delays, wrong, "s--", color=colour, label=f"{protocol}: wrong structures")
     time_ax.set(xlabel="per-hop delay (s)", ylabel="simulated time to the maximum yield (s)")
-    fault_ax.set(xlabel="per-hop delay (s)", ylabel="per run", yscale="symlog")
-    for ax in (time_ax, fault_ax):
+    abort_ax.set(xlabel="per-hop delay (s)", ylabel="aborted transactions per run", yscale="log")
+    fault_ax.set(xlabel="per-hop delay (s)", ylabel="faults per run")
+    fault_ax.set_ylim(bottom=0)
+    for ax in (time_ax, abort_ax, fault_ax):
         ax.grid(alpha=0.3)
         ax.legend(fontsize="small")
     fig.suptitle(f"chain of 6, 24 robots, RGS (S_max 2), lossy link, {a.runs} runs a point")

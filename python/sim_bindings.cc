@@ -78,11 +78,21 @@ SimRequest ReadOptions(const py::dict& options) {
   return q;
 }
 
-deploy::SimSetup Resolve(const Ruleset& r, const SimRequest& q) {
+// The scenario file (if any) under the arguments, as `flotilla sim SCENARIO
+// --flags` takes it; a ruleset given stands in for the scenario's.
+deploy::SimSetup Resolve(const Ruleset* r, const std::string& scenario, const SimRequest& q) {
   deploy::SimOverrides o = q.overrides;
-  o.target = r.target;
-  o.ruleset = deploy::NamedRuleset{r.name, r.ruleset};
-  deploy::SimSetup s = Take(deploy::LoadSimSetup("", o));
+  if (r) {
+    o.target = r->target;
+    o.ruleset = deploy::NamedRuleset{r->name, r->ruleset};
+  }
+  deploy::SimSetup s = Take(deploy::LoadSimSetup(scenario, o));
+  if (s.rulesets.size() != 1) {
+    std::string names;
+    for (const deploy::NamedRuleset& n : s.rulesets) names += (names.empty() ? "" : ", ") + n.name;
+    throw Error(scenario + " compares " + std::to_string(s.rulesets.size()) + " rulesets (" + names +
+                "): simulate one, given as ruleset=");
+  }
   if (q.stop_at_yield) {
     const int most = s.micro.modules / s.target.size();
     if (*q.stop_at_yield < 0 || *q.stop_at_yield > most) {
@@ -212,9 +222,10 @@ void AddAgentRuns(const deploy::SimEnsemble& e, bool history, py::dict& out) {
   }
 }
 
-py::dict Simulate(const Ruleset& r, const py::dict& options, const py::object& progress) {
+py::dict Simulate(const Ruleset* r, const std::string& scenario, const py::dict& options,
+                  const py::object& progress) {
   const SimRequest q = ReadOptions(options);
-  const deploy::SimSetup s = Resolve(r, q);
+  const deploy::SimSetup s = Resolve(r, scenario, q);
   const deploy::SimEnsemble e = RunWithoutGil(s, q.history, progress);
 
   py::dict out;
@@ -241,7 +252,8 @@ py::dict Simulate(const Ruleset& r, const py::dict& options, const py::object& p
 }  // namespace
 
 void BindSim(py::module_& m) {
-  m.def("_simulate", &Simulate, py::arg("ruleset"), py::arg("options"), py::arg("progress"));
+  m.def("_simulate", &Simulate, py::arg("ruleset").none(true), py::arg("scenario"), py::arg("options"),
+        py::arg("progress"));
 }
 
 }  // namespace flotilla::python

@@ -189,11 +189,11 @@ def _progress(progress):
     return _progress_printer(sys.stderr) if progress else None
 
 
-def simulate(ruleset, modules=None, runs=None, steps=None, mode=None, p_rev=None, seed=None, threads=None,
+def simulate(ruleset=None, modules=None, runs=None, steps=None, mode=None, p_rev=None, seed=None, threads=None,
              sample_every=None, reverse_p_rev=False, stop_at_yield=None, progress=None, *, level=None, world=None,
              duration=None, flow=None, encounter_rate=None, link_delay=None, loss=None, duplication=None,
              reordering=None, link_rate=None, retry=None, latch_timeout=None, unlink_rate=None, protocol=None,
-             history=False):
+             history=False, scenario=None):
     """Runs an ensemble of ``runs`` runs: the microscopic model (the paper's well-mixed encounters),
     or with ``level="agents"`` one controller per robot exchanging labels over emulated links.
 
@@ -208,11 +208,17 @@ def simulate(ruleset, modules=None, runs=None, steps=None, mode=None, p_rev=None
     ``duplication``, ``reordering``, ``link_rate``, ``retry``; ``latch_timeout``, ``unlink_rate``;
     ``protocol`` "plain" or "locked"; ``history=True`` keeps every run's History.
 
+    ``scenario``: a scenario file (deploy/scenarios/), taken as ``flotilla sim SCENARIO`` takes it,
+    the other arguments overriding its fields and ``ruleset`` (if given) standing in for its rulesets;
+    a scenario that compares several rulesets needs one given.
+
     ``progress``: True or False for a bar on stderr (default: when stderr is a terminal or a
     notebook), or a callable (done, total). The GIL is released while the runs go; Ctrl-C (a
     notebook's stop) stops them and raises KeyboardInterrupt.
     """
-    if not isinstance(ruleset, Ruleset):
+    if ruleset is None and scenario is None:
+        raise TypeError("simulate() needs a ruleset (flotilla.synthesize or Ruleset.load) or a scenario file")
+    if ruleset is not None and not isinstance(ruleset, Ruleset):
         raise TypeError("simulate() takes a flotilla.Ruleset (from flotilla.synthesize or Ruleset.load)")
     options = dict(modules=modules, runs=runs, steps=steps, mode=mode, p_rev=p_rev, seed=seed, threads=threads,
                    sample_every=sample_every, reverse_p_rev=reverse_p_rev, stop_at_yield=stop_at_yield, level=level,
@@ -220,6 +226,6 @@ def simulate(ruleset, modules=None, runs=None, steps=None, mode=None, p_rev=None
                    encounter_rate=encounter_rate, link_delay=link_delay, loss=loss, duplication=duplication,
                    reordering=reordering, link_rate=link_rate, retry=retry, latch_timeout=latch_timeout,
                    unlink_rate=unlink_rate, protocol=protocol, history=history)
-    raw = _flotilla._simulate(ruleset._native, {k: v for k, v in options.items() if v is not None},
-                              _progress(progress))
+    raw = _flotilla._simulate(None if ruleset is None else ruleset._native, "" if scenario is None else str(scenario),
+                              {k: v for k, v in options.items() if v is not None}, _progress(progress))
     return Simulation(raw)

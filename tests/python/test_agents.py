@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import flotilla
-from cli import BIN, cli_json, same_table, target, without_seconds
+from cli import BIN, SRC, cli_json, same_table, target, without_seconds
 
 CHAIN = target("chain6")
 CHAIN4 = target("chain4")
@@ -99,3 +99,22 @@ def test_bad_agent_options_are_the_command_lines_errors():
         flotilla.simulate(r, level="agents", loss="a little")
     with pytest.raises(ValueError, match="no simulated time"):
         flotilla.simulate(r, runs=1, steps=100, progress=False).mean_time()
+
+
+def test_a_scenario_is_taken_as_the_command_line_takes_it():
+    scenario = f"{SRC}/deploy/scenarios/delay_chain.textproto"
+    sim = flotilla.simulate(scenario=scenario, runs=3, link_delay=1, progress=False)
+    cli = cli_json("sim", scenario, "--runs", "3", "--link-delay", "1")
+    assert without_seconds(sim.summary) == without_seconds(cli)
+    assert sim.level == "agents" and sim.runs == 3 and sim.summary["rulesets"][0]["name"] == "rgs S_max 2"
+    # A ruleset given stands in for the scenario's; a scenario of several needs one.
+    linchpin = flotilla.synthesize(CHAIN, algo="linchpin")
+    assert flotilla.simulate(linchpin, scenario=scenario, runs=1, progress=False).summary["rulesets"][0]["name"] == \
+        "linchpin"
+    paper = f"{SRC}/deploy/scenarios/paper_chain.textproto"
+    with pytest.raises(flotilla.Error, match="compares 2 rulesets"):
+        flotilla.simulate(scenario=paper, runs=1)
+    with pytest.raises(flotilla.Error, match="no such file|cannot"):
+        flotilla.simulate(scenario="/nonexistent.textproto")
+    with pytest.raises(TypeError, match="needs a ruleset"):
+        flotilla.simulate()
