@@ -4,6 +4,7 @@ add_library(flotilla_files STATIC
   atomic_file.cc
   flow_io.cc
   history_io.cc
+  hosts_io.cc
   numeric_csv.cc
   ruleset_check.cc
   ruleset_io.cc

@@ -16,10 +16,20 @@ inline constexpr int kObserverSlots = 3;  // participant indexes 1..3
 int UnicastDiscoveryPort(int domain, int index);
 
 enum class HubRole { kWorld, kAgent, kObserver };
+
+// Where a run's processes meet: on one machine, loopback; over several
+// hosts (deploy/hosts_io.h), each process binds its host's address and
+// peers with the world's and the observers' hosts.
+struct HubNetwork {
+  std::string interface_address;  // the address to bind; empty: the loopback interface
+  std::string world_address = "127.0.0.1";
+  std::string observer_address = "127.0.0.1";
+};
+
 // The configuration for one role; an observer's takes participant index
 // `observer` (1..kObserverSlots): an observer tries each in turn until one
 // is free.
-std::string HubConfig(HubRole role, int domain, int observer = 1);
+std::string HubConfig(HubRole role, int domain, int observer = 1, const HubNetwork& net = {});
 // The run folder's file of an observer's configuration.
 std::string ObserverConfigName(int observer);
 

@@ -208,6 +208,21 @@ def _csv_table(path):
     return table(columns)
 
 
+def _field(doc, key, where, kind=None):
+    """doc[key], or an Error naming the file and what is missing or wrong."""
+    if not isinstance(doc, dict) or key not in doc:
+        raise Error(f"{where}: no \"{key}\"")
+    v = doc[key]
+    number = kind in ((int, float), int, float)
+    if kind is not None and (not isinstance(v, kind) or number and isinstance(v, bool)):
+        raise Error(f"{where}: \"{key}\" is {type(v).__name__}, not {getattr(kind, '__name__', 'a number')}")
+    return v
+
+
+STUDY_FORMAT = "flotilla.run-study.v1"
+FAULTS = ("wrong_structures", "timeout_releases", "stale_firings", "bonds_lost", "label_resets")
+
+
 class Study:
     """A study folder of ``flotilla run --runs N [--sweep KEY=...]``.
 
@@ -218,35 +233,41 @@ class Study:
 
     def __init__(self, path):
         self.path = pathlib.Path(path)
-        if not (self.path / "study.json").is_file():
+        where = self.path / "study.json"
+        if not where.is_file():
             raise Error(f"{self.path}: not a study folder (it has no study.json)")
-        self.summary = _read_json(self.path / "study.json")
-        self.key = self.summary.get("sweep")
-        self.values = [v["value"] for v in self.summary["values"]]
+        self.summary = _read_json(where)
+        fmt = self.summary.get("format") if isinstance(self.summary, dict) else None
+        if fmt != STUDY_FORMAT:
+            raise Error(f"{where}: format {fmt!r}, not {STUDY_FORMAT!r}")
+        self.key = self.summary.get("sweep") or None
+        self._values = _field(self.summary, "values", where, list)
+        self.values = [_field(v, "value", f"{where}: values[{i}]", (int, float)) for i, v in enumerate(self._values)]
 
     def table(self, as_frame=False):
         """study.csv: per level and value, runs, reached fraction, times to the target, faults per run."""
         return maybe_frame(_csv_table(self.path / "study.csv"), as_frame)
 
     def per_run(self, as_frame=False):
-        """One row a run: level ("processes" or "agents"), value, run, reached, final_yield,
-        target_yield_time (s, NaN where never), aborted, the faults, wall_s."""
-        fault_names = ("wrong_structures", "timeout_releases", "stale_firings", "bonds_lost", "label_resets")
+        """One row a run: level ("processes" or "agents"), value, run, reached (the target's
+        yield), final_yield, target_yield_time (s, NaN where never), aborted, the faults, wall_s."""
+        where = self.path / "study.json"
         rows = []
-        for v in self.summary["values"]:
-            levels = [("processes", v.get("runs", []))]
-            if v.get("agents"):
-                levels.append(("agents", v["agents"].get("runs", [])))
+        for k, v in enumerate(self._values):
+            levels = [("processes", _field(v, "runs", f"{where}: values[{k}]", list))]
+            if "agents" in v:
+                levels.append(("agents", _field(v["agents"], "runs", f"{where}: values[{k}].agents", list)))
             for level, runs in levels:
                 for i, r in enumerate(runs):
-                    t = r.get("target_yield_time_s")
-                    rows.append((level, v["value"], i, bool(r.get("reached", t is not None and t >= 0)),
-                                 r.get("final_yield", 0.0), np.nan if t is None or t < 0 else t,
-                                 r.get("aborted", 0.0), *[r.get("faults", {}).get(f, 0) for f in fault_names],
-                                 r.get("wall_s", np.nan)))
-        names = ("level", "value", "run", "reached", "final_yield", "target_yield_time", "aborted", *fault_names,
-                 "wall_s")
-        dtypes = ("U9", "f8", "i4", "?", "f8", "f8", "f8", *["u8"] * len(fault_names), "f8")
+                    at = f"{where}: values[{k}]{'.agents' if level == 'agents' else ''}.runs[{i}]"
+                    t = _field(r, "target_yield_time_s", at, (int, float))
+                    faults = _field(r, "faults", at, dict)
+                    rows.append((level, self.values[k], i, t >= 0, _field(r, "final_yield", at, (int, float)),
+                                 t if t >= 0 else np.nan, _field(r, "aborted", at, (int, float)),
+                                 *[_field(faults, f, f"{at}.faults", int) for f in FAULTS],
+                                 _field(r, "wall_s", at, (int, float))))
+        names = ("level", "value", "run", "reached", "final_yield", "target_yield_time", "aborted", *FAULTS, "wall_s")
+        dtypes = ("U9", "f8", "i4", "?", "f8", "f8", "f8", *["u8"] * len(FAULTS), "f8")
         out = np.array(rows, dtype=list(zip(names, dtypes)))
         return maybe_frame(out, as_frame)
 

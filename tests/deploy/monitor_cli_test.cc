@@ -91,4 +91,36 @@ TEST(DdsConfigTest, HubConfigurationsAreTakenByCyclone) {
   }
 }
 
+// Over several hosts each process binds its host's address and peers with
+// the world's and the observers' hosts; Cyclone takes the interface by
+// address (here loopback's, the one address this test may use).
+TEST(DdsConfigTest, HostConfigurationsBindTheirAddressAndPeerTheHubs) {
+  using flotilla::deploy::HubConfig;
+  using flotilla::deploy::HubRole;
+  const flotilla::deploy::HubNetwork net{"10.1.0.3", "10.1.0.1", "10.1.0.2"};
+  const std::string agent = HubConfig(HubRole::kAgent, 7, 1, net);
+  EXPECT_NE(agent.find("<NetworkInterface address=\"10.1.0.3\"/>"), std::string::npos) << agent;
+  EXPECT_NE(agent.find("10.1.0.1:" + std::to_string(flotilla::deploy::UnicastDiscoveryPort(7, 0))), std::string::npos);
+  for (int i = 1; i <= flotilla::deploy::kObserverSlots; ++i) {
+    EXPECT_NE(agent.find("10.1.0.2:" + std::to_string(flotilla::deploy::UnicastDiscoveryPort(7, i))), std::string::npos)
+        << agent;
+  }
+  EXPECT_EQ(agent.find("127.0.0.1"), std::string::npos) << agent;
+  EXPECT_NE(HubConfig(HubRole::kObserver, 7, 2, net).find("10.1.0.1:"), std::string::npos);
+  // The loopback default is what a one-host run has always written.
+  EXPECT_NE(HubConfig(HubRole::kWorld, 7).find("<NetworkInterface name=\"lo\"/>"), std::string::npos);
+  const flotilla::deploy::HubNetwork loopback{"127.0.0.1", "127.0.0.1", "127.0.0.1"};
+  for (const std::string& cfg : {HubConfig(HubRole::kWorld, 22, 1, loopback), HubConfig(HubRole::kAgent, 22, 1, loopback)}) {
+    const std::string path = Write("host.xml", cfg);
+    setenv("CYCLONEDDS_URI", ("file://" + path).c_str(), 1);
+    auto pp = flotilla::bus::Participant::Create(22);
+    EXPECT_TRUE(pp.ok()) << pp.status().message() << "\n" << cfg;
+  }
+  // Cyclone reads the address: one no interface here has is refused.
+  const std::string elsewhere = Write("elsewhere.xml", HubConfig(HubRole::kWorld, 22, 1, {"192.0.2.77"}));
+  setenv("CYCLONEDDS_URI", ("file://" + elsewhere).c_str(), 1);
+  EXPECT_FALSE(flotilla::bus::Participant::Create(22).ok());
+  unsetenv("CYCLONEDDS_URI");  // not left to the tests after this one in the same binary
+}
+
 }  // namespace

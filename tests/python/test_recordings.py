@@ -2,6 +2,7 @@
 readers: tables of every channel, a cut recording read for what it holds,
 and bad files named in the error."""
 
+import json
 import subprocess
 
 import numpy as np
@@ -84,4 +85,33 @@ def test_bad_files_are_named(tmp_path):
     with pytest.raises(flotilla.Error, match="not a run folder"):
         flotilla.Run(tmp_path)
     with pytest.raises(flotilla.Error, match="not a study folder"):
+        flotilla.Study(tmp_path)
+
+
+def test_a_study_folder_is_checked_field_by_field(tmp_path):
+    run = {"target_yield_time_s": 120.5, "final_yield": 2.0, "aborted": 3.0, "wall_s": 1.5,
+           "faults": {"wrong_structures": 0, "timeout_releases": 0, "stale_firings": 0, "bonds_lost": 0,
+                      "label_resets": 0}}
+    never = dict(run, target_yield_time_s=-1.0)
+    doc = {"format": "flotilla.run-study.v1", "sweep": "link.loss",
+           "values": [{"value": 0.0, "runs": [dict(run), never]}, {"value": 0.2, "runs": [dict(run)]}]}
+    path = tmp_path / "study.json"
+    path.write_text(json.dumps(doc))
+    study = flotilla.Study(tmp_path)
+    assert study.key == "link.loss" and study.values == [0.0, 0.2]
+    t = study.per_run()
+    assert list(t["reached"]) == [True, False, True] and np.isnan(t["target_yield_time"][1])
+    del doc["values"][1]["runs"][0]["aborted"]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(flotilla.Error, match=r"study.json: values\[1\].runs\[0\]: no \"aborted\""):
+        flotilla.Study(tmp_path).per_run()
+    doc["values"][0]["value"] = "none"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(flotilla.Error, match=r"values\[0\]: \"value\" is str, not a number"):
+        flotilla.Study(tmp_path)
+    path.write_text(json.dumps(dict(doc, format="something else")))
+    with pytest.raises(flotilla.Error, match="format 'something else'"):
+        flotilla.Study(tmp_path)
+    path.write_text('{"format": "flotilla.run-study.v1",\n "values": [')
+    with pytest.raises(flotilla.Error, match=r"study.json:2:\d+: "):
         flotilla.Study(tmp_path)

@@ -1,0 +1,192 @@
+#include "deploy/hosts_io.h"
+
+#include <arpa/inet.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "deploy/run_plan.h"
+
+namespace flotilla::deploy {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+Status Bad(const std::string& at, const std::string& what) { return Status::InvalidArgument(at + ": " + what); }
+
+// Names, users and ssh hosts reach a command line: letters, digits and
+// ._- only, and never a leading '-' (ssh would take it as an option).
+bool Plain(const std::string& s) {
+  if (s.empty() || s.front() == '-') return false;
+  return std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isalnum(c) || c == '.' || c == '_' || c == '-'; });
+}
+
+Status CheckAddress(const std::string& address, const std::string& at) {
+  in_addr a{};
+  if (inet_pton(AF_INET, address.c_str(), &a) != 1) return Bad(at, "address \"" + address + "\" is not an IPv4 address");
+  const uint32_t v = ntohl(a.s_addr);
+  if (v == 0 || v == 0xffffffffu || (v >> 28) == 0xe) {
+    return Bad(at, "address " + address + " is not one a host can have (unspecified, broadcast or multicast)");
+  }
+  return Status::Ok();
+}
+
+// ssh refuses a key others can read, with a message that names neither
+// the host nor the hosts file: say it here instead.
+Status CheckIdentity(const fs::path& file, const std::string& at) {
+  struct stat st {};
+  if (stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return Bad(at, "no identity file " + file.string());
+  if ((st.st_mode & 077) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    return Bad(at, "identity file " + file.string() + " has permissions " + mode +
+                       ", which ssh refuses as too open (chmod 600 it)");
+  }
+  return Status::Ok();
+}
+
+StatusOr<SshReach> SshFromProto(const pb::SshHost& s, const HostSpec& h, const SourceMap& where,
+                                const std::string& hosts_path) {
+  SshReach r;
+  r.user = s.user();
+  if (!r.user.empty() && !Plain(r.user)) return Bad(where.At("user"), "ssh user \"" + r.user + "\" is not a plain name");
+  r.host = s.host().empty() ? h.address : s.host();
+  if (!Plain(r.host)) return Bad(where.At("host"), "ssh host \"" + r.host + "\" is not a plain host name or address");
+  if (s.port() > 65535) return Bad(where.At("port"), "ssh port " + std::to_string(s.port()) + " is not a port");
+  if (s.port() != 0) r.port = static_cast<int>(s.port());
+  if (!s.identity_file().empty()) {
+    fs::path file = s.identity_file();
+    if (file.is_relative()) file = fs::path(hosts_path).parent_path() / file;
+    file = fs::absolute(file).lexically_normal();
+    if (Status st = CheckIdentity(file, where.At("identity_file")); !st.ok()) return st;
+    r.identity_file = file.string();
+  }
+  for (int i = 0; i < s.option_size(); ++i) {
+    const std::string& o = s.option(i);
+    const size_t eq = o.find('=');
+    const std::string key = o.substr(0, eq);
+    const bool ok = eq != std::string::npos && eq > 0 &&
+                    std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isalnum(c); }) &&
+                    o.find_first_of(" \t\n\"'\\") == std::string::npos;
+    if (!ok) return Bad(where.At("option", i), "ssh option \"" + o + "\" is not KEY=VALUE (one word)");
+    r.options.push_back(o);
+  }
+  return r;
+}
+
+StatusOr<HostSpec> HostFromProto(const pb::Host& p, const SourceMap& where, const std::string& hosts_path) {
+  HostSpec h;
+  h.name = p.name();
+  if (!Plain(h.name)) return Bad(where.At("name"), "a host needs a name of letters, digits and ._- (got \"" + h.name + "\")");
+  h.address = p.address();
+  if (h.address.empty()) return Bad(where.At("address"), "host " + h.name + " has no address");
+  if (Status s = CheckAddress(h.address, where.At("address")); !s.ok()) return s;
+  h.interface = p.interface();
+  if (!h.interface.empty() && !Plain(h.interface)) {
+    return Bad(where.At("interface"), "interface \"" + h.interface + "\" is not an interface name");
+  }
+  switch (p.reach_case()) {
+    case pb::Host::kLocal:
+      h.local = true;
+      break;
+    case pb::Host::kSsh: {
+      auto r = SshFromProto(p.ssh(), h, where.Nested("ssh"), hosts_path);
+      if (!r.ok()) return r.status();
+      h.ssh = std::move(r).value();
+      break;
+    }
+    default:
+      return Bad(where.At("name"), "host " + h.name + " says neither how to reach it: give local {} or ssh { ... }");
+  }
+  h.install_dir = p.install_dir();
+  if (!h.install_dir.empty() && fs::path(h.install_dir).is_relative()) {
+    return Bad(where.At("install_dir"), "install_dir must be an absolute path on " + h.name);
+  }
+  if (p.robots() > kMaxSwarmRobots) return Bad(where.At("robots"), "more robots than a swarm may have");
+  h.robots = static_cast<int>(p.robots());
+  if (p.robots_per_process() > kMaxSwarmRobots) {
+    return Bad(where.At("robots_per_process"), "more robots per process than a swarm may have");
+  }
+  h.robots_per_process = static_cast<int>(p.robots_per_process());
+  return h;
+}
+
+StatusOr<int> HostNamed(const HostsFile& f, const std::string& name, const std::string& at, const std::string& what) {
+  if (name.empty()) return 0;
+  for (size_t i = 0; i < f.hosts.size(); ++i) {
+    if (f.hosts[i].name == name) return static_cast<int>(i);
+  }
+  return Bad(at, what + " \"" + name + "\" is none of the hosts");
+}
+
+}  // namespace
+
+StatusOr<HostsFile> HostsFromProto(const pb::Hosts& msg, const SourceMap& where) {
+  HostsFile f;
+  f.path = where.path();
+  if (msg.host_size() == 0) return Bad(where.path(), "no host: a hosts file lists at least one");
+  std::set<std::string> names, addresses;
+  int locals = 0;
+  for (int i = 0; i < msg.host_size(); ++i) {
+    const SourceMap at = where.Nested("host", i);
+    auto h = HostFromProto(msg.host(i), at, where.path());
+    if (!h.ok()) return h.status();
+    if (!names.insert(h->name).second) return Bad(at.At("name"), "a second host named " + h->name);
+    if (!addresses.insert(h->address).second) {
+      return Bad(at.At("address"), "host " + h->name + " has the address of another host (" + h->address + ")");
+    }
+    if (h->local && ++locals > 1) return Bad(at.At("local"), "a second local host: only the launcher's own is local");
+    f.hosts.push_back(std::move(h).value());
+  }
+  auto world = HostNamed(f, msg.world_host(), where.At("world_host"), "world_host");
+  if (!world.ok()) return world.status();
+  f.world = *world;
+  auto monitor = HostNamed(f, msg.monitor_host(), where.At("monitor_host"), "monitor_host");
+  if (!monitor.ok()) return monitor.status();
+  f.monitor = msg.monitor_host().empty() ? f.world : *monitor;
+  return f;
+}
+
+StatusOr<HostsFile> LoadHosts(const std::string& path) {
+  auto parsed = LoadTextproto<pb::Hosts>(path);
+  if (!parsed.ok()) return parsed.status();
+  return HostsFromProto(parsed->message, parsed->map());
+}
+
+StatusOr<std::vector<Placement>> PlaceRobots(const HostsFile& f, int modules, int robots_per_process) {
+  int asked = 0, sharing = 0;
+  for (const HostSpec& h : f.hosts) {
+    asked += h.robots;
+    sharing += h.robots == 0;
+  }
+  if (asked > modules) {
+    return Bad(f.path, "the hosts take " + std::to_string(asked) + " robots, more than the swarm's " +
+                           std::to_string(modules));
+  }
+  const int rest = modules - asked;
+  if (rest > 0 && sharing == 0) {
+    return Bad(f.path, "the hosts take " + std::to_string(asked) + " of the swarm's " + std::to_string(modules) +
+                           " robots: give a host robots: 0 to take the rest");
+  }
+  std::vector<Placement> out;
+  int next = 0, shared = 0;
+  for (size_t i = 0; i < f.hosts.size(); ++i) {
+    const HostSpec& h = f.hosts[i];
+    Placement p;
+    p.host = static_cast<int>(i);
+    p.first_robot = next;
+    // The first rest % sharing of the sharing hosts take one more.
+    p.robots = h.robots > 0 ? h.robots : rest / sharing + (shared++ < rest % sharing ? 1 : 0);
+    p.robots_per_process = std::max(1, h.robots_per_process > 0 ? h.robots_per_process : robots_per_process);
+    next += p.robots;
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace flotilla::deploy
