@@ -50,8 +50,10 @@ def test_a_run_folder_reads_back(tmp_path):
     rebuilt = run.recording.history()
     assert np.array_equal(rebuilt.applications["txn"], h.applications["txn"])
     assert run.recording.world_status()["yield"].max() == 2
-    # Every half a robot committed is in the history, both halves of each application.
-    assert sum(a["controller"]["committed"] for a in run.agents) == 2 * len(h.applications)
+    # Every half a robot committed is in the history (a last half may still
+    # lack its peer's when the run stops).
+    halves = int((~np.isnan(h.applications["t_c"])).sum() + (~np.isnan(h.applications["t_p"])).sum())
+    assert sum(a["controller"]["committed"] for a in run.agents) == halves
 
 
 def test_a_study_folder_reads_back(tmp_path):
