@@ -38,11 +38,14 @@ add_library(flotilla_deploy STATIC
   delay_honesty.cc
   domain_lease.cc
   flow_command.cc
+  host_command.cc
+  host_stream.cc
   interrupt.cc
   monitor_command.cc
   process_group.cc
   process_main.cc
   program_dir.cc
+  remote_host.cc
   progress_bar.cc
   replay_command.cc
   run_command.cc

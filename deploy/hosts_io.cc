@@ -107,12 +107,14 @@ StatusOr<HostSpec> HostFromProto(const pb::Host& p, const SourceMap& where, cons
   if (!h.install_dir.empty() && fs::path(h.install_dir).is_relative()) {
     return Bad(where.At("install_dir"), "install_dir must be an absolute path on " + h.name);
   }
+  // It reaches the remote shell's command line: plain path parts only.
+  if (!h.install_dir.empty() &&
+      !std::all_of(h.install_dir.begin(), h.install_dir.end(),
+                   [](unsigned char c) { return std::isalnum(c) || c == '.' || c == '_' || c == '-' || c == '/'; })) {
+    return Bad(where.At("install_dir"), "install_dir \"" + h.install_dir + "\" is not a plain path (letters, digits, ._-/)");
+  }
   if (p.robots() > kMaxSwarmRobots) return Bad(where.At("robots"), "more robots than a swarm may have");
   h.robots = static_cast<int>(p.robots());
-  if (p.robots_per_process() > kMaxSwarmRobots) {
-    return Bad(where.At("robots_per_process"), "more robots per process than a swarm may have");
-  }
-  h.robots_per_process = static_cast<int>(p.robots_per_process());
   return h;
 }
 
@@ -159,19 +161,27 @@ StatusOr<HostsFile> LoadHosts(const std::string& path) {
 }
 
 StatusOr<std::vector<Placement>> PlaceRobots(const HostsFile& f, int modules, int robots_per_process) {
-  int asked = 0, sharing = 0;
+  const int k = std::max(1, robots_per_process);
+  const int processes = (modules + k - 1) / k;
+  int asked = 0, asked_robots = 0, sharing = 0;  // processes and robots asked for, hosts sharing the rest
   for (const HostSpec& h : f.hosts) {
-    asked += h.robots;
     sharing += h.robots == 0;
+    asked_robots += h.robots;
+    // Processes never straddle hosts: only the swarm's last may be short.
+    if (h.robots % k != 0 && asked_robots != modules) {
+      return Bad(f.path, "host " + h.name + " takes " + std::to_string(h.robots) +
+                             " robots, not a whole number of agent processes of " + std::to_string(k) + " robots");
+    }
+    asked += (h.robots + k - 1) / k;
   }
-  if (asked > modules) {
-    return Bad(f.path, "the hosts take " + std::to_string(asked) + " robots, more than the swarm's " +
+  if (asked_robots > modules) {
+    return Bad(f.path, "the hosts take " + std::to_string(asked_robots) + " robots, more than the swarm's " +
                            std::to_string(modules));
   }
-  const int rest = modules - asked;
+  const int rest = processes - asked;
   if (rest > 0 && sharing == 0) {
-    return Bad(f.path, "the hosts take " + std::to_string(asked) + " of the swarm's " + std::to_string(modules) +
-                           " robots: give a host robots: 0 to take the rest");
+    return Bad(f.path, "the hosts take " + std::to_string(asked_robots) + " of the swarm's " +
+                           std::to_string(modules) + " robots: give a host robots: 0 to take the rest");
   }
   std::vector<Placement> out;
   int next = 0, shared = 0;
@@ -179,11 +189,12 @@ StatusOr<std::vector<Placement>> PlaceRobots(const HostsFile& f, int modules, in
     const HostSpec& h = f.hosts[i];
     Placement p;
     p.host = static_cast<int>(i);
-    p.first_robot = next;
+    p.first_process = next;
     // The first rest % sharing of the sharing hosts take one more.
-    p.robots = h.robots > 0 ? h.robots : rest / sharing + (shared++ < rest % sharing ? 1 : 0);
-    p.robots_per_process = std::max(1, h.robots_per_process > 0 ? h.robots_per_process : robots_per_process);
-    next += p.robots;
+    p.processes = h.robots > 0 ? (h.robots + k - 1) / k : rest / sharing + (shared++ < rest % sharing ? 1 : 0);
+    p.first_robot = std::min(modules, next * k);
+    p.robots = std::min(modules, (next + p.processes) * k) - p.first_robot;
+    next += p.processes;
     out.push_back(p);
   }
   return out;

@@ -27,7 +27,6 @@ struct HostSpec {
   SshReach ssh;
   std::string install_dir;      // absolute; empty: the launcher's bin/
   int robots = 0;               // 0: a share of what the others leave
-  int robots_per_process = 0;   // 0: the scenario's
 };
 
 struct HostsFile {
@@ -40,18 +39,20 @@ struct HostsFile {
 StatusOr<HostsFile> HostsFromProto(const pb::Hosts& msg, const SourceMap& where);
 StatusOr<HostsFile> LoadHosts(const std::string& path);
 
-// The robots one host runs: [first_robot, first_robot + robots), in
-// processes of robots_per_process (the last may hold fewer).
+// The agent processes one host runs, [first_process, first_process +
+// processes), and their robots [first_robot, first_robot + robots): robot
+// r lives in process r / robots_per_process, as on one machine.
 struct Placement {
   int host = 0;
+  int first_process = 0;
+  int processes = 0;
   int first_robot = 0;
   int robots = 0;
-  int robots_per_process = 1;
-  int processes() const { return (robots + robots_per_process - 1) / robots_per_process; }
 };
 
-// Robots 0..modules-1 over the hosts in order: each host its `robots`,
-// the rest shared evenly by the hosts that ask for none.
+// The swarm's agent processes over the hosts in order: each host the
+// processes of its `robots`, the rest shared evenly by the hosts that ask
+// for none.
 StatusOr<std::vector<Placement>> PlaceRobots(const HostsFile& hosts, int modules, int robots_per_process);
 
 }  // namespace flotilla::deploy

@@ -4,22 +4,26 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <iostream>
 
 #include "deploy/check_command.h"
 #include "deploy/exit_code.h"
 #include "deploy/flow_command.h"
+#include "deploy/host_command.h"
 #include "deploy/monitor_command.h"
 #include "deploy/replay_command.h"
 #include "deploy/run_command.h"
 #include "deploy/sim_command.h"
 #include "deploy/synth_command.h"
+#include "deploy/version.h"
 
 int main(int argc, char** argv) {
   using namespace flotilla::deploy;
   CLI::App app{"flotilla: programmable stochastic self-assembly of floating robotic modules"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "flotilla 0.1.0");
+  app.set_version_flag("--version", kFlotillaVersion);
   std::string log_level = "warn";
   app.add_option("--log-level", log_level, "Log level (stderr)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
@@ -39,6 +43,8 @@ int main(int argc, char** argv) {
   CLI::App* monitor = AddMonitorCommand(app, monitor_args);
   ReplayArgs replay_args;
   CLI::App* replay = AddReplayCommand(app, replay_args);
+  HostArgs host_args;
+  CLI::App* host = AddHostCommand(app, host_args);
 
   try {
     app.parse(argc, argv);
@@ -63,5 +69,6 @@ int main(int argc, char** argv) {
   if (*flow) return RunFlow(flow_args, std::cout, std::cerr);
   if (*monitor) return RunMonitorCommand(monitor_args, std::cout, std::cerr);
   if (*replay) return RunReplay(replay_args, std::cout, std::cerr);
+  if (*host) return RunHost(host_args, STDIN_FILENO, STDOUT_FILENO, std::cerr);
   return kExitBadInput;
 }

@@ -134,6 +134,7 @@ int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err
   o.web_options.require_token = a.require_token;
   o.web_options.web_root = a.web_root;
   o.bus.links = a.record_links;
+  o.bus.complete_events = !a.record.empty();
   if (!a.record.empty()) {
     monitor::RecorderOptions r;
     r.path = a.record;

@@ -20,6 +20,16 @@ ProcessGroup::~ProcessGroup() {
 
 StatusOr<int> ProcessGroup::Spawn(const std::string& name, const std::vector<std::string>& argv,
                                   const std::string& log_path) {
+  return Start(name, argv, log_path, nullptr);
+}
+
+StatusOr<int> ProcessGroup::SpawnPiped(const std::string& name, const std::vector<std::string>& argv,
+                                       const std::string& log_path, Pipes& pipes) {
+  return Start(name, argv, log_path, &pipes);
+}
+
+StatusOr<int> ProcessGroup::Start(const std::string& name, const std::vector<std::string>& argv,
+                                  const std::string& log_path, Pipes* pipes) {
   if (argv.empty()) return Status::InvalidArgument("nothing to start");
   // Everything the child needs is prepared before fork: after it, only
   // async-signal-safe calls until exec.
@@ -28,11 +38,23 @@ StatusOr<int> ProcessGroup::Spawn(const std::string& name, const std::vector<std
   args.push_back(nullptr);
   const int log = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (log < 0) return Status::Unavailable("cannot open " + log_path + ": " + std::strerror(errno));
+  int in[2] = {-1, -1}, out[2] = {-1, -1};
+  auto close_all = [&] {
+    for (int fd : {log, in[0], in[1], out[0], out[1]}) {
+      if (fd >= 0) close(fd);
+    }
+  };
+  if (pipes && (pipe2(in, O_CLOEXEC) != 0 || pipe2(out, O_CLOEXEC) != 0)) {
+    const int e = errno;
+    close_all();
+    return Status::Unavailable("cannot make pipes for " + name + ": " + std::strerror(e));
+  }
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) {
-    close(log);
-    return Status::Unavailable("cannot start " + name + ": " + std::strerror(errno));
+    const int e = errno;
+    close_all();
+    return Status::Unavailable("cannot start " + name + ": " + std::strerror(e));
   }
   if (pid == 0) {
     prctl(PR_SET_PDEATHSIG, SIGKILL);
@@ -41,7 +63,12 @@ StatusOr<int> ProcessGroup::Spawn(const std::string& name, const std::vector<std
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, nullptr);  // the launcher blocks SIGINT/SIGTERM for its watcher
     setpgid(0, 0);  // a terminal's Ctrl-C goes to the launcher, which stops the run in order
-    dup2(log, STDOUT_FILENO);
+    if (pipes) {
+      dup2(in[0], STDIN_FILENO);
+      dup2(out[1], STDOUT_FILENO);
+    } else {
+      dup2(log, STDOUT_FILENO);
+    }
     dup2(log, STDERR_FILENO);
     // Nothing else of the launcher's (its DDS sockets above all) crosses exec.
     close_range(3, ~0U, 0);
@@ -51,6 +78,12 @@ StatusOr<int> ProcessGroup::Spawn(const std::string& name, const std::vector<std
     _exit(127);
   }
   close(log);
+  if (pipes) {
+    close(in[0]);
+    close(out[1]);
+    pipes->to_child = in[1];
+    pipes->from_child = out[0];
+  }
   children_.push_back({name, pid});
   return static_cast<int>(children_.size()) - 1;
 }

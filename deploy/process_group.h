@@ -27,9 +27,19 @@ class ProcessGroup {
   ProcessGroup(const ProcessGroup&) = delete;
   ProcessGroup& operator=(const ProcessGroup&) = delete;
 
+  // The launcher's ends of a child's standard input and output.
+  struct Pipes {
+    int to_child = -1;    // its stdin
+    int from_child = -1;  // its stdout
+  };
+
   // Starts `argv` (argv[0] a path) with stdout and stderr appended to
   // `log_path`. Returns the child's index.
   StatusOr<int> Spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path);
+  // The same with its stdin and stdout on pipes (close-on-exec, the caller
+  // owns them) and only stderr in `log_path`: a session with the child.
+  StatusOr<int> SpawnPiped(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path,
+                           Pipes& pipes);
 
   // Reaps the children that exited; returns their indices.
   std::vector<int> Reap();
@@ -41,6 +51,9 @@ class ProcessGroup {
   const std::vector<Child>& children() const { return children_; }
 
  private:
+  StatusOr<int> Start(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path,
+                      Pipes* pipes);
+
   std::vector<Child> children_;
 };
 

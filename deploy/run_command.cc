@@ -25,6 +25,9 @@
 #include "deploy/process_group.h"
 #include "deploy/program_dir.h"
 #include "deploy/host_limits.h"
+#include "deploy/hosts_io.h"
+#include "deploy/remote_host.h"
+#include "deploy/version.h"
 #include "deploy/run_observer.h"
 #include "idl/control_auth.h"
 #include "deploy/run_plan.h"
@@ -94,6 +97,9 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
                 "free port if that one is taken; 0: any free port)");
   cmd->add_flag("!--no-record", a.record, "Do not record the run (recording.mcap in the run folder)");
   cmd->add_flag("--record-links", a.record_links, "Record every link message too (many)");
+  cmd->add_option("--hosts", a.hosts_path,
+                  "Run over several hosts (a hosts file, deploy/hosts/*.textproto): the world and the recording here, "
+                  "the agents placed on the hosts and started over ssh, every file collected into the run folder");
   cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: cyclonedds.xml beside flotilla)");
   cmd->add_option("--process-log-level", a.log_level, "Log level of the world and agent processes")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
@@ -145,7 +151,7 @@ struct Launch {
   fs::path run_dir, plan_path;
   std::optional<DomainLease> lease;
   uint32_t domain = 0, run_id = 0;
-  int hosts = 0, max_yield = 0;
+  int hosts = 0, max_yield = 0;  // hosts: agent processes
   std::vector<std::string> world_dds, agent_dds;  // --dds-config arguments (hub discovery)
   int world = 0;     // indexes in the process group
   int monitor = -1;  // the monitor's (dashboard, recording), -1 if none
@@ -154,7 +160,22 @@ struct Launch {
   std::string dashboard_url;
   bus::ControlKey control_key{};
   std::optional<bus::SecurityFiles> security;  // the launcher's, in a secure run
+  pb::RunPlan plan;
+  // Over several hosts (--hosts): where each host's agents are, and the
+  // sessions with the remote ones. Alone, every process is local.
+  std::optional<HostsFile> machines;
+  std::vector<Placement> placement;
+  int local_first = 0, local_processes = 0;  // the agent processes this launcher starts
+  std::vector<std::string> remote_dds;       // per host: its agents' Cyclone configuration
+  std::vector<RemoteHost> remotes;
 };
+
+bool IsSession(const Launch& l, int child) {
+  for (const RemoteHost& r : l.remotes) {
+    if (r.ssh_index() == child) return true;
+  }
+  return false;
+}
 
 Status FindPrograms(const RunArgs& a, Launch& l) {
   const fs::path dir = ProgramDir();
@@ -185,6 +206,39 @@ Status MakeRunFolder(const RunArgs& a, Launch& l) {
   return Status::Ok();
 }
 
+// Over several hosts: the hosts file, the robots placed, and every remote
+// host asked whether it is there with this flotilla, before anything starts.
+Status PlaceOnHosts(const RunArgs& a, Launch& l) {
+  const SimSetup& s = *l.setup;
+  const int k = s.swarm.robots_per_process;
+  l.hosts = (s.agent.modules + k - 1) / k;
+  l.local_first = 0;
+  l.local_processes = l.hosts;
+  if (a.hosts_path.empty()) return Status::Ok();
+  auto machines = LoadHosts(a.hosts_path);
+  if (!machines.ok()) return machines.status();
+  for (int role : {machines->world, machines->monitor}) {
+    const HostSpec& h = machines->hosts[role];
+    if (!h.local) {
+      return Status::InvalidArgument(a.hosts_path + ": host " + h.name + " runs the " +
+                                     (role == machines->world ? "world" : "monitor") +
+                                     ", which runs beside the launcher: make it the local {} host");
+    }
+  }
+  auto placement = PlaceRobots(*machines, s.agent.modules, k);
+  if (!placement.ok()) return placement.status();
+  l.local_processes = 0;
+  for (const Placement& p : *placement) {
+    if (machines->hosts[p.host].local) {
+      l.local_first = p.first_process;
+      l.local_processes = p.processes;
+    }
+  }
+  l.machines = std::move(machines).value();
+  l.placement = std::move(placement).value();
+  return CheckHostsReady(l.machines->hosts, 30);
+}
+
 // DDS Security: the run's credentials (deploy/run_security.h), and the
 // launcher's own for its observer.
 Status WriteSecurity(Launch& l) {
@@ -210,13 +264,11 @@ Status LeaseAndPlan(const RunArgs& a, Launch& l) {
   }
   l.run_id = static_cast<uint32_t>((static_cast<uint64_t>(std::time(nullptr)) * 2654435761u) ^
                                    static_cast<uint64_t>(getpid())) | 1u;
-  pb::RunPlan plan = MakeRunPlan(s, l.run_id, l.domain, l.run_dir.string());
-  if (a.dashboard || a.record) plan.set_observers(1);
+  l.plan = MakeRunPlan(s, l.run_id, l.domain, l.run_dir.string());
+  if (a.dashboard || a.record) l.plan.set_observers(1);
   std::string text;
-  google::protobuf::TextFormat::PrintToString(plan, &text);
+  google::protobuf::TextFormat::PrintToString(l.plan, &text);
   l.plan_path = l.run_dir / "plan.textproto";
-  const int k = s.swarm.robots_per_process;
-  l.hosts = (s.agent.modules + k - 1) / k;
   l.max_yield = s.agent.modules / s.target.size();
   if (Status st = WriteFileAtomically(l.plan_path.string(),
                                       "# The resolved plan of this run (idl/flotilla.proto RunPlan), from " +
@@ -243,12 +295,22 @@ Status ConfigureDds(Launch& l) {
   setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(l.dds_config).string()).c_str(), 1);
   if (!l.setup->swarm.hub) return Status::Ok();
   const int d = static_cast<int>(l.domain);
+  // Over several hosts every process binds its host's address and peers
+  // with the world's (the launcher's, where the observers are too).
+  HubNetwork here;
+  if (l.machines) {
+    const std::string& hub = l.machines->hosts[l.machines->world].address;
+    here = {hub, hub, hub};
+    for (const HostSpec& h : l.machines->hosts) {
+      l.remote_dds.push_back(HubConfig(HubRole::kAgent, d, 1, {h.address, hub, hub}));
+    }
+  }
   const fs::path world = l.run_dir / "dds-world.xml", agent = l.run_dir / "dds-agent.xml";
-  if (Status st = WriteFileAtomically(world.string(), HubConfig(HubRole::kWorld, d)); !st.ok()) return st;
-  if (Status st = WriteFileAtomically(agent.string(), HubConfig(HubRole::kAgent, d)); !st.ok()) return st;
+  if (Status st = WriteFileAtomically(world.string(), HubConfig(HubRole::kWorld, d, 1, here)); !st.ok()) return st;
+  if (Status st = WriteFileAtomically(agent.string(), HubConfig(HubRole::kAgent, d, 1, here)); !st.ok()) return st;
   for (int k = 1; k <= kObserverSlots; ++k) {
     const fs::path p = l.run_dir / ObserverConfigName(k);
-    if (Status st = WriteFileAtomically(p.string(), HubConfig(HubRole::kObserver, d, k)); !st.ok()) return st;
+    if (Status st = WriteFileAtomically(p.string(), HubConfig(HubRole::kObserver, d, k, here)); !st.ok()) return st;
   }
   l.world_dds = {"--dds-config", world.string()};
   l.agent_dds = {"--dds-config", agent.string()};
@@ -268,6 +330,65 @@ bool PortFree(int port) {
   const bool ok = bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0;
   close(fd);
   return ok;
+}
+
+// Which process is which, for whoever wants to look (or to kill one): name,
+// pid and, over several hosts, the host of a remote one.
+void WriteProcessList(const Launch& l, const ProcessGroup& group) {
+  std::string pids;
+  for (const ProcessGroup::Child& c : group.children()) pids += c.name + " " + std::to_string(c.pid) + "\n";
+  for (const RemoteHost& r : l.remotes) {
+    for (const HostEvent& e : r.started()) pids += e.name + " " + std::to_string(e.pid) + " " + r.name() + "\n";
+  }
+  if (Status st = WriteFileAtomically((l.run_dir / "processes.txt").string(), pids); !st.ok()) {
+    spdlog::warn("{}", st.message());
+  }
+}
+
+// What a remote host's supervisor is sent: the plan, its processes, its
+// DDS configuration and, in a secure run, its agents' credentials.
+StatusOr<pb::HostLaunch> LaunchOf(const RunArgs& a, const Launch& l, const Placement& p) {
+  pb::HostLaunch launch;
+  launch.set_version(kFlotillaVersion);
+  launch.set_host(l.machines->hosts[p.host].name);
+  *launch.mutable_plan() = l.plan;
+  launch.set_first_process(static_cast<uint32_t>(p.first_process));
+  launch.set_processes(static_cast<uint32_t>(p.processes));
+  launch.set_dds_config(l.remote_dds[p.host]);
+  launch.set_log_level(a.log_level);
+  if (!l.setup->swarm.security) return launch;
+  std::vector<std::pair<std::string, bool>> files = {{"ca.pem", false}, {"governance.p7s", false}};
+  for (int h = p.first_process; h < p.first_process + p.processes; ++h) {
+    const std::string name = SecureName({SecureRole::kAgent, h});
+    files.insert(files.end(), {{name + ".pem", false}, {name + ".key.pem", true}, {name + ".permissions.p7s", false}});
+  }
+  for (const auto& [name, secret] : files) {
+    std::ifstream in(l.run_dir / "security" / name, std::ios::binary);
+    if (!in) return Status::NotFound((l.run_dir / "security" / name).string() + " is missing");
+    std::ostringstream text;
+    text << in.rdbuf();
+    pb::HostFile* f = launch.add_file();
+    f->set_path("security/" + name);
+    f->set_content(text.str());
+    f->set_secret(secret);
+  }
+  return launch;
+}
+
+// Each remote host's supervisor over ssh, its ssh session's output in
+// host-NAME.log.
+Status StartRemotes(const RunArgs& a, Launch& l, ProcessGroup& group) {
+  if (!l.machines) return Status::Ok();
+  for (const Placement& p : l.placement) {
+    const HostSpec& h = l.machines->hosts[p.host];
+    if (h.local || p.processes == 0) continue;
+    auto launch = LaunchOf(a, l, p);
+    if (!launch.ok()) return launch.status();
+    auto r = RemoteHost::Start(group, h, *launch, (l.run_dir / ("host-" + h.name + ".log")).string());
+    if (!r.ok()) return r.status();
+    l.remotes.push_back(std::move(r).value());
+  }
+  return Status::Ok();
 }
 
 // The world first, the dashboard (if asked) beside it, then the agents in
@@ -302,9 +423,9 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
   if (!w.ok()) return w.status();
   l.world = *w;
   l.agents_from = static_cast<int>(group.children().size());
-  for (int h = 0; h < l.hosts; ++h) {
+  for (int h = l.local_first; h < l.local_first + l.local_processes; ++h) {
     if (interrupted.load()) return Status::Cancelled("interrupted while starting the agents");
-    if (h > 0 && h % kSpawnWave == 0 && l.hosts > kSpawnWave) {
+    if (h > l.local_first && (h - l.local_first) % kSpawnWave == 0) {
       std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
     }
     std::vector<std::string> argv = {l.agent_bin.string(), "--plan",      l.plan_path.string(), "--host",
@@ -312,12 +433,8 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
     argv.insert(argv.end(), l.agent_dds.begin(), l.agent_dds.end());
     if (auto r = spawn("agent-" + std::to_string(h), argv); !r.ok()) return r.status();
   }
-  // Which process is which, for whoever wants to look (or to kill one).
-  std::string pids;
-  for (const ProcessGroup::Child& c : group.children()) pids += c.name + " " + std::to_string(c.pid) + "\n";
-  if (Status st = WriteFileAtomically((l.run_dir / "processes.txt").string(), pids); !st.ok()) {
-    spdlog::warn("{}", st.message());
-  }
+  if (Status st = StartRemotes(a, l, group); !st.ok()) return st;
+  WriteProcessList(l, group);
   return Status::Ok();
 }
 
@@ -348,7 +465,7 @@ struct Watched {
 };
 
 // Progress, interrupts, the world's end and early deaths, until the world ends.
-Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserver& observer,
+Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& observer,
               const std::atomic<bool>& interrupted, std::ostream& out, std::ostream& err) {
   Watched w;
   const auto started = std::chrono::steady_clock::now();
@@ -375,6 +492,16 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
         spdlog::warn("the dashboard ended ({}); the run goes on", c.signal ? strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
         continue;
       }
+      if (IsSession(l, i)) {
+        // A remote host's session lost: its agents are gone with it.
+        if (group.children()[l.world].exited) continue;
+        w.early.push_back(c.name);
+        spdlog::warn("the ssh session of {} ended mid-run ({}); see {}", c.name,
+                     c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code),
+                     (l.run_dir / (c.name + ".log")).string());
+        if (!clock_ran && !first_early) first_early = {c.name, std::chrono::steady_clock::now()};
+        continue;
+      }
       // An agent ends by itself only when the world's clock stops (exit 0).
       if (i == l.world || group.children()[l.world].exited || (c.signal == 0 && c.exit_code == kExitDone)) continue;
       w.early.push_back(c.name);
@@ -382,6 +509,19 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
                    c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
       if (!clock_ran && !first_early) first_early = {c.name, std::chrono::steady_clock::now()};
     }
+    bool started_more = false;
+    for (RemoteHost& r : l.remotes) {
+      const size_t before = r.started().size();
+      for (const HostEvent& e : r.Poll()) {
+        if (group.children()[l.world].exited || (e.signal == 0 && e.exit_code == kExitDone)) continue;
+        w.early.push_back(e.name);
+        spdlog::warn("{} on host {} ended early ({})", e.name, r.name(),
+                     e.signal ? std::string("signal ") + strsignal(e.signal) : "exit " + std::to_string(e.exit_code));
+        if (!clock_ran && !first_early) first_early = {e.name, std::chrono::steady_clock::now()};
+      }
+      started_more |= r.started().size() != before;
+    }
+    if (started_more) WriteProcessList(l, group);
     // A process lost before the clock ran: the world would wait for it
     // until the discovery timeout, so the swarm cannot start; say so now.
     // (The world's status comes at 5 Hz: a death just after the start is
@@ -434,26 +574,62 @@ Watched Watch(const RunArgs& a, const Launch& l, ProcessGroup& group, RunObserve
   return w;
 }
 
-// The world stopped the clock; the agents follow. Those that do not are stopped.
-void StopAgents(const Launch& l, ProcessGroup& group) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+// The world stopped the clock; the agents follow, on every host. Those
+// that do not are stopped; then each remote host sends its files.
+void StopAgents(Launch& l, ProcessGroup& group) {
+  // A world that died stops no clock: its agents see it gone only once its
+  // participant's lease (Cyclone's 10 s) and their grace (5 s) have passed.
+  const ProcessGroup::Child& world = group.children()[l.world];
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(world.signal ? 25 : 10);
+  auto local_agent = [&](size_t i) { return i >= static_cast<size_t>(l.agents_from) && !IsSession(l, static_cast<int>(i)); };
   auto agents_running = [&] {
     group.Reap();
-    for (size_t i = l.agents_from; i < group.children().size(); ++i) {
-      if (!group.children()[i].exited) return true;
+    bool any = false;
+    for (RemoteHost& r : l.remotes) {
+      r.Poll();
+      any |= !r.lost() && static_cast<int>(r.ended().size()) < r.processes();
     }
-    return false;
+    for (size_t i = 0; i < group.children().size(); ++i) any |= local_agent(i) && !group.children()[i].exited;
+    return any;
   };
   while (agents_running() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  if (!agents_running()) return;
-  for (size_t i = l.agents_from; i < group.children().size(); ++i) group.Signal(static_cast<int>(i), SIGTERM);
-  std::this_thread::sleep_for(std::chrono::seconds(3));
-  for (size_t i = l.agents_from; i < group.children().size(); ++i) {
-    if (!group.children()[i].exited) group.Signal(static_cast<int>(i), SIGKILL);
+  // A remote host stops what is left of its own when its input closes.
+  for (RemoteHost& r : l.remotes) r.Stop();
+  if (agents_running()) {
+    for (size_t i = 0; i < group.children().size(); ++i) {
+      if (local_agent(i)) group.Signal(static_cast<int>(i), SIGTERM);
+    }
+    const auto grace = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    while (agents_running() && std::chrono::steady_clock::now() < grace) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    for (size_t i = 0; i < group.children().size(); ++i) {
+      if (local_agent(i) && !group.children()[i].exited) group.Signal(static_cast<int>(i), SIGKILL);
+    }
   }
-  group.WaitAll(5);
+  for (RemoteHost& r : l.remotes) {
+    auto files = r.Collect(l.run_dir, 30);
+    if (!files.ok()) spdlog::warn("{}", files.status().message());
+  }
+  // The sessions end with their supervisors; one that does not is cut.
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  auto sessions_open = [&] {
+    group.Reap();
+    for (const RemoteHost& r : l.remotes) {
+      if (!group.children()[r.ssh_index()].exited) return true;
+    }
+    return false;
+  };
+  while (sessions_open() && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  for (const RemoteHost& r : l.remotes) group.Signal(r.ssh_index(), SIGTERM);
+  const auto cut = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  while (sessions_open() && std::chrono::steady_clock::now() < cut) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
 }
 
 // The monitor (dashboard, recording) sees the run's end, then closes the
@@ -483,6 +659,47 @@ void StopMonitor(const RunArgs& a, const Launch& l, ProcessGroup& group, const s
   }
 }
 
+// Every process's end: the launcher's children (not the ssh sessions) and
+// each remote host's agents as it told them.
+std::vector<ProcessEnd> ProcessEnds(const Launch& l, const ProcessGroup& group) {
+  std::vector<ProcessEnd> out;
+  for (size_t i = 0; i < group.children().size(); ++i) {
+    const ProcessGroup::Child& c = group.children()[i];
+    if (IsSession(l, static_cast<int>(i))) continue;
+    out.push_back({c.name, l.machines ? l.machines->hosts[l.machines->world].name : "", c.pid, c.exit_code, c.signal});
+  }
+  for (const RemoteHost& r : l.remotes) {
+    for (const HostEvent& s : r.started()) {
+      ProcessEnd e{s.name, r.name(), s.pid, -1, 0};
+      for (const HostEvent& x : r.ended()) {
+        if (x.name == s.name) e.exit_code = x.exit_code, e.signal = x.signal;
+      }
+      out.push_back(e);
+    }
+  }
+  return out;
+}
+
+nlohmann::json HostsJson(const Launch& l) {
+  if (!l.machines) return nullptr;
+  nlohmann::json hosts = nlohmann::json::array();
+  for (const Placement& p : l.placement) {
+    const HostSpec& h = l.machines->hosts[p.host];
+    nlohmann::json j = {{"name", h.name},
+                        {"address", h.address},
+                        {"reach", h.local ? "local" : "ssh"},
+                        {"first_process", p.first_process},
+                        {"processes", p.processes},
+                        {"first_robot", p.first_robot},
+                        {"robots", p.robots}};
+    for (const RemoteHost& r : l.remotes) {
+      if (r.name() == h.name) j["session_lost"] = r.lost();
+    }
+    hosts.push_back(j);
+  }
+  return hosts;
+}
+
 int OutcomeCode(const Launch& l, const ProcessGroup& group, const Watched& w, bool interrupted) {
   const ProcessGroup::Child& world = group.children()[l.world];
   // A world killed (or crashed) once its clock ran: the run died with it.
@@ -501,7 +718,15 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     err << "flotilla run: " << s.message() << "\n";
     return ExitCodeFor(s);
   };
-  auto setup = LoadSimSetup(a.scenario_path, a.overrides);
+  // Over several hosts, discovery goes through the world's host (O(processes)).
+  SimOverrides overrides = a.overrides;
+  if (!a.hosts_path.empty()) {
+    if (overrides.discovery && *overrides.discovery != "hub" && *overrides.discovery != "auto") {
+      return fail(Status::InvalidArgument("--hosts runs with hub discovery, not --discovery " + *overrides.discovery));
+    }
+    overrides.discovery = "hub";
+  }
+  auto setup = LoadSimSetup(a.scenario_path, overrides);
   if (!setup.ok()) return fail(setup.status());
   for (const std::string& w : setup->warnings) err << "flotilla run: warning: " << w << "\n";
   if (IsStudy(a, *setup)) return RunStudy(a, *setup, out, err);
@@ -515,11 +740,19 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   Launch l;
   l.setup = &*setup;
   if (Status st = FindPrograms(a, l); !st.ok()) return fail(st);
+  if (Status st = PlaceOnHosts(a, l); !st.ok()) {
+    // A host that cannot be reached: the swarm never ran (exit 4).
+    fail(st);
+    return st.code() == Status::Code::kUnavailable ? kExitSwarmFailed : ExitCodeFor(st);
+  }
   // Nothing starts (nor lands on disk) that this host cannot hold.
   {
     const int k = setup->swarm.robots_per_process;
-    const int processes = (setup->agent.modules + k - 1) / k + 2;  // + the world and the monitor
-    if (Status st = CheckFitsHost(ReadHostLimits(), processes, setup->agent.modules); !st.ok()) return fail(st);
+    const int processes = l.local_processes + 2;  // + the world and the monitor
+    if (Status st = CheckFitsHost(ReadHostLimits(), processes, std::min(setup->agent.modules, l.local_processes * k));
+        !st.ok()) {
+      return fail(st);
+    }
   }
   if (Status st = MakeRunFolder(a, l); !st.ok()) return fail(st);
   if (Status st = LeaseAndPlan(a, l); !st.ok()) {
@@ -540,6 +773,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
         << l.domain << ", "
         << (s.swarm.virtual_time ? std::string("virtual time")
                                  : fmt::format("{}x real time", s.swarm.real_time_factor))
+        << (l.machines ? fmt::format(" on {} hosts", l.machines->hosts.size()) : std::string())
         << (s.swarm.hub ? ", hub discovery" : "") << (s.agent.controller.locked ? ", locked protocol" : "")
         << "\n"
         << "  run folder " << l.run_dir.string() << "\n";
@@ -591,7 +825,9 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   facts.recording = l.recording;
   facts.smallest_delay_s = SmallestDelay(s.agent.link.delay);
   facts.mean_delay_s = s.agent.link.delay.Mean();
-  const nlohmann::json sum = Summarize(facts, group);
+  facts.processes = ProcessEnds(l, group);
+  facts.machines = HostsJson(l);
+  const nlohmann::json sum = Summarize(facts);
   int final_code = code;
   if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
     err << "flotilla run: " << st.message() << "; the run's folder keeps only whole files (exit " << kExitNotWritten

@@ -1,7 +1,10 @@
 // `flotilla run`: a scenario as a swarm of processes. Resolves the scenario
 // into a plan, leases a DDS domain, makes a run folder, starts flotilla-world
 // and the flotilla-agent processes, shows progress, stops every process
-// cleanly (also on Ctrl-C or SIGTERM), and writes summary.json.
+// cleanly (also on Ctrl-C or SIGTERM), and writes summary.json. With a
+// hosts file, the agents run on several hosts: started over ssh by each
+// host's supervisor (deploy/host_command.h), their files collected into
+// the one run folder at the end.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -28,6 +31,7 @@ struct RunArgs {
   std::string sweep;         // a study: KEY=V1,V2,... (deploy/run_study.h)
   bool compare_agents = false;  // a study: the agent level's figures beside each value's
   bool resume = false;       // a study: keep the runs an earlier one left in out_dir under the same plan
+  std::string hosts_path;    // over several hosts (deploy/hosts_io.h); empty: this one, on loopback
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);

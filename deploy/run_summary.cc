@@ -117,7 +117,7 @@ const char* OutcomeName(int code) {
   return "unknown";
 }
 
-nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
+nlohmann::json Summarize(const RunFacts& f) {
   nlohmann::json sum;
   sum["scenario"] = f.scenario_path;
   sum["name"] = f.name;
@@ -145,8 +145,10 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
     rejected["world"] = sum["world"]["rejected"];
   }
   nlohmann::json procs = nlohmann::json::array();
-  for (const ProcessGroup::Child& c : group.children()) {
-    procs.push_back({{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}});
+  for (const ProcessEnd& c : f.processes) {
+    nlohmann::json pj = {{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}};
+    if (!c.host.empty()) pj["host"] = c.host;
+    procs.push_back(pj);
     if (c.name.rfind("agent-", 0) != 0) continue;
     auto aj = ReadJson(f.run_dir / (c.name + ".json"));
     if (!aj || !aj->is_object()) continue;
@@ -175,6 +177,7 @@ nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group) {
     }
   }
   sum["processes"] = procs;
+  if (!f.machines.is_null()) sum["hosts"] = f.machines;
   rejected["agents"] = refused_by_agents;
   sum["rejected"] = rejected;
   sum["ended_early"] = f.early;

@@ -14,6 +14,15 @@
 namespace flotilla::deploy {
 
 // What the launcher knows of the run itself.
+// How one process of the run ended; `host` names its host in a run over
+// several (empty: the launcher's).
+struct ProcessEnd {
+  std::string name, host;
+  int pid = -1;
+  int exit_code = -1;
+  int signal = 0;
+};
+
 struct RunFacts {
   std::string scenario_path, name;
   std::filesystem::path run_dir;
@@ -32,11 +41,13 @@ struct RunFacts {
   std::filesystem::path recording;  // empty: not recorded
   double smallest_delay_s = 0;      // of the link (deploy/delay_honesty.h); 0: none emulated
   double mean_delay_s = 0;
+  std::vector<ProcessEnd> processes;
+  nlohmann::json machines;  // a run over several hosts: each host's name, address and processes
 };
 
 // Reads the run folder (and the recording); writes history.pb from the
 // recording when the world left none (it died).
-nlohmann::json Summarize(const RunFacts& f, const ProcessGroup& group);
+nlohmann::json Summarize(const RunFacts& f);
 void Report(const nlohmann::json& summary, std::ostream& out);
 
 // The run's exit code for the world's (anything unexpected: the swarm failed).

@@ -19,6 +19,7 @@ packages=(
   clang-14 libclang-rt-14-dev  # the fuzz preset: libFuzzer and its sanitizers (tests/fuzz)
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
   python3-matplotlib python3-pandas  # the Python examples (examples/) and data frames
+  openssh-client openssh-server iproute2  # swarms over several hosts (flotilla run --hosts) and their namespace test
 )
 
 missing=()

@@ -206,6 +206,13 @@ StatusOr<Entity> Participant::ObserverReader(Topic t, const std::vector<std::str
   return MakeReader(t, q);
 }
 
+StatusOr<Entity> Participant::RecorderReader(Topic t, const std::vector<std::string>& partitions) {
+  dds_qos_t* q = Qos(t, false, partitions);
+  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 4096);
+  return MakeReader(t, q);
+}
+
 StatusOr<Entity> Participant::Writer(Topic t, const std::vector<std::string>& partitions) {
   const dds_entity_t topic = TopicEntity(t);
   if (topic < 0) return Status::Unavailable(std::string("cannot create topic ") + TopicName(t) + ": " + dds_strretcode(topic));

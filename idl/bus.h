@@ -115,6 +115,11 @@ class Participant {
   // A reader that never holds a writer back (best effort, whatever the
   // topic's reliability): for observers, which must not slow a run.
   StatusOr<Entity> ObserverReader(Topic t, const std::vector<std::string>& partitions);
+  // A recorder's reader of rule events: reliable (a burst loses none) but
+  // volatile and keep-last on its side, so that it acknowledges what it
+  // receives, taken or not; only a recorder that stops answering holds the
+  // writers back, until its lease ends.
+  StatusOr<Entity> RecorderReader(Topic t, const std::vector<std::string>& partitions);
   StatusOr<Entity> Writer(Topic t, const std::vector<std::string>& partitions);
 
  private:

@@ -39,7 +39,8 @@ class Observer final : public BusObserver {
                           Want{&latch_r_, bus::Topic::kLatchState, &hosts, o_.latches},
                           Want{&link_r_, bus::Topic::kLink, &hosts, o_.links}}) {
       if (!w.on) continue;
-      auto e = pp_.ObserverReader(w.t, *w.parts);
+      auto e = w.t == bus::Topic::kRuleEvent && o_.complete_events ? pp_.RecorderReader(w.t, *w.parts)
+                                                                   : pp_.ObserverReader(w.t, *w.parts);
       if (!e.ok()) return e.status();
       *w.e = std::move(e).value();
     }

@@ -27,6 +27,9 @@ namespace flotilla::monitor {
 struct BusObserverOptions {
   bool latches = true;  // latch states (every process's partition)
   bool links = false;   // link messages (every process's partition; many)
+  // A recording: rule events read reliably (bus::Participant::RecorderReader),
+  // so that the recording holds every one the world heard.
+  bool complete_events = false;
   uint32_t run_id = 0;  // the run, if known (the participant says so: idl/sender.h)
   // Run controls are signed with the run's key (idl/control_auth.h); a
   // monitor without it can watch but not control the run.

@@ -45,9 +45,10 @@ flotilla_test(idl_tests
 flotilla_test(deploy_tests
   SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc deploy/run_cli_test.cc deploy/flow_cli_test.cc
           deploy/monitor_cli_test.cc deploy/run_security_test.cc deploy/delay_honesty_test.cc deploy/hosts_io_test.cc
+          deploy/host_session_test.cc
   LIBS flotilla_deploy)
 target_compile_definitions(deploy_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
-add_dependencies(deploy_tests flotilla)
+add_dependencies(deploy_tests flotilla flotilla-agent)
 
 if(FLOTILLA_BUILD_BENCH)
   add_subdirectory(bench)
@@ -103,6 +104,15 @@ flotilla_test(fault_tests
   PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
 target_compile_definitions(fault_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(fault_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
+
+# One swarm over three hosts: network namespaces with an sshd each (root
+# only; skipped, and said, elsewhere).
+flotilla_test(hosts_tests
+  SOURCES swarm/hosts_test.cc
+  LIBS flotilla_deploy flotilla_bus
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
+target_compile_definitions(hosts_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(hosts_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
 # Processes against the in-process agent level (statistical; 30 swarm runs).
 flotilla_test(swarm_compare_tests

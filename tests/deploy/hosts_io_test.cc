@@ -47,7 +47,7 @@ const char* kLab =
     "host { name: \"desk\" address: \"10.0.0.1\" local {} }\n"
     "host { name: \"board-1\" address: \"10.0.0.2\" robots: 10\n"
     "       ssh { user: \"lab\" identity_file: \"id_lab\" option: \"ConnectTimeout=5\" } install_dir: \"/opt/flotilla/bin\" }\n"
-    "host { name: \"board-2\" address: \"10.0.0.3\" ssh { host: \"board-2.lab\" port: 2222 } robots_per_process: 4 }\n"
+    "host { name: \"board-2\" address: \"10.0.0.3\" ssh { host: \"board-2.lab\" port: 2222 } }\n"
     "world_host: \"desk\"\n";
 
 TEST_F(HostsIoTest, ALabOfThreeHostsResolves) {
@@ -121,7 +121,7 @@ TEST_F(HostsIoTest, TheShippedExampleIsAValidFileButForItsKey) {
   ASSERT_TRUE(p.ok()) << p.status();
   EXPECT_EQ((*p)[0].robots, 4);
   EXPECT_EQ((*p)[1].robots + (*p)[2].robots, 20);
-  EXPECT_EQ((*p)[2].processes(), 5);
+  EXPECT_EQ((*p)[2].processes, 8);
 }
 
 TEST_F(HostsIoTest, RobotsArePlacedInOrderAndTheRestShared) {
@@ -137,9 +137,27 @@ TEST_F(HostsIoTest, RobotsArePlacedInOrderAndTheRestShared) {
   EXPECT_EQ((*p)[1].robots, 10);
   EXPECT_EQ((*p)[2].first_robot, 18);
   EXPECT_EQ((*p)[2].robots, 7);
-  EXPECT_EQ((*p)[2].robots_per_process, 4);  // its own
-  EXPECT_EQ((*p)[2].processes(), 2);
-  EXPECT_EQ((*p)[0].robots_per_process, 1);  // the scenario's
+  EXPECT_EQ((*p)[2].first_process, 18);
+  EXPECT_EQ((*p)[2].processes, 7);
+  // In processes of 4 robots: board-1's 10 is not a whole number of them;
+  // with 12, desk and board-2 share the other 4 processes (2 and 2), the
+  // last of which holds one robot.
+  auto split = PlaceRobots(*h, 25, 4);
+  ASSERT_FALSE(split.ok());
+  EXPECT_NE(split.status().message().find("host board-1 takes 10 robots, not a whole number of agent processes of 4"),
+            std::string::npos)
+      << split.status().message();
+  auto twelve = Load(std::string(kLab).replace(std::string(kLab).find("robots: 10"), 10, "robots: 12"));
+  ASSERT_TRUE(twelve.ok()) << twelve.status();
+  auto fours = PlaceRobots(*twelve, 25, 4);
+  ASSERT_TRUE(fours.ok()) << fours.status();
+  EXPECT_EQ((*fours)[0].processes, 2);
+  EXPECT_EQ((*fours)[0].robots, 8);
+  EXPECT_EQ((*fours)[1].first_process, 2);
+  EXPECT_EQ((*fours)[1].robots, 12);
+  EXPECT_EQ((*fours)[2].first_process, 5);
+  EXPECT_EQ((*fours)[2].processes, 2);
+  EXPECT_EQ((*fours)[2].robots, 5);
   // More than the swarm has, and fewer with nobody to take the rest.
   auto over = PlaceRobots(*h, 9, 1);
   ASSERT_FALSE(over.ok());

@@ -25,7 +25,10 @@ TEST(MonitorCliTest, ARunFolderOrADomainAndNothingElse) {
   EXPECT_NE(r.err.find("give a run folder or --domain D"), std::string::npos) << r.err;
   r = Flotilla("monitor " + TempDir() + " --domain 5");
   EXPECT_EQ(r.code, 2);
-  r = Flotilla("monitor " + TempDir());
+  // A folder of its own: other tests of this binary leave a plan in TempDir().
+  const std::string empty = TempDir() + "/no-run";
+  std::filesystem::create_directories(empty);
+  r = Flotilla("monitor " + empty);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("not a run folder (no plan.textproto)"), std::string::npos) << r.err;
   r = Flotilla("monitor --domain 300");

@@ -74,9 +74,12 @@ inline nlohmann::json ReadJson(const fs::path& p) {
 inline std::map<std::string, pid_t> Pids(const fs::path& dir) {
   std::map<std::string, pid_t> m;
   std::ifstream in(dir / "processes.txt");
-  std::string name;
-  pid_t pid;
-  while (in >> name >> pid) m[name] = pid;
+  for (std::string line; std::getline(in, line);) {  // name pid [host]
+    std::istringstream fields(line);
+    std::string name;
+    pid_t pid = 0;
+    if (fields >> name >> pid) m[name] = pid;
+  }
   return m;
 }
 

@@ -1,0 +1,228 @@
+#include "deploy/host_command.h"
+
+#include <google/protobuf/text_format.h>
+#include <poll.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "deploy/atomic_file.h"
+#include "deploy/exit_code.h"
+#include "deploy/host_stream.h"
+#include "deploy/interrupt.h"
+#include "deploy/process_group.h"
+#include "deploy/program_dir.h"
+#include "deploy/run_plan.h"
+#include "deploy/version.h"
+
+namespace flotilla::deploy {
+
+namespace fs = std::filesystem;
+
+CLI::App* AddHostCommand(CLI::App& app, HostArgs& a) {
+  CLI::App* cmd = app.add_subcommand(
+      "host", "One host's agents of a swarm run over several hosts (started by flotilla run --hosts over ssh; the "
+              "launch comes on standard input)");
+  cmd->add_option("--work-dir", a.work_parent, "Where this host's run folder is made (default $TMPDIR or /tmp)");
+  cmd->add_flag("--keep", a.keep, "Keep this host's run folder afterwards");
+  return cmd;
+}
+
+namespace {
+
+constexpr int kSpawnWave = 10;      // agent processes started together, as on one machine
+constexpr int kSpawnPauseMs = 300;  // between waves
+
+// Writes all of `text` unless the launcher is gone; then says so once.
+class Reply {
+ public:
+  explicit Reply(int fd) : fd_(fd) {}
+  void Say(const std::string& text) {
+    size_t done = 0;
+    while (ok_ && done < text.size()) {
+      const ssize_t w = write(fd_, text.data() + done, text.size() - done);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        spdlog::warn("the launcher is gone ({}): nothing more is sent", std::strerror(errno));
+        ok_ = false;
+        break;
+      }
+      done += static_cast<size_t>(w);
+    }
+  }
+  bool ok() const { return ok_; }
+
+ private:
+  int fd_;
+  bool ok_ = true;
+};
+
+// The launch, checked: this host's range of processes of a valid plan.
+StatusOr<pb::HostLaunch> TakeLaunch(int in_fd) {
+  auto launch = ReadLaunch(in_fd);
+  if (!launch.ok()) return launch.status();
+  if (launch->version() != kFlotillaVersion) {
+    return Status::FailedPrecondition("the launcher is " + launch->version() + ", this host " + kFlotillaVersion +
+                                      ": install the same version on every host");
+  }
+  auto plan = ParseRunPlan(launch->plan().SerializeAsString(), "the launch's plan");
+  if (!plan.ok()) return plan.status();
+  const uint64_t end = uint64_t{launch->first_process()} + launch->processes();
+  if (launch->processes() == 0 || end > static_cast<uint64_t>(plan->hosts())) {
+    return Status::InvalidArgument("agent processes " + std::to_string(launch->first_process()) + ".." +
+                                   std::to_string(end) + " are not the plan's (0.." + std::to_string(plan->hosts()) + ")");
+  }
+  for (const pb::HostFile& f : launch->file()) {
+    if (!SafeRelativePath(f.path())) return Status::InvalidArgument("the launch's file \"" + f.path() + "\" is not a plain relative path");
+  }
+  return launch;
+}
+
+// This host's folder: the plan (its run_dir here), the DDS configuration
+// and the files the launch carries.
+StatusOr<fs::path> MakeFolder(const HostArgs& a, pb::HostLaunch& launch) {
+  std::string parent = a.work_parent;
+  if (parent.empty()) parent = getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
+  std::string tmpl = (fs::path(parent) / ("flotilla-" + launch.host() + "-" + std::to_string(launch.plan().run_id()) +
+                                          "-XXXXXX")).string();
+  if (!mkdtemp(tmpl.data())) return Status::Unavailable("cannot make a folder in " + parent + ": " + std::strerror(errno));
+  const fs::path dir = tmpl;
+  launch.mutable_plan()->set_run_dir(dir.string());
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(launch.plan(), &text);
+  if (Status st = WriteFileAtomically((dir / "plan.textproto").string(), text); !st.ok()) return st;
+  if (Status st = WriteFileAtomically((dir / "dds-agent.xml").string(), launch.dds_config()); !st.ok()) return st;
+  for (const pb::HostFile& f : launch.file()) {
+    const fs::path path = dir / f.path();
+    std::error_code ec;
+    fs::create_directories(path.parent_path(), ec);
+    fs::permissions(path.parent_path(), fs::perms::owner_all, ec);
+    if (Status st = WriteFileAtomically(path.string(), f.content(), f.secret() ? FileAccess::kOwnerOnly : FileAccess::kShared);
+        !st.ok()) {
+      return st;
+    }
+  }
+  return dir;
+}
+
+Status StartAgents(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply,
+                   const std::atomic<bool>& stop) {
+  const fs::path agent = ProgramDir() / "flotilla-agent";
+  if (access(agent.c_str(), X_OK) != 0) return Status::NotFound(agent.string() + " is missing on this host");
+  for (uint32_t i = 0; i < launch.processes(); ++i) {
+    if (stop.load()) return Status::Cancelled("stopped while starting the agents");
+    if (i > 0 && i % kSpawnWave == 0) std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
+    const std::string h = std::to_string(launch.first_process() + i);
+    const std::vector<std::string> argv = {agent.string(), "--plan", (dir / "plan.textproto").string(),
+                                           "--host", h, "--log-level", launch.log_level().empty() ? "info" : launch.log_level(),
+                                           "--dds-config", (dir / "dds-agent.xml").string()};
+    auto r = group.Spawn("agent-" + h, argv, (dir / ("agent-" + h + ".log")).string());
+    if (!r.ok()) return r.status();
+    reply.Say(StartedLine("agent-" + h, group.children()[*r].pid));
+  }
+  return Status::Ok();
+}
+
+// Every agent that ended since the last call, said once (WaitAll reaps too).
+void SayEnded(ProcessGroup& group, Reply& reply, std::vector<bool>& said) {
+  group.Reap();
+  said.resize(group.children().size(), false);
+  for (size_t i = 0; i < said.size(); ++i) {
+    const ProcessGroup::Child& c = group.children()[i];
+    if (!c.exited || said[i]) continue;
+    said[i] = true;
+    reply.Say(EndedLine(c.name, c.exit_code, c.signal));
+  }
+}
+
+// True once standard input ended (or broke): the launcher is done with us.
+bool InputClosed(int in_fd, int timeout_ms) {
+  pollfd p{in_fd, POLLIN, 0};
+  const int r = poll(&p, 1, timeout_ms);
+  if (r <= 0) return false;
+  char buf[256];
+  const ssize_t n = read(in_fd, buf, sizeof buf);
+  return n == 0 || (n < 0 && errno != EINTR && errno != EAGAIN);  // anything said after the launch is ignored
+}
+
+void StopAgents(ProcessGroup& group, Reply& reply, std::vector<bool>& said) {
+  group.SignalAll(SIGTERM);
+  if (!group.WaitAll(5)) {
+    spdlog::warn("agents still running 5 s after SIGTERM: killed");
+    group.SignalAll(SIGKILL);
+    group.WaitAll(5);
+  }
+  SayEnded(group, reply, said);
+}
+
+// Every log and report of the processes, back to the launcher's run folder.
+void SendFiles(const fs::path& dir, Reply& reply) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (e.is_regular_file() && n.rfind("agent-", 0) == 0 && (e.path().extension() == ".log" || e.path().extension() == ".json")) {
+      files.push_back(e.path());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    std::string content = text.str();
+    if (content.size() > kMaxHostFileBytes) content.resize(kMaxHostFileBytes);  // a runaway log: its start
+    reply.Say(FileFrame(f.filename().string(), content));
+  }
+  reply.Say(kDoneLine);
+}
+
+}  // namespace
+
+int RunHost(const HostArgs& a, int in_fd, int out_fd, std::ostream& err) {
+  signal(SIGPIPE, SIG_IGN);  // a launcher gone is seen as a failed write
+  InterruptWatcher interrupt;
+  auto launch = TakeLaunch(in_fd);
+  if (!launch.ok()) {
+    err << "flotilla host: " << launch.status().message() << "\n";
+    return ExitCodeFor(launch.status());
+  }
+  auto dir = MakeFolder(a, *launch);
+  if (!dir.ok()) {
+    err << "flotilla host: " << dir.status().message() << "\n";
+    return ExitCodeFor(dir.status());
+  }
+  spdlog::info("host {}: agent processes {}..{} in {}", launch->host(), launch->first_process(),
+               launch->first_process() + launch->processes() - 1, dir->string());
+  Reply reply(out_fd);
+  ProcessGroup group;
+  std::vector<bool> said;  // agents whose end was said
+  int code = kExitDone;
+  if (Status st = StartAgents(*launch, *dir, group, reply, interrupt.interrupted()); !st.ok()) {
+    err << "flotilla host: " << st.message() << "\n";
+    code = st.code() == Status::Code::kCancelled ? kExitInterrupted : ExitCodeFor(st);
+  } else {
+    while (!interrupt.interrupted().load() && !InputClosed(in_fd, 100)) SayEnded(group, reply, said);
+    if (interrupt.interrupted().load()) code = kExitInterrupted;
+  }
+  StopAgents(group, reply, said);
+  SendFiles(*dir, reply);
+  if (!a.keep && reply.ok()) {
+    std::error_code ec;
+    fs::remove_all(*dir, ec);
+  } else {
+    spdlog::info("this host's files are kept in {}", dir->string());
+  }
+  return code;
+}
+
+}  // namespace flotilla::deploy

@@ -1,0 +1,73 @@
+// The launcher's side of a host reached over ssh (deploy/hosts_io.h):
+// the check before anything starts (is it there, with flotilla, of this
+// version), and the session with its supervisor (`flotilla host`,
+// deploy/host_stream.h) while the run lasts.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "deploy/host_stream.h"
+#include "deploy/hosts_io.h"
+#include "deploy/process_group.h"
+#include "flotilla.pb.h"
+
+namespace flotilla::deploy {
+
+// ssh's command line that runs `command` (plain words) on `host`: never a
+// password prompt (BatchMode), no terminal, the hosts file's options.
+std::vector<std::string> SshArgv(const HostSpec& host, const std::vector<std::string>& command);
+// The flotilla program on a host: its install_dir's, or the launcher's own.
+std::string RemoteFlotilla(const HostSpec& host);
+
+// Asks every ssh host at once for `flotilla --version`; the first that
+// cannot be reached (ssh's own words), has no flotilla, or another version
+// fails the run, named. At most `timeout_s` in all.
+Status CheckHostsReady(const std::vector<HostSpec>& hosts, double timeout_s);
+
+// One host's supervisor, over an ssh process of the launcher's group.
+class RemoteHost {
+ public:
+  // Starts ssh and sends the launch; ssh's stderr (and the supervisor's
+  // log) goes to `log_path`.
+  static StatusOr<RemoteHost> Start(ProcessGroup& group, const HostSpec& host, const pb::HostLaunch& launch,
+                                    const std::string& log_path);
+  RemoteHost(RemoteHost&& other) noexcept;
+  RemoteHost& operator=(RemoteHost&&) = delete;
+  RemoteHost(const RemoteHost&) = delete;
+  ~RemoteHost();
+
+  // What the host said since the last call (agents started and ended).
+  std::vector<HostEvent> Poll();
+  // No more to say: the host stops its agents and sends its files.
+  void Stop();
+  // After Stop: the host's files into `run_dir`, until it says it is done
+  // or `timeout_s` passes. Returns the names written.
+  StatusOr<std::vector<std::string>> Collect(const std::filesystem::path& run_dir, double timeout_s);
+
+  const std::string& name() const { return name_; }
+  int ssh_index() const { return ssh_; }
+  int processes() const { return processes_; }
+  // Agents that ended, by name, with their exit code and signal.
+  const std::vector<HostEvent>& ended() const { return ended_; }
+  const std::vector<HostEvent>& started() const { return started_; }
+  bool lost() const { return lost_; }  // its session broke (ssh ended, or said nonsense)
+
+ private:
+  RemoteHost(std::string name, int ssh, int processes, ProcessGroup::Pipes pipes);
+  // Reads what is there within `wait_ms`; false once the stream ended.
+  bool ReadSome(int wait_ms, std::vector<HostEvent>& out);
+  bool OwnFile(const std::string& name) const;
+
+  std::string name_;
+  int ssh_ = -1;
+  int processes_ = 0;
+  int first_ = 0;  // its first agent process
+  int to_ = -1, from_ = -1;
+  HostStreamReader reader_;
+  std::vector<HostEvent> started_, ended_, files_;
+  bool done_ = false, lost_ = false;
+};
+
+}  // namespace flotilla::deploy

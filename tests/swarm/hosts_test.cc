@@ -1,0 +1,205 @@
+// One swarm over three hosts (network namespaces with an sshd each, through
+// the real ssh launcher): it assembles and every process on every host is
+// gone afterwards; a world killed mid-run takes every host's agents with it;
+// a host that cannot be reached, has no flotilla or another version, and a
+// bad hosts file each fail before anything starts.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "tests/swarm/netns_lab.h"
+#include "tests/swarm/swarm_harness.h"
+
+namespace flotilla::swarm_testing {
+namespace {
+
+const std::string kInstall = fs::path(kBin).parent_path().string();
+
+class HostsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (auto why = NetnsLab::Unavailable()) GTEST_SKIP() << "no namespace lab here: " << *why;
+    lab_ = std::make_unique<NetnsLab>(3);
+    if (!lab_->ok()) GTEST_SKIP() << "no namespace lab here: " << lab_->error();
+  }
+
+  // `flotilla run` in host a's namespace.
+  Outcome RunIn(const fs::path& hosts, const fs::path& out, int domain, const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> args = kFast;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return Shell(lab_->In(0, kBin + " run " + kSrc + "/deploy/scenarios/swarm_chain.textproto --hosts " +
+                                 hosts.string() + " --out " + out.string() + " --domain " + std::to_string(domain) +
+                                 Join(args)));
+  }
+
+  // `flotilla run` over the lab's hosts in the background, into `dir`.
+  bool LaunchIn(deploy::ProcessGroup& g, const fs::path& dir, int domain, const std::vector<std::string>& extra) {
+    const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall);
+    fs::create_directories(dir);
+    std::vector<std::string> argv = {"/usr/sbin/ip", "netns", "exec", lab_->ns(0), kBin, "run",
+                                     kSrc + "/deploy/scenarios/swarm_chain.textproto", "--hosts", hosts.string(),
+                                     "--out", dir.string(), "--domain", std::to_string(domain)};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return g.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok();
+  }
+
+  void ExpectEveryHostEmpty() {
+    for (int i = 0; i < 3; ++i) EXPECT_TRUE(lab_->Processes(i).empty()) << "processes left in " << lab_->ns(i);
+    for (const auto& e : fs::directory_iterator(fs::temp_directory_path())) {
+      EXPECT_NE(e.path().filename().string().rfind("flotilla-b-", 0), 0u) << e.path() << " is left on host b";
+    }
+  }
+
+  std::unique_ptr<NetnsLab> lab_;
+};
+
+TEST_F(HostsTest, ASwarmOverThreeHostsAssemblesAndLeavesNothingBehind) {
+  const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall);
+  const fs::path dir = FreshDir("hosts");
+  const Outcome o = RunIn(hosts, dir, 14);
+  ASSERT_EQ(o.code, 0) << o.output;
+  EXPECT_NE(o.output.find("on 3 hosts"), std::string::npos) << o.output;
+  const nlohmann::json sum = ReadJson(dir / "summary.json");
+  ASSERT_EQ(sum["hosts"].size(), 3u);
+  int placed = 0;
+  for (const auto& h : sum["hosts"]) {
+    EXPECT_GT(h["processes"].get<int>(), 0) << h;
+    EXPECT_FALSE(h.value("session_lost", false)) << h;
+    placed += h["processes"].get<int>();
+  }
+  EXPECT_EQ(placed, 24);
+  // Every process's log and report is in the one run folder, from every host.
+  std::set<std::string> hosts_seen;
+  for (const auto& p : sum["processes"]) {
+    if (p["name"].get<std::string>().rfind("agent-", 0) != 0) continue;
+    EXPECT_EQ(p["exit_code"], 0) << p;
+    hosts_seen.insert(p["host"].get<std::string>());
+    EXPECT_TRUE(fs::exists(dir / (p["name"].get<std::string>() + ".json"))) << p;
+    EXPECT_TRUE(fs::exists(dir / (p["name"].get<std::string>() + ".log"))) << p;
+  }
+  EXPECT_EQ(hosts_seen, (std::set<std::string>{"a", "b", "c"}));
+  ExpectNoneLeft(dir);
+  EXPECT_GT(sum["link"]["messages"]["delivered"].get<uint64_t>(), 0u);
+  const Outcome check = Shell(kBin + " check " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  ExpectEveryHostEmpty();
+  Done(dir);
+}
+
+TEST_F(HostsTest, AWorldKilledMidRunTakesEveryHostsAgentsWithIt) {
+  const fs::path dir = FreshDir("hosts-world");
+  deploy::ProcessGroup g;
+  ASSERT_TRUE(LaunchIn(g, dir, 15, {"--rtf", "100"}));
+  // Until a first target formed, the clock surely running.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+  auto formed = [&] {
+    const std::string log = ReadText(dir / "launcher.log");
+    for (const char* y : {"yield 1/", "yield 2/", "yield 3/", "yield 4/"}) {
+      if (log.find(y) != std::string::npos) return true;
+    }
+    return false;
+  };
+  while (!formed() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(formed()) << ReadText(dir / "launcher.log");
+  const auto pids = Pids(dir);
+  ASSERT_TRUE(pids.count("world"));
+  kill(pids.at("world"), SIGKILL);
+  ASSERT_TRUE(g.WaitAll(60)) << "the launcher did not end";
+  EXPECT_EQ(g.children()[0].exit_code, 5) << ReadText(dir / "launcher.log");
+  // Every agent, on every host, ended by itself when the world's clock went.
+  const nlohmann::json sum = ReadJson(dir / "summary.json");
+  int agents = 0;
+  for (const auto& p : sum["processes"]) {
+    const std::string name = p["name"];
+    if (name.rfind("agent-", 0) != 0) continue;
+    ++agents;
+    EXPECT_EQ(p["signal"], 0) << p;
+    EXPECT_EQ(p["exit_code"], 1) << p;
+    EXPECT_NE(ReadText(dir / (name + ".log")).find("the world's clock is gone"), std::string::npos) << name;
+  }
+  EXPECT_EQ(agents, 24);
+  ExpectEveryHostEmpty();
+  Done(dir);
+}
+
+// Host c's link cut for four wall seconds (four of the robots' 1 s
+// leases, under the 10 s a DDS participant takes to be given up): the world
+// gives its robots up and releases their latches, the rest go on; healed,
+// they are back, and the history checks.
+TEST_F(HostsTest, AHostCutOffPastTheLeaseIsGivenUpAndRejoinsWhenHealed) {
+  const fs::path dir = FreshDir("hosts-cut");
+  deploy::ProcessGroup g;
+  ASSERT_TRUE(LaunchIn(g, dir, 9, {"--rtf", "100", "--time-limit", "2000", "--retry", "5", "--latch-timeout", "300"}));
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "launcher.log");
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_TRUE(lab_->Cut(2));
+  std::this_thread::sleep_for(std::chrono::seconds(4));
+  ASSERT_TRUE(lab_->Heal(2));
+  ASSERT_TRUE(g.WaitAll(120)) << "the launcher did not end";
+  const int code = g.children()[0].exit_code;
+  // The target, a lowered one, or the time limit first: each a run that went on.
+  EXPECT_TRUE(code == 0 || code == 1 || code == 6) << code << "\n" << ReadText(dir / "launcher.log");
+  const nlohmann::json sum = ReadJson(dir / "summary.json");
+  std::set<int> c_robots;
+  for (const auto& h : sum["hosts"]) {
+    if (h["name"] != "c") continue;
+    for (int r = h["first_robot"]; r < h["first_robot"].get<int>() + h["robots"].get<int>(); ++r) c_robots.insert(r);
+  }
+  ASSERT_FALSE(c_robots.empty());
+  std::set<int> dead, back;
+  for (int r : sum["world"]["dead_robots"]) dead.insert(r);
+  for (int r : sum["world"]["revived_robots"]) back.insert(r);
+  EXPECT_EQ(dead, c_robots) << sum["world"].dump();
+  EXPECT_EQ(back, c_robots) << sum["world"].dump();
+  // None of the other hosts' agents noticed more than a lost peer.
+  for (const auto& p : sum["processes"]) {
+    if (p["name"].get<std::string>().rfind("agent-", 0) == 0) {
+      EXPECT_EQ(p["signal"], 0) << p;
+    }
+  }
+  const Outcome check = Shell(kBin + " check " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  ExpectEveryHostEmpty();
+  Done(dir);
+}
+
+TEST_F(HostsTest, AHostUnreachableWithoutFlotillaOrOfAnotherVersionFailsBeforeAnythingStarts) {
+  // Host b has no flotilla, host c is nobody's address.
+  fs::path hosts = lab_->WriteHosts("bad.textproto", "/nowhere/bin");
+  {
+    std::string text = ReadText(hosts);
+    const std::string c = "address: \"" + lab_->address(2) + "\"";
+    text.replace(text.find(c), c.size(), "address: \"" + lab_->nobody() + "\"");
+    std::ofstream(hosts) << text;
+  }
+  const fs::path dir = FreshDir("hosts-bad");
+  Outcome o = RunIn(hosts, dir, 14);
+  EXPECT_NE(o.code, 0);
+  EXPECT_NE(o.output.find("host b (root@" + lab_->address(1) + ":2222) has no flotilla at /nowhere/bin/flotilla"),
+            std::string::npos)
+      << o.output;
+  EXPECT_NE(o.output.find("host c (root@" + lab_->nobody() + ":2222) cannot be reached"), std::string::npos) << o.output;
+  EXPECT_FALSE(fs::exists(dir)) << "the run folder was made";
+  // Another version of flotilla on the hosts.
+  const fs::path other = lab_->dir() / "other";
+  fs::create_directories(other);
+  std::ofstream(other / "flotilla") << "#!/bin/sh\necho flotilla 0.0.9\n";
+  fs::permissions(other / "flotilla", fs::perms::owner_all);
+  o = RunIn(lab_->WriteHosts("other.textproto", other.string()), dir, 14);
+  EXPECT_EQ(o.code, 2) << o.output;
+  EXPECT_NE(o.output.find("host b (root@" + lab_->address(1) + ":2222) has flotilla 0.0.9, the launcher flotilla 0.1.0"),
+            std::string::npos)
+      << o.output;
+  EXPECT_FALSE(fs::exists(dir));
+  // A bad hosts file: named at its line.
+  std::ofstream(lab_->dir() / "typo.textproto") << "host { name: \"a\" address: \"" << lab_->address(0)
+                                                 << "\" local {} }\nhost { name: \"b\" adress: \"x\" }\n";
+  o = RunIn(lab_->dir() / "typo.textproto", dir, 14);
+  EXPECT_EQ(o.code, 2) << o.output;
+  EXPECT_NE(o.output.find((lab_->dir() / "typo.textproto").string() + ":2:"), std::string::npos) << o.output;
+  EXPECT_FALSE(fs::exists(dir));
+  ExpectEveryHostEmpty();
+}
+
+}  // namespace
+}  // namespace flotilla::swarm_testing
