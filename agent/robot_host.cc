@@ -322,7 +322,11 @@ class Host final : public RobotHost {
       }
       dds_guid_t g{};
       std::memcpy(g.v, s.participant, sizeof g.v);
-      roster_[static_cast<int>(s.host)] = g;
+      const int host = static_cast<int>(s.host);
+      // A process started again (swarm.restart "fresh") numbers its link
+      // messages from 1 again.
+      if (auto it = roster_.find(host); it != roster_.end() && !bus::SameParticipant(it->second, g)) seq_in_.erase(host);
+      roster_[host] = g;
     });
   }
 

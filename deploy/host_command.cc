@@ -21,6 +21,7 @@
 #include "deploy/interrupt.h"
 #include "deploy/process_group.h"
 #include "deploy/program_dir.h"
+#include "deploy/restart_schedule.h"
 #include "deploy/run_plan.h"
 #include "deploy/version.h"
 
@@ -114,6 +115,20 @@ StatusOr<fs::path> MakeFolder(const HostArgs& a, pb::HostLaunch& launch) {
   return dir;
 }
 
+// Agent process `h` ("agent-H"), its log appended to (a restart's follows).
+Status StartAgent(const pb::HostLaunch& launch, const fs::path& dir, int h, ProcessGroup& group, Reply& reply) {
+  const fs::path agent = ProgramDir() / "flotilla-agent";
+  const std::string name = "agent-" + std::to_string(h);
+  const std::vector<std::string> argv = {agent.string(), "--plan", (dir / "plan.textproto").string(),
+                                         "--host", std::to_string(h), "--log-level",
+                                         launch.log_level().empty() ? "info" : launch.log_level(),
+                                         "--dds-config", (dir / "dds-agent.xml").string()};
+  auto r = group.Spawn(name, argv, (dir / (name + ".log")).string());
+  if (!r.ok()) return r.status();
+  reply.Say(StartedLine(name, group.children()[*r].pid));
+  return Status::Ok();
+}
+
 Status StartAgents(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply,
                    const std::atomic<bool>& stop) {
   const fs::path agent = ProgramDir() / "flotilla-agent";
@@ -121,27 +136,27 @@ Status StartAgents(const pb::HostLaunch& launch, const fs::path& dir, ProcessGro
   for (uint32_t i = 0; i < launch.processes(); ++i) {
     if (stop.load()) return Status::Cancelled("stopped while starting the agents");
     if (i > 0 && i % kSpawnWave == 0) std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
-    const std::string h = std::to_string(launch.first_process() + i);
-    const std::vector<std::string> argv = {agent.string(), "--plan", (dir / "plan.textproto").string(),
-                                           "--host", h, "--log-level", launch.log_level().empty() ? "info" : launch.log_level(),
-                                           "--dds-config", (dir / "dds-agent.xml").string()};
-    auto r = group.Spawn("agent-" + h, argv, (dir / ("agent-" + h + ".log")).string());
-    if (!r.ok()) return r.status();
-    reply.Say(StartedLine("agent-" + h, group.children()[*r].pid));
+    if (Status st = StartAgent(launch, dir, static_cast<int>(launch.first_process() + i), group, reply); !st.ok()) {
+      return st;
+    }
   }
   return Status::Ok();
 }
 
-// Every agent that ended since the last call, said once (WaitAll reaps too).
-void SayEnded(ProcessGroup& group, Reply& reply, std::vector<bool>& said) {
+// Every agent that ended since the last call, said once (WaitAll reaps
+// too); returns those that ended early (not by the world's stop).
+std::vector<std::string> SayEnded(ProcessGroup& group, Reply& reply, std::vector<bool>& said) {
   group.Reap();
   said.resize(group.children().size(), false);
+  std::vector<std::string> early;
   for (size_t i = 0; i < said.size(); ++i) {
     const ProcessGroup::Child& c = group.children()[i];
     if (!c.exited || said[i]) continue;
     said[i] = true;
     reply.Say(EndedLine(c.name, c.exit_code, c.signal));
+    if (c.signal != 0 || c.exit_code != kExitDone) early.push_back(c.name);
   }
+  return early;
 }
 
 // True once standard input ended (or broke): the launcher is done with us.
@@ -153,6 +168,26 @@ bool InputClosed(int in_fd, int timeout_ms) {
   const ssize_t n = read(in_fd, buf, sizeof buf);
   return n == 0 || (n < 0 && errno != EINTR && errno != EAGAIN);  // anything said after the launch is ignored
 }
+
+// Until the launcher is done: say what ends, and start again what the
+// scenario restarts.
+void Supervise(const pb::HostLaunch& launch, const fs::path& dir, int in_fd, ProcessGroup& group, Reply& reply,
+               std::vector<bool>& said, const std::atomic<bool>& interrupted) {
+  const double lease = launch.plan().liveliness_lease_s() > 0 ? launch.plan().liveliness_lease_s() : 1;
+  RestartSchedule restarts(launch.plan().restart(), lease);
+  while (!interrupted.load() && !InputClosed(in_fd, 100)) {
+    const auto now = RestartSchedule::Clock::now();
+    for (const std::string& name : SayEnded(group, reply, said)) {
+      if (restarts.Ended(name, now)) spdlog::warn("{} ended early: started again in {:.0f} s", name, restarts.wait_s());
+    }
+    for (const std::string& name : restarts.Due(now)) {
+      if (Status st = StartAgent(launch, dir, std::stoi(name.substr(6)), group, reply); !st.ok()) {
+        spdlog::error("{}", st.message());
+      }
+    }
+  }
+}
+
 
 void StopAgents(ProcessGroup& group, Reply& reply, std::vector<bool>& said) {
   group.SignalAll(SIGTERM);
@@ -211,7 +246,7 @@ int RunHost(const HostArgs& a, int in_fd, int out_fd, std::ostream& err) {
     err << "flotilla host: " << st.message() << "\n";
     code = st.code() == Status::Code::kCancelled ? kExitInterrupted : ExitCodeFor(st);
   } else {
-    while (!interrupt.interrupted().load() && !InputClosed(in_fd, 100)) SayEnded(group, reply, said);
+    Supervise(*launch, *dir, in_fd, group, reply, said, interrupt.interrupted());
     if (interrupt.interrupted().load()) code = kExitInterrupted;
   }
   StopAgents(group, reply, said);

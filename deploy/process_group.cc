@@ -67,6 +67,9 @@ StatusOr<int> ProcessGroup::Start(const std::string& name, const std::vector<std
       dup2(in[0], STDIN_FILENO);
       dup2(out[1], STDOUT_FILENO);
     } else {
+      // Nothing of the launcher's input (a terminal, or a host's ssh session) reaches it.
+      const int null = open("/dev/null", O_RDONLY);
+      if (null >= 0) dup2(null, STDIN_FILENO);
       dup2(log, STDOUT_FILENO);
     }
     dup2(log, STDERR_FILENO);

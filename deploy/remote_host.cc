@@ -165,8 +165,7 @@ RemoteHost::RemoteHost(RemoteHost&& o) noexcept
       to_(o.to_),
       from_(o.from_),
       reader_(std::move(o.reader_)),
-      started_(std::move(o.started_)),
-      ended_(std::move(o.ended_)),
+      agents_(std::move(o.agents_)),
       files_(std::move(o.files_)),
       done_(o.done_),
       lost_(o.lost_) {
@@ -224,17 +223,34 @@ bool RemoteHost::ReadSome(int wait_ms, std::vector<HostEvent>& out) {
   }
 }
 
+void RemoteHost::Take(HostEvent& e, std::vector<HostEvent>* ended) {
+  switch (e.kind) {
+    case HostEvent::Kind::kStarted: agents_.push_back({e.name, e.pid}); break;
+    case HostEvent::Kind::kEnded:
+      for (auto it = agents_.rbegin(); it != agents_.rend(); ++it) {
+        if (it->name != e.name || it->ended) continue;
+        it->ended = true;
+        it->exit_code = e.exit_code;
+        it->signal = e.signal;
+        break;
+      }
+      if (ended) ended->push_back(e);
+      break;
+    case HostEvent::Kind::kFile: files_.push_back(std::move(e)); break;
+    case HostEvent::Kind::kDone: done_ = true; break;
+  }
+}
+
+int RemoteHost::running() const {
+  int n = 0;
+  for (const Agent& a : agents_) n += !a.ended;
+  return n;
+}
+
 std::vector<HostEvent> RemoteHost::Poll() {
   std::vector<HostEvent> got, out;
   ReadSome(0, got);
-  for (HostEvent& e : got) {
-    switch (e.kind) {
-      case HostEvent::Kind::kStarted: started_.push_back(e); break;
-      case HostEvent::Kind::kEnded: ended_.push_back(e); out.push_back(e); break;
-      case HostEvent::Kind::kFile: files_.push_back(std::move(e)); break;
-      case HostEvent::Kind::kDone: done_ = true; break;
-    }
-  }
+  for (HostEvent& e : got) Take(e, &out);
   return out;
 }
 
@@ -256,11 +272,7 @@ StatusOr<std::vector<std::string>> RemoteHost::Collect(const fs::path& run_dir, 
   while (!done_ && !lost_ && from_ >= 0 && std::chrono::steady_clock::now() < deadline) {
     std::vector<HostEvent> got;
     ReadSome(100, got);
-    for (HostEvent& e : got) {
-      if (e.kind == HostEvent::Kind::kEnded) ended_.push_back(e);
-      if (e.kind == HostEvent::Kind::kFile) files_.push_back(std::move(e));
-      if (e.kind == HostEvent::Kind::kDone) done_ = true;
-    }
+    for (HostEvent& e : got) Take(e, nullptr);
   }
   std::vector<std::string> written;
   for (const HostEvent& f : files_) {

@@ -49,9 +49,16 @@ class RemoteHost {
   const std::string& name() const { return name_; }
   int ssh_index() const { return ssh_; }
   int processes() const { return processes_; }
-  // Agents that ended, by name, with their exit code and signal.
-  const std::vector<HostEvent>& ended() const { return ended_; }
-  const std::vector<HostEvent>& started() const { return started_; }
+  // Every agent process the host started (a restarted one again), in order.
+  struct Agent {
+    std::string name;
+    int pid = 0;
+    bool ended = false;
+    int exit_code = -1, signal = 0;
+  };
+  const std::vector<Agent>& agents() const { return agents_; }
+  int running() const;  // started and not ended
+  bool all_started() const { return static_cast<int>(agents_.size()) >= processes_; }
   bool lost() const { return lost_; }  // its session broke (ssh ended, or said nonsense)
 
  private:
@@ -66,7 +73,10 @@ class RemoteHost {
   int first_ = 0;  // its first agent process
   int to_ = -1, from_ = -1;
   HostStreamReader reader_;
-  std::vector<HostEvent> started_, ended_, files_;
+  void Take(HostEvent& e, std::vector<HostEvent>* ended);
+
+  std::vector<Agent> agents_;
+  std::vector<HostEvent> files_;
   bool done_ = false, lost_ = false;
 };
 

@@ -13,6 +13,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <thread>
 #include <tuple>
@@ -27,6 +28,7 @@
 #include "deploy/host_limits.h"
 #include "deploy/hosts_io.h"
 #include "deploy/remote_host.h"
+#include "deploy/restart_schedule.h"
 #include "deploy/version.h"
 #include "deploy/run_observer.h"
 #include "idl/control_auth.h"
@@ -64,6 +66,10 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_flag_callback("--virtual-time", [&o] { o.virtual_time = true; },
                          "Virtual time (swarm.time \"virtual\"): the world grants time to the processes round by "
                          "round; link delays are exact, --rtf does not apply, and a run is a function of its seed");
+  cmd->add_option("--restart", o.restart,
+                  "A robot process that dies mid-run: never (default: its robots stay given up) or fresh (started "
+                  "again by its host, its robots back with their initial labels; real time only)")
+      ->check(CLI::IsMember({"never", "fresh"}));
   cmd->add_flag_callback("--secure", [&o] { o.secure = true; },
                          "DDS Security: a certificate authority for the run, an identity and permissions per process; "
                          "only the run's processes join its domain, payloads encrypted (swarm.security)");
@@ -168,6 +174,9 @@ struct Launch {
   int local_first = 0, local_processes = 0;  // the agent processes this launcher starts
   std::vector<std::string> remote_dds;       // per host: its agents' Cyclone configuration
   std::vector<RemoteHost> remotes;
+  // Swarm.restart "fresh": the local agents' command lines, to start again.
+  std::map<std::string, std::vector<std::string>> agent_argv;
+  RestartSchedule restarts;
 };
 
 bool IsSession(const Launch& l, int child) {
@@ -214,6 +223,7 @@ Status PlaceOnHosts(const RunArgs& a, Launch& l) {
   l.hosts = (s.agent.modules + k - 1) / k;
   l.local_first = 0;
   l.local_processes = l.hosts;
+  l.restarts = RestartSchedule(s.swarm.restart, s.swarm.liveliness_lease_s);
   if (a.hosts_path.empty()) return Status::Ok();
   auto machines = LoadHosts(a.hosts_path);
   if (!machines.ok()) return machines.status();
@@ -338,7 +348,7 @@ void WriteProcessList(const Launch& l, const ProcessGroup& group) {
   std::string pids;
   for (const ProcessGroup::Child& c : group.children()) pids += c.name + " " + std::to_string(c.pid) + "\n";
   for (const RemoteHost& r : l.remotes) {
-    for (const HostEvent& e : r.started()) pids += e.name + " " + std::to_string(e.pid) + " " + r.name() + "\n";
+    for (const RemoteHost::Agent& e : r.agents()) pids += e.name + " " + std::to_string(e.pid) + " " + r.name() + "\n";
   }
   if (Status st = WriteFileAtomically((l.run_dir / "processes.txt").string(), pids); !st.ok()) {
     spdlog::warn("{}", st.message());
@@ -432,6 +442,7 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
                                      std::to_string(h),    "--log-level", a.log_level};
     argv.insert(argv.end(), l.agent_dds.begin(), l.agent_dds.end());
     if (auto r = spawn("agent-" + std::to_string(h), argv); !r.ok()) return r.status();
+    l.agent_argv["agent-" + std::to_string(h)] = argv;
   }
   if (Status st = StartRemotes(a, l, group); !st.ok()) return st;
   WriteProcessList(l, group);
@@ -507,11 +518,22 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
       w.early.push_back(c.name);
       spdlog::warn("{} ended early ({})", c.name,
                    c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
+      // (Scheduled even before the observer has seen the clock run: a death
+      // before the start fails the run first, a second after it.)
+      if (l.restarts.Ended(c.name, std::chrono::steady_clock::now())) {
+        spdlog::warn("{} starts again in {:.0f} s, its robots fresh", c.name, l.restarts.wait_s());
+      }
       if (!clock_ran && !first_early) first_early = {c.name, std::chrono::steady_clock::now()};
     }
     bool started_more = false;
+    for (const std::string& name : l.restarts.Due(std::chrono::steady_clock::now())) {
+      if (group.children()[l.world].exited) break;
+      auto r = group.Spawn(name, l.agent_argv.at(name), (l.run_dir / (name + ".log")).string());
+      if (!r.ok()) spdlog::error("{} cannot start again: {}", name, r.status().message());
+      started_more = true;
+    }
     for (RemoteHost& r : l.remotes) {
-      const size_t before = r.started().size();
+      const size_t before = r.agents().size();
       for (const HostEvent& e : r.Poll()) {
         if (group.children()[l.world].exited || (e.signal == 0 && e.exit_code == kExitDone)) continue;
         w.early.push_back(e.name);
@@ -519,7 +541,7 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
                      e.signal ? std::string("signal ") + strsignal(e.signal) : "exit " + std::to_string(e.exit_code));
         if (!clock_ran && !first_early) first_early = {e.name, std::chrono::steady_clock::now()};
       }
-      started_more |= r.started().size() != before;
+      started_more |= r.agents().size() != before;
     }
     if (started_more) WriteProcessList(l, group);
     // A process lost before the clock ran: the world would wait for it
@@ -587,7 +609,7 @@ void StopAgents(Launch& l, ProcessGroup& group) {
     bool any = false;
     for (RemoteHost& r : l.remotes) {
       r.Poll();
-      any |= !r.lost() && static_cast<int>(r.ended().size()) < r.processes();
+      any |= !r.lost() && (!r.all_started() || r.running() > 0);
     }
     for (size_t i = 0; i < group.children().size(); ++i) any |= local_agent(i) && !group.children()[i].exited;
     return any;
@@ -669,13 +691,7 @@ std::vector<ProcessEnd> ProcessEnds(const Launch& l, const ProcessGroup& group) 
     out.push_back({c.name, l.machines ? l.machines->hosts[l.machines->world].name : "", c.pid, c.exit_code, c.signal});
   }
   for (const RemoteHost& r : l.remotes) {
-    for (const HostEvent& s : r.started()) {
-      ProcessEnd e{s.name, r.name(), s.pid, -1, 0};
-      for (const HostEvent& x : r.ended()) {
-        if (x.name == s.name) e.exit_code = x.exit_code, e.signal = x.signal;
-      }
-      out.push_back(e);
-    }
+    for (const RemoteHost::Agent& a : r.agents()) out.push_back({a.name, r.name(), a.pid, a.exit_code, a.signal});
   }
   return out;
 }
@@ -711,6 +727,78 @@ int OutcomeCode(const Launch& l, const ProcessGroup& group, const Watched& w, bo
   return code;
 }
 
+// Everything before a process starts: the programs, the hosts, this
+// host's limits, the run folder, the domain and plan, the DDS
+// configurations. Returns the exit code of what stopped it, or kExitDone.
+int Prepare(const RunArgs& a, Launch& l, std::ostream& err) {
+  auto fail = [&](const Status& s) {
+    err << "flotilla run: " << s.message() << "\n";
+    return ExitCodeFor(s);
+  };
+  const SimSetup& s = *l.setup;
+  if (Status st = FindPrograms(a, l); !st.ok()) return fail(st);
+  if (Status st = PlaceOnHosts(a, l); !st.ok()) {
+    // A host that cannot be reached: the swarm never ran (exit 4).
+    fail(st);
+    return st.code() == Status::Code::kUnavailable ? kExitSwarmFailed : ExitCodeFor(st);
+  }
+  // Nothing starts (nor lands on disk) that this host cannot hold.
+  const int processes = l.local_processes + 2;  // + the world and the monitor
+  const int robots = std::min(s.agent.modules, l.local_processes * s.swarm.robots_per_process);
+  if (Status st = CheckFitsHost(ReadHostLimits(), processes, robots); !st.ok()) return fail(st);
+  if (Status st = MakeRunFolder(a, l); !st.ok()) return fail(st);
+  if (Status st = LeaseAndPlan(a, l); !st.ok()) {
+    // No free domain, or its port taken: the swarm never ran.
+    fail(st);
+    return st.code() == Status::Code::kUnavailable ? kExitSwarmFailed : ExitCodeFor(st);
+  }
+  if (Status st = ConfigureDds(l); !st.ok()) return fail(st);
+  return kExitDone;
+}
+
+void Announce(const Launch& l, std::ostream& out) {
+  const SimSetup& s = *l.setup;
+  out << "flotilla run: " << s.agent.modules << " robots (" << s.target.size() << "-module target, yield up to "
+      << l.max_yield << ") in " << l.hosts << " agent process" << (l.hosts == 1 ? "" : "es") << " + world, domain "
+      << l.domain << ", "
+      << (s.swarm.virtual_time ? std::string("virtual time") : fmt::format("{}x real time", s.swarm.real_time_factor))
+      << (l.machines ? fmt::format(" on {} hosts", l.machines->hosts.size()) : std::string())
+      << (s.swarm.hub ? ", hub discovery" : "") << (s.agent.controller.locked ? ", locked protocol" : "") << "\n"
+      << "  run folder " << l.run_dir.string() << "\n";
+  out.flush();
+}
+
+// What summary.json is made of.
+RunFacts FactsOf(const RunArgs& a, const Launch& l, const ProcessGroup& group, const Watched& w,
+                 const RunObserver& observer, int code, double wall_s) {
+  const SimSetup& s = *l.setup;
+  RunFacts facts;
+  facts.scenario_path = a.scenario_path;
+  facts.name = l.name;
+  facts.run_dir = l.run_dir;
+  facts.domain = l.domain;
+  facts.run_id = l.run_id;
+  facts.robots = s.agent.modules;
+  facts.hosts = l.hosts;
+  facts.hub = s.swarm.hub;
+  facts.robots_per_process = s.swarm.robots_per_process;
+  facts.real_time_factor = s.swarm.real_time_factor;
+  facts.virtual_time = s.swarm.virtual_time;
+  facts.locked = s.agent.controller.locked;
+  facts.exit_code = code;
+  facts.wall_s = wall_s;
+  facts.early = w.early;
+  facts.pose_samples = observer.pose_samples();
+  facts.pose_robots = observer.pose_robots();
+  facts.dashboard_url = l.dashboard_url;
+  facts.recording = l.recording;
+  facts.smallest_delay_s = SmallestDelay(s.agent.link.delay);
+  facts.mean_delay_s = s.agent.link.delay.Mean();
+  facts.processes = ProcessEnds(l, group);
+  facts.machines = HostsJson(l);
+  return facts;
+}
+
 }  // namespace
 
 int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
@@ -739,46 +827,13 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   }
   Launch l;
   l.setup = &*setup;
-  if (Status st = FindPrograms(a, l); !st.ok()) return fail(st);
-  if (Status st = PlaceOnHosts(a, l); !st.ok()) {
-    // A host that cannot be reached: the swarm never ran (exit 4).
-    fail(st);
-    return st.code() == Status::Code::kUnavailable ? kExitSwarmFailed : ExitCodeFor(st);
-  }
-  // Nothing starts (nor lands on disk) that this host cannot hold.
-  {
-    const int k = setup->swarm.robots_per_process;
-    const int processes = l.local_processes + 2;  // + the world and the monitor
-    if (Status st = CheckFitsHost(ReadHostLimits(), processes, std::min(setup->agent.modules, l.local_processes * k));
-        !st.ok()) {
-      return fail(st);
-    }
-  }
-  if (Status st = MakeRunFolder(a, l); !st.ok()) return fail(st);
-  if (Status st = LeaseAndPlan(a, l); !st.ok()) {
-    // No free domain, or its port taken: the swarm never ran.
-    fail(st);
-    return st.code() == Status::Code::kUnavailable ? kExitSwarmFailed : ExitCodeFor(st);
-  }
-  if (Status st = ConfigureDds(l); !st.ok()) return fail(st);
+  if (const int code = Prepare(a, l, err); code != kExitDone) return code;
 
   InterruptWatcher interrupt;
   auto observer = RunObserver::Open(l.domain, l.run_id, l.control_key, l.security);
   if (!observer.ok()) return fail(Status::Unavailable("cannot join DDS domain " + std::to_string(l.domain) + ": " +
                                                       observer.status().message()));
-  const SimSetup& s = *setup;
-  if (a.format == "text") {
-    out << "flotilla run: " << s.agent.modules << " robots (" << s.target.size() << "-module target, yield up to "
-        << l.max_yield << ") in " << l.hosts << " agent process" << (l.hosts == 1 ? "" : "es") << " + world, domain "
-        << l.domain << ", "
-        << (s.swarm.virtual_time ? std::string("virtual time")
-                                 : fmt::format("{}x real time", s.swarm.real_time_factor))
-        << (l.machines ? fmt::format(" on {} hosts", l.machines->hosts.size()) : std::string())
-        << (s.swarm.hub ? ", hub discovery" : "") << (s.agent.controller.locked ? ", locked protocol" : "")
-        << "\n"
-        << "  run folder " << l.run_dir.string() << "\n";
-    out.flush();
-  }
+  if (a.format == "text") Announce(l, out);
   ProcessGroup group;
   const auto started = std::chrono::steady_clock::now();
   if (Status st = StartProcesses(a, l, group, interrupt.interrupted()); !st.ok()) {
@@ -803,30 +858,8 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   StopMonitor(a, l, group, interrupt.interrupted(), out);
   const int code = OutcomeCode(l, group, w, interrupt.interrupted().load());
 
-  RunFacts facts;
-  facts.scenario_path = a.scenario_path;
-  facts.name = l.name;
-  facts.run_dir = l.run_dir;
-  facts.domain = l.domain;
-  facts.run_id = l.run_id;
-  facts.robots = s.agent.modules;
-  facts.hosts = l.hosts;
-  facts.hub = s.swarm.hub;
-  facts.robots_per_process = s.swarm.robots_per_process;
-  facts.real_time_factor = s.swarm.real_time_factor;
-  facts.virtual_time = s.swarm.virtual_time;
-  facts.locked = s.agent.controller.locked;
-  facts.exit_code = code;
-  facts.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  facts.early = w.early;
-  facts.pose_samples = observer->pose_samples();
-  facts.pose_robots = observer->pose_robots();
-  facts.dashboard_url = l.dashboard_url;
-  facts.recording = l.recording;
-  facts.smallest_delay_s = SmallestDelay(s.agent.link.delay);
-  facts.mean_delay_s = s.agent.link.delay.Mean();
-  facts.processes = ProcessEnds(l, group);
-  facts.machines = HostsJson(l);
+  const RunFacts facts =
+      FactsOf(a, l, group, w, *observer, code, std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   const nlohmann::json sum = Summarize(facts);
   int final_code = code;
   if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {

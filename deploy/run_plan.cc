@@ -52,6 +52,7 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   p.set_pose_rate_hz(s.swarm.pose_rate_hz);
   p.set_security(s.swarm.security);
   p.set_virtual_time(s.swarm.virtual_time);
+  p.set_restart(s.swarm.restart);
   p.set_name(s.name);
   if (s.tank) *p.mutable_tank() = s.tank_config.resolved;
   return p;

@@ -145,11 +145,13 @@ nlohmann::json Summarize(const RunFacts& f) {
     rejected["world"] = sum["world"]["rejected"];
   }
   nlohmann::json procs = nlohmann::json::array();
+  std::set<std::string> counted;
   for (const ProcessEnd& c : f.processes) {
     nlohmann::json pj = {{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}};
     if (!c.host.empty()) pj["host"] = c.host;
     procs.push_back(pj);
-    if (c.name.rfind("agent-", 0) != 0) continue;
+    // A process started again writes the one agent-K.json: count it once.
+    if (c.name.rfind("agent-", 0) != 0 || !counted.insert(c.name).second) continue;
     auto aj = ReadJson(f.run_dir / (c.name + ".json"));
     if (!aj || !aj->is_object()) continue;
     try {
@@ -246,6 +248,9 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
     }
     if (!lost.empty()) out << "  robots lost: " << nlohmann::json(lost).dump() << "\n";
     if (!back.empty()) out << "  robots given up for dead that came back: " << nlohmann::json(back).dump() << "\n";
+    if (wj.value("restarted_processes", 0) > 0) {
+      out << "  agent processes started again (their robots fresh): " << wj["restarted_processes"] << "\n";
+    }
     if (wj.value("target_lowered", false)) {
       out << "  the target yield was lowered to " << wj["target_yield"] << " (what the living robots allowed)\n";
     }

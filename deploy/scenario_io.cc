@@ -350,6 +350,15 @@ class SetupLoader {
       return Bad(map_.At("swarm"), "unknown swarm.time \"" + sw.time() + "\" (real or virtual)");
     }
     so.virtual_time = ov_.virtual_time.value_or(sw.time() == "virtual");
+    const std::string restart = ov_.restart.value_or(sw.restart());
+    if (!restart.empty() && restart != "never" && restart != "fresh") {
+      return Bad(ov_.restart ? "--restart" : map_.At("swarm"), "unknown swarm.restart \"" + restart + "\" (never or fresh)");
+    }
+    so.restart = restart == "fresh";
+    if (so.restart && so.virtual_time) {
+      return Bad(ov_.restart ? "--restart" : map_.At("swarm"),
+                 "restart \"fresh\" needs real time: in virtual time the world grants time to a fixed set of processes");
+    }
     so.time_limit_s = ov_.time_limit_s.value_or(sc_.stop().time_limit_s());
     if (so.time_limit_s < 0) return Bad(ov_.time_limit_s ? "--time-limit" : map_.At("stop"), "must be >= 0 (0: none)");
     return Status::Ok();

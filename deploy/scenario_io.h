@@ -35,6 +35,7 @@ struct SwarmOptions {
   double pose_rate_hz = 10;       // spatial worlds: poses written per wall second
   bool security = false;          // DDS Security (deploy/run_security.h)
   bool virtual_time = false;      // swarm.time "virtual": time granted round by round
+  bool restart = false;           // swarm.restart "fresh": a dead agent process started again
 };
 
 struct SimSetup {
@@ -88,6 +89,7 @@ struct SimOverrides {
   std::optional<std::string> discovery;  // all | hub | auto
   std::optional<bool> secure;            // DDS Security
   std::optional<bool> virtual_time;      // --virtual-time
+  std::optional<std::string> restart;    // --restart never|fresh
 };
 
 // Loads `scenario_path` (may be empty: flags only) and applies `overrides`.

@@ -47,6 +47,7 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["released_on_death"] = r.released_on_death;
   j["events_redelivered"] = r.events_redelivered;
   j["revived_robots"] = r.revived;
+  j["restarted_processes"] = r.restarts;
   j["undiscovered_robots"] = r.undiscovered;
   if (!r.conflict.empty()) j["conflict"] = r.conflict;
   j["rejected"] = r.rejected;

@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
   c.pose_rate_hz = p.pose_rate_hz() > 0 ? p.pose_rate_hz() : 10;
   c.observers = static_cast<int>(p.observers());
   c.virtual_time = p.virtual_time();
+  c.restart = p.restart();
   // Observers that join without the run folder learn the run from this.
   p.SerializeToString(&c.run_info);
   // Run controls are signed with the key the launcher left in the run folder.

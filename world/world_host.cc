@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <mutex>
 #include <queue>
 #include <set>
 
@@ -493,7 +494,9 @@ class Host final : public WorldHost {
   }
   int64_t Now(int64_t wall) const { return c_.virtual_time ? sim_ : clock_.At(wall); }
   int TargetYield() const {
-    const int most = table_.alive_count() / c_.target->size();
+    // Robots given up come back when their processes are started again
+    // (swarm.restart "fresh"): the target stays what the whole swarm allows.
+    const int most = (c_.restart ? c_.modules : table_.alive_count()) / c_.target->size();
     return c_.target_yield > 0 ? c_.target_yield : most;
   }
 
@@ -655,6 +658,19 @@ class Host final : public WorldHost {
     }
     std::optional<dds_guid_t>& bound = host_pp_[host];
     if (!bound && !running_) bound = from->participant;
+    if (bound && running_ && c_.restart && !bus::SameParticipant(*bound, from->participant) && AllGivenUp(host)) {
+      spdlog::warn("process {} started again: its robots come back fresh", host);
+      {
+        std::lock_guard<std::mutex> lock(host_pp_mu_);
+        bound = from->participant;
+      }
+      ++r_.restarts;
+      event_seq_[host] = agent::SeqWindow{};  // its rule events count from the start again
+      // Its robots start from the initial label: so the history says.
+      const int first = host * c_.robots_per_host, last = std::min(c_.modules, first + c_.robots_per_host);
+      for (int r = first; r < last; ++r) recorder_.OnReset(ToS(Now(bus::MonotonicNs())), r);
+      PublishRoster();
+    }
     if (!bound || !bus::SameParticipant(*bound, from->participant)) {
       if (!running_) {
         r_.conflict = fmt::format("two participants on DDS domain {} claim process {} of run {}: another run with "
@@ -771,7 +787,11 @@ class Host final : public WorldHost {
       return false;
     }
     const bus::Sender* from = relay_s_.Of(info.publication_handle);
-    const std::optional<dds_guid_t>& bound = host_pp_[HostOf(m.src)];
+    std::optional<dds_guid_t> bound;
+    {
+      std::lock_guard<std::mutex> lock(host_pp_mu_);  // a restart rebinds it on the main thread
+      bound = host_pp_[HostOf(m.src)];
+    }
     if (!from || !bound || !bus::SameParticipant(from->participant, *bound)) {
       rejected_.Count("link (relay)", "not from the process that hosts the sender");
       return false;
@@ -963,6 +983,16 @@ class Host final : public WorldHost {
     if (most > 0 && y >= most && r_.max_yield_time_s < 0) r_.max_yield_time_s = ToS(sim_);
   }
 
+  // Every robot of process `host` given up for dead: its slot may be taken
+  // by the process started again.
+  bool AllGivenUp(int host) const {
+    const int first = host * c_.robots_per_host, last = std::min(c_.modules, first + c_.robots_per_host);
+    for (int r = first; r < last; ++r) {
+      if (table_.alive(r)) return false;
+    }
+    return true;
+  }
+
   // Who hosts each process, for agents and monitors (before the first
   // running clock sample, so that it is there before any link message).
   void PublishRoster() {
@@ -1126,6 +1156,7 @@ class Host final : public WorldHost {
   const agent::SampleLimits limits_;
   const dds_guid_t self_;
   std::vector<std::optional<dds_guid_t>> host_pp_;
+  mutable std::mutex host_pp_mu_;  // the relay listener reads host_pp_; a restart writes it
   std::atomic<bool> bound_{false};
   bus::Senders status_s_, control_s_, request_s_, event_s_, relay_s_, info_s_;
   std::vector<agent::SeqWindow> event_seq_;  // by process

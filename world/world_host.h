@@ -54,6 +54,10 @@ struct WorldConfig {
   // Virtual time: the world grants time to the processes round by round
   // (agent/PROTOCOL.md) instead of running a clock at the factor.
   bool virtual_time = false;
+  // Swarm.restart "fresh": once every robot of a process is given up, a new
+  // participant claiming that process is taken as its restart (the robots
+  // come back fresh); otherwise a process keeps its first participant.
+  bool restart = false;
 };
 
 // How a run ended (the Clock topic's reason codes).
@@ -85,6 +89,7 @@ struct WorldReport {
   uint64_t label_resets = 0;  // robots back to the initial label after losing a bond without a rule
   std::vector<int> dead;         // robots whose liveliness was lost, in order
   std::vector<int> revived;      // robots given up for dead whose liveliness returned
+  int restarts = 0;              // processes taken back as started again (swarm.restart "fresh")
   uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died
   uint64_t events_redelivered = 0;  // rule events heard again (durable history after a new match), dropped
   std::vector<int> undiscovered; // robots never seen (if the discovery timed out)

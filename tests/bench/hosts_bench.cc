@@ -1,12 +1,12 @@
 // A swarm over three hosts (network namespaces with an sshd each, the lab of
 // tests/swarm/netns_lab.h), through the real ssh launcher. Prints; asserts
 // nothing. Root only.
-//   1. ddsperf ping (host b) against pong (host c): the bus's own round
-//      trip between two namespaces, before and after the swarms (the
-//      baseline, in the same command);
+//   1. ddsperf ping (host b) against pong (host c): the bus's own one-way
+//      latency between two namespaces, flat out and at 10 Hz, before and
+//      after the swarms (the baseline, in the same command);
 //   2. 150 robot processes, 50 a host: discovery time, the yield, the hop
 //      of a link message on the bus (every one relayed by the world on
-//      host a: two crossings, as a round trip) beside that round trip;
+//      host a: two crossings) beside it;
 //   3. the scaling mode: 3,000 robots in 30 processes of 100, 10 a host.
 //
 //   build/default/tests/bench/hosts_bench [--quick]   (--quick: 48 processes, 600 robots)
@@ -30,8 +30,10 @@ double Num(const nlohmann::json& j, const std::vector<std::string>& path) {
   return at->is_number() ? at->get<double>() : -1;
 }
 
-// The median of ddsperf's per-second round-trip p50s between hosts 1 and 2.
-double DdsperfRoundTripUs(const NetnsLab& lab, int domain) {
+// The median of ddsperf's per-second p50s of one-way latency (it prints
+// RTT/2) between hosts 1 and 2, flat out or at `rate` ("10Hz": an idle
+// receiver, as a swarm's processes are, wakes more slowly).
+double DdsperfOneWayUs(const NetnsLab& lab, int domain, const std::string& rate = "") {
   for (int i : {1, 2}) {
     std::ofstream(lab.dir() / ("ddsperf-" + std::to_string(i) + ".xml"))
         << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface address=\"" << lab.address(i)
@@ -45,7 +47,7 @@ double DdsperfRoundTripUs(const NetnsLab& lab, int domain) {
   };
   const std::string pong = lab.In(2, env(2) + "-D 14 pong") + " >/dev/null 2>&1 &";
   Shell(pong);
-  const Outcome ping = Shell("sleep 1; " + lab.In(1, env(1) + "-D 10 ping"));
+  const Outcome ping = Shell("sleep 1; " + lab.In(1, env(1) + "-D 10 ping " + rate));
   std::vector<double> p50;
   const std::regex re(R"( 50% ([0-9.]+)us)");
   std::istringstream in(ping.output);
@@ -89,9 +91,9 @@ int main(int argc, char** argv) {
     std::printf("hosts_bench: no lab: %s\n", lab.error().c_str());
     return 2;
   }
-  std::printf("1. ddsperf round trip between hosts b and c (p50, median of its seconds)\n");
-  const double before = DdsperfRoundTripUs(lab, 9);
-  std::printf("   before the swarms: %.1f us\n", before);
+  std::printf("1. ddsperf one-way latency between hosts b and c (p50, median of its seconds)\n");
+  const double before = DdsperfOneWayUs(lab, 9), before_idle = DdsperfOneWayUs(lab, 9, "10Hz");
+  std::printf("   before the swarms: %.1f us flat out, %.1f us at 10 Hz\n", before, before_idle);
 
   const int processes = quick ? 48 : 150;
   std::printf("2. %d robot processes over 3 hosts (%d a host), the chain, 100x real time\n", processes, processes / 3);
@@ -104,9 +106,9 @@ int main(int argc, char** argv) {
                 Num(s, {"exit_code"}), Num(s, {"world", "discovery_wall_s"}), Num(s, {"world", "final_yield"}),
                 Num(s, {"world", "max_yield"}), Num(s, {"world", "sim_s"}), Num(s, {"world", "wall_s"}),
                 Num(s, {"link", "messages", "delivered"}));
-    std::printf("   a link message's bus hop (relayed by the world): p50 %.0f us, p99 %.0f us; p50 %.1fx ddsperf's "
-                "round trip\n",
-                bus50, bus99, bus50 / before);
+    std::printf("   a link message's bus hop (relayed by the world: two crossings): p50 %.0f us, p99 %.0f us; "
+                "p50 %.1fx ddsperf's one-way flat out, %.1fx at 10 Hz\n",
+                bus50, bus99, bus50 / before, bus50 / before_idle);
   }
 
   const int robots = quick ? 600 : 3000;
@@ -120,7 +122,7 @@ int main(int argc, char** argv) {
                 Num(k, {"world", "contacts"}), Num(k, {"world", "links"}), Num(k, {"world", "final_yield"}),
                 Num(k, {"world", "sim_s"}), Num(k, {"world", "wall_s"}), Num(k, {"link", "bus_hop_wall_s", "p50"}) * 1e6);
   }
-  const double after = DdsperfRoundTripUs(lab, 9);
-  std::printf("1. ddsperf round trip after the swarms: %.1f us\n", after);
+  const double after = DdsperfOneWayUs(lab, 9), after_idle = DdsperfOneWayUs(lab, 9, "10Hz");
+  std::printf("1. ddsperf one-way after the swarms: %.1f us flat out, %.1f us at 10 Hz\n", after, after_idle);
   return 0;
 }

@@ -82,6 +82,45 @@ TEST(FaultTest, AThirdOfTheAgentsKilledLeaveTheRestToReachWhatTheyAllow) {
   Done(dir);
 }
 
+// swarm.restart "fresh": three agents killed (SIGKILL) soon after the clock
+// starts are started again once the world has given their robots up; the
+// world takes the new processes, their robots come back with their initial
+// labels, the target is not lowered, and the whole target is reached.
+TEST(FaultTest, KilledAgentsStartedAgainBringTheirRobotsBackFresh) {
+  const fs::path dir = FreshDir("restart");
+  deploy::ProcessGroup launcher;
+  ASSERT_TRUE(Launch(launcher, dir, 57, {"--rtf", "200", "--retry", "5", "--latch-timeout", "300", "--restart", "fresh"}));
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
+  const auto pids = Pids(dir);
+  const std::vector<int> victims = {5, 11, 17};
+  for (int h : victims) {
+    ASSERT_TRUE(pids.count("agent-" + std::to_string(h)));
+    ASSERT_EQ(kill(pids.at("agent-" + std::to_string(h)), SIGKILL), 0);
+  }
+  ASSERT_TRUE(launcher.WaitAll(300)) << "the run did not end";
+  const std::string said = ReadText(dir / "launcher.log");
+  EXPECT_EQ(launcher.children()[0].exit_code, 0) << said;
+  EXPECT_NE(said.find("agent processes started again (their robots fresh): 3"), std::string::npos) << said;
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  EXPECT_EQ(w["restarted_processes"], 3) << w.dump();
+  std::vector<int> dead = w["dead_robots"].get<std::vector<int>>(), back = w["revived_robots"].get<std::vector<int>>();
+  std::sort(dead.begin(), dead.end());
+  std::sort(back.begin(), back.end());
+  EXPECT_EQ(dead, victims);
+  EXPECT_EQ(back, victims);
+  EXPECT_EQ(w["target_lowered"], false);
+  EXPECT_EQ(w["final_yield"], kRobots / kTargetSize);
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  // Each victim twice in the summary: the killed process and the one started again.
+  std::map<std::string, int> seen;
+  const nlohmann::json sum = ReadJson(dir / "summary.json");
+  for (const auto& p : sum["processes"]) ++seen[p["name"].get<std::string>()];
+  for (int h : victims) EXPECT_EQ(seen["agent-" + std::to_string(h)], 2) << h;
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
 // The launcher killed (SIGKILL) mid-run: every process it started dies
 // with it (PR_SET_PDEATHSIG), its domain's lease is free again, and the
 // recording (cut where the monitor died) is read back and checks.

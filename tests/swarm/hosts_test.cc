@@ -129,16 +129,18 @@ TEST_F(HostsTest, AWorldKilledMidRunTakesEveryHostsAgentsWithIt) {
 TEST_F(HostsTest, AHostCutOffPastTheLeaseIsGivenUpAndRejoinsWhenHealed) {
   const fs::path dir = FreshDir("hosts-cut");
   deploy::ProcessGroup g;
-  ASSERT_TRUE(LaunchIn(g, dir, 9, {"--rtf", "100", "--time-limit", "2000", "--retry", "5", "--latch-timeout", "300"}));
+  ASSERT_TRUE(LaunchIn(g, dir, 9, {"--rtf", "100", "--time-limit", "1200", "--target-yield", "4", "--retry", "5",
+                                   "--latch-timeout", "300"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "launcher.log");
-  std::this_thread::sleep_for(std::chrono::seconds(2));
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   ASSERT_TRUE(lab_->Cut(2));
   std::this_thread::sleep_for(std::chrono::seconds(4));
   ASSERT_TRUE(lab_->Heal(2));
   ASSERT_TRUE(g.WaitAll(120)) << "the launcher did not end";
   const int code = g.children()[0].exit_code;
-  // The target, a lowered one, or the time limit first: each a run that went on.
-  EXPECT_TRUE(code == 0 || code == 1 || code == 6) << code << "\n" << ReadText(dir / "launcher.log");
+  // The whole target (never lowered: the run must outlast the cut), or the
+  // time limit first: each a run that went on.
+  EXPECT_TRUE(code == 0 || code == 1) << code << "\n" << ReadText(dir / "launcher.log");
   const nlohmann::json sum = ReadJson(dir / "summary.json");
   std::set<int> c_robots;
   for (const auto& h : sum["hosts"]) {
