@@ -207,8 +207,7 @@ StatusOr<Entity> Participant::ObserverReader(Topic t, const std::vector<std::str
 }
 
 StatusOr<Entity> Participant::RecorderReader(Topic t, const std::vector<std::string>& partitions) {
-  dds_qos_t* q = Qos(t, false, partitions);
-  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  dds_qos_t* q = Qos(t, false, partitions);  // reliable and transient local, as the writers
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 4096);
   return MakeReader(t, q);
 }

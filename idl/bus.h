@@ -43,6 +43,12 @@ inline constexpr uint8_t kResetEvent = 3;     // RuleEvent.kind of a label reset
 // RuleEvent.kind 4, written by the world: robot's connector `slot` lost its
 // bond to `peer`'s connector `before_n` without an unlink rule.
 inline constexpr uint8_t kBondLostEvent = 4;
+// RuleEvent.kind 5 and 6, written by the world, so that a history rebuilt
+// from a recording has them too: robot given up for dead (its process's
+// liveliness lost), and robot back with its initial label in a process
+// started again (swarm.restart "fresh").
+inline constexpr uint8_t kGivenUpEvent = 5;
+inline constexpr uint8_t kRestartedEvent = 6;
 inline constexpr uint32_t kNoRobot = 0xFFFFFFFFu;  // RobotStatus.peer of a connector not latched
 inline constexpr int kMaxConnectors = 8;          // RobotStatus's masks and peer arrays
 inline constexpr int kPoseBlock = 32;             // poses in a PoseBlock
@@ -115,10 +121,12 @@ class Participant {
   // A reader that never holds a writer back (best effort, whatever the
   // topic's reliability): for observers, which must not slow a run.
   StatusOr<Entity> ObserverReader(Topic t, const std::vector<std::string>& partitions);
-  // A recorder's reader of rule events: reliable (a burst loses none) but
-  // volatile and keep-last on its side, so that it acknowledges what it
-  // receives, taken or not; only a recorder that stops answering holds the
-  // writers back, until its lease ends.
+  // A recorder's reader of rule events: reliable (a burst loses none) and
+  // durable (what a writer wrote before it matched this reader on its side
+  // comes too: discovery is not symmetric), but keep-last on its side, so
+  // that it acknowledges what it receives, taken or not; only a recorder
+  // that stops answering holds the writers back, until its lease ends. A
+  // new match delivers the writer's history again: readers drop repeats.
   StatusOr<Entity> RecorderReader(Topic t, const std::vector<std::string>& partitions);
   StatusOr<Entity> Writer(Topic t, const std::vector<std::string>& partitions);
 

@@ -268,8 +268,9 @@ class Observer final : public BusObserver {
     bus::TakeAll<flotilla_dds_RuleEvent>(event_r_.get(), [&](const flotilla_dds_RuleEvent& e,
                                                              const dds_sample_info_t& info) {
       if (!info.valid_data) return;
-      if (e.robot >= kMaxId || e.kind > bus::kBondLostEvent ||
-          !(e.kind == bus::kBondLostEvent ? FromWorld(event_s_, info) : FromRobotsHost(event_s_, info, e.robot))) {
+      const bool worlds = e.kind >= bus::kBondLostEvent;  // kinds 4..6 the world writes
+      if (e.robot >= kMaxId || e.kind > bus::kRestartedEvent ||
+          !(worlds ? FromWorld(event_s_, info) : FromRobotsHost(event_s_, info, e.robot))) {
         ++out.rejected;
         return;
       }

@@ -1,6 +1,8 @@
 #include "monitor/recording_history.h"
 
 #include <algorithm>
+#include <set>
+#include <tuple>
 
 #include "monitor/recorder.h"
 #include "world/assemblies.h"
@@ -32,6 +34,7 @@ StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::
   // No bonds are known here: the stale-label count it keeps is not used.
   const world::Assemblies none(target, modules);
   double end = 0;
+  std::set<std::tuple<uint32_t, uint64_t, uint64_t, uint32_t, uint32_t, uint32_t, int64_t>> heard;
   if (ch) {
     // File order is the order the events were heard, as the world heard them.
     Status st = r.ForEach([&](const mcap::Message& m) {
@@ -39,6 +42,12 @@ StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::
       pb::RuleEvent e;
       if (!e.ParseFromArray(m.data.data(), static_cast<int>(m.data.size()))) return true;
       if (e.robot() >= static_cast<uint32_t>(modules)) return true;
+      // A repeat is a writer's durable history, delivered again after a new
+      // match: the same robot, sequence number, transaction, connector and
+      // time (the world's bond losses, kind 4, carry no sequence number).
+      if (!heard.insert({e.robot(), e.seq(), e.txn(), e.kind(), e.slot(), e.peer(), e.sim_time_ns()}).second) {
+        return true;
+      }
       const double t = static_cast<double>(e.sim_time_ns()) * 1e-9;
       end = std::max(end, t);
       const int robot = static_cast<int>(e.robot());
@@ -63,6 +72,8 @@ StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::
         case 4:
           if (peer >= 0) rec.OnBondLost(t, robot, static_cast<int>(e.slot()), peer, static_cast<int>(e.before_n()));
           break;
+        case 5: rec.OnDeath(t, robot); break;
+        case 6: rec.OnReset(t, robot); break;  // its process started again
         default: break;
       }
       return true;
@@ -75,6 +86,10 @@ StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::
                    [](const world::Application& a, const world::Application& b) { return a.t_c < b.t_c; });
   std::stable_sort(h.losses.begin(), h.losses.end(),
                    [](const world::BondLoss& a, const world::BondLoss& b) { return a.t < b.t; });
+  std::stable_sort(h.resets.begin(), h.resets.end(),
+                   [](const world::LabelReset& a, const world::LabelReset& b) { return a.t < b.t; });
+  std::stable_sort(h.deaths.begin(), h.deaths.end(),
+                   [](const world::RobotDeath& a, const world::RobotDeath& b) { return a.t < b.t; });
   return h;
 }
 

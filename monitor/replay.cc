@@ -187,7 +187,7 @@ bool Replay::SeekToNextFault() {
   const auto t = FindForward(pos_, channels, [&](const mcap::Message& m) {
     if (m.channel_id == event_ch_) {
       pb::RuleEvent e;
-      return Parse(m, e) && e.kind() >= 3;  // a label reset or a bond lost
+      return Parse(m, e) && e.kind() >= 3;  // a label reset, a bond lost, a robot given up or started again
     }
     pb::WorldStatus w;
     if (!Parse(m, w)) return false;

@@ -592,6 +592,18 @@ class Host final : public WorldHost {
     dds_write(loss_w_.get(), &e);
   }
 
+  // A robot given up, or back fresh in a process started again: for the
+  // recordings (the world's own history has it from recorder_).
+  void RobotEvent(int robot, uint8_t kind, int64_t sim_ns) {
+    flotilla_dds_RuleEvent e{};
+    e.robot = static_cast<uint32_t>(robot);
+    e.kind = kind;
+    e.peer = bus::kNoRobot;
+    e.sim_time_ns = sim_ns;
+    e.seq = ++loss_seq_;
+    dds_write(loss_w_.get(), &e);
+  }
+
   void SendLatch(int robot, int slot, int peer, int peer_slot, uint64_t id, uint8_t state) {
     if (!table_.alive(robot) && state != 3) return;
     flotilla_dds_LatchState s{};
@@ -668,7 +680,11 @@ class Host final : public WorldHost {
       event_seq_[host] = agent::SeqWindow{};  // its rule events count from the start again
       // Its robots start from the initial label: so the history says.
       const int first = host * c_.robots_per_host, last = std::min(c_.modules, first + c_.robots_per_host);
-      for (int r = first; r < last; ++r) recorder_.OnReset(ToS(Now(bus::MonotonicNs())), r);
+      const int64_t now = Now(bus::MonotonicNs());
+      for (int r = first; r < last; ++r) {
+        recorder_.OnReset(ToS(now), r);
+        RobotEvent(r, bus::kRestartedEvent, now);
+      }
       PublishRoster();
     }
     if (!bound || !bus::SameParticipant(*bound, from->participant)) {
@@ -897,7 +913,9 @@ class Host final : public WorldHost {
         // Liveliness lost (the process died) or the robot left.
         spdlog::warn("robot {} is gone: its latches are released", robot);
         r_.dead.push_back(robot);
-        recorder_.OnDeath(ToS(Now(bus::MonotonicNs())), robot);
+        const int64_t now = Now(bus::MonotonicNs());
+        recorder_.OnDeath(ToS(now), robot);
+        RobotEvent(robot, bus::kGivenUpEvent, now);
         for (const LatchTable::Latch& L : table_.Kill(robot)) {
           ++r_.released_on_death;
           env_->OnReleased(L);

@@ -25,6 +25,14 @@ using namespace swarm_testing;
 
 // Robots of the demo chain (swarm_chain.textproto) and its target's size.
 constexpr int kRobots = 24, kTargetSize = 6;
+// The runs that must reach a yield after a fault are smaller, so that the
+// test's bound holds under the sanitizers too: to build every chain the
+// robots allow takes 24 robots a mean of 10,400 s simulated (sd 11,700 s;
+// flotilla sim --level agents --modules 24 --retry 5 --latch-timeout 300),
+// 12 robots 1,550 s (sd 2,300 s), 8 robots 1,440 s (sd 2,360 s: two
+// pieces of 4 wait for an unlink), 10 robots 220 s (sd 190 s).
+constexpr int kTwoChains = 12;   // every robot needed
+constexpr int kFifteen = 15;     // a third killed: 10 living, one chain and 4 to spare
 
 // Orphans (processes whose launcher was killed) are reparented to this
 // process and reaped here, so that "gone" means gone, not a zombie.
@@ -49,15 +57,16 @@ bool AllGone(const fs::path& dir, std::chrono::seconds limit) {
 
 // A third of the agents killed at once (SIGKILL) soon after the clock
 // starts: the world gives each up, releases its latches, lowers the target
-// to what the 16 living robots allow, and the run reaches it and says so.
+// to what the 10 living robots allow, and the run reaches it and says so.
 TEST(FaultTest, AThirdOfTheAgentsKilledLeaveTheRestToReachWhatTheyAllow) {
   const fs::path dir = FreshDir("kill-third");
   deploy::ProcessGroup launcher;
-  ASSERT_TRUE(Launch(launcher, dir, 8, {"--rtf", "200", "--retry", "5", "--latch-timeout", "300"}));
+  ASSERT_TRUE(Launch(launcher, dir, 8,
+                     {"--modules", std::to_string(kFifteen), "--rtf", "200", "--retry", "5", "--latch-timeout", "300"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   const auto pids = Pids(dir);
   std::vector<int> victims;
-  for (int h = 0; h < kRobots; h += 3) {  // every third robot's process: 0, 3, ..., 21
+  for (int h = 0; h < kFifteen; h += 3) {  // every third robot's process: 0, 3, ..., 12
     ASSERT_TRUE(pids.count("agent-" + std::to_string(h)));
     ASSERT_EQ(kill(pids.at("agent-" + std::to_string(h)), SIGKILL), 0);
     victims.push_back(h);
@@ -70,7 +79,7 @@ TEST(FaultTest, AThirdOfTheAgentsKilledLeaveTheRestToReachWhatTheyAllow) {
   std::vector<int> dead = w["dead_robots"].get<std::vector<int>>();
   std::sort(dead.begin(), dead.end());
   EXPECT_EQ(dead, victims);
-  const int allowed = (kRobots - static_cast<int>(victims.size())) / kTargetSize;
+  const int allowed = (kFifteen - static_cast<int>(victims.size())) / kTargetSize;
   EXPECT_EQ(w["target_lowered"], true);
   EXPECT_EQ(w["target_yield"], allowed);
   EXPECT_EQ(w["final_yield"], allowed);
@@ -89,10 +98,12 @@ TEST(FaultTest, AThirdOfTheAgentsKilledLeaveTheRestToReachWhatTheyAllow) {
 TEST(FaultTest, KilledAgentsStartedAgainBringTheirRobotsBackFresh) {
   const fs::path dir = FreshDir("restart");
   deploy::ProcessGroup launcher;
-  ASSERT_TRUE(Launch(launcher, dir, 57, {"--rtf", "200", "--retry", "5", "--latch-timeout", "300", "--restart", "fresh"}));
+  ASSERT_TRUE(Launch(launcher, dir, 57,
+                     {"--modules", std::to_string(kTwoChains), "--rtf", "200", "--retry", "5", "--latch-timeout", "300",
+                      "--restart", "fresh"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   const auto pids = Pids(dir);
-  const std::vector<int> victims = {5, 11, 17};
+  const std::vector<int> victims = {1, 5, 10};
   for (int h : victims) {
     ASSERT_TRUE(pids.count("agent-" + std::to_string(h)));
     ASSERT_EQ(kill(pids.at("agent-" + std::to_string(h)), SIGKILL), 0);
@@ -109,9 +120,13 @@ TEST(FaultTest, KilledAgentsStartedAgainBringTheirRobotsBackFresh) {
   EXPECT_EQ(dead, victims);
   EXPECT_EQ(back, victims);
   EXPECT_EQ(w["target_lowered"], false);
-  EXPECT_EQ(w["final_yield"], kRobots / kTargetSize);
+  EXPECT_EQ(w["final_yield"], kTwoChains / kTargetSize);  // every robot in a chain, the started again too
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
+  // The recording has the deaths and the fresh starts too (rule events of
+  // kinds 5 and 6): the history rebuilt from it checks as the world's.
+  const Outcome recorded = Shell(kBin + " check --max-disagreement 120 " + (dir / "recording.mcap").string());
+  EXPECT_EQ(recorded.code, 0) << recorded.output;
   // Each victim twice in the summary: the killed process and the one started again.
   std::map<std::string, int> seen;
   const nlohmann::json sum = ReadJson(dir / "summary.json");

@@ -147,6 +147,19 @@ inline void Done(const fs::path& dir) {
   for (const char* name : {"launcher.log", "world.log", "agent-0.log"}) {
     std::printf("--- %s\n%s", (dir / name).c_str(), ReadText(dir / name).c_str());
   }
+  // CI keeps no run folder: every other agent's warnings and errors, so
+  // that a failure seen once can be read from the test's output.
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("agent-", 0) != 0 || e.path().extension() != ".log" || name == "agent-0.log") continue;
+    std::istringstream in(ReadText(e.path()));
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("[warning]") != std::string::npos || line.find("[error]") != std::string::npos) {
+        std::printf("%s: %s\n", name.c_str(), line.c_str());
+      }
+    }
+  }
   std::printf("run folder kept: %s\n", dir.c_str());
 }
 
