@@ -35,15 +35,19 @@ int RunCheck(const CheckArgs& a, std::ostream& out, std::ostream& err) {
     err << "flotilla check: " << h.status().message() << "\n";
     return ExitCodeFor(h.status());
   }
-  size_t problems = 0, applications = 0;
+  size_t problems = 0, applications = 0, undone = 0;
   for (const HistoryRun& r : h->runs) {
     const world::CheckReport rep = world::CheckHistory(r.history, h->ruleset.ruleset, a.max_disagreement_s);
     applications += rep.applications;
     problems += rep.problems.size();
+    undone += rep.undone_by_reset;
     for (const std::string& p : rep.problems) out << "run " << r.run << ": " << p << "\n";
   }
   out << "checked " << h->runs.size() << " run(s), " << applications << " rule applications: "
       << (problems == 0 ? std::string("every one a valid step") : std::to_string(problems) + " problem(s)") << "\n";
+  if (undone > 0) {
+    out << "  " << undone << " half(s) in doubt, whose peer never applied its own, undone by their robot's reset in time\n";
+  }
   return problems == 0 ? kExitDone : kExitRunFailed;
 }
 

@@ -101,6 +101,19 @@ CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double m
         label[a.robot_c] = a.after_c;
         continue;
       }
+      // A transaction in doubt (its commit lost, its latch released by the
+      // world's timeout): the robot that applied its half lost the bond
+      // without a rule and took its initial label again, so the two ends
+      // disagreed only until that reset (agent/controller.h, OnReleased).
+      const bool undone = std::any_of(h.resets.begin() + static_cast<std::ptrdiff_t>(next_reset), h.resets.end(),
+                                      [&](const LabelReset& r) {
+                                        return r.robot == a.robot_c && r.t <= a.t_c + max_disagreement_s;
+                                      });
+      if (undone) {
+        ++rep.undone_by_reset;
+        label[a.robot_c] = a.after_c;
+        continue;
+      }
       problem("robot " + std::to_string(a.robot_c) + " applied its half of " +
               synth::ToString(rules.rule(a.rule), n) + " but its peer never did");
       label[a.robot_c] = a.after_c;  // keep replaying what the robot holds

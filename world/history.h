@@ -57,6 +57,7 @@ struct History {
 struct CheckReport {
   std::vector<std::string> problems;  // one line each
   size_t applications = 0;
+  size_t undone_by_reset = 0;  // halves without a peer's that a reset of their robot ended in time
   bool ok() const { return problems.empty(); }
 };
 
@@ -66,7 +67,10 @@ struct CheckReport {
 // be in two applications at once; and the ends of a bond may not disagree
 // (one half applied, the other not) for longer than `max_disagreement_s`.
 // A half with no peer half is a problem unless the run ended within
-// `max_disagreement_s` of it (the peer's half was still on its way).
+// `max_disagreement_s` of it (the peer's half was still on its way), its
+// peer died, or its robot went back to the initial label by a reset within
+// `max_disagreement_s` (a transaction in doubt, undone when the world
+// released its latch).
 CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double max_disagreement_s);
 
 }  // namespace flotilla::world

@@ -44,7 +44,7 @@ test('a tank run\'s recording reads in @mcap/core, as the run counted it, and de
   const dir = mkdtempSync('/tmp/flotilla-e2e-rec-');
   try {
     const r = await run(['run', join(here, 'tank_dimers.textproto'), '--out', join(dir, 'run'), '--domain', '24',
-      '--rtf', '20', '--wall-limit', '60']);
+      '--rtf', '20', '--target-yield', '4', '--wall-limit', '60']);
     assert.ok(r.code === 0 || r.code === 1, `the run ends (exit ${r.code}):\n${r.output}`);
     const summary = JSON.parse(readFileSync(join(dir, 'run', 'summary.json'), 'utf8'));
     const counted = summary.recording.messages;

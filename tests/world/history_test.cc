@@ -40,5 +40,51 @@ TEST(HistoryTest, AHalfWhosePeerDiedIsNoFaultButOneWhosePeerLivesIs) {
   EXPECT_EQ(CheckHistory(h, rs, 1.0).problems.size(), 1u);
 }
 
+// A transaction in doubt: robot 1 applied its half, its peer never did,
+// and the world's latch timeout took the bond, so robot 1 reset. Undone
+// within the bound, the disagreement is the protocol's recovery; undone
+// later, or not at all, it is a fault.
+TEST(HistoryTest, AHalfUndoneByItsRobotsResetInTimeIsNoFault) {
+  const synth::Target t = synth::testing::Named("chain6");
+  auto s = synth::Synthesize(t, synth::SynthOptions{});
+  ASSERT_TRUE(s.ok());
+  const synth::Ruleset& rs = s->ruleset;
+  size_t link = 0;
+  while (link < rs.rules().size() && rs.rule(link).kind != synth::RuleKind::kLink) ++link;
+  ASSERT_LT(link, rs.rules().size());
+  Application a;
+  a.txn = 1;
+  a.kind = AppKind::kLink;
+  a.rule = static_cast<uint32_t>(link);
+  a.robot_c = 1;
+  a.slot_c = 1;
+  a.t_c = 10;
+  a.after_c = synth::WriteBack(rs.rule(link).rhs[0], 1, rs.connectors());
+  History h;
+  h.modules = 4;
+  h.applications = {a};
+  h.resets = {{15.0, 1}};
+  CheckReport rep = CheckHistory(h, rs, 10.0);
+  EXPECT_TRUE(rep.problems.empty());
+  EXPECT_EQ(rep.undone_by_reset, 1u);
+  EXPECT_EQ(CheckHistory(h, rs, 2.0).problems.size(), 1u);  // undone too late
+  h.resets = {{15.0, 2}};                                    // another robot's reset
+  EXPECT_EQ(CheckHistory(h, rs, 10.0).problems.size(), 1u);
+  // After the reset robot 1 holds the initial label again: a second link
+  // from there is a valid step.
+  Application b = a;
+  b.txn = 2;
+  b.robot_p = 2;
+  b.slot_p = 1;
+  b.t_c = 20;
+  b.t_p = 20.5;
+  b.swapped = false;
+  b.after_p = synth::WriteBack(rs.rule(link).rhs[1], 1, rs.connectors());
+  h.resets = {{15.0, 1}};
+  h.applications = {a, b};
+  rep = CheckHistory(h, rs, 10.0);
+  EXPECT_TRUE(rep.problems.empty()) << rep.problems.front();
+}
+
 }  // namespace
 }  // namespace flotilla::world
