@@ -10,29 +10,38 @@
 namespace flotilla::world {
 namespace {
 
-TEST(HistoryTest, AHalfWhosePeerDiedIsNoFaultButOneWhosePeerLivesIs) {
-  const synth::Target t = synth::testing::Named("chain6");
-  synth::SynthOptions o;
-  auto s = synth::Synthesize(t, o);
-  ASSERT_TRUE(s.ok());
-  const synth::Ruleset& rs = s->ruleset;
-  // The first link rule, applied by robot 1 alone (its peer's half missing).
+// chain6's ruleset, and its first link rule applied at 10 s by robot 1
+// alone (its peer's half missing).
+struct LoneHalf {
+  synth::Ruleset rules;
   size_t link = 0;
-  while (link < rs.rules().size() && rs.rule(link).kind != synth::RuleKind::kLink) ++link;
-  ASSERT_LT(link, rs.rules().size());
   Application a;
-  a.txn = 1;
-  a.kind = AppKind::kLink;
-  a.rule = static_cast<uint32_t>(link);
-  a.robot_c = 1;
-  a.slot_c = 1;
-  a.robot_p = -1;
-  a.t_c = 10;
-  a.t_p = -1;
-  a.after_c = synth::WriteBack(rs.rule(link).rhs[0], 1, rs.connectors());
+};
+
+LoneHalf MakeLoneHalf() {
+  LoneHalf x;
+  auto s = synth::Synthesize(synth::testing::Named("chain6"), synth::SynthOptions{});
+  EXPECT_TRUE(s.ok());
+  if (!s.ok()) return x;
+  x.rules = s->ruleset;
+  while (x.link < x.rules.rules().size() && x.rules.rule(x.link).kind != synth::RuleKind::kLink) ++x.link;
+  EXPECT_LT(x.link, x.rules.rules().size());
+  x.a.txn = 1;
+  x.a.kind = AppKind::kLink;
+  x.a.rule = static_cast<uint32_t>(x.link);
+  x.a.robot_c = 1;
+  x.a.slot_c = 1;
+  x.a.t_c = 10;
+  x.a.after_c = synth::WriteBack(x.rules.rule(x.link).rhs[0], 1, x.rules.connectors());
+  return x;
+}
+
+TEST(HistoryTest, AHalfWhosePeerDiedIsNoFaultButOneWhosePeerLivesIs) {
+  const LoneHalf x = MakeLoneHalf();
+  const synth::Ruleset& rs = x.rules;
   History h;
   h.modules = 4;
-  h.applications = {a};
+  h.applications = {x.a};
   EXPECT_EQ(CheckHistory(h, rs, 1.0).problems.size(), 1u);
   h.deaths = {{12.0, 3}};  // a robot died after it: the peer that never answered
   EXPECT_TRUE(CheckHistory(h, rs, 1.0).problems.empty());
@@ -45,21 +54,10 @@ TEST(HistoryTest, AHalfWhosePeerDiedIsNoFaultButOneWhosePeerLivesIs) {
 // within the bound, the disagreement is the protocol's recovery; undone
 // later, or not at all, it is a fault.
 TEST(HistoryTest, AHalfUndoneByItsRobotsResetInTimeIsNoFault) {
-  const synth::Target t = synth::testing::Named("chain6");
-  auto s = synth::Synthesize(t, synth::SynthOptions{});
-  ASSERT_TRUE(s.ok());
-  const synth::Ruleset& rs = s->ruleset;
-  size_t link = 0;
-  while (link < rs.rules().size() && rs.rule(link).kind != synth::RuleKind::kLink) ++link;
-  ASSERT_LT(link, rs.rules().size());
-  Application a;
-  a.txn = 1;
-  a.kind = AppKind::kLink;
-  a.rule = static_cast<uint32_t>(link);
-  a.robot_c = 1;
-  a.slot_c = 1;
-  a.t_c = 10;
-  a.after_c = synth::WriteBack(rs.rule(link).rhs[0], 1, rs.connectors());
+  const LoneHalf x = MakeLoneHalf();
+  const synth::Ruleset& rs = x.rules;
+  const size_t link = x.link;
+  const Application& a = x.a;
   History h;
   h.modules = 4;
   h.applications = {a};
