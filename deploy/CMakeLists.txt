@@ -67,7 +67,6 @@ target_link_libraries(flotilla_deploy PUBLIC
   flotilla_reports flotilla_files flotilla_monitor_app flotilla_monitor flotilla_world_dds flotilla_agent_dds flotilla_world flotilla_synth flotilla_proto
   spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json)
 flotilla_warnings(flotilla_deploy)
-flotilla_pch(flotilla_deploy <CLI/CLI.hpp>)
 
 # The three programs sit side by side in bin/, with the DDS configuration,
 # so that `flotilla run` finds the others next to itself.

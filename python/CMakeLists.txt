@@ -20,7 +20,6 @@ set_target_properties(flotilla_python PROPERTIES
 target_include_directories(flotilla_python PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_python PRIVATE flotilla_files flotilla_reports)
 flotilla_warnings(flotilla_python)
-flotilla_pch(flotilla_python <pybind11/pybind11.h> <pybind11/numpy.h> <pybind11/stl.h>)
 
 # The pure-Python face of the package, beside the module.
 set(FLOTILLA_PY_SOURCES flotilla/__init__.py flotilla/_tables.py flotilla/runs.py)
