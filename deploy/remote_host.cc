@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -211,7 +212,13 @@ bool RemoteHost::ReadSome(int wait_ms, std::vector<HostEvent>& out) {
     if (n <= 0) {
       close(from_);
       from_ = -1;
-      if (!done_) lost_ = true;
+      // Its last words (done) and the end of its output can come in one
+      // call, before the caller has taken the events: a host that said it
+      // is done and closed has not lost its session.
+      const bool said_done = std::any_of(out.begin(), out.end(), [](const HostEvent& e) {
+        return e.kind == HostEvent::Kind::kDone;
+      });
+      if (!done_ && !said_done) lost_ = true;
       return false;
     }
     auto events = reader_.Feed(buf, static_cast<size_t>(n));

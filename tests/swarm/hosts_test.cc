@@ -80,7 +80,11 @@ TEST_F(HostsTest, ASwarmOverThreeHostsAssemblesAndLeavesNothingBehind) {
   EXPECT_EQ(hosts_seen, (std::set<std::string>{"a", "b", "c"}));
   ExpectNoneLeft(dir);
   EXPECT_GT(sum["link"]["messages"]["delivered"].get<uint64_t>(), 0u);
-  const Outcome check = Shell(kBin + " check " + (dir / "history.pb").string());
+  // Every link message is relayed by the world (two crossings of the
+  // bridge): at 1000x a 10 ms wall hop is 10 s simulated, so the bound on
+  // disagreeing ends is 120 simulated seconds, as the single-host swarm
+  // tests at high factors have it (the default 10 s failed once).
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
   ExpectEveryHostEmpty();
   Done(dir);
@@ -159,7 +163,7 @@ TEST_F(HostsTest, AHostCutOffPastTheLeaseIsGivenUpAndRejoinsWhenHealed) {
       EXPECT_EQ(p["signal"], 0) << p;
     }
   }
-  const Outcome check = Shell(kBin + " check " + (dir / "history.pb").string());
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
   ExpectEveryHostEmpty();
   Done(dir);
