@@ -44,7 +44,8 @@ StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::
       if (e.robot() >= static_cast<uint32_t>(modules)) return true;
       // A repeat is a writer's durable history, delivered again after a new
       // match: the same robot, sequence number, transaction, connector and
-      // time (the world's bond losses, kind 4, carry no sequence number).
+      // time (a process started again counts its sequence numbers from the
+      // start, so the number alone would take its new events for repeats).
       if (!heard.insert({e.robot(), e.seq(), e.txn(), e.kind(), e.slot(), e.peer(), e.sim_time_ns()}).second) {
         return true;
       }
