@@ -12,11 +12,7 @@ double DelaySpec::Draw(Rng& rng) const {
   switch (kind) {
     case Kind::kConstant: break;
     case Kind::kUniform: d = a + (b - a) * rng.Uniform(); break;
-    case Kind::kNormal: {  // Box-Muller, one draw
-      const double u1 = 1.0 - rng.Uniform(), u2 = rng.Uniform();
-      d = a + b * std::sqrt(-2.0 * std::log(u1)) * std::cos(2 * 3.14159265358979323846 * u2);
-      break;
-    }
+    case Kind::kNormal: d = a + b * rng.Gaussian(); break;
     case Kind::kExponential: d = -a * std::log(1.0 - rng.Uniform()); break;
     case Kind::kSamples: d = samples[rng.Below(static_cast<uint32_t>(samples.size()))]; break;
   }

@@ -3,6 +3,7 @@
 // (std::uniform_int_distribution is implementation-defined).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 namespace flotilla {
@@ -54,6 +55,13 @@ class Rng {
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
 
   bool Bernoulli(double p) { return p >= 1.0 || (p > 0.0 && Uniform() < p); }
+
+  // A standard normal draw (Box-Muller, one of the pair: two uniforms).
+  double Gaussian() {
+    const double u = 1.0 - Uniform();  // in (0, 1]: the log is finite
+    const double v = Uniform();
+    return std::sqrt(-2.0 * std::log(u)) * std::cos(2 * 3.14159265358979323846 * v);
+  }
 
  private:
   static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

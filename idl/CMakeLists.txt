@@ -8,6 +8,8 @@ protobuf_generate(TARGET flotilla_proto LANGUAGE cpp
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(flotilla_proto PUBLIC protobuf::libprotobuf)
 target_include_directories(flotilla_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+# protoc's files each define the same file-local tables: never one unit.
+set_target_properties(flotilla_proto PROPERTIES UNITY_BUILD OFF)
 
 # DDS topic types, for the DDS adapters only.
 idlc_generate(TARGET flotilla_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/flotilla.idl

@@ -7,11 +7,6 @@ namespace flotilla::world {
 
 namespace {
 
-double Gaussian(Rng& rng) {
-  const double u = 1.0 - rng.Uniform();
-  return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * rng.Uniform());
-}
-
 // The tracks, each in time order.
 std::map<int, std::vector<TrackPoint>> ByTrack(const std::vector<TrackPoint>& all) {
   std::map<int, std::vector<TrackPoint>> out;
@@ -122,7 +117,7 @@ std::vector<TrackPoint> SimulateGlobe(const FlowField& field, const GlobeModel& 
     const Vec2 w = field.At(p.x, p.y);
     const Vec2 u{w.x - v.x, w.y - v.y};
     const double um = std::hypot(u.x, u.y);
-    const Vec2 f{k * um * u.x + noise_n * Gaussian(rng), k * um * u.y + noise_n * Gaussian(rng)};
+    const Vec2 f{k * um * u.x + noise_n * rng.Gaussian(), k * um * u.y + noise_n * rng.Gaussian()};
     v.x += f.x / g.mass_kg * step_s;
     v.y += f.y / g.mass_kg * step_s;
     p.x += v.x * step_s;

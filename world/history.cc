@@ -57,10 +57,25 @@ CheckReport CheckHistory(const History& h, const synth::Ruleset& rules, double m
   size_t next_loss = 0, next_reset = 0;
   for (size_t i = 0; i < h.applications.size(); ++i) {
     const Application& a = h.applications[i];
-    // Robots that went back to the initial label before this application.
+    // Robots that went back to the initial label before this application. A
+    // robot resets when it loses a bond, and lets go of every bond it holds
+    // (agent/controller.cc, OnReleased): the releases it asks for are bond
+    // losses the world records, but a latch the world released by its
+    // timeout before both keeps reached it was never bonded in the world's
+    // table, though both robots had applied the link. Its robots' resets
+    // end it here.
     for (; next_reset < h.resets.size() && h.resets[next_reset].t <= a.t_c; ++next_reset) {
       const LabelReset& r = h.resets[next_reset];
-      if (r.robot >= 0 && r.robot < h.modules) label[r.robot] = synth::Label{};
+      if (r.robot < 0 || r.robot >= h.modules) continue;
+      label[r.robot] = synth::Label{};
+      for (int s = 1; s <= n; ++s) {
+        const int peer = bonded(r.robot, s);
+        if (peer < 0) continue;
+        for (int ps = 1; ps <= n; ++ps) {
+          if (bonded(peer, ps) == r.robot) bond[peer * (n + 1) + ps] = -1;
+        }
+        bond[r.robot * (n + 1) + s] = -1;
+      }
     }
     // Bonds the world lost without a rule before this application.
     for (; next_loss < h.losses.size() && h.losses[next_loss].t <= a.t_c; ++next_loss) {

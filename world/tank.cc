@@ -21,12 +21,6 @@ constexpr double kMarginM = 0.0025;
 
 btVector3 ToBt(double x, double y) { return btVector3(static_cast<btScalar>(x * kL), static_cast<btScalar>(y * kL), 0); }
 
-double Gaussian(Rng& rng) {
-  const double u = 1.0 - rng.Uniform();
-  const double v = rng.Uniform();
-  return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * v);
-}
-
 double YawOf(const btTransform& t) {
   btScalar yaw, pitch, roll;
   t.getBasis().getEulerZYX(yaw, pitch, roll);
@@ -191,7 +185,7 @@ bool Tank::Step(const LatchTable& latches, std::vector<Touch>& touches) {
 
 void Tank::ApplyForces() {
   if (t_ >= next_noise_) {
-    for (Vec2& f : noise_) f = {m_.noise_sigma_n * Gaussian(rng_), m_.noise_sigma_n * Gaussian(rng_)};
+    for (Vec2& f : noise_) f = {m_.noise_sigma_n * rng_.Gaussian(), m_.noise_sigma_n * rng_.Gaussian()};
     next_noise_ = t_ + m_.NoisePeriod() - 1e-9;
   }
   for (int i = 0; i < n_; ++i) {

@@ -25,6 +25,9 @@ inline std::string Slurp(const std::string& path) {
 
 inline std::string Source(const std::string& rel) { return std::string(FLOTILLA_SOURCE_DIR) + "/" + rel; }
 
+// The chain of six, the target most command-line tests synthesize for.
+inline const std::string kChain = Source("deploy/targets/chain6.textproto");
+
 inline std::string TempDir() {
   static std::string dir = [] {
     char tmpl[] = "/tmp/flotilla-cli-XXXXXX";

@@ -10,8 +10,6 @@ namespace {
 
 using namespace flotilla::testing;
 
-const std::string kChain = Source("deploy/targets/chain6.textproto");
-
 TEST(FlowCliTest, AFieldGoesOutAndComesBackAndATrackGivesAField) {
   const std::string dir = TempDir();
   Result r = Flotilla("flow show -o " + dir + "/f.csv --svg " + dir + "/f.svg");

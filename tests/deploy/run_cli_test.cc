@@ -14,8 +14,6 @@ namespace {
 
 using namespace flotilla::testing;
 
-const std::string kChain = Source("deploy/targets/chain6.textproto");
-
 TEST(RunCliTest, BadSwarmValuesNameTheirPlace) {
   const std::string bad = Write("bad_swarm.textproto", "target_file: \"" + kChain +
                                                            "\"\nmodules: 12\nswarm {\n  domain_id: 400\n}\n");

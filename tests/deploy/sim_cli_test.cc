@@ -8,8 +8,6 @@ namespace {
 
 using namespace flotilla::testing;
 
-const std::string kChain = Source("deploy/targets/chain6.textproto");
-
 TEST(SimCliTest, CompareWritesCsvAndSvg) {
   const std::string csv = TempDir() + "/y.csv", svg = TempDir() + "/y.svg";
   const Result r = Flotilla("sim --target " + kChain + " --compare rgs,linchpin --runs 8 --steps 20000 --csv " + csv +

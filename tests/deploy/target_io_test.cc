@@ -12,7 +12,7 @@
 namespace flotilla::deploy {
 namespace {
 
-StatusOr<synth::Target> FromText(const std::string& text) {
+StatusOr<synth::Target> TargetFromText(const std::string& text) {
   Parsed<pb::Target> p;
   p.path = "t.textproto";
   p.tree = std::make_unique<google::protobuf::TextFormat::ParseInfoTree>();
@@ -21,7 +21,7 @@ StatusOr<synth::Target> FromText(const std::string& text) {
 }
 
 void ExpectError(const std::string& text, const std::string& where, const std::string& what) {
-  auto t = FromText(text);
+  auto t = TargetFromText(text);
   ASSERT_FALSE(t.ok()) << "accepted:\n" << text;
   EXPECT_EQ(t.status().code(), Status::Code::kInvalidArgument);
   EXPECT_EQ(t.status().message().rfind(where, 0), 0u) << t.status().message();
@@ -31,7 +31,7 @@ void ExpectError(const std::string& text, const std::string& where, const std::s
 const char* kChain3 = "connectors: 4\nmodule { x: 0 y: 0 }\nmodule { x: 1 y: 0 }\nmodule { x: 2 y: 0 }\n";
 
 TEST(TargetIoTest, LoadsALatticeChainWithDerivedSlots) {
-  auto t = FromText(std::string(kChain3) + "bond { a: 0 b: 1 }\nbond { a: 1 b: 2 }\n");
+  auto t = TargetFromText(std::string(kChain3) + "bond { a: 0 b: 1 }\nbond { a: 1 b: 2 }\n");
   ASSERT_TRUE(t.ok()) << t.status();
   EXPECT_EQ(t->size(), 3);
   EXPECT_EQ(t->edges()[0].slot_a, 1);
@@ -150,7 +150,7 @@ TEST(TargetIoTest, RoundTripThroughTheMessage) {
   const pb::Target msg = TargetToProto(cross);
   std::string text;
   ASSERT_TRUE(google::protobuf::TextFormat::PrintToString(msg, &text));
-  auto back = FromText(text);
+  auto back = TargetFromText(text);
   ASSERT_TRUE(back.ok()) << back.status();
   EXPECT_EQ(synth::ShapeIdOf(back->AsStructure()), synth::ShapeIdOf(cross.AsStructure()));
 }

@@ -142,7 +142,7 @@ test('a monitor started after the run began catches up, and its end changes noth
   const dir = mkdtempSync('/tmp/flotilla-e2e-late-');
   const runDir = join(dir, 'run');
   const run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', runDir,
-    '--domain', '53', '--rtf', '200', '--wall-limit', '45']);
+    '--domain', '53', '--rtf', '200', '--wall-limit', '30']);
   const ctx = await browser();
   try {
     await until('links in the run', () => /yield [1-9]/.test(run.output), 120000);

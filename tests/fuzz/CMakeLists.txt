@@ -14,6 +14,9 @@ function(flotilla_fuzz name)
   cmake_parse_arguments(F "" "" "LIBS;SEEDS" ${ARGN})
   set(exe ${name}_fuzz)
   add_executable(${exe} ${name}_fuzz.cc fuzz_files.cc)
+  # The replay main asks whether the target defines LLVMFuzzerInitialize (a
+  # weak symbol): only a unit of its own can ask.
+  set_target_properties(${exe} PROPERTIES UNITY_BUILD OFF)
   target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${exe} PRIVATE ${F_LIBS})
   flotilla_warnings(${exe})

@@ -17,7 +17,7 @@ namespace flotilla::monitor {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr int64_t kS = 1'000'000'000;
+constexpr int64_t kNsPerS = 1'000'000'000;
 
 pb::RuleEvent Half(uint32_t robot, uint32_t peer, bool coordinator, uint64_t txn, uint64_t seq, int64_t t_ns) {
   pb::RuleEvent e;
@@ -50,13 +50,13 @@ TEST(RecordingHistoryTest, AnEventHeardTwiceCountsOnce) {
   // then robot 0's next transaction, 8, whose peer's half comes later.
   for (int s = 10; s <= 12; ++s) {
     BusBatch b;
-    b.wall_ns = b.unix_ns = s * kS;
+    b.wall_ns = b.unix_ns = s * kNsPerS;
     if (s <= 11) {
-      b.events.push_back(Half(0, 1, true, 7, 1, 10 * kS));
-      b.events.push_back(Half(1, 0, false, 7, 1, 10 * kS + 1000));
+      b.events.push_back(Half(0, 1, true, 7, 1, 10 * kNsPerS));
+      b.events.push_back(Half(1, 0, false, 7, 1, 10 * kNsPerS + 1000));
     } else {
-      b.events.push_back(Half(0, 2, true, 8, 2, 12 * kS));
-      b.events.push_back(Half(2, 0, false, 8, 1, 12 * kS + 1000));
+      b.events.push_back(Half(0, 2, true, 8, 2, 12 * kNsPerS));
+      b.events.push_back(Half(2, 0, false, 8, 1, 12 * kNsPerS + 1000));
     }
     ASSERT_TRUE((*rec)->Record(b, &tracker).ok());
   }

@@ -1,10 +1,13 @@
 // One swarm over three hosts (network namespaces with an sshd each, through
 // the real ssh launcher): it assembles and every process on every host is
-// gone afterwards; a world killed mid-run takes every host's agents with it;
+// gone afterwards; a host cut off past the robots' lease, and past DDS's
+// participant lease with its agents started again fresh, rejoins; a world
+// killed mid-run takes every host's agents with it;
 // a host that cannot be reached, has no flotilla or another version, and a
 // bad hosts file each fail before anything starts.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <set>
 
 #include "tests/swarm/netns_lab.h"
@@ -56,7 +59,9 @@ class HostsTest : public ::testing::Test {
 TEST_F(HostsTest, ASwarmOverThreeHostsAssemblesAndLeavesNothingBehind) {
   const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall);
   const fs::path dir = FreshDir("hosts");
-  const Outcome o = RunIn(hosts, dir, 14);
+  // Two of the four chains: every process on every host takes part long
+  // before the last chain's long tail (tests/swarm/swarm_test.cc).
+  const Outcome o = RunIn(hosts, dir, 14, {"--target-yield", "2"});
   ASSERT_EQ(o.code, 0) << o.output;
   EXPECT_NE(o.output.find("on 3 hosts"), std::string::npos) << o.output;
   const nlohmann::json sum = ReadJson(dir / "summary.json");
@@ -162,6 +167,61 @@ TEST_F(HostsTest, AHostCutOffPastTheLeaseIsGivenUpAndRejoinsWhenHealed) {
     if (p["name"].get<std::string>().rfind("agent-", 0) == 0) {
       EXPECT_EQ(p["signal"], 0) << p;
     }
+  }
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  ExpectEveryHostEmpty();
+  Done(dir);
+}
+
+// Host c cut off for 20 s, past DDS's own participant lease (10 s), with
+// `--restart fresh`: its agents see the world's clock gone and end (the
+// lease and their 5 s grace), `flotilla host` there starts them again a
+// robot's lease and a second later, and they wait through the cut; healed,
+// the world takes each new process for its slot, and c's robots are back
+// with their initial labels and no bonds. The target stays the whole
+// swarm's (never lowered under restart), so the run outlasts the cut.
+TEST_F(HostsTest, AHostCutOffPastTheParticipantLeaseComesBackAsFreshRobots) {
+  const fs::path dir = FreshDir("hosts-long-cut");
+  deploy::ProcessGroup g;
+  ASSERT_TRUE(LaunchIn(g, dir, 58, {"--rtf", "100", "--time-limit", "4500", "--retry", "5", "--latch-timeout", "300",
+                                    "--restart", "fresh"}));
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "launcher.log");
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  ASSERT_TRUE(lab_->Cut(2));
+  std::this_thread::sleep_for(std::chrono::seconds(20));
+  ASSERT_TRUE(lab_->Heal(2));
+  ASSERT_TRUE(g.WaitAll(180)) << "the launcher did not end";
+  const int code = g.children()[0].exit_code;
+  // The whole target, or the time limit first: a run that went on.
+  EXPECT_TRUE(code == 0 || code == 1) << code << "\n" << ReadText(dir / "launcher.log");
+  const nlohmann::json sum = ReadJson(dir / "summary.json");
+  std::set<int> c_robots;
+  int c_processes = 0;
+  for (const auto& h : sum["hosts"]) {
+    if (h["name"] != "c") continue;
+    c_processes = h["processes"].get<int>();
+    for (int r = h["first_robot"]; r < h["first_robot"].get<int>() + h["robots"].get<int>(); ++r) c_robots.insert(r);
+  }
+  ASSERT_FALSE(c_robots.empty());
+  const nlohmann::json& w = sum["world"];
+  std::set<int> dead, back;
+  for (int r : w["dead_robots"]) dead.insert(r);
+  for (int r : w["revived_robots"]) back.insert(r);
+  EXPECT_EQ(dead, c_robots) << w.dump();
+  EXPECT_EQ(back, c_robots) << w.dump();
+  const nlohmann::json world = ReadJson(dir / "world.json");
+  EXPECT_EQ(world["restarted_processes"], c_processes) << world.dump();
+  EXPECT_EQ(world["target_lowered"], false);
+  // c's agents ended by themselves, each once, and were started again.
+  std::map<std::string, int> runs;
+  for (const auto& p : sum["processes"]) {
+    if (p["host"] == "c") ++runs[p["name"].get<std::string>()];
+  }
+  EXPECT_EQ(static_cast<int>(runs.size()), c_processes);
+  for (const auto& [name, n] : runs) {
+    EXPECT_EQ(n, 2) << name;
+    EXPECT_NE(ReadText(dir / (name + ".log")).find("the world's clock is gone"), std::string::npos) << name;
   }
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;

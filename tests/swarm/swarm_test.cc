@@ -37,17 +37,23 @@ using namespace swarm_testing;
 // limit (seen once in a CI run: one stale firing, yield 2 of 4 at 200,000 s).
 const std::vector<std::string> kLocked = {"--protocol", "locked"};
 
-void ExpectAssembles(const std::string& scenario, const std::string& tag, int domain, int robots_per_process) {
+// `yield`: the target yield the run stops at (0: the maximum, 4, every
+// robot in a chain; its time has a long tail: 9,600 s simulated on average,
+// 19,000 s at the 90th percentile, against about 1,000 s to yield 2).
+void ExpectAssembles(const std::string& scenario, const std::string& tag, int domain, int robots_per_process,
+                     int yield = 0) {
   const fs::path dir = FreshDir(tag);
   std::vector<std::string> extra = {"--robots-per-process", std::to_string(robots_per_process)};
   extra.insert(extra.end(), kLocked.begin(), kLocked.end());
+  if (yield > 0) extra.insert(extra.end(), {"--target-yield", std::to_string(yield)});
+  const int expected = yield > 0 ? yield : 4;
   const Outcome o = Run(scenario, dir, domain, extra);
   ASSERT_EQ(o.code, 0) << o.output;
   const nlohmann::json w = ReadJson(dir / "world.json");
   EXPECT_EQ(w["end"], "target_yield");
-  EXPECT_EQ(w["final_yield"], 4);
+  EXPECT_EQ(w["final_yield"], expected);
   EXPECT_EQ(w["faults"]["wrong_structures"], 0);
-  EXPECT_GT(w["applications"].get<int>(), 20);
+  EXPECT_GT(w["applications"].get<int>(), 5 * expected);
   const nlohmann::json s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["exit_code"], 0);
   EXPECT_EQ(s["protocol"], "locked");
@@ -73,13 +79,17 @@ TEST(SwarmTest, TwentyFourProcessesAssembleTheChain) {
   ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "chain", 32, 1);
 }
 
+// The cross and scaling mode to two of the four assemblies: the chain above
+// takes every robot into one, and the long tail of the last (unlinks taking
+// wrong pieces apart) says nothing new about another target or another
+// placement of robots in processes.
 TEST(SwarmTest, TwentyFourProcessesAssembleTheCross) {
-  ExpectAssembles("deploy/scenarios/swarm_cross.textproto", "cross", 33, 1);
+  ExpectAssembles("deploy/scenarios/swarm_cross.textproto", "cross", 33, 1, 2);
 }
 
 // Scaling mode: six robots per process, each still its own robot on the bus.
 TEST(SwarmTest, ScalingModeHostsSeveralRobotsPerProcess) {
-  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "scaling", 34, 6);
+  ExpectAssembles("deploy/scenarios/swarm_chain.textproto", "scaling", 34, 6, 2);
 }
 
 // Hub discovery (the default above 32 processes; forced here on 24): only

@@ -11,16 +11,7 @@ namespace {
 
 using testing::Named;
 using testing::Rules;
-
-Synthesis Synth(const Target& t, Algorithm a, int smax = 2, std::vector<int> flip = {}) {
-  SynthOptions o;
-  o.algorithm = a;
-  o.smax = smax;
-  o.flip = std::move(flip);
-  auto s = Synthesize(t, o);
-  EXPECT_TRUE(s.ok()) << s.status();
-  return std::move(s).value();
-}
+using testing::Synth;
 
 void ExpectRules(const Synthesis& s, const Ruleset& expected) {
   EXPECT_TRUE(Equal(s.ruleset, expected)) << "got:\n"

@@ -9,6 +9,8 @@
 namespace flotilla::synth {
 namespace {
 
+using testing::Synth;
+
 struct Row {
   const char* target;
   int smax;
@@ -43,16 +45,6 @@ const Row kRows[] = {
 void PrintTo(const Row& r, std::ostream* os) { *os << r.target << " S_max " << r.smax; }
 
 class CountsTest : public ::testing::TestWithParam<Row> {};
-
-Synthesis Synth(const Target& t, Algorithm a, int smax) {
-  SynthOptions o;
-  o.algorithm = a;
-  o.smax = smax;
-  o.record_trace = true;
-  auto s = Synthesize(t, o);
-  EXPECT_TRUE(s.ok()) << s.status();
-  return std::move(s).value();
-}
 
 // Singleton on a branching target: the table gives |E| steps (6 for tripod7,
 // 8 for plus9), but no update-free ruleset can be that serial by label depth:

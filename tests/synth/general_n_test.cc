@@ -15,6 +15,8 @@
 namespace flotilla::synth {
 namespace {
 
+using testing::Synth;
+
 // A random tree of `size` modules with N connectors: each new module takes a
 // random free slot of a random module with a random slot of its own; layouts
 // where modules overlap are rejected by Target::Build and redrawn.
@@ -44,22 +46,13 @@ Target RandomSlotTree(int n, int size, uint64_t seed) {
   return std::move(target).value();
 }
 
-Synthesis Synth(const Target& t, int smax) {
-  SynthOptions o;
-  o.smax = smax;
-  o.record_trace = true;
-  auto s = Synthesize(t, o);
-  EXPECT_TRUE(s.ok()) << s.status();
-  return std::move(s).value();
-}
-
 TEST(GeneralNTest, RandomTreesKeepTheInvariantsAndVerify) {
   const uint64_t seeds = static_cast<uint64_t>(flotilla::testing::Sized(8, 4));  // sizes 3-6 either way
   for (int n : {2, 3, 5, 6}) {
     for (uint64_t seed = 1; seed <= seeds; ++seed) {
       const Target t = RandomSlotTree(n, 3 + static_cast<int>(seed % 4), seed);
       for (int smax : {1, 2, 3}) {
-        const Synthesis s = Synth(t, smax);
+        const Synthesis s = Synth(t, Algorithm::kRgs, smax);
         for (const std::string& v : CheckInvariants(t, s)) ADD_FAILURE() << t.name() << " smax " << smax << ": " << v;
         auto r = Verify(s.ruleset, t, {2 * t.size()});
         ASSERT_TRUE(r.ok()) << r.status();
@@ -74,7 +67,7 @@ TEST(GeneralNTest, RandomTreesKeepTheInvariantsAndVerify) {
 TEST(ChiralityTest, MirroredL4RulesetBuildsOnlyJ4) {
   const Target l4 = testing::Named("L4");
   const Target j4 = testing::Lattice(testing::kJ4, "J4");
-  const Ruleset rs = Synth(l4, 2).ruleset;
+  const Ruleset rs = Synth(l4).ruleset;
   const Ruleset mirrored = Mirrored(rs);
   auto own = Verify(rs, l4, {8});
   ASSERT_TRUE(own.ok());
@@ -90,7 +83,7 @@ TEST(ChiralityTest, MirroredL4RulesetBuildsOnlyJ4) {
 
 TEST(ChiralityTest, AchiralL5IsBuiltByTheMirroredRulesetToo) {
   const Target l5 = testing::Named("L5");
-  auto r = Verify(Mirrored(Synth(l5, 2).ruleset), l5, {10});
+  auto r = Verify(Mirrored(Synth(l5).ruleset), l5, {10});
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(r->ok()) << r->example_deadlock;
 }

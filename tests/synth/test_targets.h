@@ -10,6 +10,7 @@
 
 #include "synth/rule_text.h"
 #include "synth/ruleset.h"
+#include "synth/synthesis.h"
 #include "synth/target.h"
 
 namespace flotilla::synth::testing {
@@ -72,6 +73,19 @@ inline Target Named(const std::string& name) {
   if (name == "abs10") return AbstractPath(10);
   ADD_FAILURE() << "no target " << name;
   return AbstractPath(1);
+}
+
+// A synthesis the test expects to succeed, with its trace (for the
+// invariant checks).
+inline Synthesis Synth(const Target& t, Algorithm a = Algorithm::kRgs, int smax = 2, std::vector<int> flip = {}) {
+  SynthOptions o;
+  o.algorithm = a;
+  o.smax = smax;
+  o.flip = std::move(flip);
+  o.record_trace = true;
+  auto s = Synthesize(t, o);
+  EXPECT_TRUE(s.ok()) << s.status();
+  return std::move(s).value();
 }
 
 // Rules in the paper's notation; every update in `reverse` is a reverse update.

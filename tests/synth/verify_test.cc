@@ -9,7 +9,7 @@
 namespace flotilla::synth {
 namespace {
 
-Ruleset Synth(const Target& t, Algorithm a, int smax = 2) {
+Ruleset RulesetFor(const Target& t, Algorithm a, int smax = 2) {
   SynthOptions o;
   o.algorithm = a;
   o.smax = smax;
@@ -26,7 +26,7 @@ VerifyReport Check(const Ruleset& rs, const Target& t, int modules) {
 
 TEST(VerifyTest, ChainRgsReachesMaximumYieldFromEveryState) {
   const Target t = testing::Named("chain6");
-  const VerifyReport r = Check(Synth(t, Algorithm::kRgs), t, 12);
+  const VerifyReport r = Check(RulesetFor(t, Algorithm::kRgs), t, 12);
   EXPECT_TRUE(r.ok()) << r.example_deadlock;
   EXPECT_EQ(r.max_yield, 2);
   EXPECT_GT(r.states, 10u);
@@ -36,7 +36,7 @@ TEST(VerifyTest, ChainRgsReachesMaximumYieldFromEveryState) {
 
 TEST(VerifyTest, CrossRgsReachesMaximumYieldFromEveryState) {
   const Target t = testing::Named("cross6");
-  const VerifyReport r = Check(Synth(t, Algorithm::kRgs), t, 12);
+  const VerifyReport r = Check(RulesetFor(t, Algorithm::kRgs), t, 12);
   EXPECT_TRUE(r.ok()) << r.example_deadlock;
 }
 
@@ -58,22 +58,22 @@ TEST(VerifyTest, PrintedCrossReverseRuleDeadlocks) {  // spec 4.2: (5,3) instead
 
 TEST(VerifyTest, GsWithoutReverseRulesDeadlocks) {
   const Target t = testing::Named("chain6");
-  const VerifyReport r = Check(Synth(t, Algorithm::kGs), t, 12);
+  const VerifyReport r = Check(RulesetFor(t, Algorithm::kGs), t, 12);
   EXPECT_GT(r.deadlocked_states, 0u);  // dimers of distinct labels that never pair up
 }
 
 TEST(VerifyTest, MirroredRulesetBuildsStableWrongStructures) {  // spec 7.9.3
   const Target l4 = testing::Named("L4");
-  const VerifyReport r = Check(Mirrored(Synth(l4, Algorithm::kRgs)), l4, 8);
+  const VerifyReport r = Check(Mirrored(RulesetFor(l4, Algorithm::kRgs)), l4, 8);
   EXPECT_FALSE(r.stable_wrong.empty());  // the J tetromino
   EXPECT_GT(r.deadlocked_states, 0u);
-  const VerifyReport own = Check(Synth(l4, Algorithm::kRgs), l4, 8);
+  const VerifyReport own = Check(RulesetFor(l4, Algorithm::kRgs), l4, 8);
   EXPECT_TRUE(own.ok()) << own.example_deadlock;
 }
 
 TEST(VerifyTest, AbstractRulesetsCannotBeVerified) {
   const Target t = testing::Named("abs6");
-  EXPECT_FALSE(Verify(Synth(t, Algorithm::kRgs), t, {12}).ok());
+  EXPECT_FALSE(Verify(RulesetFor(t, Algorithm::kRgs), t, {12}).ok());
 }
 
 }  // namespace
@@ -89,7 +89,7 @@ TEST(VerifyTest, EveryLatticeTargetUnderRgsAndLinchpin) {
       // Linchpin on plus9 explores ~2,000 states and takes seconds; RGS covers it.
       if (a == Algorithm::kLinchpin && std::string(name) == "plus9") continue;
       for (int smax : {2, 3}) {
-        const VerifyReport r = Check(Synth(t, a, smax), t, 2 * t.size());
+        const VerifyReport r = Check(RulesetFor(t, a, smax), t, 2 * t.size());
         EXPECT_TRUE(r.ok()) << name << " " << NameOf(a) << " smax " << smax << ": " << r.example_deadlock;
       }
     }
@@ -100,7 +100,7 @@ TEST(VerifyTest, RandomTreesUnderRgs) {
   for (uint64_t seed = 1; seed <= 40; ++seed) {
     const Target t = RandomTree(4 + static_cast<int>(seed % 5), seed);
     for (int smax : {2, 3}) {
-      const VerifyReport r = Check(Synth(t, Algorithm::kRgs, smax), t, 2 * t.size());
+      const VerifyReport r = Check(RulesetFor(t, Algorithm::kRgs, smax), t, 2 * t.size());
       EXPECT_TRUE(r.ok()) << t.name() << " smax " << smax << ": " << r.example_deadlock;
     }
   }
@@ -112,7 +112,7 @@ TEST(VerifyTest, RandomTreesUnderRgs) {
 // forms; the shortest trace is the five transitions that do it.
 TEST(VerifyTest, AsyncUpdatesLetRgsBuildAChainTooLong) {
   const Target t = testing::Named("chain4");
-  const Ruleset rs = Synth(t, Algorithm::kRgs);
+  const Ruleset rs = RulesetFor(t, Algorithm::kRgs);
   VerifyOptions o{8};
   o.async = true;
   auto r = Verify(rs, t, o);
@@ -135,7 +135,7 @@ TEST(VerifyTest, AsyncUpdatesLetRgsBuildAChainTooLong) {
 TEST(VerifyTest, AsyncUpdatesChangeNothingWithoutUpdates) {
   for (const char* name : {"chain6", "cross6"}) {
     const Target t = testing::Named(name);
-    const Ruleset rs = Synth(t, Algorithm::kLinchpin);
+    const Ruleset rs = RulesetFor(t, Algorithm::kLinchpin);
     VerifyOptions o{2 * t.size()};
     const VerifyReport instant = Check(rs, t, o.modules);
     o.async = true;
@@ -157,7 +157,7 @@ TEST(VerifyTest, TheLockedProtocolMakesAsyncRgsSafe) {
   for (const char* name : {"chain4", "chain6", "cross6"}) {
     const Target t = testing::Named(name);
     for (int smax : {2, 3, 4}) {
-      const Ruleset rs = Synth(t, Algorithm::kRgs, smax);
+      const Ruleset rs = RulesetFor(t, Algorithm::kRgs, smax);
       VerifyOptions o{12};
       o.async = true;
       o.locked = true;
@@ -180,7 +180,7 @@ TEST(VerifyTest, TheLockedProtocolMakesAsyncRgsSafeOnRandomTrees) {
       VerifyOptions o{2 * t.size()};
       o.async = true;
       o.locked = true;
-      auto r = Verify(Synth(t, Algorithm::kRgs, smax), t, o);
+      auto r = Verify(RulesetFor(t, Algorithm::kRgs, smax), t, o);
       ASSERT_TRUE(r.ok()) << r.status();
       EXPECT_TRUE(r->ok()) << t.name() << " S_max " << smax << ": "
                            << (r->wrong_shapes.empty() ? r->example_deadlock : r->wrong_shapes[0]);

@@ -1,8 +1,11 @@
 // The history checker (world/history.h) on hand-made histories: a half
-// whose peer never applied its own is a fault, unless that peer died.
+// whose peer never applied its own is a fault, unless that peer died; a
+// robot's reset ends every bond it held.
 #include "world/history.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 #include "synth/synthesis.h"
 #include "tests/synth/test_targets.h"
@@ -82,6 +85,41 @@ TEST(HistoryTest, AHalfUndoneByItsRobotsResetInTimeIsNoFault) {
   h.applications = {a, b};
   rep = CheckHistory(h, rs, 10.0);
   EXPECT_TRUE(rep.problems.empty()) << rep.problems.front();
+}
+
+// Both halves applied, but the world's latch timeout came before both
+// keeps reached it: the latch was never bonded in the world's table, so
+// no bond loss is recorded, and both robots lost the bond they held and
+// reset. Their resets end the bond: a link from robot 1's connector again
+// is a valid step; without them it is a link on a bonded connector.
+TEST(HistoryTest, ARobotsResetEndsEveryBondItHeld) {
+  const LoneHalf x = MakeLoneHalf();
+  const synth::Ruleset& rs = x.rules;
+  Application first = x.a;
+  first.robot_p = 2;
+  first.slot_p = 1;
+  first.t_p = 10.5;
+  first.after_p = synth::WriteBack(rs.rule(x.link).rhs[1], 1, rs.connectors());
+  Application again = first;
+  again.txn = 2;
+  again.robot_p = 3;
+  again.t_c = 20;
+  again.t_p = 20.5;
+  History h;
+  h.modules = 4;
+  h.applications = {first, again};
+  const CheckReport without = CheckHistory(h, rs, 10.0);
+  EXPECT_TRUE(std::any_of(without.problems.begin(), without.problems.end(),
+                          [](const std::string& p) { return p.find("already bonded") != std::string::npos; }));
+  h.resets = {{15.0, 1}, {15.2, 2}};
+  const CheckReport with = CheckHistory(h, rs, 10.0);
+  EXPECT_TRUE(with.problems.empty()) << with.problems.front();
+  // Robot 2's reset alone frees robot 1's end too, but robot 1 still holds
+  // the link's label: the second link does not apply to it.
+  h.resets = {{15.2, 2}};
+  const CheckReport one = CheckHistory(h, rs, 10.0);
+  EXPECT_FALSE(one.problems.empty());
+  for (const std::string& p : one.problems) EXPECT_EQ(p.find("already bonded"), std::string::npos) << p;
 }
 
 }  // namespace
