@@ -194,7 +194,9 @@ test('a monitor started before the run waits for it and learns it from the bus',
       return v.hello === 'well-mixed' && v.seen === 24 && v.run?.state === 'running' ? v : null;
     }, 60000);
     assert.equal(s.robots, 24);
-    await run.ended;
+    // Learnt: the run has nothing more to show this test (SIGTERM stops it, exit 3).
+    run.kill('SIGTERM');
+    assert.equal((await run.ended).code, 3, `the run stops on SIGTERM (exit 3):\n${run.output}`);
   } finally {
     await ctx.close();
     mon.kill('SIGTERM');

@@ -67,7 +67,9 @@ void ExpectOneDistribution(const std::string& extra, int domain, const deploy::S
               mean_in, mean_proc, ks.d, ks.p_value);
 }
 
-TEST(SwarmCompareTest, ProcessesAndInProcessAgreeOnAssemblyTime) { ExpectOneDistribution("", 37, {}, false); }
+// At 300x a bus hop (0.2-0.7 ms wall) is 0.06-0.2 s simulated, against a
+// mean of 186 s to the maximum yield and retries of 5 s: zero delay still.
+TEST(SwarmCompareTest, ProcessesAndInProcessAgreeOnAssemblyTime) { ExpectOneDistribution(" --rtf 300", 37, {}, false); }
 
 TEST(SwarmCompareTest, ProcessesInVirtualTimeAndInProcessAgreeOverADelayedLossyLink) {
   deploy::SimOverrides link;

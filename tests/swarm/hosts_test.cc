@@ -180,11 +180,12 @@ TEST_F(HostsTest, AHostCutOffPastTheLeaseIsGivenUpAndRejoinsWhenHealed) {
 // robot's lease and a second later, and they wait through the cut; healed,
 // the world takes each new process for its slot, and c's robots are back
 // with their initial labels and no bonds. The target stays the whole
-// swarm's (never lowered under restart), so the run outlasts the cut.
+// swarm's (never lowered under restart), so the run outlasts the cut: it
+// ends at its time limit (36 s wall), or at the whole target once c is back.
 TEST_F(HostsTest, AHostCutOffPastTheParticipantLeaseComesBackAsFreshRobots) {
   const fs::path dir = FreshDir("hosts-long-cut");
   deploy::ProcessGroup g;
-  ASSERT_TRUE(LaunchIn(g, dir, 58, {"--rtf", "100", "--time-limit", "4500", "--retry", "5", "--latch-timeout", "300",
+  ASSERT_TRUE(LaunchIn(g, dir, 58, {"--rtf", "100", "--time-limit", "3600", "--retry", "5", "--latch-timeout", "300",
                                     "--restart", "fresh"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "launcher.log");
   std::this_thread::sleep_for(std::chrono::seconds(1));
