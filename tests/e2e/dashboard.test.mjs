@@ -86,10 +86,14 @@ test('a live tank swarm: robots drawn, the yield changes, select, pause, resume,
     assert.ok(s.yieldPoints >= 2, 'the yield plot has a step');
     // Pause: simulated time stands still for everyone, the bodies too.
     await page.click('#pause');
-    const paused = await until('the run paused', async () => {
+    await until('the run paused', async () => {
       const v = await state(page);
       return v.run?.state === 'paused' ? v : null;
     }, 10000);
+    // Poses and statuses are separate topics: a pose written just before
+    // the pause can reach the page after the status that says paused.
+    await page.waitForTimeout(1000);
+    const paused = await state(page);
     await page.waitForTimeout(2500);
     const still = await state(page);
     assert.equal(still.run.state, 'paused');
