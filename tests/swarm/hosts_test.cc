@@ -53,6 +53,21 @@ class HostsTest : public ::testing::Test {
     }
   }
 
+  // Host `name`'s robots (summary.json's "hosts"): given up by the world
+  // and back again, no others.
+  static void ExpectGivenUpAndBack(const nlohmann::json& sum, const std::string& name) {
+    std::set<int> robots, dead, back;
+    for (const auto& h : sum["hosts"]) {
+      if (h["name"] != name) continue;
+      for (int r = h["first_robot"]; r < h["first_robot"].get<int>() + h["robots"].get<int>(); ++r) robots.insert(r);
+    }
+    ASSERT_FALSE(robots.empty());
+    for (int r : sum["world"]["dead_robots"]) dead.insert(r);
+    for (int r : sum["world"]["revived_robots"]) back.insert(r);
+    EXPECT_EQ(dead, robots) << sum["world"].dump();
+    EXPECT_EQ(back, robots) << sum["world"].dump();
+  }
+
   std::unique_ptr<NetnsLab> lab_;
 };
 
@@ -151,17 +166,7 @@ TEST_F(HostsTest, AHostCutOffPastTheLeaseIsGivenUpAndRejoinsWhenHealed) {
   // time limit first: each a run that went on.
   EXPECT_TRUE(code == 0 || code == 1) << code << "\n" << ReadText(dir / "launcher.log");
   const nlohmann::json sum = ReadJson(dir / "summary.json");
-  std::set<int> c_robots;
-  for (const auto& h : sum["hosts"]) {
-    if (h["name"] != "c") continue;
-    for (int r = h["first_robot"]; r < h["first_robot"].get<int>() + h["robots"].get<int>(); ++r) c_robots.insert(r);
-  }
-  ASSERT_FALSE(c_robots.empty());
-  std::set<int> dead, back;
-  for (int r : sum["world"]["dead_robots"]) dead.insert(r);
-  for (int r : sum["world"]["revived_robots"]) back.insert(r);
-  EXPECT_EQ(dead, c_robots) << sum["world"].dump();
-  EXPECT_EQ(back, c_robots) << sum["world"].dump();
+  ExpectGivenUpAndBack(sum, "c");
   // None of the other hosts' agents noticed more than a lost peer.
   for (const auto& p : sum["processes"]) {
     if (p["name"].get<std::string>().rfind("agent-", 0) == 0) {
@@ -197,20 +202,11 @@ TEST_F(HostsTest, AHostCutOffPastTheParticipantLeaseComesBackAsFreshRobots) {
   // The whole target, or the time limit first: a run that went on.
   EXPECT_TRUE(code == 0 || code == 1) << code << "\n" << ReadText(dir / "launcher.log");
   const nlohmann::json sum = ReadJson(dir / "summary.json");
-  std::set<int> c_robots;
+  ExpectGivenUpAndBack(sum, "c");
   int c_processes = 0;
   for (const auto& h : sum["hosts"]) {
-    if (h["name"] != "c") continue;
-    c_processes = h["processes"].get<int>();
-    for (int r = h["first_robot"]; r < h["first_robot"].get<int>() + h["robots"].get<int>(); ++r) c_robots.insert(r);
+    if (h["name"] == "c") c_processes = h["processes"].get<int>();
   }
-  ASSERT_FALSE(c_robots.empty());
-  const nlohmann::json& w = sum["world"];
-  std::set<int> dead, back;
-  for (int r : w["dead_robots"]) dead.insert(r);
-  for (int r : w["revived_robots"]) back.insert(r);
-  EXPECT_EQ(dead, c_robots) << w.dump();
-  EXPECT_EQ(back, c_robots) << w.dump();
   const nlohmann::json world = ReadJson(dir / "world.json");
   EXPECT_EQ(world["restarted_processes"], c_processes) << world.dump();
   EXPECT_EQ(world["target_lowered"], false);
