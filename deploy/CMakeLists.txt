@@ -46,6 +46,7 @@ add_library(flotilla_deploy STATIC
   process_main.cc
   program_dir.cc
   remote_host.cc
+  world_process.cc
   progress_bar.cc
   replay_command.cc
   run_command.cc

@@ -78,7 +78,8 @@ StatusOr<pb::HostLaunch> TakeLaunch(int in_fd) {
   auto plan = ParseRunPlan(launch->plan().SerializeAsString(), "the launch's plan");
   if (!plan.ok()) return plan.status();
   const uint64_t end = uint64_t{launch->first_process()} + launch->processes();
-  if (launch->processes() == 0 || end > static_cast<uint64_t>(plan->hosts())) {
+  // The world's host may run no agent; every other runs some.
+  if ((launch->processes() == 0 && !launch->world()) || end > static_cast<uint64_t>(plan->hosts())) {
     return Status::InvalidArgument("agent processes " + std::to_string(launch->first_process()) + ".." +
                                    std::to_string(end) + " are not the plan's (0.." + std::to_string(plan->hosts()) + ")");
   }
@@ -102,6 +103,11 @@ StatusOr<fs::path> MakeFolder(const HostArgs& a, pb::HostLaunch& launch) {
   google::protobuf::TextFormat::PrintToString(launch.plan(), &text);
   if (Status st = WriteFileAtomically((dir / "plan.textproto").string(), text); !st.ok()) return st;
   if (Status st = WriteFileAtomically((dir / "dds-agent.xml").string(), launch.dds_config()); !st.ok()) return st;
+  if (launch.world()) {
+    if (Status st = WriteFileAtomically((dir / "dds-world.xml").string(), launch.world_dds_config()); !st.ok()) {
+      return st;
+    }
+  }
   for (const pb::HostFile& f : launch.file()) {
     const fs::path path = dir / f.path();
     std::error_code ec;
@@ -129,10 +135,29 @@ Status StartAgent(const pb::HostLaunch& launch, const fs::path& dir, int h, Proc
   return Status::Ok();
 }
 
+// The run's world, before the agents (they wait for it), its log
+// world.log; it writes world.json and history.pb into this folder.
+Status StartWorld(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply) {
+  const fs::path world = ProgramDir() / "flotilla-world";
+  if (access(world.c_str(), X_OK) != 0) return Status::NotFound(world.string() + " is missing on this host");
+  const std::vector<std::string> argv = {world.string(), "--plan", (dir / "plan.textproto").string(), "--log-level",
+                                         launch.log_level().empty() ? "info" : launch.log_level(),
+                                         "--dds-config", (dir / "dds-world.xml").string()};
+  auto r = group.Spawn(kWorldName, argv, (dir / "world.log").string());
+  if (!r.ok()) return r.status();
+  reply.Say(StartedLine(kWorldName, group.children()[*r].pid));
+  return Status::Ok();
+}
+
 Status StartAgents(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply,
                    const std::atomic<bool>& stop) {
   const fs::path agent = ProgramDir() / "flotilla-agent";
-  if (access(agent.c_str(), X_OK) != 0) return Status::NotFound(agent.string() + " is missing on this host");
+  if (launch.processes() > 0 && access(agent.c_str(), X_OK) != 0) {
+    return Status::NotFound(agent.string() + " is missing on this host");
+  }
+  if (launch.world()) {
+    if (Status st = StartWorld(launch, dir, group, reply); !st.ok()) return st;
+  }
   for (uint32_t i = 0; i < launch.processes(); ++i) {
     if (stop.load()) return Status::Cancelled("stopped while starting the agents");
     if (i > 0 && i % kSpawnWave == 0) std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
@@ -154,7 +179,8 @@ std::vector<std::string> SayEnded(ProcessGroup& group, Reply& reply, std::vector
     if (!c.exited || said[i]) continue;
     said[i] = true;
     reply.Say(EndedLine(c.name, c.exit_code, c.signal));
-    if (c.signal != 0 || c.exit_code != kExitDone) early.push_back(c.name);
+    // The world ends once, and is never started again.
+    if ((c.signal != 0 || c.exit_code != kExitDone) && c.name != kWorldName) early.push_back(c.name);
   }
   return early;
 }
@@ -205,9 +231,8 @@ void SendFiles(const fs::path& dir, Reply& reply) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
-    if (e.is_regular_file() && n.rfind("agent-", 0) == 0 && (e.path().extension() == ".log" || e.path().extension() == ".json")) {
-      files.push_back(e.path());
-    }
+    const bool agents = n.rfind("agent-", 0) == 0 && (e.path().extension() == ".log" || e.path().extension() == ".json");
+    if (e.is_regular_file() && (agents || IsWorldFile(n))) files.push_back(e.path());
   }
   std::sort(files.begin(), files.end());
   for (const fs::path& f : files) {
@@ -236,8 +261,8 @@ int RunHost(const HostArgs& a, int in_fd, int out_fd, std::ostream& err) {
     err << "flotilla host: " << dir.status().message() << "\n";
     return ExitCodeFor(dir.status());
   }
-  spdlog::info("host {}: agent processes {}..{} in {}", launch->host(), launch->first_process(),
-               launch->first_process() + launch->processes() - 1, dir->string());
+  spdlog::info("host {}: {}agent processes {}..{} in {}", launch->host(), launch->world() ? "the world and " : "",
+               launch->first_process(), launch->first_process() + launch->processes() - 1, dir->string());
   Reply reply(out_fd);
   ProcessGroup group;
   std::vector<bool> said;  // agents whose end was said

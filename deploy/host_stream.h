@@ -35,6 +35,13 @@ std::string EndedLine(const std::string& name, int exit_code, int signal);
 std::string FileFrame(const std::string& name, const std::string& content);
 inline constexpr char kDoneLine[] = "done\n";
 
+// The world's process, on the host that runs it (HostLaunch.world), and
+// the files it leaves: what that host sends back beside its agents'.
+inline constexpr char kWorldName[] = "world";
+inline bool IsWorldFile(const std::string& name) {
+  return name == "world.log" || name == "world.json" || name == "history.pb";
+}
+
 // A file name a host may send back or be sent: letters, digits, ._- in
 // '/'-separated parts, none empty, "." or "..", none leading '-'.
 bool SafeRelativePath(const std::string& path);

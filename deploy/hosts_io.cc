@@ -150,7 +150,12 @@ StatusOr<HostsFile> HostsFromProto(const pb::Hosts& msg, const SourceMap& where)
   f.world = *world;
   auto monitor = HostNamed(f, msg.monitor_host(), where.At("monitor_host"), "monitor_host");
   if (!monitor.ok()) return monitor.status();
-  f.monitor = msg.monitor_host().empty() ? f.world : *monitor;
+  f.monitor = *monitor;
+  if (msg.monitor_host().empty()) {  // the launcher's own, where its observer is
+    for (size_t i = 0; i < f.hosts.size(); ++i) {
+      if (f.hosts[i].local) f.monitor = static_cast<int>(i);
+    }
+  }
   return f;
 }
 

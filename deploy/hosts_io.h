@@ -33,7 +33,7 @@ struct HostsFile {
   std::string path;
   std::vector<HostSpec> hosts;  // as written
   int world = 0;                // index of the world's host
-  int monitor = 0;              // index of the recording monitor's host
+  int monitor = 0;              // index of the recording monitor's host (default: the local one)
 };
 
 StatusOr<HostsFile> HostsFromProto(const pb::Hosts& msg, const SourceMap& where);

@@ -155,13 +155,15 @@ Status CheckHostsReady(const std::vector<HostSpec>& hosts, double timeout_s) {
   return first.code() == Status::Code::kUnavailable ? Status::Unavailable(all) : Status::FailedPrecondition(all);
 }
 
-RemoteHost::RemoteHost(std::string name, int ssh, int processes, ProcessGroup::Pipes pipes)
-    : name_(name), ssh_(ssh), processes_(processes), to_(pipes.to_child), from_(pipes.from_child), reader_(name) {}
+RemoteHost::RemoteHost(std::string name, int ssh, int processes, bool runs_world, ProcessGroup::Pipes pipes)
+    : name_(name), ssh_(ssh), processes_(processes), runs_world_(runs_world), to_(pipes.to_child), from_(pipes.from_child), reader_(name) {}
 
 RemoteHost::RemoteHost(RemoteHost&& o) noexcept
     : name_(std::move(o.name_)),
       ssh_(o.ssh_),
       processes_(o.processes_),
+      runs_world_(o.runs_world_),
+      world_(std::move(o.world_)),
       first_(o.first_),
       to_(o.to_),
       from_(o.from_),
@@ -184,7 +186,7 @@ StatusOr<RemoteHost> RemoteHost::Start(ProcessGroup& group, const HostSpec& host
   auto c = group.SpawnPiped("host-" + host.name, SshArgv(host, {RemoteFlotilla(host), "--log-level", "info", "host"}),
                             log_path, pipes);
   if (!c.ok()) return c.status();
-  RemoteHost r(host.name, *c, static_cast<int>(launch.processes()), pipes);
+  RemoteHost r(host.name, *c, static_cast<int>(launch.processes()), launch.world(), pipes);
   r.first_ = static_cast<int>(launch.first_process());
   // The launch fits the pipe or not; either way it is written whole
   // (blocking), before the descriptor turns non-blocking for reading.
@@ -232,8 +234,19 @@ bool RemoteHost::ReadSome(int wait_ms, std::vector<HostEvent>& out) {
 
 void RemoteHost::Take(HostEvent& e, std::vector<HostEvent>* ended) {
   switch (e.kind) {
-    case HostEvent::Kind::kStarted: agents_.push_back({e.name, e.pid}); break;
+    case HostEvent::Kind::kStarted:
+      if (runs_world_ && e.name == kWorldName) {
+        world_ = {e.name, e.pid};
+      } else {
+        agents_.push_back({e.name, e.pid});
+      }
+      break;
     case HostEvent::Kind::kEnded:
+      if (runs_world_ && e.name == kWorldName && !world_.ended) {
+        world_.ended = true;
+        world_.exit_code = e.exit_code;
+        world_.signal = e.signal;
+      }
       for (auto it = agents_.rbegin(); it != agents_.rend(); ++it) {
         if (it->name != e.name || it->ended) continue;
         it->ended = true;
@@ -267,6 +280,7 @@ void RemoteHost::Stop() {
 }
 
 bool RemoteHost::OwnFile(const std::string& name) const {
+  if (runs_world_ && IsWorldFile(name)) return true;
   for (int h = first_; h < first_ + processes_; ++h) {
     const std::string agent = "agent-" + std::to_string(h);
     if (name == agent + ".log" || name == agent + ".json") return true;

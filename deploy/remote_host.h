@@ -38,7 +38,8 @@ class RemoteHost {
   RemoteHost(const RemoteHost&) = delete;
   ~RemoteHost();
 
-  // What the host said since the last call (agents started and ended).
+  // What the host said since the last call (agents, and the world on the
+  // world's host, started and ended).
   std::vector<HostEvent> Poll();
   // No more to say: the host stops its agents and sends its files.
   void Stop();
@@ -57,12 +58,16 @@ class RemoteHost {
     int exit_code = -1, signal = 0;
   };
   const std::vector<Agent>& agents() const { return agents_; }
+  // The run's world, on the host that runs it (HostLaunch.world): null
+  // until the host said it started.
+  bool runs_world() const { return runs_world_; }
+  const Agent* world() const { return world_.name.empty() ? nullptr : &world_; }
   int running() const;  // started and not ended
   bool all_started() const { return static_cast<int>(agents_.size()) >= processes_; }
   bool lost() const { return lost_; }  // its session broke (ssh ended, or said nonsense)
 
  private:
-  RemoteHost(std::string name, int ssh, int processes, ProcessGroup::Pipes pipes);
+  RemoteHost(std::string name, int ssh, int processes, bool runs_world, ProcessGroup::Pipes pipes);
   // Reads what is there within `wait_ms`; false once the stream ended.
   bool ReadSome(int wait_ms, std::vector<HostEvent>& out);
   bool OwnFile(const std::string& name) const;
@@ -70,6 +75,8 @@ class RemoteHost {
   std::string name_;
   int ssh_ = -1;
   int processes_ = 0;
+  bool runs_world_ = false;
+  Agent world_;
   int first_ = 0;  // its first agent process
   int to_ = -1, from_ = -1;
   HostStreamReader reader_;

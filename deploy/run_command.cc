@@ -30,6 +30,7 @@
 #include "deploy/remote_host.h"
 #include "deploy/restart_schedule.h"
 #include "deploy/version.h"
+#include "deploy/world_process.h"
 #include "deploy/run_observer.h"
 #include "idl/control_auth.h"
 #include "deploy/run_plan.h"
@@ -104,7 +105,7 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_flag("!--no-record", a.record, "Do not record the run (recording.mcap in the run folder)");
   cmd->add_flag("--record-links", a.record_links, "Record every link message too (many)");
   cmd->add_option("--hosts", a.hosts_path,
-                  "Run over several hosts (a hosts file, deploy/hosts/*.textproto): the world and the recording here, "
+                  "Run over several hosts (a hosts file, deploy/hosts/*.textproto): the world on its world_host, the recording here, "
                   "the agents placed on the hosts and started over ssh, every file collected into the run folder");
   cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: cyclonedds.xml beside flotilla)");
   cmd->add_option("--process-log-level", a.log_level, "Log level of the world and agent processes")
@@ -159,8 +160,8 @@ struct Launch {
   uint32_t domain = 0, run_id = 0;
   int hosts = 0, max_yield = 0;  // hosts: agent processes
   std::vector<std::string> world_dds, agent_dds;  // --dds-config arguments (hub discovery)
-  int world = 0;     // indexes in the process group
-  int monitor = -1;  // the monitor's (dashboard, recording), -1 if none
+  WorldProcess world;  // a child of the group, or a remote host's
+  int monitor = -1;    // the monitor's index in the group (dashboard, recording), -1 if none
   int agents_from = 1;
   fs::path recording;  // empty: not recorded
   std::string dashboard_url;
@@ -171,8 +172,10 @@ struct Launch {
   // sessions with the remote ones. Alone, every process is local.
   std::optional<HostsFile> machines;
   std::vector<Placement> placement;
+  int local_host = -1;                       // the launcher's in `machines`
   int local_first = 0, local_processes = 0;  // the agent processes this launcher starts
   std::vector<std::string> remote_dds;       // per host: its agents' Cyclone configuration
+  std::string remote_world_dds;              // the world's, on a remote world host
   std::vector<RemoteHost> remotes;
   // Swarm.restart "fresh": the local agents' command lines, to start again.
   std::map<std::string, std::vector<std::string>> agent_argv;
@@ -227,13 +230,19 @@ Status PlaceOnHosts(const RunArgs& a, Launch& l) {
   if (a.hosts_path.empty()) return Status::Ok();
   auto machines = LoadHosts(a.hosts_path);
   if (!machines.ok()) return machines.status();
-  for (int role : {machines->world, machines->monitor}) {
-    const HostSpec& h = machines->hosts[role];
-    if (!h.local) {
-      return Status::InvalidArgument(a.hosts_path + ": host " + h.name + " runs the " +
-                                     (role == machines->world ? "world" : "monitor") +
-                                     ", which runs beside the launcher: make it the local {} host");
-    }
+  // The launcher's observer, and the monitor beside it, bind the local
+  // host's address; the world may run on any host.
+  for (size_t i = 0; i < machines->hosts.size(); ++i) {
+    if (machines->hosts[i].local) l.local_host = static_cast<int>(i);
+  }
+  if (l.local_host < 0) {
+    return Status::InvalidArgument(a.hosts_path +
+                                   ": no host is the launcher's own (local {}): its address is where the launcher "
+                                   "and the monitor meet the swarm");
+  }
+  if (const HostSpec& m = machines->hosts[machines->monitor]; !m.local) {
+    return Status::InvalidArgument(a.hosts_path + ": host " + m.name +
+                                   " runs the monitor, which runs beside the launcher: make it the local {} host");
   }
   auto placement = PlaceRobots(*machines, s.agent.modules, k);
   if (!placement.ok()) return placement.status();
@@ -306,14 +315,16 @@ Status ConfigureDds(Launch& l) {
   if (!l.setup->swarm.hub) return Status::Ok();
   const int d = static_cast<int>(l.domain);
   // Over several hosts every process binds its host's address and peers
-  // with the world's (the launcher's, where the observers are too).
+  // with the world's host and the observers' (the launcher's own).
   HubNetwork here;
   if (l.machines) {
     const std::string& hub = l.machines->hosts[l.machines->world].address;
-    here = {hub, hub, hub};
+    const std::string& mine = l.machines->hosts[l.local_host].address;
+    here = {mine, hub, mine};
     for (const HostSpec& h : l.machines->hosts) {
-      l.remote_dds.push_back(HubConfig(HubRole::kAgent, d, 1, {h.address, hub, hub}));
+      l.remote_dds.push_back(HubConfig(HubRole::kAgent, d, 1, {h.address, hub, mine}));
     }
+    l.remote_world_dds = HubConfig(HubRole::kWorld, d, 1, {hub, hub, mine});
   }
   const fs::path world = l.run_dir / "dds-world.xml", agent = l.run_dir / "dds-agent.xml";
   if (Status st = WriteFileAtomically(world.string(), HubConfig(HubRole::kWorld, d, 1, here)); !st.ok()) return st;
@@ -348,6 +359,7 @@ void WriteProcessList(const Launch& l, const ProcessGroup& group) {
   std::string pids;
   for (const ProcessGroup::Child& c : group.children()) pids += c.name + " " + std::to_string(c.pid) + "\n";
   for (const RemoteHost& r : l.remotes) {
+    if (const RemoteHost::Agent* w = r.world()) pids += w->name + " " + std::to_string(w->pid) + " " + r.name() + "\n";
     for (const RemoteHost::Agent& e : r.agents()) pids += e.name + " " + std::to_string(e.pid) + " " + r.name() + "\n";
   }
   if (Status st = WriteFileAtomically((l.run_dir / "processes.txt").string(), pids); !st.ok()) {
@@ -355,8 +367,23 @@ void WriteProcessList(const Launch& l, const ProcessGroup& group) {
   }
 }
 
+// A file of the run folder, for a remote host.
+Status AddRunFile(const Launch& l, const std::string& path, bool secret, pb::HostLaunch& launch) {
+  std::ifstream in(l.run_dir / path, std::ios::binary);
+  if (!in) return Status::NotFound((l.run_dir / path).string() + " is missing");
+  std::ostringstream text;
+  text << in.rdbuf();
+  pb::HostFile* f = launch.add_file();
+  f->set_path(path);
+  f->set_content(text.str());
+  f->set_secret(secret);
+  return Status::Ok();
+}
+
 // What a remote host's supervisor is sent: the plan, its processes, its
-// DDS configuration and, in a secure run, its agents' credentials.
+// DDS configuration and, in a secure run, its agents' credentials; on the
+// world's host the world's part too (its configuration, the control key,
+// its credentials).
 StatusOr<pb::HostLaunch> LaunchOf(const RunArgs& a, const Launch& l, const Placement& p) {
   pb::HostLaunch launch;
   launch.set_version(kFlotillaVersion);
@@ -366,37 +393,52 @@ StatusOr<pb::HostLaunch> LaunchOf(const RunArgs& a, const Launch& l, const Place
   launch.set_processes(static_cast<uint32_t>(p.processes));
   launch.set_dds_config(l.remote_dds[p.host]);
   launch.set_log_level(a.log_level);
+  const bool world = l.world.remote() && p.host == l.machines->world;
+  if (world) {
+    launch.set_world(true);
+    launch.set_world_dds_config(l.remote_world_dds);
+    if (Status st = AddRunFile(l, "control.key", true, launch); !st.ok()) return st;
+  }
   if (!l.setup->swarm.security) return launch;
+  std::vector<SecureProcess> roles;
+  if (world) roles.push_back({SecureRole::kWorld, 0});
+  for (int h = p.first_process; h < p.first_process + p.processes; ++h) roles.push_back({SecureRole::kAgent, h});
   std::vector<std::pair<std::string, bool>> files = {{"ca.pem", false}, {"governance.p7s", false}};
-  for (int h = p.first_process; h < p.first_process + p.processes; ++h) {
-    const std::string name = SecureName({SecureRole::kAgent, h});
+  for (const SecureProcess& role : roles) {
+    const std::string name = SecureName(role);
     files.insert(files.end(), {{name + ".pem", false}, {name + ".key.pem", true}, {name + ".permissions.p7s", false}});
   }
   for (const auto& [name, secret] : files) {
-    std::ifstream in(l.run_dir / "security" / name, std::ios::binary);
-    if (!in) return Status::NotFound((l.run_dir / "security" / name).string() + " is missing");
-    std::ostringstream text;
-    text << in.rdbuf();
-    pb::HostFile* f = launch.add_file();
-    f->set_path("security/" + name);
-    f->set_content(text.str());
-    f->set_secret(secret);
+    if (Status st = AddRunFile(l, "security/" + name, secret, launch); !st.ok()) return st;
   }
   return launch;
 }
 
-// Each remote host's supervisor over ssh, its ssh session's output in
+// A remote host's supervisor over ssh, its ssh session's output in
 // host-NAME.log.
+Status StartRemote(const RunArgs& a, Launch& l, ProcessGroup& group, const Placement& p) {
+  const HostSpec& h = l.machines->hosts[p.host];
+  auto launch = LaunchOf(a, l, p);
+  if (!launch.ok()) return launch.status();
+  auto r = RemoteHost::Start(group, h, *launch, (l.run_dir / ("host-" + h.name + ".log")).string());
+  if (!r.ok()) return r.status();
+  l.remotes.push_back(std::move(r).value());
+  return Status::Ok();
+}
+
+// The remote world's host, first of the remotes (its agents wait for it).
+Status StartRemoteWorld(const RunArgs& a, Launch& l, ProcessGroup& group) {
+  l.world = WorldProcess::Remote(static_cast<int>(l.remotes.size()));
+  return StartRemote(a, l, group, l.placement[l.machines->world]);
+}
+
+// Every other remote host with agents.
 Status StartRemotes(const RunArgs& a, Launch& l, ProcessGroup& group) {
   if (!l.machines) return Status::Ok();
   for (const Placement& p : l.placement) {
     const HostSpec& h = l.machines->hosts[p.host];
-    if (h.local || p.processes == 0) continue;
-    auto launch = LaunchOf(a, l, p);
-    if (!launch.ok()) return launch.status();
-    auto r = RemoteHost::Start(group, h, *launch, (l.run_dir / ("host-" + h.name + ".log")).string());
-    if (!r.ok()) return r.status();
-    l.remotes.push_back(std::move(r).value());
+    if (h.local || p.processes == 0 || (l.world.remote() && p.host == l.machines->world)) continue;
+    if (Status st = StartRemote(a, l, group, p); !st.ok()) return st;
   }
   return Status::Ok();
 }
@@ -427,11 +469,15 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
     if (!m.ok()) return m.status();
     l.monitor = *m;
   }
-  std::vector<std::string> world = {l.world_bin.string(), "--plan", l.plan_path.string(), "--log-level", a.log_level};
-  world.insert(world.end(), l.world_dds.begin(), l.world_dds.end());
-  auto w = spawn("world", world);
-  if (!w.ok()) return w.status();
-  l.world = *w;
+  if (l.machines && !l.machines->hosts[l.machines->world].local) {
+    if (Status st = StartRemoteWorld(a, l, group); !st.ok()) return st;
+  } else {
+    std::vector<std::string> world = {l.world_bin.string(), "--plan", l.plan_path.string(), "--log-level", a.log_level};
+    world.insert(world.end(), l.world_dds.begin(), l.world_dds.end());
+    auto w = spawn("world", world);
+    if (!w.ok()) return w.status();
+    l.world = WorldProcess::Local(*w);
+  }
   l.agents_from = static_cast<int>(group.children().size());
   for (int h = l.local_first; h < l.local_first + l.local_processes; ++h) {
     if (interrupted.load()) return Status::Cancelled("interrupted while starting the agents");
@@ -490,9 +536,10 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
   // is slow to finish still shows it is running.
   std::tuple<uint32_t, uint32_t, uint32_t> last_line{UINT32_MAX, 0, 0};
   double last_line_wall = 0;
+  auto world_ended = [&] { return l.world.Of(group, l.remotes).exited; };
   auto stop = [&] {
     observer.Stop();
-    group.Signal(l.world, SIGTERM);
+    l.world.Signal(group, l.remotes, SIGTERM);
     stop_sent = true;
     stop_at = std::chrono::steady_clock::now();
   };
@@ -505,7 +552,7 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
       }
       if (IsSession(l, i)) {
         // A remote host's session lost: its agents are gone with it.
-        if (group.children()[l.world].exited) continue;
+        if (world_ended()) continue;
         w.early.push_back(c.name);
         spdlog::warn("the ssh session of {} ended mid-run ({}); see {}", c.name,
                      c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code),
@@ -514,7 +561,8 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
         continue;
       }
       // An agent ends by itself only when the world's clock stops (exit 0).
-      if (i == l.world || group.children()[l.world].exited || (c.signal == 0 && c.exit_code == kExitDone)) continue;
+      const bool world = !l.world.remote() && i == l.world.child();
+      if (world || world_ended() || (c.signal == 0 && c.exit_code == kExitDone)) continue;
       w.early.push_back(c.name);
       spdlog::warn("{} ended early ({})", c.name,
                    c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
@@ -527,21 +575,23 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
     }
     bool started_more = false;
     for (const std::string& name : l.restarts.Due(std::chrono::steady_clock::now())) {
-      if (group.children()[l.world].exited) break;
+      if (world_ended()) break;
       auto r = group.Spawn(name, l.agent_argv.at(name), (l.run_dir / (name + ".log")).string());
       if (!r.ok()) spdlog::error("{} cannot start again: {}", name, r.status().message());
       started_more = true;
     }
     for (RemoteHost& r : l.remotes) {
       const size_t before = r.agents().size();
+      const bool world_known = r.world() != nullptr;
       for (const HostEvent& e : r.Poll()) {
-        if (group.children()[l.world].exited || (e.signal == 0 && e.exit_code == kExitDone)) continue;
+        if (r.runs_world() && e.name == kWorldName) continue;  // the world's end is the loop's
+        if (world_ended() || (e.signal == 0 && e.exit_code == kExitDone)) continue;
         w.early.push_back(e.name);
         spdlog::warn("{} on host {} ended early ({})", e.name, r.name(),
                      e.signal ? std::string("signal ") + strsignal(e.signal) : "exit " + std::to_string(e.exit_code));
         if (!clock_ran && !first_early) first_early = {e.name, std::chrono::steady_clock::now()};
       }
-      started_more |= r.agents().size() != before;
+      started_more |= r.agents().size() != before || (r.world() != nullptr) != world_known;
     }
     if (started_more) WriteProcessList(l, group);
     // A process lost before the clock ran: the world would wait for it
@@ -555,7 +605,7 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
       w.startup_failed = true;
       stop();
     }
-    if (group.children()[l.world].exited) break;
+    if (world_ended()) break;
     if (auto st = observer.Poll()) {
       if (st->state >= bus::kRunning) clock_ran = true;
       const std::string state = st->state == bus::kPaused ? "  (paused)" : "";
@@ -582,16 +632,20 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
       stop();
     }
     if (stop_at && std::chrono::steady_clock::now() - *stop_at > std::chrono::seconds(10)) {
-      group.Signal(l.world, SIGKILL);  // a world that does not stop
+      l.world.Signal(group, l.remotes, SIGKILL);  // a world that does not stop
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   if (tty) out << "\n";
   w.clock_ran = clock_ran;
-  const ProcessGroup::Child& world = group.children()[l.world];
-  if (world.signal && clock_ran) {
+  const WorldProcess::State world = l.world.Of(group, l.remotes);
+  if (world.session_lost) {
+    const RemoteHost& r = l.remotes[l.world.host()];
+    err << "flotilla run: the session with the world's host " << r.name() << " was lost" << (clock_ran ? " mid-run" : "")
+        << "; see " << (l.run_dir / ("host-" + r.name() + ".log")).string() << "\n";
+  } else if (world.signal && clock_ran) {
     err << "flotilla run: the world died mid-run (" << strsignal(world.signal) << "); see "
-        << (l.run_dir / "world.log").string() << "\n";
+        << (l.run_dir / "world.log").string() << (l.world.remote() ? " (sent back by its host)" : "") << "\n";
   }
   return w;
 }
@@ -601,7 +655,7 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
 void StopAgents(Launch& l, ProcessGroup& group) {
   // A world that died stops no clock: its agents see it gone only once its
   // participant's lease (Cyclone's 10 s) and their grace (5 s) have passed.
-  const ProcessGroup::Child& world = group.children()[l.world];
+  const WorldProcess::State world = l.world.Of(group, l.remotes);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(world.signal ? 25 : 10);
   auto local_agent = [&](size_t i) { return i >= static_cast<size_t>(l.agents_from) && !IsSession(l, static_cast<int>(i)); };
   auto agents_running = [&] {
@@ -688,9 +742,13 @@ std::vector<ProcessEnd> ProcessEnds(const Launch& l, const ProcessGroup& group) 
   for (size_t i = 0; i < group.children().size(); ++i) {
     const ProcessGroup::Child& c = group.children()[i];
     if (IsSession(l, static_cast<int>(i))) continue;
-    out.push_back({c.name, l.machines ? l.machines->hosts[l.machines->world].name : "", c.pid, c.exit_code, c.signal});
+    out.push_back({c.name, l.machines ? l.machines->hosts[l.local_host].name : "", c.pid, c.exit_code, c.signal});
   }
   for (const RemoteHost& r : l.remotes) {
+    if (r.runs_world()) {
+      const WorldProcess::State w = l.world.Of(group, l.remotes);
+      out.push_back({kWorldName, r.name(), w.pid, w.exit_code, w.signal});
+    }
     for (const RemoteHost::Agent& a : r.agents()) out.push_back({a.name, r.name(), a.pid, a.exit_code, a.signal});
   }
   return out;
@@ -707,7 +765,8 @@ nlohmann::json HostsJson(const Launch& l) {
                         {"first_process", p.first_process},
                         {"processes", p.processes},
                         {"first_robot", p.first_robot},
-                        {"robots", p.robots}};
+                        {"robots", p.robots},
+                        {"world", p.host == l.machines->world}};
     for (const RemoteHost& r : l.remotes) {
       if (r.name() == h.name) j["session_lost"] = r.lost();
     }
@@ -717,7 +776,7 @@ nlohmann::json HostsJson(const Launch& l) {
 }
 
 int OutcomeCode(const Launch& l, const ProcessGroup& group, const Watched& w, bool interrupted) {
-  const ProcessGroup::Child& world = group.children()[l.world];
+  const WorldProcess::State world = l.world.Of(group, l.remotes);
   // A world killed (or crashed) once its clock ran: the run died with it.
   int code = world.signal ? (w.clock_ran ? kExitWorldDied : kExitSwarmFailed) : ExitForWorld(world.exit_code);
   if (interrupted && code != kExitDone && code != kExitWorldDied) code = kExitInterrupted;
@@ -762,7 +821,9 @@ void Announce(const Launch& l, std::ostream& out) {
       << l.max_yield << ") in " << l.hosts << " agent process" << (l.hosts == 1 ? "" : "es") << " + world, domain "
       << l.domain << ", "
       << (s.swarm.virtual_time ? std::string("virtual time") : fmt::format("{}x real time", s.swarm.real_time_factor))
-      << (l.machines ? fmt::format(" on {} hosts", l.machines->hosts.size()) : std::string())
+      << (l.machines ? fmt::format(" on {} hosts (the world on {})", l.machines->hosts.size(),
+                                   l.machines->hosts[l.machines->world].name)
+                     : std::string())
       << (s.swarm.hub ? ", hub discovery" : "") << (s.agent.controller.locked ? ", locked protocol" : "") << "\n"
       << "  run folder " << l.run_dir.string() << "\n";
   out.flush();

@@ -27,11 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Num(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 fs::path StudyDir(const RunArgs& a, const SimSetup& s) {
   if (!a.out_dir.empty()) return fs::absolute(a.out_dir);
@@ -86,13 +81,13 @@ StatusOr<SimOverrides> OverridesAt(const RunArgs& a, const SimSetup& s, const Pl
 }
 
 std::string ValueText(const Plan& p, size_t vi) {
-  return p.sweep.key.empty() ? std::string("all") : p.sweep.key + " = " + Num(p.sweep.values[vi], 4);
+  return p.sweep.key.empty() ? std::string("all") : p.sweep.key + " = " + Fixed(p.sweep.values[vi], 4);
 }
 
 void PrintValue(const Plan& p, size_t vi, const char* level, const ValueSummary& m, std::ostream& out) {
   out << "  " << ValueText(p, vi) << " (" << level << "): " << m.runs << " runs, target reached in "
-      << Num(100 * m.reached, 0) << " %, final yield " << Num(m.final_yield, 2) << ", time to the target "
-      << (m.timed ? Num(m.time_mean, 0) + " s" : std::string("never")) << ", wrong structures " << Num(m.wrong, 2)
+      << Fixed(100 * m.reached, 0) << " %, final yield " << Fixed(m.final_yield, 2) << ", time to the target "
+      << (m.timed ? Fixed(m.time_mean, 0) + " s" : std::string("never")) << ", wrong structures " << Fixed(m.wrong, 2)
       << " per run\n";
 }
 
@@ -177,10 +172,10 @@ StatusOr<ValueRuns> RunProcesses(const RunArgs& a, const SimSetup& s, const Plan
     }
     const RunFigures& f = v.figures.back();
     out << "  " << (p.sweep.key.empty() ? std::string() : ValueText(p, vi) + ", ") << "run " << j + 1 << "/"
-        << p.runs << ": exit " << rc << ", yield " << Num(f.final_yield, 0) << ", "
-        << (f.target_yield_time_s >= 0 ? "target at " + Num(f.target_yield_time_s, 0) + " s"
+        << p.runs << ": exit " << rc << ", yield " << Fixed(f.final_yield, 0) << ", "
+        << (f.target_yield_time_s >= 0 ? "target at " + Fixed(f.target_yield_time_s, 0) + " s"
                                        : std::string("target not reached"))
-        << " (" << Num(f.wall_s, 0) << " s wall" << (kept ? ", kept from the earlier study" : "") << ")\n"
+        << " (" << Fixed(f.wall_s, 0) << " s wall" << (kept ? ", kept from the earlier study" : "") << ")\n"
         << std::flush;
     if (rc == kExitInterrupted) v.interrupted = true;
     if (rc != kExitDone && v.code == kExitDone) v.code = rc;
@@ -234,7 +229,7 @@ nlohmann::json Agreement(const Plan& p, size_t vi, const std::vector<RunFigures>
   const world::KsResult ks = world::KolmogorovSmirnov(a, b);
   j["ks_d"] = ks.d;
   j["ks_p"] = ks.p_value;
-  out << "Kolmogorov-Smirnov D " << Num(ks.d, 3) << ", p " << Num(ks.p_value, 3) << " (" << a.size() << " and "
+  out << "Kolmogorov-Smirnov D " << Fixed(ks.d, 3) << ", p " << Fixed(ks.p_value, 3) << " (" << a.size() << " and "
       << b.size() << " runs)" << (ks.p_value < 0.01 ? ": they differ (p < 0.01)" : "") << "\n";
   return j;
 }
@@ -250,7 +245,7 @@ struct Outputs {
 void AddValue(const Plan& p, size_t vi, const std::vector<RunFigures>& processes,
               const std::vector<RunFigures>* agents, Outputs& w, std::ostream& out) {
   const double v = p.sweep.values[vi];
-  const std::string value = p.sweep.key.empty() ? std::string() : Num(v, 4);
+  const std::string value = p.sweep.key.empty() ? std::string() : Fixed(v, 4);
   nlohmann::json entry;
   if (!p.sweep.key.empty()) entry["value"] = v;
   auto add = [&](const char* level, const std::vector<RunFigures>& figures, monitor::Panel::Series& ys,

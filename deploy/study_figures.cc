@@ -7,15 +7,12 @@
 #include "world/yield_stats.h"
 
 namespace flotilla::deploy {
-namespace {
 
-std::string Num(double v, int digits) {
+std::string Fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
 }
-
-}  // namespace
 
 RunFigures FiguresOfRunDir(const std::filesystem::path& run_dir, int code) {
   RunFigures f;
@@ -105,10 +102,10 @@ std::string StudyCsvHeader(const std::string& key) {
 
 std::string StudyCsvRow(const std::string& ruleset, const std::string& level, const std::string& value,
                         const ValueSummary& m) {
-  return ruleset + "," + level + "," + value + "," + std::to_string(m.runs) + "," + Num(m.reached, 4) + "," +
-         Num(m.final_yield, 4) + "," + Num(m.time_mean, 2) + "," + Num(m.time_q50, 2) + "," + Num(m.wrong, 4) + "," +
-         Num(m.aborted, 4) + "," + Num(m.timeout_releases, 4) + "," + Num(m.stale, 4) + "," + Num(m.bonds_lost, 4) +
-         "," + Num(m.delay_error_p99, 4) + "," + Num(m.wall, 1) + "\n";
+  return ruleset + "," + level + "," + value + "," + std::to_string(m.runs) + "," + Fixed(m.reached, 4) + "," +
+         Fixed(m.final_yield, 4) + "," + Fixed(m.time_mean, 2) + "," + Fixed(m.time_q50, 2) + "," + Fixed(m.wrong, 4) + "," +
+         Fixed(m.aborted, 4) + "," + Fixed(m.timeout_releases, 4) + "," + Fixed(m.stale, 4) + "," + Fixed(m.bonds_lost, 4) +
+         "," + Fixed(m.delay_error_p99, 4) + "," + Fixed(m.wall, 1) + "\n";
 }
 
 }  // namespace flotilla::deploy

@@ -11,6 +11,9 @@
 
 namespace flotilla::deploy {
 
+// `v` with `digits` decimals, as a study's files write their figures.
+std::string Fixed(double v, int digits);
+
 struct RunFigures {
   bool reached = false;             // the run's target yield, within its time limit
   int exit_code = -1;               // a process run's; the agent level: 0 reached, 1 not

@@ -158,6 +158,45 @@ TEST(HostCommandTest, ItsAgentsStopWhenItsInputClosesAndTheirFilesComeBack) {
   for (const auto& e : fs::directory_iterator(work)) EXPECT_EQ(e.path().filename(), "host.log") << e.path();
 }
 
+// The world's host: the world first (here with no agent beside it), its
+// end said as an agent's, never started again, and its files sent back.
+TEST(HostCommandTest, TheWorldsHostStartsTheWorldAndSendsItsFilesBack) {
+  const fs::path work = fs::path(testing::TempDir()) / "host-world";
+  fs::create_directories(work);
+  pb::HostLaunch launch = TwoAgents();
+  launch.set_processes(0);
+  launch.set_world(true);
+  launch.set_world_dds_config(launch.dds_config());
+  // Input closed once the world is up (its log says so; a world stopped
+  // before it handles signals leaves nothing but its log).
+  auto up = [&work](const std::string& said) {
+    if (said.find("started world ") == std::string::npos) return false;
+    for (const auto& e : fs::directory_iterator(work)) {
+      if (e.is_directory() && testing::Slurp((e.path() / "world.log").string()).find(" robots in ") != std::string::npos) {
+        return true;
+      }
+    }
+    return false;
+  };
+  const HostRun r = RunHostProcess(LaunchFrame(launch), work, 30, up);
+  EXPECT_EQ(r.code, 0) << r.log;
+  HostStreamReader reader("b");
+  auto events = reader.Feed(r.said.data(), r.said.size());
+  ASSERT_TRUE(events.ok()) << events.status();
+  std::multiset<std::string> started, ended;
+  std::set<std::string> files;
+  for (const HostEvent& e : *events) {
+    if (e.kind == HostEvent::Kind::kStarted) started.insert(e.name);
+    if (e.kind == HostEvent::Kind::kEnded) ended.insert(e.name);
+    if (e.kind == HostEvent::Kind::kFile) files.insert(e.name);
+  }
+  EXPECT_EQ(started, (std::multiset<std::string>{"world"}));
+  EXPECT_EQ(ended, (std::multiset<std::string>{"world"}));
+  // Stopped while it waited for its robots: it still wrote its report.
+  EXPECT_EQ(files, (std::set<std::string>{"history.pb", "world.json", "world.log"})) << r.said.substr(0, 400);
+  for (const auto& e : fs::directory_iterator(work)) EXPECT_EQ(e.path().filename(), "host.log") << e.path();
+}
+
 TEST(HostCommandTest, ALaunchOfAnotherVersionOrNoLaunchIsRefused) {
   const fs::path work = fs::path(testing::TempDir()) / "host-refused";
   fs::create_directories(work);
@@ -178,6 +217,11 @@ TEST(HostCommandTest, ALaunchOfAnotherVersionOrNoLaunchIsRefused) {
   pb::HostLaunch beyond = TwoAgents();
   beyond.set_first_process(23);
   r = RunHostProcess(LaunchFrame(beyond), work, 10);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.log.find("are not the plan's"), std::string::npos) << r.log;
+  pb::HostLaunch idle = TwoAgents();  // neither agents nor the world
+  idle.set_processes(0);
+  r = RunHostProcess(LaunchFrame(idle), work, 10);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.log.find("are not the plan's"), std::string::npos) << r.log;
   for (const auto& e : fs::directory_iterator(work)) EXPECT_EQ(e.path().filename(), "host.log") << e.path();

@@ -66,7 +66,14 @@ TEST_F(HostsIoTest, ALabOfThreeHostsResolves) {
   EXPECT_EQ(h->hosts[2].ssh.host, "board-2.lab");
   EXPECT_EQ(h->hosts[2].ssh.port, 2222);
   EXPECT_EQ(h->world, 0);
-  EXPECT_EQ(h->monitor, 0);  // the world's, when not given
+  EXPECT_EQ(h->monitor, 0);  // the local host's, when not given
+  // The world on a board: the monitor stays the launcher's.
+  std::string board = kLab;
+  board.replace(board.find("world_host: \"desk\""), 18, "world_host: \"board-1\"");
+  h = Load(board);
+  ASSERT_TRUE(h.ok()) << h.status();
+  EXPECT_EQ(h->world, 1);
+  EXPECT_EQ(h->monitor, 0);
 }
 
 TEST_F(HostsIoTest, EveryBadValueIsNamedAtItsLine) {

@@ -1,12 +1,14 @@
 // One swarm over three hosts (network namespaces with an sshd each, through
-// the real ssh launcher): it assembles and every process on every host is
-// gone afterwards; a host cut off past the robots' lease, and past DDS's
-// participant lease with its agents started again fresh, rejoins; a world
-// killed mid-run takes every host's agents with it;
+// the real ssh launcher), its world on a host of its own: it assembles,
+// every file comes back and every process on every host is gone
+// afterwards; a host cut off past the robots' lease, and past DDS's
+// participant lease with its agents started again fresh, rejoins; the
+// world killed on its host mid-run takes every host's agents with it;
 // a host that cannot be reached, has no flotilla or another version, and a
 // bad hosts file each fail before anything starts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -36,8 +38,9 @@ class HostsTest : public ::testing::Test {
   }
 
   // `flotilla run` over the lab's hosts in the background, into `dir`.
-  bool LaunchIn(deploy::ProcessGroup& g, const fs::path& dir, int domain, const std::vector<std::string>& extra) {
-    const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall);
+  bool LaunchIn(deploy::ProcessGroup& g, const fs::path& dir, int domain, const std::vector<std::string>& extra,
+                const std::string& world_host = "") {
+    const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall, world_host);
     fs::create_directories(dir);
     std::vector<std::string> argv = {"/usr/sbin/ip", "netns", "exec", lab_->ns(0), kBin, "run",
                                      kSrc + "/deploy/scenarios/swarm_chain.textproto", "--hosts", hosts.string(),
@@ -49,7 +52,9 @@ class HostsTest : public ::testing::Test {
   void ExpectEveryHostEmpty() {
     for (int i = 0; i < 3; ++i) EXPECT_TRUE(lab_->Processes(i).empty()) << "processes left in " << lab_->ns(i);
     for (const auto& e : fs::directory_iterator(fs::temp_directory_path())) {
-      EXPECT_NE(e.path().filename().string().rfind("flotilla-b-", 0), 0u) << e.path() << " is left on host b";
+      for (const char* host : {"flotilla-b-", "flotilla-c-"}) {
+        EXPECT_NE(e.path().filename().string().rfind(host, 0), 0u) << e.path() << " is left on a host";
+      }
     }
   }
 
@@ -71,23 +76,38 @@ class HostsTest : public ::testing::Test {
   std::unique_ptr<NetnsLab> lab_;
 };
 
-TEST_F(HostsTest, ASwarmOverThreeHostsAssemblesAndLeavesNothingBehind) {
-  const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall);
+// The launcher (with the recording monitor) on host a, the world on host b.
+TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldOnAnotherAssemblesAndLeavesNothingBehind) {
+  const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall, "b");
   const fs::path dir = FreshDir("hosts");
   // Two of the four chains: every process on every host takes part long
   // before the last chain's long tail (tests/swarm/swarm_test.cc).
   const Outcome o = RunIn(hosts, dir, 14, {"--target-yield", "2"});
   ASSERT_EQ(o.code, 0) << o.output;
-  EXPECT_NE(o.output.find("on 3 hosts"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("on 3 hosts (the world on b)"), std::string::npos) << o.output;
   const nlohmann::json sum = ReadJson(dir / "summary.json");
   ASSERT_EQ(sum["hosts"].size(), 3u);
   int placed = 0;
   for (const auto& h : sum["hosts"]) {
     EXPECT_GT(h["processes"].get<int>(), 0) << h;
     EXPECT_FALSE(h.value("session_lost", false)) << h;
+    EXPECT_EQ(h["world"], h["name"] == "b") << h;
     placed += h["processes"].get<int>();
   }
   EXPECT_EQ(placed, 24);
+  // The world's end as its host told it, and its files sent back.
+  bool world_seen = false;
+  for (const auto& p : sum["processes"]) {
+    if (p["name"] != "world") continue;
+    world_seen = true;
+    EXPECT_EQ(p["host"], "b") << p;
+    EXPECT_EQ(p["exit_code"], 0) << p;
+  }
+  EXPECT_TRUE(world_seen) << sum["processes"].dump();
+  for (const char* f : {"world.log", "world.json", "history.pb", "recording.mcap"}) {
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  }
+  EXPECT_GE(sum["world"]["final_yield"].get<int>(), 2) << sum["world"].dump();
   // Every process's log and report is in the one run folder, from every host.
   std::set<std::string> hosts_seen;
   for (const auto& p : sum["processes"]) {
@@ -110,10 +130,14 @@ TEST_F(HostsTest, ASwarmOverThreeHostsAssemblesAndLeavesNothingBehind) {
   Done(dir);
 }
 
-TEST_F(HostsTest, AWorldKilledMidRunTakesEveryHostsAgentsWithIt) {
+// The world on host b, under DDS Security (each host is sent its own
+// processes' credentials, the world's host the world's), killed there once
+// a target formed (netns shares the pid space: the pid its host reported
+// is the one to kill).
+TEST_F(HostsTest, AWorldKilledOnItsHostMidRunTakesEveryHostsAgentsWithIt) {
   const fs::path dir = FreshDir("hosts-world");
   deploy::ProcessGroup g;
-  ASSERT_TRUE(LaunchIn(g, dir, 15, {"--rtf", "100"}));
+  ASSERT_TRUE(LaunchIn(g, dir, 15, {"--rtf", "100", "--secure"}, "b"));
   // Until a first target formed, the clock surely running.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(90);
   auto formed = [&] {
@@ -126,7 +150,9 @@ TEST_F(HostsTest, AWorldKilledMidRunTakesEveryHostsAgentsWithIt) {
   while (!formed() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_TRUE(formed()) << ReadText(dir / "launcher.log");
   const auto pids = Pids(dir);
-  ASSERT_TRUE(pids.count("world"));
+  ASSERT_TRUE(pids.count("world")) << ReadText(dir / "processes.txt");
+  const std::vector<pid_t> on_b = lab_->Processes(1);
+  ASSERT_NE(std::find(on_b.begin(), on_b.end(), pids.at("world")), on_b.end()) << "the world is not on host b";
   kill(pids.at("world"), SIGKILL);
   ASSERT_TRUE(g.WaitAll(60)) << "the launcher did not end";
   EXPECT_EQ(g.children()[0].exit_code, 5) << ReadText(dir / "launcher.log");
@@ -142,6 +168,10 @@ TEST_F(HostsTest, AWorldKilledMidRunTakesEveryHostsAgentsWithIt) {
     EXPECT_NE(ReadText(dir / (name + ".log")).find("the world's clock is gone"), std::string::npos) << name;
   }
   EXPECT_EQ(agents, 24);
+  EXPECT_NE(ReadText(dir / "launcher.log").find("the world died mid-run (Killed)"), std::string::npos)
+      << ReadText(dir / "launcher.log");
+  EXPECT_TRUE(fs::exists(dir / "world.log"));  // sent back by its host
+  EXPECT_TRUE(fs::exists(dir / "security" / "ca.pem"));
   ExpectEveryHostEmpty();
   Done(dir);
 }
@@ -260,6 +290,18 @@ TEST_F(HostsTest, AHostUnreachableWithoutFlotillaOrOfAnotherVersionFailsBeforeAn
   o = RunIn(lab_->dir() / "typo.textproto", dir, 14);
   EXPECT_EQ(o.code, 2) << o.output;
   EXPECT_NE(o.output.find((lab_->dir() / "typo.textproto").string() + ":2:"), std::string::npos) << o.output;
+  EXPECT_FALSE(fs::exists(dir));
+  // The monitor runs beside the launcher, which must be one of the hosts.
+  std::string text = ReadText(lab_->WriteHosts("monitor.textproto", kInstall, "b"));
+  std::ofstream(lab_->dir() / "monitor.textproto") << text << "monitor_host: \"c\"\n";
+  o = RunIn(lab_->dir() / "monitor.textproto", dir, 14);
+  EXPECT_EQ(o.code, 2) << o.output;
+  EXPECT_NE(o.output.find("host c runs the monitor, which runs beside the launcher"), std::string::npos) << o.output;
+  text.replace(text.find("local {}"), 8, "ssh { port: 2222 }");
+  std::ofstream(lab_->dir() / "nolocal.textproto") << text;
+  o = RunIn(lab_->dir() / "nolocal.textproto", dir, 14);
+  EXPECT_EQ(o.code, 2) << o.output;
+  EXPECT_NE(o.output.find("no host is the launcher's own"), std::string::npos) << o.output;
   EXPECT_FALSE(fs::exists(dir));
   ExpectEveryHostEmpty();
 }

@@ -58,9 +58,10 @@ class NetnsLab {
   bool Cut(int i) { return Shell("/usr/sbin/ip link set " + BridgePort(i) + " down").code == 0; }
   bool Heal(int i) { return Shell("/usr/sbin/ip link set " + BridgePort(i) + " up").code == 0; }
 
-  // A hosts file: host 0 local (the launcher's, with the world), the others
-  // over ssh with the lab's key, flotilla from `install_dir`.
-  fs::path WriteHosts(const std::string& name, const std::string& install_dir) const {
+  // A hosts file: host 0 ("a") local, the launcher's, the others over ssh
+  // with the lab's key, flotilla from `install_dir`; the world on
+  // `world_host` ("a" when empty).
+  fs::path WriteHosts(const std::string& name, const std::string& install_dir, const std::string& world_host = "") const {
     std::ostringstream t;
     for (int i = 0; i < hosts_; ++i) {
       t << "host {\n  name: \"" << static_cast<char>('a' + i) << "\"\n  address: \"" << address(i) << "\"\n";
@@ -73,6 +74,7 @@ class NetnsLab {
       }
       t << "}\n";
     }
+    if (!world_host.empty()) t << "world_host: \"" << world_host << "\"\n";
     const fs::path p = dir_ / name;
     std::ofstream(p) << t.str();
     return p;
