@@ -7,7 +7,9 @@
 //   2. 150 robot processes, 50 a host: discovery time, the yield, the hop
 //      of a link message on the bus (every one relayed by the world on
 //      host a: two crossings) beside it;
-//   3. the scaling mode: 3,000 robots in 30 processes of 100, 10 a host.
+//   3. the same swarm with its world on host b (the launcher, and its
+//      observer, on a): discovery and the hop against 2's, as ratios;
+//   4. the scaling mode: 3,000 robots in 30 processes of 100, 10 a host.
 //
 //   build/default/tests/bench/hosts_bench [--quick]   (--quick: 48 processes, 600 robots)
 #include <cstdio>
@@ -62,8 +64,9 @@ double DdsperfOneWayUs(const NetnsLab& lab, int domain, const std::string& rate 
   return p50[p50.size() / 2];
 }
 
-nlohmann::json Swarm(const NetnsLab& lab, const std::string& name, const std::vector<std::string>& args) {
-  const fs::path hosts = lab.WriteHosts("hosts.textproto", fs::path(kBin).parent_path().string());
+nlohmann::json Swarm(const NetnsLab& lab, const std::string& name, const std::vector<std::string>& args,
+                     const std::string& world_host = "") {
+  const fs::path hosts = lab.WriteHosts("hosts.textproto", fs::path(kBin).parent_path().string(), world_host);
   const fs::path dir = FreshDir("hosts-bench-" + name);
   const Outcome o = Shell(lab.In(0, kBin + " run " + kSrc + "/deploy/scenarios/swarm_chain.textproto --hosts " +
                                         hosts.string() + " --out " + dir.string() + " --no-record" + Join(args)));
@@ -97,8 +100,9 @@ int main(int argc, char** argv) {
 
   const int processes = quick ? 48 : 150;
   std::printf("2. %d robot processes over 3 hosts (%d a host), the chain, 100x real time\n", processes, processes / 3);
-  const nlohmann::json s = Swarm(lab, "p", {"--modules", std::to_string(processes), "--rtf", "100", "--time-limit",
-                                            "3000", "--retry", "5", "--latch-timeout", "300", "--domain", "9"});
+  const std::vector<std::string> chain = {"--modules", std::to_string(processes), "--rtf", "100", "--time-limit",
+                                          "3000", "--retry", "5", "--latch-timeout", "300", "--domain", "9"};
+  const nlohmann::json s = Swarm(lab, "p", chain);
   if (!s.is_null()) {
     const double bus50 = Num(s, {"link", "bus_hop_wall_s", "p50"}) * 1e6, bus99 = Num(s, {"link", "bus_hop_wall_s", "p99"}) * 1e6;
     std::printf("   exit %.0f; discovered in %.2f s; yield %.0f of %.0f in %.0f s simulated (%.1f s wall); "
@@ -111,8 +115,20 @@ int main(int argc, char** argv) {
                 bus50, bus99, bus50 / before, bus50 / before_idle);
   }
 
+  std::printf("3. the same with the world on host b\n");
+  const nlohmann::json b = Swarm(lab, "b", chain, "b");
+  if (!s.is_null() && !b.is_null()) {
+    const double bus50 = Num(b, {"link", "bus_hop_wall_s", "p50"}) * 1e6;
+    std::printf("   exit %.0f; discovered in %.2f s (%.2fx 2's); yield %.0f of %.0f in %.0f s simulated; bus hop p50 "
+                "%.0f us (%.2fx 2's)\n",
+                Num(b, {"exit_code"}), Num(b, {"world", "discovery_wall_s"}),
+                Num(b, {"world", "discovery_wall_s"}) / Num(s, {"world", "discovery_wall_s"}),
+                Num(b, {"world", "final_yield"}), Num(b, {"world", "max_yield"}), Num(b, {"world", "sim_s"}), bus50,
+                bus50 / (Num(s, {"link", "bus_hop_wall_s", "p50"}) * 1e6));
+  }
+
   const int robots = quick ? 600 : 3000;
-  std::printf("3. scaling mode: %d robots in %d processes of 100 over 3 hosts, 50x real time\n", robots, robots / 100);
+  std::printf("4. scaling mode: %d robots in %d processes of 100 over 3 hosts, 50x real time\n", robots, robots / 100);
   const nlohmann::json k = Swarm(lab, "k", {"--modules", std::to_string(robots), "--robots-per-process", "100", "--rtf",
                                             "50", "--encounter-rate", "20", "--time-limit", "2000", "--domain", "9"});
   if (!k.is_null()) {
