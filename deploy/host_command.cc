@@ -139,7 +139,6 @@ Status StartAgent(const pb::HostLaunch& launch, const fs::path& dir, int h, Proc
 // world.log; it writes world.json and history.pb into this folder.
 Status StartWorld(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply) {
   const fs::path world = ProgramDir() / "flotilla-world";
-  if (access(world.c_str(), X_OK) != 0) return Status::NotFound(world.string() + " is missing on this host");
   const std::vector<std::string> argv = {world.string(), "--plan", (dir / "plan.textproto").string(), "--log-level",
                                          launch.log_level().empty() ? "info" : launch.log_level(),
                                          "--dds-config", (dir / "dds-world.xml").string()};
@@ -151,7 +150,9 @@ Status StartWorld(const pb::HostLaunch& launch, const fs::path& dir, ProcessGrou
 
 Status StartAgents(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply,
                    const std::atomic<bool>& stop) {
-  const fs::path agent = ProgramDir() / "flotilla-agent";
+  // Every program this host runs is there, before any starts.
+  const fs::path agent = ProgramDir() / "flotilla-agent", world = ProgramDir() / "flotilla-world";
+  if (launch.world() && access(world.c_str(), X_OK) != 0) return Status::NotFound(world.string() + " is missing on this host");
   if (launch.processes() > 0 && access(agent.c_str(), X_OK) != 0) {
     return Status::NotFound(agent.string() + " is missing on this host");
   }

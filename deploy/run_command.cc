@@ -495,6 +495,16 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
   return Status::Ok();
 }
 
+// What a process said last in its log (its reason to end, mostly).
+std::string LastLogLine(const fs::path& log_path) {
+  std::ifstream log(log_path);
+  std::string line, last;
+  while (std::getline(log, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
 // The dashboard's URL, once the monitor listens (it writes monitor.url).
 StatusOr<std::string> WaitForDashboard(const Launch& l, ProcessGroup& group) {
   const fs::path file = l.run_dir / "monitor.url";
@@ -506,11 +516,7 @@ StatusOr<std::string> WaitForDashboard(const Launch& l, ProcessGroup& group) {
     if (group.children()[l.monitor].exited) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  std::ifstream log(l.run_dir / "monitor.log");
-  std::string line, last;
-  while (std::getline(log, line)) {
-    if (!line.empty()) last = line;
-  }
+  const std::string last = LastLogLine(l.run_dir / "monitor.log");
   return Status::Unavailable("the dashboard did not start" + (last.empty() ? std::string() : ": " + last));
 }
 
@@ -641,8 +647,10 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
   const WorldProcess::State world = l.world.Of(group, l.remotes);
   if (world.session_lost) {
     const RemoteHost& r = l.remotes[l.world.host()];
+    const fs::path log = l.run_dir / ("host-" + r.name() + ".log");
+    const std::string said = LastLogLine(log);
     err << "flotilla run: the session with the world's host " << r.name() << " was lost" << (clock_ran ? " mid-run" : "")
-        << "; see " << (l.run_dir / ("host-" + r.name() + ".log")).string() << "\n";
+        << (said.empty() ? "" : " (" + said + ")") << "; see " << log.string() << "\n";
   } else if (world.signal && clock_ran) {
     err << "flotilla run: the world died mid-run (" << strsignal(world.signal) << "); see "
         << (l.run_dir / "world.log").string() << (l.world.remote() ? " (sent back by its host)" : "") << "\n";
@@ -652,11 +660,13 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
 
 // The world stopped the clock; the agents follow, on every host. Those
 // that do not are stopped; then each remote host sends its files.
-void StopAgents(Launch& l, ProcessGroup& group) {
+void StopAgents(Launch& l, ProcessGroup& group, bool clock_ran) {
   // A world that died stops no clock: its agents see it gone only once its
-  // participant's lease (Cyclone's 10 s) and their grace (5 s) have passed.
+  // participant's lease (Cyclone's 10 s) and their grace (5 s) have passed;
+  // before its clock ran they wait for a clock that never comes.
   const WorldProcess::State world = l.world.Of(group, l.remotes);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(world.signal ? 25 : 10);
+  const int wait_s = world.signal ? (clock_ran ? 25 : 0) : 10;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(wait_s);
   auto local_agent = [&](size_t i) { return i >= static_cast<size_t>(l.agents_from) && !IsSession(l, static_cast<int>(i)); };
   auto agents_running = [&] {
     group.Reap();
@@ -915,7 +925,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     if (a.format == "text") out << "  dashboard " << l.dashboard_url << "\n" << std::flush;
   }
   const Watched w = Watch(a, l, group, *observer, interrupt.interrupted(), out, err);
-  StopAgents(l, group);
+  StopAgents(l, group, w.clock_ran);
   StopMonitor(a, l, group, interrupt.interrupted(), out);
   const int code = OutcomeCode(l, group, w, interrupt.interrupted().load());
 

@@ -284,6 +284,18 @@ TEST_F(HostsTest, AHostUnreachableWithoutFlotillaOrOfAnotherVersionFailsBeforeAn
             std::string::npos)
       << o.output;
   EXPECT_FALSE(fs::exists(dir));
+  // flotilla there, but not its world: the world's host says so, and the
+  // swarm never runs.
+  const fs::path bare = lab_->dir() / "bare";
+  fs::create_directories(bare);
+  fs::copy_file(kBin, bare / "flotilla", fs::copy_options::overwrite_existing);
+  o = RunIn(lab_->WriteHosts("bare.textproto", bare.string(), "b"), dir, 14);
+  EXPECT_EQ(o.code, 4) << o.output;
+  EXPECT_NE(o.output.find("the session with the world's host b was lost (flotilla host: " + (bare / "flotilla-world").string() +
+                          " is missing on this host)"),
+            std::string::npos)
+      << o.output;
+  fs::remove_all(dir);
   // A bad hosts file: named at its line.
   std::ofstream(lab_->dir() / "typo.textproto") << "host { name: \"a\" address: \"" << lab_->address(0)
                                                  << "\" local {} }\nhost { name: \"b\" adress: \"x\" }\n";
