@@ -78,8 +78,8 @@ StatusOr<pb::HostLaunch> TakeLaunch(int in_fd) {
   auto plan = ParseRunPlan(launch->plan().SerializeAsString(), "the launch's plan");
   if (!plan.ok()) return plan.status();
   const uint64_t end = uint64_t{launch->first_process()} + launch->processes();
-  // The world's host may run no agent; every other runs some.
-  if ((launch->processes() == 0 && !launch->world()) || end > static_cast<uint64_t>(plan->hosts())) {
+  // The world's or the monitor's host may run no agent; every other runs some.
+  if ((launch->processes() == 0 && !launch->world() && !launch->has_monitor()) || end > static_cast<uint64_t>(plan->hosts())) {
     return Status::InvalidArgument("agent processes " + std::to_string(launch->first_process()) + ".." +
                                    std::to_string(end) + " are not the plan's (0.." + std::to_string(plan->hosts()) + ")");
   }
@@ -148,13 +148,38 @@ Status StartWorld(const pb::HostLaunch& launch, const fs::path& dir, ProcessGrou
   return Status::Ok();
 }
 
+// The run's monitor, first of all (the recording starts with the run),
+// its log monitor.log; its dashboard on this host's loopback, which the
+// launcher forwards through the ssh session.
+Status StartMonitor(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply) {
+  const pb::MonitorLaunch& m = launch.monitor();
+  std::vector<std::string> argv = {(ProgramDir() / "flotilla-monitor").string(), dir.string(), "--log-level", "info"};
+  if (m.web()) {
+    argv.insert(argv.end(), {"--listen", "127.0.0.1:" + std::to_string(m.port())});
+  } else {
+    argv.push_back("--no-web");
+  }
+  if (m.record()) {
+    argv.insert(argv.end(), {"--record", (dir / "recording.mcap").string()});
+    if (m.record_links()) argv.push_back("--record-links");
+  }
+  auto r = group.Spawn(kMonitorName, argv, (dir / "monitor.log").string());
+  if (!r.ok()) return r.status();
+  reply.Say(StartedLine(kMonitorName, group.children()[*r].pid));
+  return Status::Ok();
+}
+
 Status StartAgents(const pb::HostLaunch& launch, const fs::path& dir, ProcessGroup& group, Reply& reply,
                    const std::atomic<bool>& stop) {
   // Every program this host runs is there, before any starts.
-  const fs::path agent = ProgramDir() / "flotilla-agent", world = ProgramDir() / "flotilla-world";
-  if (launch.world() && access(world.c_str(), X_OK) != 0) return Status::NotFound(world.string() + " is missing on this host");
-  if (launch.processes() > 0 && access(agent.c_str(), X_OK) != 0) {
-    return Status::NotFound(agent.string() + " is missing on this host");
+  for (const auto& [needed, program] : {std::pair{launch.has_monitor(), "flotilla-monitor"},
+                                       std::pair{launch.world(), "flotilla-world"},
+                                       std::pair{launch.processes() > 0, "flotilla-agent"}}) {
+    const fs::path path = ProgramDir() / program;
+    if (needed && access(path.c_str(), X_OK) != 0) return Status::NotFound(path.string() + " is missing on this host");
+  }
+  if (launch.has_monitor()) {
+    if (Status st = StartMonitor(launch, dir, group, reply); !st.ok()) return st;
   }
   if (launch.world()) {
     if (Status st = StartWorld(launch, dir, group, reply); !st.ok()) return st;
@@ -180,8 +205,9 @@ std::vector<std::string> SayEnded(ProcessGroup& group, Reply& reply, std::vector
     if (!c.exited || said[i]) continue;
     said[i] = true;
     reply.Say(EndedLine(c.name, c.exit_code, c.signal));
-    // The world ends once, and is never started again.
-    if ((c.signal != 0 || c.exit_code != kExitDone) && c.name != kWorldName) early.push_back(c.name);
+    // The world and the monitor end once, and are never started again.
+    const bool agent = c.name != kWorldName && c.name != kMonitorName;
+    if ((c.signal != 0 || c.exit_code != kExitDone) && agent) early.push_back(c.name);
   }
   return early;
 }
@@ -202,8 +228,17 @@ void Supervise(const pb::HostLaunch& launch, const fs::path& dir, int in_fd, Pro
                std::vector<bool>& said, const std::atomic<bool>& interrupted) {
   const double lease = launch.plan().liveliness_lease_s() > 0 ? launch.plan().liveliness_lease_s() : 1;
   RestartSchedule restarts(launch.plan().restart(), lease);
+  bool url_said = !launch.has_monitor() || !launch.monitor().web();
   while (!interrupted.load() && !InputClosed(in_fd, 100)) {
     const auto now = RestartSchedule::Clock::now();
+    if (!url_said) {
+      std::ifstream in(dir / kDashboardUrlFile);
+      std::string url;
+      if (in && std::getline(in, url) && !url.empty()) {
+        reply.Say(FileFrame(kDashboardUrlFile, url + "\n"));
+        url_said = true;
+      }
+    }
     for (const std::string& name : SayEnded(group, reply, said)) {
       if (restarts.Ended(name, now)) spdlog::warn("{} ended early: started again in {:.0f} s", name, restarts.wait_s());
     }
@@ -226,25 +261,35 @@ void StopAgents(ProcessGroup& group, Reply& reply, std::vector<bool>& said) {
   SayEnded(group, reply, said);
 }
 
-// Every log and report of the processes, back to the launcher's run folder.
-void SendFiles(const fs::path& dir, Reply& reply) {
+// Every log and report of the processes, back to the launcher's run
+// folder. False when one is kept here instead (a recording too large to
+// send: cut, it would be no recording).
+bool SendFiles(const fs::path& dir, Reply& reply) {
   std::vector<fs::path> files;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
     const bool agents = n.rfind("agent-", 0) == 0 && (e.path().extension() == ".log" || e.path().extension() == ".json");
-    if (e.is_regular_file() && (agents || IsWorldFile(n))) files.push_back(e.path());
+    if (e.is_regular_file() && (agents || IsWorldFile(n) || IsMonitorFile(n))) files.push_back(e.path());
   }
+  bool all = true;
   std::sort(files.begin(), files.end());
   for (const fs::path& f : files) {
     std::ifstream in(f, std::ios::binary);
     std::ostringstream text;
     text << in.rdbuf();
     std::string content = text.str();
+    if (content.size() > kMaxHostFileBytes && f.extension() != ".log") {
+      spdlog::error("{} is {} bytes, more than a host sends back ({}): it stays in {}", f.filename().string(),
+                    content.size(), kMaxHostFileBytes, dir.string());
+      all = false;
+      continue;
+    }
     if (content.size() > kMaxHostFileBytes) content.resize(kMaxHostFileBytes);  // a runaway log: its start
     reply.Say(FileFrame(f.filename().string(), content));
   }
   reply.Say(kDoneLine);
+  return all;
 }
 
 }  // namespace
@@ -262,7 +307,8 @@ int RunHost(const HostArgs& a, int in_fd, int out_fd, std::ostream& err) {
     err << "flotilla host: " << dir.status().message() << "\n";
     return ExitCodeFor(dir.status());
   }
-  spdlog::info("host {}: {}agent processes {}..{} in {}", launch->host(), launch->world() ? "the world and " : "",
+  spdlog::info("host {}: {}{}agent processes {}..{} in {}", launch->host(), launch->has_monitor() ? "the monitor, " : "",
+               launch->world() ? "the world and " : "",
                launch->first_process(), launch->first_process() + launch->processes() - 1, dir->string());
   Reply reply(out_fd);
   ProcessGroup group;
@@ -276,8 +322,8 @@ int RunHost(const HostArgs& a, int in_fd, int out_fd, std::ostream& err) {
     if (interrupt.interrupted().load()) code = kExitInterrupted;
   }
   StopAgents(group, reply, said);
-  SendFiles(*dir, reply);
-  if (!a.keep && reply.ok()) {
+  const bool sent = SendFiles(*dir, reply);
+  if (!a.keep && reply.ok() && sent) {
     std::error_code ec;
     fs::remove_all(*dir, ec);
   } else {

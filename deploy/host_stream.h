@@ -41,6 +41,11 @@ inline constexpr char kWorldName[] = "world";
 inline bool IsWorldFile(const std::string& name) {
   return name == "world.log" || name == "world.json" || name == "history.pb";
 }
+// The same for the monitor (HostLaunch.monitor). Its dashboard's URL is
+// said as the file monitor.url, sent as soon as the monitor wrote it.
+inline constexpr char kMonitorName[] = "monitor";
+inline constexpr char kDashboardUrlFile[] = "monitor.url";
+inline bool IsMonitorFile(const std::string& name) { return name == "monitor.log" || name == "recording.mcap"; }
 
 // A file name a host may send back or be sent: letters, digits, ._- in
 // '/'-separated parts, none empty, "." or "..", none leading '-'.

@@ -155,15 +155,19 @@ Status CheckHostsReady(const std::vector<HostSpec>& hosts, double timeout_s) {
   return first.code() == Status::Code::kUnavailable ? Status::Unavailable(all) : Status::FailedPrecondition(all);
 }
 
-RemoteHost::RemoteHost(std::string name, int ssh, int processes, bool runs_world, ProcessGroup::Pipes pipes)
-    : name_(name), ssh_(ssh), processes_(processes), runs_world_(runs_world), to_(pipes.to_child), from_(pipes.from_child), reader_(name) {}
+RemoteHost::RemoteHost(std::string name, int ssh, int processes, bool runs_world, bool runs_monitor,
+                       ProcessGroup::Pipes pipes)
+    : name_(name), ssh_(ssh), processes_(processes), runs_world_(runs_world), runs_monitor_(runs_monitor), to_(pipes.to_child), from_(pipes.from_child), reader_(name) {}
 
 RemoteHost::RemoteHost(RemoteHost&& o) noexcept
     : name_(std::move(o.name_)),
       ssh_(o.ssh_),
       processes_(o.processes_),
       runs_world_(o.runs_world_),
+      runs_monitor_(o.runs_monitor_),
       world_(std::move(o.world_)),
+      monitor_(std::move(o.monitor_)),
+      dashboard_url_(std::move(o.dashboard_url_)),
       first_(o.first_),
       to_(o.to_),
       from_(o.from_),
@@ -181,12 +185,16 @@ RemoteHost::~RemoteHost() {
 }
 
 StatusOr<RemoteHost> RemoteHost::Start(ProcessGroup& group, const HostSpec& host, const pb::HostLaunch& launch,
-                                       const std::string& log_path) {
+                                       const std::string& log_path, const std::string& forward) {
   ProcessGroup::Pipes pipes;
-  auto c = group.SpawnPiped("host-" + host.name, SshArgv(host, {RemoteFlotilla(host), "--log-level", "info", "host"}),
-                            log_path, pipes);
+  std::vector<std::string> argv = SshArgv(host, {RemoteFlotilla(host), "--log-level", "info", "host"});
+  if (!forward.empty()) {
+    // Before the destination: a forward that cannot be made fails the session.
+    argv.insert(argv.begin() + 1, {"-L", forward, "-o", "ExitOnForwardFailure=yes"});
+  }
+  auto c = group.SpawnPiped("host-" + host.name, argv, log_path, pipes);
   if (!c.ok()) return c.status();
-  RemoteHost r(host.name, *c, static_cast<int>(launch.processes()), launch.world(), pipes);
+  RemoteHost r(host.name, *c, static_cast<int>(launch.processes()), launch.world(), launch.has_monitor(), pipes);
   r.first_ = static_cast<int>(launch.first_process());
   // The launch fits the pipe or not; either way it is written whole
   // (blocking), before the descriptor turns non-blocking for reading.
@@ -235,17 +243,20 @@ bool RemoteHost::ReadSome(int wait_ms, std::vector<HostEvent>& out) {
 void RemoteHost::Take(HostEvent& e, std::vector<HostEvent>* ended) {
   switch (e.kind) {
     case HostEvent::Kind::kStarted:
-      if (runs_world_ && e.name == kWorldName) {
-        world_ = {e.name, e.pid};
+      if (IsRole(e.name)) {
+        (e.name == kWorldName ? world_ : monitor_) = {e.name, e.pid};
       } else {
         agents_.push_back({e.name, e.pid});
       }
       break;
     case HostEvent::Kind::kEnded:
-      if (runs_world_ && e.name == kWorldName && !world_.ended) {
-        world_.ended = true;
-        world_.exit_code = e.exit_code;
-        world_.signal = e.signal;
+      if (IsRole(e.name)) {
+        Agent& role = e.name == kWorldName ? world_ : monitor_;
+        if (!role.ended) {
+          role.ended = true;
+          role.exit_code = e.exit_code;
+          role.signal = e.signal;
+        }
       }
       for (auto it = agents_.rbegin(); it != agents_.rend(); ++it) {
         if (it->name != e.name || it->ended) continue;
@@ -256,7 +267,13 @@ void RemoteHost::Take(HostEvent& e, std::vector<HostEvent>* ended) {
       }
       if (ended) ended->push_back(e);
       break;
-    case HostEvent::Kind::kFile: files_.push_back(std::move(e)); break;
+    case HostEvent::Kind::kFile:
+      if (runs_monitor_ && e.name == kDashboardUrlFile) {
+        dashboard_url_ = e.content.substr(0, e.content.find('\n'));
+      } else {
+        files_.push_back(std::move(e));
+      }
+      break;
     case HostEvent::Kind::kDone: done_ = true; break;
   }
 }
@@ -281,6 +298,7 @@ void RemoteHost::Stop() {
 
 bool RemoteHost::OwnFile(const std::string& name) const {
   if (runs_world_ && IsWorldFile(name)) return true;
+  if (runs_monitor_ && IsMonitorFile(name)) return true;
   for (int h = first_; h < first_ + processes_; ++h) {
     const std::string agent = "agent-" + std::to_string(h);
     if (name == agent + ".log" || name == agent + ".json") return true;

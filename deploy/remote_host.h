@@ -31,8 +31,9 @@ class RemoteHost {
  public:
   // Starts ssh and sends the launch; ssh's stderr (and the supervisor's
   // log) goes to `log_path`.
+  // `forward`: ssh's -L (LOCAL:HOST:PORT) for a monitor's dashboard, or empty.
   static StatusOr<RemoteHost> Start(ProcessGroup& group, const HostSpec& host, const pb::HostLaunch& launch,
-                                    const std::string& log_path);
+                                    const std::string& log_path, const std::string& forward = "");
   RemoteHost(RemoteHost&& other) noexcept;
   RemoteHost& operator=(RemoteHost&&) = delete;
   RemoteHost(const RemoteHost&) = delete;
@@ -62,12 +63,21 @@ class RemoteHost {
   // until the host said it started.
   bool runs_world() const { return runs_world_; }
   const Agent* world() const { return world_.name.empty() ? nullptr : &world_; }
+  // The same for the run's monitor (HostLaunch.monitor), and its
+  // dashboard's URL on that host once it said it (empty until then).
+  bool runs_monitor() const { return runs_monitor_; }
+  const Agent* monitor() const { return monitor_.name.empty() ? nullptr : &monitor_; }
+  const std::string& dashboard_url() const { return dashboard_url_; }
+  // A role (the world, the monitor) this host runs: what it said of it.
+  bool IsRole(const std::string& name) const {
+    return (runs_world_ && name == kWorldName) || (runs_monitor_ && name == kMonitorName);
+  }
   int running() const;  // started and not ended
   bool all_started() const { return static_cast<int>(agents_.size()) >= processes_; }
   bool lost() const { return lost_; }  // its session broke (ssh ended, or said nonsense)
 
  private:
-  RemoteHost(std::string name, int ssh, int processes, bool runs_world, ProcessGroup::Pipes pipes);
+  RemoteHost(std::string name, int ssh, int processes, bool runs_world, bool runs_monitor, ProcessGroup::Pipes pipes);
   // Reads what is there within `wait_ms`; false once the stream ended.
   bool ReadSome(int wait_ms, std::vector<HostEvent>& out);
   bool OwnFile(const std::string& name) const;
@@ -75,8 +85,9 @@ class RemoteHost {
   std::string name_;
   int ssh_ = -1;
   int processes_ = 0;
-  bool runs_world_ = false;
-  Agent world_;
+  bool runs_world_ = false, runs_monitor_ = false;
+  Agent world_, monitor_;
+  std::string dashboard_url_;
   int first_ = 0;  // its first agent process
   int to_ = -1, from_ = -1;
   HostStreamReader reader_;

@@ -105,7 +105,7 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_flag("!--no-record", a.record, "Do not record the run (recording.mcap in the run folder)");
   cmd->add_flag("--record-links", a.record_links, "Record every link message too (many)");
   cmd->add_option("--hosts", a.hosts_path,
-                  "Run over several hosts (a hosts file, deploy/hosts/*.textproto): the world on its world_host, the recording here, "
+                  "Run over several hosts (a hosts file, deploy/hosts/*.textproto): the world and the monitor on their hosts (world_host, monitor_host), "
                   "the agents placed on the hosts and started over ssh, every file collected into the run folder");
   cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: cyclonedds.xml beside flotilla)");
   cmd->add_option("--process-log-level", a.log_level, "Log level of the world and agent processes")
@@ -161,7 +161,9 @@ struct Launch {
   int hosts = 0, max_yield = 0;  // hosts: agent processes
   std::vector<std::string> world_dds, agent_dds;  // --dds-config arguments (hub discovery)
   WorldProcess world;  // a child of the group, or a remote host's
-  int monitor = -1;    // the monitor's index in the group (dashboard, recording), -1 if none
+  int monitor = -1;    // the monitor's index in the group (dashboard, recording), -1 if none or remote
+  int monitor_remote = -1;  // the remote host (in `remotes`) that runs it, -1 if none
+  int dashboard_port = 0, dashboard_remote_port = 0;  // a remote dashboard's, forwarded over ssh
   int agents_from = 1;
   fs::path recording;  // empty: not recorded
   std::string dashboard_url;
@@ -176,6 +178,7 @@ struct Launch {
   int local_first = 0, local_processes = 0;  // the agent processes this launcher starts
   std::vector<std::string> remote_dds;       // per host: its agents' Cyclone configuration
   std::string remote_world_dds;              // the world's, on a remote world host
+  std::vector<std::string> remote_observer_dds;  // a remote monitor's, one per observer index
   std::vector<RemoteHost> remotes;
   // Swarm.restart "fresh": the local agents' command lines, to start again.
   std::map<std::string, std::vector<std::string>> agent_argv;
@@ -230,19 +233,15 @@ Status PlaceOnHosts(const RunArgs& a, Launch& l) {
   if (a.hosts_path.empty()) return Status::Ok();
   auto machines = LoadHosts(a.hosts_path);
   if (!machines.ok()) return machines.status();
-  // The launcher's observer, and the monitor beside it, bind the local
-  // host's address; the world may run on any host.
+  // The launcher's own observer binds the local host's address; the world
+  // and the monitor may run on any host.
   for (size_t i = 0; i < machines->hosts.size(); ++i) {
     if (machines->hosts[i].local) l.local_host = static_cast<int>(i);
   }
   if (l.local_host < 0) {
     return Status::InvalidArgument(a.hosts_path +
                                    ": no host is the launcher's own (local {}): its address is where the launcher "
-                                   "and the monitor meet the swarm");
-  }
-  if (const HostSpec& m = machines->hosts[machines->monitor]; !m.local) {
-    return Status::InvalidArgument(a.hosts_path + ": host " + m.name +
-                                   " runs the monitor, which runs beside the launcher: make it the local {} host");
+                                   "meets the swarm");
   }
   auto placement = PlaceRobots(*machines, s.agent.modules, k);
   if (!placement.ok()) return placement.status();
@@ -315,16 +314,21 @@ Status ConfigureDds(Launch& l) {
   if (!l.setup->swarm.hub) return Status::Ok();
   const int d = static_cast<int>(l.domain);
   // Over several hosts every process binds its host's address and peers
-  // with the world's host and the observers' (the launcher's own).
+  // with the world's host and the monitor's (where the observer indexes
+  // are; the launcher's own observer peers only the world).
   HubNetwork here;
   if (l.machines) {
     const std::string& hub = l.machines->hosts[l.machines->world].address;
     const std::string& mine = l.machines->hosts[l.local_host].address;
-    here = {mine, hub, mine};
+    const std::string& observers = l.machines->hosts[l.machines->monitor].address;
+    here = {mine, hub, observers};
     for (const HostSpec& h : l.machines->hosts) {
-      l.remote_dds.push_back(HubConfig(HubRole::kAgent, d, 1, {h.address, hub, mine}));
+      l.remote_dds.push_back(HubConfig(HubRole::kAgent, d, 1, {h.address, hub, observers}));
     }
-    l.remote_world_dds = HubConfig(HubRole::kWorld, d, 1, {hub, hub, mine});
+    l.remote_world_dds = HubConfig(HubRole::kWorld, d, 1, {hub, hub, observers});
+    for (int k = 1; k <= kObserverSlots; ++k) {
+      l.remote_observer_dds.push_back(HubConfig(HubRole::kObserver, d, k, {observers, hub, observers}));
+    }
   }
   const fs::path world = l.run_dir / "dds-world.xml", agent = l.run_dir / "dds-agent.xml";
   if (Status st = WriteFileAtomically(world.string(), HubConfig(HubRole::kWorld, d, 1, here)); !st.ok()) return st;
@@ -353,18 +357,44 @@ bool PortFree(int port) {
   return ok;
 }
 
+// A loopback port nobody listens on now (the kernel's pick).
+int FreePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return 0;
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof sa;
+  int port = 0;
+  if (bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0 &&
+      getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0) {
+    port = ntohs(sa.sin_port);
+  }
+  close(fd);
+  return port;
+}
+
 // Which process is which, for whoever wants to look (or to kill one): name,
 // pid and, over several hosts, the host of a remote one.
 void WriteProcessList(const Launch& l, const ProcessGroup& group) {
   std::string pids;
   for (const ProcessGroup::Child& c : group.children()) pids += c.name + " " + std::to_string(c.pid) + "\n";
   for (const RemoteHost& r : l.remotes) {
-    if (const RemoteHost::Agent* w = r.world()) pids += w->name + " " + std::to_string(w->pid) + " " + r.name() + "\n";
+    for (const RemoteHost::Agent* role : {r.world(), r.monitor()}) {
+      if (role) pids += role->name + " " + std::to_string(role->pid) + " " + r.name() + "\n";
+    }
     for (const RemoteHost::Agent& e : r.agents()) pids += e.name + " " + std::to_string(e.pid) + " " + r.name() + "\n";
   }
   if (Status st = WriteFileAtomically((l.run_dir / "processes.txt").string(), pids); !st.ok()) {
     spdlog::warn("{}", st.message());
   }
+}
+
+void AddFile(const std::string& path, const std::string& content, bool secret, pb::HostLaunch& launch) {
+  pb::HostFile* f = launch.add_file();
+  f->set_path(path);
+  f->set_content(content);
+  f->set_secret(secret);
 }
 
 // A file of the run folder, for a remote host.
@@ -373,12 +403,10 @@ Status AddRunFile(const Launch& l, const std::string& path, bool secret, pb::Hos
   if (!in) return Status::NotFound((l.run_dir / path).string() + " is missing");
   std::ostringstream text;
   text << in.rdbuf();
-  pb::HostFile* f = launch.add_file();
-  f->set_path(path);
-  f->set_content(text.str());
-  f->set_secret(secret);
+  AddFile(path, text.str(), secret, launch);
   return Status::Ok();
 }
+
 
 // What a remote host's supervisor is sent: the plan, its processes, its
 // DDS configuration and, in a secure run, its agents' credentials; on the
@@ -393,15 +421,28 @@ StatusOr<pb::HostLaunch> LaunchOf(const RunArgs& a, const Launch& l, const Place
   launch.set_processes(static_cast<uint32_t>(p.processes));
   launch.set_dds_config(l.remote_dds[p.host]);
   launch.set_log_level(a.log_level);
-  const bool world = l.world.remote() && p.host == l.machines->world;
+  const bool world = !l.machines->hosts[l.machines->world].local && p.host == l.machines->world;
+  const bool monitor = (a.dashboard || a.record) && !l.machines->hosts[l.machines->monitor].local &&
+                       p.host == l.machines->monitor;
   if (world) {
     launch.set_world(true);
     launch.set_world_dds_config(l.remote_world_dds);
+  }
+  if (monitor) {
+    pb::MonitorLaunch* m = launch.mutable_monitor();
+    m->set_record(a.record);
+    m->set_record_links(a.record_links);
+    m->set_web(a.dashboard);
+    m->set_port(static_cast<uint32_t>(l.dashboard_remote_port));
+    for (int k = 1; k <= kObserverSlots; ++k) AddFile(ObserverConfigName(k), l.remote_observer_dds[k - 1], false, launch);
+  }
+  if (world || monitor) {
     if (Status st = AddRunFile(l, "control.key", true, launch); !st.ok()) return st;
   }
   if (!l.setup->swarm.security) return launch;
   std::vector<SecureProcess> roles;
   if (world) roles.push_back({SecureRole::kWorld, 0});
+  if (monitor) roles.push_back({SecureRole::kMonitor, 0});
   for (int h = p.first_process; h < p.first_process + p.processes; ++h) roles.push_back({SecureRole::kAgent, h});
   std::vector<std::pair<std::string, bool>> files = {{"ca.pem", false}, {"governance.p7s", false}};
   for (const SecureProcess& role : roles) {
@@ -420,16 +461,46 @@ Status StartRemote(const RunArgs& a, Launch& l, ProcessGroup& group, const Place
   const HostSpec& h = l.machines->hosts[p.host];
   auto launch = LaunchOf(a, l, p);
   if (!launch.ok()) return launch.status();
-  auto r = RemoteHost::Start(group, h, *launch, (l.run_dir / ("host-" + h.name + ".log")).string());
+  const std::string forward = launch->has_monitor() && launch->monitor().web()
+                                  ? "127.0.0.1:" + std::to_string(l.dashboard_port) + ":127.0.0.1:" +
+                                        std::to_string(l.dashboard_remote_port)
+                                  : "";
+  auto r = RemoteHost::Start(group, h, *launch, (l.run_dir / ("host-" + h.name + ".log")).string(), forward);
   if (!r.ok()) return r.status();
   l.remotes.push_back(std::move(r).value());
   return Status::Ok();
 }
 
-// The remote world's host, first of the remotes (its agents wait for it).
-Status StartRemoteWorld(const RunArgs& a, Launch& l, ProcessGroup& group) {
-  l.world = WorldProcess::Remote(static_cast<int>(l.remotes.size()));
-  return StartRemote(a, l, group, l.placement[l.machines->world]);
+int RemoteIndex(const Launch& l, int host) {
+  for (size_t i = 0; i < l.remotes.size(); ++i) {
+    if (l.remotes[i].name() == l.machines->hosts[host].name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+// A remote monitor's host first (the recording starts with the run), then
+// a remote world's (its agents wait for it); one session if one host runs
+// both. Its dashboard's port there is forwarded from a free one here.
+Status StartRemoteRoles(const RunArgs& a, Launch& l, ProcessGroup& group) {
+  if (!l.machines) return Status::Ok();
+  const int monitor = l.machines->monitor, world = l.machines->world;
+  if ((a.dashboard || a.record) && !l.machines->hosts[monitor].local) {
+    if (a.dashboard) {
+      const int asked = std::stoi(a.dashboard_port);  // checked by the command line
+      l.dashboard_port = asked == 0 || (a.dashboard_port == "8350" && !PortFree(asked)) ? FreePort() : asked;
+      l.dashboard_remote_port = asked == 0 ? l.dashboard_port : asked;
+    }
+    if (Status st = StartRemote(a, l, group, l.placement[monitor]); !st.ok()) return st;
+    l.monitor_remote = static_cast<int>(l.remotes.size()) - 1;
+    l.recording = a.record ? l.run_dir / "recording.mcap" : fs::path();
+  }
+  if (!l.machines->hosts[world].local) {
+    if (RemoteIndex(l, world) < 0) {
+      if (Status st = StartRemote(a, l, group, l.placement[world]); !st.ok()) return st;
+    }
+    l.world = WorldProcess::Remote(RemoteIndex(l, world));
+  }
+  return Status::Ok();
 }
 
 // Every other remote host with agents.
@@ -437,7 +508,7 @@ Status StartRemotes(const RunArgs& a, Launch& l, ProcessGroup& group) {
   if (!l.machines) return Status::Ok();
   for (const Placement& p : l.placement) {
     const HostSpec& h = l.machines->hosts[p.host];
-    if (h.local || p.processes == 0 || (l.world.remote() && p.host == l.machines->world)) continue;
+    if (h.local || p.processes == 0 || RemoteIndex(l, p.host) >= 0) continue;
     if (Status st = StartRemote(a, l, group, p); !st.ok()) return st;
   }
   return Status::Ok();
@@ -449,8 +520,10 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
   auto spawn = [&](const std::string& name, const std::vector<std::string>& argv) -> StatusOr<int> {
     return group.Spawn(name, argv, (l.run_dir / (name + ".log")).string());
   };
-  // The monitor first (the recording starts with the run), then the world.
-  if (a.dashboard || a.record) {
+  // The monitor first (the recording starts with the run), then the world;
+  // on their hosts, if those are remote.
+  if (Status st = StartRemoteRoles(a, l, group); !st.ok()) return st;
+  if ((a.dashboard || a.record) && l.monitor_remote < 0) {
     std::vector<std::string> argv = {l.monitor_bin.string(), l.run_dir.string(), "--log-level", "info"};
     if (a.dashboard) {
       // The default port, or any free one; a port asked for must be free.
@@ -469,9 +542,7 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
     if (!m.ok()) return m.status();
     l.monitor = *m;
   }
-  if (l.machines && !l.machines->hosts[l.machines->world].local) {
-    if (Status st = StartRemoteWorld(a, l, group); !st.ok()) return st;
-  } else {
+  if (!l.world.remote()) {
     std::vector<std::string> world = {l.world_bin.string(), "--plan", l.plan_path.string(), "--log-level", a.log_level};
     world.insert(world.end(), l.world_dds.begin(), l.world_dds.end());
     auto w = spawn("world", world);
@@ -506,7 +577,27 @@ std::string LastLogLine(const fs::path& log_path) {
 }
 
 // The dashboard's URL, once the monitor listens (it writes monitor.url).
-StatusOr<std::string> WaitForDashboard(const Launch& l, ProcessGroup& group) {
+// On a remote monitor's host, the URL its host said, at the port forwarded here.
+StatusOr<std::string> WaitForRemoteDashboard(Launch& l, ProcessGroup& group) {
+  RemoteHost& r = l.remotes[l.monitor_remote];
+  for (int i = 0; i < 300 && r.dashboard_url().empty(); ++i) {
+    r.Poll();
+    group.Reap();
+    if (r.lost() || group.children()[r.ssh_index()].exited || (r.monitor() && r.monitor()->ended)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::string url = r.dashboard_url();
+  const std::string there = "127.0.0.1:" + std::to_string(l.dashboard_remote_port);
+  if (url.empty() || url.find(there) == std::string::npos) {
+    return Status::Unavailable("the dashboard did not start on host " + r.name() + "; see " +
+                               (l.run_dir / ("host-" + r.name() + ".log")).string() + " (and monitor.log at the end)");
+  }
+  url.replace(url.find(there), there.size(), "127.0.0.1:" + std::to_string(l.dashboard_port));
+  return url;
+}
+
+StatusOr<std::string> WaitForDashboard(Launch& l, ProcessGroup& group) {
+  if (l.monitor_remote >= 0) return WaitForRemoteDashboard(l, group);
   const fs::path file = l.run_dir / "monitor.url";
   for (int i = 0; i < 100; ++i) {
     std::ifstream in(file);
@@ -534,7 +625,7 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
   const auto started = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
   const bool tty = isatty(STDOUT_FILENO) != 0 && a.format == "text";
-  bool stop_sent = false, clock_ran = false;
+  bool stop_sent = false, clock_ran = false, monitor_said = false;
   std::optional<std::pair<std::string, std::chrono::steady_clock::time_point>> first_early;
   std::optional<std::chrono::steady_clock::time_point> stop_at;
   // A log (not a terminal) gets a line when the yield, its target or the
@@ -590,7 +681,7 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
       const size_t before = r.agents().size();
       const bool world_known = r.world() != nullptr;
       for (const HostEvent& e : r.Poll()) {
-        if (r.runs_world() && e.name == kWorldName) continue;  // the world's end is the loop's
+        if (r.IsRole(e.name)) continue;  // the world's end is the loop's; the monitor's is not a robot's
         if (world_ended() || (e.signal == 0 && e.exit_code == kExitDone)) continue;
         w.early.push_back(e.name);
         spdlog::warn("{} on host {} ended early ({})", e.name, r.name(),
@@ -598,6 +689,10 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
         if (!clock_ran && !first_early) first_early = {e.name, std::chrono::steady_clock::now()};
       }
       started_more |= r.agents().size() != before || (r.world() != nullptr) != world_known;
+      if (r.monitor() && r.monitor()->ended && !monitor_said) {
+        monitor_said = true;
+        spdlog::warn("the monitor on host {} ended (exit {}); the run goes on", r.name(), r.monitor()->exit_code);
+      }
     }
     if (started_more) WriteProcessList(l, group);
     // A process lost before the clock ran: the world would wait for it
@@ -658,6 +753,37 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
   return w;
 }
 
+// Each remote host's files into the run folder, and its session ended
+// with its supervisor (one that does not end is cut): the monitor's host's
+// (`monitor_host`) or every other's.
+void EndSessions(Launch& l, ProcessGroup& group, bool monitor_host) {
+  std::vector<RemoteHost*> hosts;
+  for (size_t i = 0; i < l.remotes.size(); ++i) {
+    if ((static_cast<int>(i) == l.monitor_remote) == monitor_host) hosts.push_back(&l.remotes[i]);
+  }
+  for (RemoteHost* r : hosts) {
+    r->Stop();
+    auto files = r->Collect(l.run_dir, monitor_host ? 60 : 30);  // a recording is the largest file
+    if (!files.ok()) spdlog::warn("{}", files.status().message());
+  }
+  auto sessions_open = [&] {
+    group.Reap();
+    for (const RemoteHost* r : hosts) {
+      if (!group.children()[r->ssh_index()].exited) return true;
+    }
+    return false;
+  };
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (sessions_open() && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  for (const RemoteHost* r : hosts) group.Signal(r->ssh_index(), SIGTERM);
+  const auto cut = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  while (sessions_open() && std::chrono::steady_clock::now() < cut) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
 // The world stopped the clock; the agents follow, on every host. Those
 // that do not are stopped; then each remote host sends its files.
 void StopAgents(Launch& l, ProcessGroup& group, bool clock_ran) {
@@ -681,8 +807,11 @@ void StopAgents(Launch& l, ProcessGroup& group, bool clock_ran) {
   while (agents_running() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  // A remote host stops what is left of its own when its input closes.
-  for (RemoteHost& r : l.remotes) r.Stop();
+  // A remote host stops what is left of its own when its input closes
+  // (the monitor's, once the monitor has seen the end: StopMonitor).
+  for (size_t i = 0; i < l.remotes.size(); ++i) {
+    if (static_cast<int>(i) != l.monitor_remote) l.remotes[i].Stop();
+  }
   if (agents_running()) {
     for (size_t i = 0; i < group.children().size(); ++i) {
       if (local_agent(i)) group.Signal(static_cast<int>(i), SIGTERM);
@@ -695,33 +824,34 @@ void StopAgents(Launch& l, ProcessGroup& group, bool clock_ran) {
       if (local_agent(i) && !group.children()[i].exited) group.Signal(static_cast<int>(i), SIGKILL);
     }
   }
-  for (RemoteHost& r : l.remotes) {
-    auto files = r.Collect(l.run_dir, 30);
-    if (!files.ok()) spdlog::warn("{}", files.status().message());
-  }
-  // The sessions end with their supervisors; one that does not is cut.
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  auto sessions_open = [&] {
+  EndSessions(l, group, false);
+}
+
+// The same on the monitor's host: its session closes once the monitor has
+// seen the end (the dashboard, on a terminal, until Ctrl-C), and the host
+// stops it and sends its log and recording.
+void StopRemoteMonitor(const RunArgs& a, Launch& l, ProcessGroup& group, const std::atomic<bool>& interrupted,
+                       std::ostream& out) {
+  const RemoteHost& r = l.remotes[l.monitor_remote];
+  auto open = [&] {
     group.Reap();
-    for (const RemoteHost& r : l.remotes) {
-      if (!group.children()[r.ssh_index()].exited) return true;
-    }
-    return false;
+    return !group.children()[r.ssh_index()].exited;
   };
-  while (sessions_open() && std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (a.dashboard && isatty(STDIN_FILENO) && isatty(STDOUT_FILENO) && !interrupted.load() && open()) {
+    out << "  the dashboard stays open at " << l.dashboard_url << " (on host " << r.name() << "); Ctrl-C closes it\n"
+        << std::flush;
+    while (!interrupted.load() && open()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  } else {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the world's last status reaches it
   }
-  for (const RemoteHost& r : l.remotes) group.Signal(r.ssh_index(), SIGTERM);
-  const auto cut = std::chrono::steady_clock::now() + std::chrono::seconds(3);
-  while (sessions_open() && std::chrono::steady_clock::now() < cut) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  EndSessions(l, group, true);
 }
 
 // The monitor (dashboard, recording) sees the run's end, then closes the
 // recording; on a terminal the dashboard stays until Ctrl-C.
-void StopMonitor(const RunArgs& a, const Launch& l, ProcessGroup& group, const std::atomic<bool>& interrupted,
+void StopMonitor(const RunArgs& a, Launch& l, ProcessGroup& group, const std::atomic<bool>& interrupted,
                  std::ostream& out) {
+  if (l.monitor_remote >= 0) return StopRemoteMonitor(a, l, group, interrupted, out);
   if (l.monitor < 0 || group.children()[l.monitor].exited) return;
   if (a.dashboard && isatty(STDIN_FILENO) && isatty(STDOUT_FILENO) && !interrupted.load()) {
     out << "  the dashboard stays open at " << l.dashboard_url << "; Ctrl-C closes it\n" << std::flush;
@@ -759,6 +889,7 @@ std::vector<ProcessEnd> ProcessEnds(const Launch& l, const ProcessGroup& group) 
       const WorldProcess::State w = l.world.Of(group, l.remotes);
       out.push_back({kWorldName, r.name(), w.pid, w.exit_code, w.signal});
     }
+    if (const RemoteHost::Agent* m = r.monitor()) out.push_back({m->name, r.name(), m->pid, m->exit_code, m->signal});
     for (const RemoteHost::Agent& a : r.agents()) out.push_back({a.name, r.name(), a.pid, a.exit_code, a.signal});
   }
   return out;
@@ -776,7 +907,8 @@ nlohmann::json HostsJson(const Launch& l) {
                         {"processes", p.processes},
                         {"first_robot", p.first_robot},
                         {"robots", p.robots},
-                        {"world", p.host == l.machines->world}};
+                        {"world", p.host == l.machines->world},
+                        {"monitor", p.host == l.machines->monitor}};
     for (const RemoteHost& r : l.remotes) {
       if (r.name() == h.name) j["session_lost"] = r.lost();
     }
@@ -825,14 +957,16 @@ int Prepare(const RunArgs& a, Launch& l, std::ostream& err) {
   return kExitDone;
 }
 
-void Announce(const Launch& l, std::ostream& out) {
+void Announce(const RunArgs& a, const Launch& l, std::ostream& out) {
   const SimSetup& s = *l.setup;
+  const bool monitor_remote = l.machines && (a.dashboard || a.record) && !l.machines->hosts[l.machines->monitor].local;
   out << "flotilla run: " << s.agent.modules << " robots (" << s.target.size() << "-module target, yield up to "
       << l.max_yield << ") in " << l.hosts << " agent process" << (l.hosts == 1 ? "" : "es") << " + world, domain "
       << l.domain << ", "
       << (s.swarm.virtual_time ? std::string("virtual time") : fmt::format("{}x real time", s.swarm.real_time_factor))
-      << (l.machines ? fmt::format(" on {} hosts (the world on {})", l.machines->hosts.size(),
-                                   l.machines->hosts[l.machines->world].name)
+      << (l.machines ? fmt::format(" on {} hosts (the world on {}{})", l.machines->hosts.size(),
+                                   l.machines->hosts[l.machines->world].name,
+                                   monitor_remote ? ", the monitor on " + l.machines->hosts[l.machines->monitor].name : "")
                      : std::string())
       << (s.swarm.hub ? ", hub discovery" : "") << (s.agent.controller.locked ? ", locked protocol" : "") << "\n"
       << "  run folder " << l.run_dir.string() << "\n";
@@ -904,7 +1038,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
   auto observer = RunObserver::Open(l.domain, l.run_id, l.control_key, l.security);
   if (!observer.ok()) return fail(Status::Unavailable("cannot join DDS domain " + std::to_string(l.domain) + ": " +
                                                       observer.status().message()));
-  if (a.format == "text") Announce(l, out);
+  if (a.format == "text") Announce(a, l, out);
   ProcessGroup group;
   const auto started = std::chrono::steady_clock::now();
   if (Status st = StartProcesses(a, l, group, interrupt.interrupted()); !st.ok()) {

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -194,6 +195,44 @@ TEST(HostCommandTest, TheWorldsHostStartsTheWorldAndSendsItsFilesBack) {
   EXPECT_EQ(ended, (std::multiset<std::string>{"world"}));
   // Stopped while it waited for its robots: it still wrote its report.
   EXPECT_EQ(files, (std::set<std::string>{"history.pb", "world.json", "world.log"})) << r.said.substr(0, 400);
+  for (const auto& e : fs::directory_iterator(work)) EXPECT_EQ(e.path().filename(), "host.log") << e.path();
+}
+
+// The monitor's host: the monitor first, its dashboard's URL said as soon
+// as it listens, its log and recording sent back.
+TEST(HostCommandTest, TheMonitorsHostSaysTheDashboardsUrlAndSendsTheRecordingBack) {
+  const fs::path work = fs::path(testing::TempDir()) / "host-monitor";
+  fs::create_directories(work);
+  pb::HostLaunch launch = TwoAgents();
+  launch.set_processes(0);
+  pb::MonitorLaunch* m = launch.mutable_monitor();
+  m->set_web(true);
+  m->set_port(0);
+  m->set_record(true);
+  for (int k = 1; k <= 3; ++k) {
+    pb::HostFile* f = launch.add_file();
+    f->set_path("dds-observer-" + std::to_string(k) + ".xml");
+    f->set_content(launch.dds_config());
+  }
+  const HostRun r = RunHostProcess(LaunchFrame(launch), work, 30, [](const std::string& said) {
+    return said.find("file monitor.url ") != std::string::npos;
+  });
+  EXPECT_EQ(r.code, 0) << r.log;
+  HostStreamReader reader("b");
+  auto events = reader.Feed(r.said.data(), r.said.size());
+  ASSERT_TRUE(events.ok()) << events.status();
+  std::multiset<std::string> started, ended;
+  std::map<std::string, std::string> files;
+  for (const HostEvent& e : *events) {
+    if (e.kind == HostEvent::Kind::kStarted) started.insert(e.name);
+    if (e.kind == HostEvent::Kind::kEnded) ended.insert(e.name);
+    if (e.kind == HostEvent::Kind::kFile) files[e.name] = e.content;
+  }
+  EXPECT_EQ(started, (std::multiset<std::string>{"monitor"}));
+  EXPECT_EQ(ended, (std::multiset<std::string>{"monitor"}));
+  EXPECT_EQ(files["monitor.url"].rfind("http://127.0.0.1:", 0), 0u) << files["monitor.url"];
+  EXPECT_TRUE(files.count("monitor.log") && files.count("recording.mcap")) << r.said.substr(0, 400);
+  EXPECT_EQ(files["recording.mcap"].rfind("\x89MCAP0\r\n", 0), 0u);  // the format's magic
   for (const auto& e : fs::directory_iterator(work)) EXPECT_EQ(e.path().filename(), "host.log") << e.path();
 }
 

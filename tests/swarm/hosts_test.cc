@@ -39,8 +39,8 @@ class HostsTest : public ::testing::Test {
 
   // `flotilla run` over the lab's hosts in the background, into `dir`.
   bool LaunchIn(deploy::ProcessGroup& g, const fs::path& dir, int domain, const std::vector<std::string>& extra,
-                const std::string& world_host = "") {
-    const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall, world_host);
+                const std::string& world_host = "", const std::string& monitor_host = "") {
+    const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall, world_host, monitor_host);
     fs::create_directories(dir);
     std::vector<std::string> argv = {"/usr/sbin/ip", "netns", "exec", lab_->ns(0), kBin, "run",
                                      kSrc + "/deploy/scenarios/swarm_chain.textproto", "--hosts", hosts.string(),
@@ -76,15 +76,35 @@ class HostsTest : public ::testing::Test {
   std::unique_ptr<NetnsLab> lab_;
 };
 
-// The launcher (with the recording monitor) on host a, the world on host b.
-TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldOnAnotherAssemblesAndLeavesNothingBehind) {
-  const fs::path hosts = lab_->WriteHosts("hosts.textproto", kInstall, "b");
+// The launcher on host a, the world on host b, the monitor (the recording
+// and the dashboard, forwarded to a over ssh) on host c.
+TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldAndMonitorOnOthersAssemblesAndLeavesNothingBehind) {
   const fs::path dir = FreshDir("hosts");
+  deploy::ProcessGroup g;
   // Two of the four chains: every process on every host takes part long
   // before the last chain's long tail (tests/swarm/swarm_test.cc).
-  const Outcome o = RunIn(hosts, dir, 14, {"--target-yield", "2"});
-  ASSERT_EQ(o.code, 0) << o.output;
-  EXPECT_NE(o.output.find("on 3 hosts (the world on b)"), std::string::npos) << o.output;
+  std::vector<std::string> args = kFast;
+  args.insert(args.end(), {"--target-yield", "2", "--dashboard=0"});
+  ASSERT_TRUE(LaunchIn(g, dir, 14, args, "b", "c"));
+  // The dashboard, from the launcher's host, through the forward (a
+  // loopback URL, as on one machine).
+  auto dashboard_url = [&dir]() -> std::string {
+    const std::string log = ReadText(dir / "launcher.log"), said = "  dashboard http://127.0.0.1:";
+    const size_t at = log.find(said), end = at == std::string::npos ? at : log.find('\n', at);
+    return end == std::string::npos ? "" : log.substr(at + 12, end - at - 12);
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (dashboard_url().empty() && g.running() > 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const std::string url = dashboard_url();
+  ASSERT_FALSE(url.empty()) << ReadText(dir / "launcher.log");
+  const Outcome page = Shell(lab_->In(0, "/usr/bin/curl -s --max-time 5 '" + url + "'"));
+  EXPECT_NE(page.output.find("<title>flotilla monitor</title>"), std::string::npos) << page.output;
+  ASSERT_TRUE(g.WaitAll(120)) << "the launcher did not end";
+  const std::string log = ReadText(dir / "launcher.log");
+  ASSERT_EQ(g.children()[0].exit_code, 0) << log;
+  EXPECT_NE(log.find("on 3 hosts (the world on b, the monitor on c)"), std::string::npos) << log;
   const nlohmann::json sum = ReadJson(dir / "summary.json");
   ASSERT_EQ(sum["hosts"].size(), 3u);
   int placed = 0;
@@ -92,21 +112,23 @@ TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldOnAnotherAssemblesAndLeavesNot
     EXPECT_GT(h["processes"].get<int>(), 0) << h;
     EXPECT_FALSE(h.value("session_lost", false)) << h;
     EXPECT_EQ(h["world"], h["name"] == "b") << h;
+    EXPECT_EQ(h["monitor"], h["name"] == "c") << h;
     placed += h["processes"].get<int>();
   }
   EXPECT_EQ(placed, 24);
-  // The world's end as its host told it, and its files sent back.
-  bool world_seen = false;
+  // The world's and the monitor's ends as their hosts told them, and
+  // their files sent back.
+  std::map<std::string, std::string> roles;
   for (const auto& p : sum["processes"]) {
-    if (p["name"] != "world") continue;
-    world_seen = true;
-    EXPECT_EQ(p["host"], "b") << p;
+    if (p["name"] != "world" && p["name"] != "monitor") continue;
+    roles[p["name"]] = p["host"];
     EXPECT_EQ(p["exit_code"], 0) << p;
   }
-  EXPECT_TRUE(world_seen) << sum["processes"].dump();
-  for (const char* f : {"world.log", "world.json", "history.pb", "recording.mcap"}) {
+  EXPECT_EQ(roles, (std::map<std::string, std::string>{{"monitor", "c"}, {"world", "b"}})) << sum["processes"].dump();
+  for (const char* f : {"world.log", "world.json", "history.pb", "monitor.log", "recording.mcap"}) {
     EXPECT_TRUE(fs::exists(dir / f)) << f;
   }
+  EXPECT_FALSE(fs::exists(dir / "monitor.url"));
   EXPECT_GE(sum["world"]["final_yield"].get<int>(), 2) << sum["world"].dump();
   // Every process's log and report is in the one run folder, from every host.
   std::set<std::string> hosts_seen;
@@ -126,6 +148,9 @@ TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldOnAnotherAssemblesAndLeavesNot
   // tests at high factors have it (the default 10 s failed once).
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
+  // The recording made on host c reads back whole, its history rebuilt.
+  const Outcome recorded = Shell(kBin + " check --max-disagreement 120 " + (dir / "recording.mcap").string());
+  EXPECT_EQ(recorded.code, 0) << recorded.output;
   ExpectEveryHostEmpty();
   Done(dir);
 }
@@ -303,12 +328,8 @@ TEST_F(HostsTest, AHostUnreachableWithoutFlotillaOrOfAnotherVersionFailsBeforeAn
   EXPECT_EQ(o.code, 2) << o.output;
   EXPECT_NE(o.output.find((lab_->dir() / "typo.textproto").string() + ":2:"), std::string::npos) << o.output;
   EXPECT_FALSE(fs::exists(dir));
-  // The monitor runs beside the launcher, which must be one of the hosts.
-  std::string text = ReadText(lab_->WriteHosts("monitor.textproto", kInstall, "b"));
-  std::ofstream(lab_->dir() / "monitor.textproto") << text << "monitor_host: \"c\"\n";
-  o = RunIn(lab_->dir() / "monitor.textproto", dir, 14);
-  EXPECT_EQ(o.code, 2) << o.output;
-  EXPECT_NE(o.output.find("host c runs the monitor, which runs beside the launcher"), std::string::npos) << o.output;
+  // The launcher must be one of the hosts.
+  std::string text = ReadText(lab_->WriteHosts("nolocal.textproto", kInstall, "b"));
   text.replace(text.find("local {}"), 8, "ssh { port: 2222 }");
   std::ofstream(lab_->dir() / "nolocal.textproto") << text;
   o = RunIn(lab_->dir() / "nolocal.textproto", dir, 14);

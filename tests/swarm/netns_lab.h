@@ -60,8 +60,9 @@ class NetnsLab {
 
   // A hosts file: host 0 ("a") local, the launcher's, the others over ssh
   // with the lab's key, flotilla from `install_dir`; the world on
-  // `world_host` ("a" when empty).
-  fs::path WriteHosts(const std::string& name, const std::string& install_dir, const std::string& world_host = "") const {
+  // `world_host` and the monitor on `monitor_host` ("a" when empty).
+  fs::path WriteHosts(const std::string& name, const std::string& install_dir, const std::string& world_host = "",
+                      const std::string& monitor_host = "") const {
     std::ostringstream t;
     for (int i = 0; i < hosts_; ++i) {
       t << "host {\n  name: \"" << static_cast<char>('a' + i) << "\"\n  address: \"" << address(i) << "\"\n";
@@ -75,6 +76,7 @@ class NetnsLab {
       t << "}\n";
     }
     if (!world_host.empty()) t << "world_host: \"" << world_host << "\"\n";
+    if (!monitor_host.empty()) t << "monitor_host: \"" << monitor_host << "\"\n";
     const fs::path p = dir_ / name;
     std::ofstream(p) << t.str();
     return p;
