@@ -275,17 +275,18 @@ bool SendFiles(const fs::path& dir, Reply& reply) {
   bool all = true;
   std::sort(files.begin(), files.end());
   for (const fs::path& f : files) {
-    std::ifstream in(f, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    std::string content = text.str();
-    if (content.size() > kMaxHostFileBytes && f.extension() != ".log") {
-      spdlog::error("{} is {} bytes, more than a host sends back ({}): it stays in {}", f.filename().string(),
-                    content.size(), kMaxHostFileBytes, dir.string());
+    // Judged by its size, before it is read: a large recording is never loaded.
+    const uintmax_t size = fs::file_size(f, ec);
+    if (!ec && size > kMaxHostFileBytes && f.extension() != ".log") {
+      spdlog::error("{} is {} bytes, more than a host sends back ({}): it stays in {}", f.filename().string(), size,
+                    kMaxHostFileBytes, dir.string());
       all = false;
       continue;
     }
-    if (content.size() > kMaxHostFileBytes) content.resize(kMaxHostFileBytes);  // a runaway log: its start
+    std::ifstream in(f, std::ios::binary);
+    std::string content(std::min<uintmax_t>(ec ? 0 : size, kMaxHostFileBytes), '\0');  // a runaway log: its start
+    in.read(content.data(), static_cast<std::streamsize>(content.size()));
+    content.resize(static_cast<size_t>(in.gcount()));
     reply.Say(FileFrame(f.filename().string(), content));
   }
   reply.Say(kDoneLine);
