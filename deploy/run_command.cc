@@ -280,8 +280,7 @@ Status LeaseAndPlan(const RunArgs& a, Launch& l) {
   } else if (Status st = CheckDiscoveryPort(l.domain); !st.ok()) {
     return st;
   }
-  l.run_id = static_cast<uint32_t>((static_cast<uint64_t>(std::time(nullptr)) * 2654435761u) ^
-                                   static_cast<uint64_t>(getpid())) | 1u;
+  l.run_id = NewRunId();
   l.plan = MakeRunPlan(s, l.run_id, l.domain, l.run_dir.string());
   if (a.dashboard || a.record) l.plan.set_observers(1);
   std::string text;

@@ -1,12 +1,20 @@
 #include "deploy/run_plan.h"
 
 #include <cmath>
+#include <random>
 
 #include "deploy/textproto.h"
 #include "idl/bus.h"
 #include "synth/synthesis.h"
 
 namespace flotilla::deploy {
+
+uint32_t NewRunId() {
+  std::random_device entropy;  // the system's (getrandom)
+  uint32_t id = 0;
+  while (id == 0) id = static_cast<uint32_t>(entropy());
+  return id;
+}
 
 pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, const std::string& run_dir) {
   pb::RunPlan p;

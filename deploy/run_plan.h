@@ -17,6 +17,11 @@ namespace flotilla::deploy {
 
 inline constexpr uint32_t kMaxSwarmRobots = 1'000'000;  // what a plan may ask for (ids fit 24 bits)
 
+// A fresh run id: random and never 0 (0 means "no run" on the bus). Two
+// launchers started in one second must not draw one id, or each would take
+// the other's processes for its own; a clock-and-pid id did (pids n and n+1).
+uint32_t NewRunId();
+
 pb::RunPlan MakeRunPlan(const SimSetup& setup, uint32_t run_id, uint32_t domain, const std::string& run_dir);
 
 // A loaded plan, checked, with the values the processes use.

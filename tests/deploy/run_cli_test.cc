@@ -5,6 +5,7 @@
 #include <google/protobuf/text_format.h>
 
 #include <filesystem>
+#include <set>
 
 #include "deploy/host_limits.h"
 #include "deploy/run_plan.h"
@@ -144,6 +145,20 @@ TEST(RunCliTest, AFolderThatHoldsARunIsNotOverwritten) {
 }
 
 // What flotilla run writes is what the processes read back.
+// Launchers started together (pids n and n+1, one second) drew one id when
+// it was made of the clock and the pid: then each took the other's processes
+// for its own.
+TEST(RunPlanTest, RunIdsAreNeverZeroAndDoNotRepeat) {
+  std::set<uint32_t> seen;
+  for (int i = 0; i < 4096; ++i) {
+    const uint32_t id = flotilla::deploy::NewRunId();
+    EXPECT_NE(id, 0u);
+    seen.insert(id);
+  }
+  // 4096 draws of 32 bits collide with probability about 0.002.
+  EXPECT_GE(seen.size(), 4095u);
+}
+
 TEST(RunPlanTest, RoundTripsThroughTheRunFolder) {
   flotilla::deploy::SimOverrides ov;
   ov.link_delay = "uniform:0.05,0.2";
