@@ -45,6 +45,7 @@ add_library(flotilla_deploy STATIC
   process_group.cc
   process_main.cc
   program_dir.cc
+  received_files.cc
   remote_host.cc
   world_process.cc
   progress_bar.cc

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 #include <thread>
 
 #include "deploy/atomic_file.h"
@@ -47,7 +48,7 @@ constexpr int kSpawnPauseMs = 300;  // between waves
 class Reply {
  public:
   explicit Reply(int fd) : fd_(fd) {}
-  void Say(const std::string& text) {
+  void Say(std::string_view text) {
     size_t done = 0;
     while (ok_ && done < text.size()) {
       const ssize_t w = write(fd_, text.data() + done, text.size() - done);
@@ -262,8 +263,8 @@ void StopAgents(ProcessGroup& group, Reply& reply, std::vector<bool>& said) {
 }
 
 // Every log and report of the processes, back to the launcher's run
-// folder. False when one is kept here instead (a recording too large to
-// send: cut, it would be no recording).
+// folder, each streamed in frames. False when one is kept here instead (a
+// recording beyond what a host sends: cut, it would be no recording).
 bool SendFiles(const fs::path& dir, Reply& reply) {
   std::vector<fs::path> files;
   std::error_code ec;
@@ -274,20 +275,33 @@ bool SendFiles(const fs::path& dir, Reply& reply) {
   }
   bool all = true;
   std::sort(files.begin(), files.end());
+  auto say = [&](std::string_view bytes) {
+    reply.Say(bytes);
+    return reply.ok();
+  };
   for (const fs::path& f : files) {
-    // Judged by its size, before it is read: a large recording is never loaded.
+    const bool log = f.extension() == ".log";
     const uintmax_t size = fs::file_size(f, ec);
-    if (!ec && size > kMaxHostFileBytes && f.extension() != ".log") {
+    if (!ec && !log && size > kMaxHostFileBytes) {
       spdlog::error("{} is {} bytes, more than a host sends back ({}): it stays in {}", f.filename().string(), size,
                     kMaxHostFileBytes, dir.string());
       all = false;
       continue;
     }
-    std::ifstream in(f, std::ios::binary);
-    std::string content(std::min<uintmax_t>(ec ? 0 : size, kMaxHostFileBytes), '\0');  // a runaway log: its start
-    in.read(content.data(), static_cast<std::streamsize>(content.size()));
-    content.resize(static_cast<size_t>(in.gcount()));
-    reply.Say(FileFrame(f.filename().string(), content));
+    if (log && !ec && size > kMaxHostLogBytes) {
+      spdlog::warn("{} is {} bytes: its first {} are sent back, the whole stays in {}", f.filename().string(), size,
+                   kMaxHostLogBytes, dir.string());
+      all = false;
+    }
+    if (Status st = SendFileFrames(f.string(), f.filename().string(), log ? kMaxHostLogBytes : kMaxHostFileBytes,
+                                   kHostFilePartBytes, say);
+        !st.ok()) {
+      spdlog::error("{}: not sent ({})", f.filename().string(), st.message());
+      // Unopened, nothing of it went; once its pieces went, the session
+      // ends without "done", so the launcher keeps none of it.
+      if (st.code() != Status::Code::kNotFound) return false;
+      all = false;
+    }
   }
   reply.Say(kDoneLine);
   return all;

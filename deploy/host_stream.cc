@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cerrno>
 #include <charconv>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -91,8 +92,55 @@ std::string EndedLine(const std::string& name, int exit_code, int signal) {
   return "ended " + name + " " + std::to_string(exit_code) + " " + std::to_string(signal) + "\n";
 }
 
-std::string FileFrame(const std::string& name, const std::string& content) {
-  return "file " + name + " " + std::to_string(content.size()) + "\n" + content;
+namespace {
+
+std::string Frame(const char* word, const std::string& name, std::string_view content) {
+  std::string f = std::string(word) + " " + name + " " + std::to_string(content.size()) + "\n";
+  f.append(content);
+  return f;
+}
+
+}  // namespace
+
+std::string FileFrame(const std::string& name, std::string_view content) { return Frame("file", name, content); }
+std::string PartFrame(const std::string& name, std::string_view content) { return Frame("part", name, content); }
+
+Status SendFileFrames(const std::string& path, const std::string& name, uint64_t max_bytes, size_t part_bytes,
+                      const std::function<bool(std::string_view)>& say) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return Status::NotFound(path + ": cannot read (" + std::strerror(errno) + ")");
+  part_bytes = std::max<size_t>(part_bytes, 1);
+  std::string piece(part_bytes, '\0'), next(part_bytes, '\0');
+  uint64_t left = max_bytes;
+  auto read_piece = [&](std::string& buf) {
+    const size_t want = static_cast<size_t>(std::min<uint64_t>(left, part_bytes));
+    buf.resize(part_bytes);
+    const size_t got = want ? std::fread(buf.data(), 1, want, f) : 0;
+    buf.resize(got);
+    left -= got;
+    return got == want && left > 0;  // more may follow
+  };
+  auto send = [&](const char* word, const std::string& bytes) {
+    return say(std::string(word) + " " + name + " " + std::to_string(bytes.size()) + "\n") && say(bytes);
+  };
+  // One piece ahead: the last piece of the file is the "file" frame.
+  bool more = read_piece(piece);
+  bool gone = false;
+  while (more) {
+    more = read_piece(next);
+    if (next.empty()) break;  // the file ended on the piece's edge
+    if (!send("part", piece)) {
+      gone = true;
+      break;
+    }
+    std::swap(piece, next);
+  }
+  const bool failed = std::ferror(f) != 0;
+  std::fclose(f);
+  if (gone) return Status::Unavailable("the launcher is gone");
+  if (failed) return Status::DataLoss(path + ": read failed");
+  if (!send("file", piece)) return Status::Unavailable("the launcher is gone");
+  return Status::Ok();
 }
 
 Status HostStreamReader::Line(const std::string& line, std::vector<HostEvent>& out) {
@@ -102,6 +150,9 @@ Status HostStreamReader::Line(const std::string& line, std::vector<HostEvent>& o
   auto bad = [&](const std::string& why) {
     return Status::InvalidArgument("host " + host_ + " said \"" + line.substr(0, 80) + "\": " + why);
   };
+  if (!parts_of_.empty() && word != "part" && word != "file") {
+    return bad("a line before the last piece of " + parts_of_);
+  }
   if (word == "done") {
     if (!name.empty()) return bad("done takes nothing");
     HostEvent done;
@@ -121,16 +172,29 @@ Status HostStreamReader::Line(const std::string& line, std::vector<HostEvent>& o
       return bad("ended takes a name, an exit code and a signal");
     }
     e.kind = HostEvent::Kind::kEnded;
-  } else if (word == "file") {
+  } else if (word == "file" || word == "part") {
     size_t n = 0;
-    if (!ParseNumber(a, n) || !b.empty()) return bad("file takes a name and a length");
-    if (n > kMaxHostFileBytes) return bad("a file longer than " + std::to_string(kMaxHostFileBytes) + " bytes");
-    e.kind = HostEvent::Kind::kFile;
+    if (!ParseNumber(a, n) || !b.empty()) return bad(word + " takes a name and a length");
+    if (n > kMaxHostFrameBytes) return bad("a frame longer than " + std::to_string(kMaxHostFrameBytes) + " bytes");
+    if (!parts_of_.empty() && name != parts_of_) return bad("another file before the last piece of " + parts_of_);
+    parts_bytes_ += n;
+    if (parts_bytes_ > max_file_bytes_) return bad("a file longer than " + std::to_string(max_file_bytes_) + " bytes");
+    const bool last = word == "file";
+    // A file's last piece streams as its parts did; a small file comes whole.
+    streaming_ = !last || n > kWholeFileBytes || !parts_of_.empty();
+    if (last) {
+      parts_of_.clear();
+      parts_bytes_ = 0;
+    } else {
+      parts_of_ = name;
+    }
+    e.kind = last ? HostEvent::Kind::kFile : HostEvent::Kind::kPart;
     if (n == 0) {
       out.push_back(std::move(e));
     } else {
       file_ = std::move(e);
-      file_.content.reserve(n);
+      file_.content.clear();
+      if (!streaming_) file_.content.reserve(n);
       file_left_ = n;
     }
     return Status::Ok();
@@ -151,7 +215,14 @@ StatusOr<std::vector<HostEvent>> HostStreamReader::Feed(const char* data, size_t
       file_.content.append(data + i, take);
       file_left_ -= take;
       i += take;
-      if (file_left_ == 0) out.push_back(std::move(file_));
+      if (file_left_ == 0) {
+        out.push_back(std::move(file_));
+      } else if (streaming_) {
+        // What came of a large frame goes out now: a frame is never held whole.
+        HostEvent piece{HostEvent::Kind::kPart, file_.name, 0, -1, 0, std::move(file_.content)};
+        out.push_back(std::move(piece));
+        file_.content.clear();
+      }
       continue;
     }
     const char* nl = static_cast<const char*>(std::memchr(data + i, '\n', n - i));

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -155,9 +156,35 @@ Status CheckHostsReady(const std::vector<HostSpec>& hosts, double timeout_s) {
   return first.code() == Status::Code::kUnavailable ? Status::Unavailable(all) : Status::FailedPrecondition(all);
 }
 
-RemoteHost::RemoteHost(std::string name, int ssh, int processes, bool runs_world, bool runs_monitor,
+namespace {
+
+// The files a host's own processes leave: its agents', and its roles'.
+std::set<std::string> FilesOf(const pb::HostLaunch& launch) {
+  std::set<std::string> names;
+  if (launch.world()) names.insert({"world.log", "world.json", "history.pb"});
+  if (launch.has_monitor()) names.insert({"monitor.log", "recording.mcap"});
+  for (uint32_t h = launch.first_process(); h < launch.first_process() + launch.processes(); ++h) {
+    const std::string agent = "agent-" + std::to_string(h);
+    names.insert({agent + ".log", agent + ".json"});
+  }
+  return names;
+}
+
+}  // namespace
+
+RemoteHost::RemoteHost(std::string name, int ssh, const pb::HostLaunch& launch, const fs::path& run_dir,
                        ProcessGroup::Pipes pipes)
-    : name_(name), ssh_(ssh), processes_(processes), runs_world_(runs_world), runs_monitor_(runs_monitor), to_(pipes.to_child), from_(pipes.from_child), reader_(name) {}
+    : name_(name),
+      ssh_(ssh),
+      processes_(static_cast<int>(launch.processes())),
+      runs_world_(launch.world()),
+      runs_monitor_(launch.has_monitor()),
+      first_(static_cast<int>(launch.first_process())),
+      to_(pipes.to_child),
+      from_(pipes.from_child),
+      reader_(name),
+      files_(name, run_dir, FilesOf(launch)),
+      last_heard_(std::chrono::steady_clock::now()) {}
 
 RemoteHost::RemoteHost(RemoteHost&& o) noexcept
     : name_(std::move(o.name_)),
@@ -174,6 +201,7 @@ RemoteHost::RemoteHost(RemoteHost&& o) noexcept
       reader_(std::move(o.reader_)),
       agents_(std::move(o.agents_)),
       files_(std::move(o.files_)),
+      last_heard_(o.last_heard_),
       done_(o.done_),
       lost_(o.lost_) {
   o.to_ = o.from_ = -1;
@@ -185,17 +213,16 @@ RemoteHost::~RemoteHost() {
 }
 
 StatusOr<RemoteHost> RemoteHost::Start(ProcessGroup& group, const HostSpec& host, const pb::HostLaunch& launch,
-                                       const std::string& log_path, const std::string& forward) {
+                                       const fs::path& run_dir, const std::string& forward) {
   ProcessGroup::Pipes pipes;
   std::vector<std::string> argv = SshArgv(host, {RemoteFlotilla(host), "--log-level", "info", "host"});
   if (!forward.empty()) {
     // Before the destination: a forward that cannot be made fails the session.
     argv.insert(argv.begin() + 1, {"-L", forward, "-o", "ExitOnForwardFailure=yes"});
   }
-  auto c = group.SpawnPiped("host-" + host.name, argv, log_path, pipes);
+  auto c = group.SpawnPiped("host-" + host.name, argv, (run_dir / ("host-" + host.name + ".log")).string(), pipes);
   if (!c.ok()) return c.status();
-  RemoteHost r(host.name, *c, static_cast<int>(launch.processes()), launch.world(), launch.has_monitor(), pipes);
-  r.first_ = static_cast<int>(launch.first_process());
+  RemoteHost r(host.name, *c, launch, run_dir, pipes);
   // The launch fits the pipe or not; either way it is written whole
   // (blocking), before the descriptor turns non-blocking for reading.
   const std::string frame = LaunchFrame(launch);
@@ -231,6 +258,7 @@ bool RemoteHost::ReadSome(int wait_ms, std::vector<HostEvent>& out) {
       if (!done_ && !said_done) lost_ = true;
       return false;
     }
+    last_heard_ = std::chrono::steady_clock::now();
     auto events = reader_.Feed(buf, static_cast<size_t>(n));
     if (!events.ok()) {
       lost_ = true;
@@ -271,9 +299,10 @@ void RemoteHost::Take(HostEvent& e, std::vector<HostEvent>* ended) {
       if (runs_monitor_ && e.name == kDashboardUrlFile) {
         dashboard_url_ = e.content.substr(0, e.content.find('\n'));
       } else {
-        files_.push_back(std::move(e));
+        files_.Take(e);
       }
       break;
+    case HostEvent::Kind::kPart: files_.Take(e); break;
     case HostEvent::Kind::kDone: done_ = true; break;
   }
 }
@@ -296,39 +325,21 @@ void RemoteHost::Stop() {
   to_ = -1;
 }
 
-bool RemoteHost::OwnFile(const std::string& name) const {
-  if (runs_world_ && IsWorldFile(name)) return true;
-  if (runs_monitor_ && IsMonitorFile(name)) return true;
-  for (int h = first_; h < first_ + processes_; ++h) {
-    const std::string agent = "agent-" + std::to_string(h);
-    if (name == agent + ".log" || name == agent + ".json") return true;
-  }
-  return false;
-}
-
-StatusOr<std::vector<std::string>> RemoteHost::Collect(const fs::path& run_dir, double timeout_s) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (!done_ && !lost_ && from_ >= 0 && std::chrono::steady_clock::now() < deadline) {
+StatusOr<std::vector<std::string>> RemoteHost::Collect(double idle_s) {
+  const auto idle = std::chrono::duration<double>(idle_s);
+  while (!done_ && !lost_ && from_ >= 0 && std::chrono::steady_clock::now() - last_heard_ < idle) {
     std::vector<HostEvent> got;
     ReadSome(100, got);
     for (HostEvent& e : got) Take(e, nullptr);
   }
-  std::vector<std::string> written;
-  for (const HostEvent& f : files_) {
-    // Only its own processes' files, never over the launcher's.
-    if (!OwnFile(f.name) || fs::exists(run_dir / f.name)) {
-      spdlog::warn("host {} sent {}, not a file of its agents: dropped", name_, f.name);
-      continue;
-    }
-    if (Status st = WriteFileAtomically((run_dir / f.name).string(), f.content); !st.ok()) return st;
-    written.push_back(f.name);
-  }
-  files_.clear();
+  if (!files_.error().ok()) return files_.error();
   if (!done_) {
-    return Status::Unavailable("host " + name_ + " did not send all its files (" +
-                               (lost_ ? "its session broke" : "no answer in time") + ")");
+    const std::string why =
+        lost_ ? "its session broke" : "nothing from it for " + std::to_string(static_cast<int>(idle_s)) + " s";
+    return Status::Unavailable("host " + name_ + " did not send all its files (" + why +
+                               (files_.mid_file() ? "; one came in part and is not kept" : "") + ")");
   }
-  return written;
+  return files_.written();
 }
 
 }  // namespace flotilla::deploy

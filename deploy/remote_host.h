@@ -4,6 +4,7 @@
 // deploy/host_stream.h) while the run lasts.
 #pragma once
 
+#include <chrono>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "deploy/host_stream.h"
 #include "deploy/hosts_io.h"
 #include "deploy/process_group.h"
+#include "deploy/received_files.h"
 #include "flotilla.pb.h"
 
 namespace flotilla::deploy {
@@ -30,10 +32,11 @@ Status CheckHostsReady(const std::vector<HostSpec>& hosts, double timeout_s);
 class RemoteHost {
  public:
   // Starts ssh and sends the launch; ssh's stderr (and the supervisor's
-  // log) goes to `log_path`.
+  // log) goes to `run_dir`/host-NAME.log, the files the host sends back
+  // into `run_dir`.
   // `forward`: ssh's -L (LOCAL:HOST:PORT) for a monitor's dashboard, or empty.
   static StatusOr<RemoteHost> Start(ProcessGroup& group, const HostSpec& host, const pb::HostLaunch& launch,
-                                    const std::string& log_path, const std::string& forward = "");
+                                    const std::filesystem::path& run_dir, const std::string& forward = "");
   RemoteHost(RemoteHost&& other) noexcept;
   RemoteHost& operator=(RemoteHost&&) = delete;
   RemoteHost(const RemoteHost&) = delete;
@@ -44,9 +47,10 @@ class RemoteHost {
   std::vector<HostEvent> Poll();
   // No more to say: the host stops its agents and sends its files.
   void Stop();
-  // After Stop: the host's files into `run_dir`, until it says it is done
-  // or `timeout_s` passes. Returns the names written.
-  StatusOr<std::vector<std::string>> Collect(const std::filesystem::path& run_dir, double timeout_s);
+  // After Stop: the host's files into the run folder, until it says it is
+  // done, or `idle_s` passes without a byte from it (a recording of
+  // gigabytes takes what the network takes). Returns the names written.
+  StatusOr<std::vector<std::string>> Collect(double idle_s);
 
   const std::string& name() const { return name_; }
   int ssh_index() const { return ssh_; }
@@ -77,10 +81,10 @@ class RemoteHost {
   bool lost() const { return lost_; }  // its session broke (ssh ended, or said nonsense)
 
  private:
-  RemoteHost(std::string name, int ssh, int processes, bool runs_world, bool runs_monitor, ProcessGroup::Pipes pipes);
+  RemoteHost(std::string name, int ssh, const pb::HostLaunch& launch, const std::filesystem::path& run_dir,
+             ProcessGroup::Pipes pipes);
   // Reads what is there within `wait_ms`; false once the stream ended.
   bool ReadSome(int wait_ms, std::vector<HostEvent>& out);
-  bool OwnFile(const std::string& name) const;
 
   std::string name_;
   int ssh_ = -1;
@@ -94,7 +98,8 @@ class RemoteHost {
   void Take(HostEvent& e, std::vector<HostEvent>* ended);
 
   std::vector<Agent> agents_;
-  std::vector<HostEvent> files_;
+  ReceivedFiles files_;
+  std::chrono::steady_clock::time_point last_heard_;
   bool done_ = false, lost_ = false;
 };
 

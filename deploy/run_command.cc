@@ -180,6 +180,7 @@ struct Launch {
   std::string remote_world_dds;              // the world's, on a remote world host
   std::vector<std::string> remote_observer_dds;  // a remote monitor's, one per observer index
   std::vector<RemoteHost> remotes;
+  Status files_lost = Status::Ok();  // the first file a host sent that could not be written here
   // Swarm.restart "fresh": the local agents' command lines, to start again.
   std::map<std::string, std::vector<std::string>> agent_argv;
   RestartSchedule restarts;
@@ -464,7 +465,7 @@ Status StartRemote(const RunArgs& a, Launch& l, ProcessGroup& group, const Place
                                   ? "127.0.0.1:" + std::to_string(l.dashboard_port) + ":127.0.0.1:" +
                                         std::to_string(l.dashboard_remote_port)
                                   : "";
-  auto r = RemoteHost::Start(group, h, *launch, (l.run_dir / ("host-" + h.name + ".log")).string(), forward);
+  auto r = RemoteHost::Start(group, h, *launch, l.run_dir, forward);
   if (!r.ok()) return r.status();
   l.remotes.push_back(std::move(r).value());
   return Status::Ok();
@@ -762,8 +763,10 @@ void EndSessions(Launch& l, ProcessGroup& group, bool monitor_host) {
   }
   for (RemoteHost* r : hosts) {
     r->Stop();
-    auto files = r->Collect(l.run_dir, monitor_host ? 60 : 30);  // a recording is the largest file
-    if (!files.ok()) spdlog::warn("{}", files.status().message());
+    auto files = r->Collect(30);
+    if (files.ok()) continue;
+    spdlog::warn("{}", files.status().message());
+    if (files.status().code() == Status::Code::kDataLoss && l.files_lost.ok()) l.files_lost = files.status();
   }
   auto sessions_open = [&] {
     group.Reap();
@@ -924,6 +927,10 @@ int OutcomeCode(const Launch& l, const ProcessGroup& group, const Watched& w, bo
   // A wall limit is a stop condition not met, not an interrupt.
   if (w.wall_limited && code == kExitInterrupted) code = kExitRunFailed;
   if (w.startup_failed) code = kExitSwarmFailed;
+  // A host's file (a recording) that this disk could not take.
+  if (!l.files_lost.ok() && (code == kExitDone || code == kExitTargetLowered || code == kExitRunFailed)) {
+    code = kExitNotWritten;
+  }
   return code;
 }
 
@@ -1066,6 +1073,9 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
       FactsOf(a, l, group, w, *observer, code, std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   const nlohmann::json sum = Summarize(facts);
   int final_code = code;
+  if (!l.files_lost.ok()) {
+    err << "flotilla run: " << l.files_lost.message() << "; the run's folder keeps only whole files\n";
+  }
   if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
     err << "flotilla run: " << st.message() << "; the run's folder keeps only whole files (exit " << kExitNotWritten
         << ")\n";

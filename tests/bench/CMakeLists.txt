@@ -34,3 +34,8 @@ target_link_libraries(hosts_bench PRIVATE flotilla_deploy GTest::gtest)
 target_compile_definitions(hosts_bench PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>" FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(hosts_bench flotilla flotilla-agent flotilla-world)
 flotilla_warnings(hosts_bench)
+
+add_executable(host_files_bench host_files_bench.cc)
+target_include_directories(host_files_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(host_files_bench PRIVATE flotilla_deploy)
+flotilla_warnings(host_files_bench)

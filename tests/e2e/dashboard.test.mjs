@@ -38,12 +38,13 @@ function start(args, name) {
   return p;
 }
 
-async function until(what, f, ms = 60000) {
+// `said`: what to show if it never comes (a program's output).
+async function until(what, f, ms = 60000, said = () => '') {
   const t0 = Date.now();
   for (;;) {
     const v = await f();
     if (v) return v;
-    if (Date.now() - t0 > ms) throw new Error(`timed out waiting for ${what}`);
+    if (Date.now() - t0 > ms) throw new Error(`timed out waiting for ${what}\n${said()}`);
     await new Promise((r) => setTimeout(r, 100));
   }
 }
@@ -149,7 +150,10 @@ test('a monitor started after the run began catches up, and its end changes noth
     '--domain', '53', '--rtf', '200', '--wall-limit', '30']);
   const ctx = await browser();
   try {
-    await until('links in the run', () => /yield [1-9]/.test(run.output), 120000);
+    await until('links in the run', () => {
+      if (run.exitCode !== null) throw new Error(`the run ended before a structure was built:\n${run.output}`);
+      return /yield [1-9]/.test(run.output);
+    }, 120000, () => run.output);
     const mon = start([runDir, '--listen', '127.0.0.1:0'], 'flotilla-monitor');
     const url = await until('the monitor URL', () => urlIn(mon), 30000);
     const page = await ctx.newPage();
