@@ -23,6 +23,9 @@ std::string HubConfig(HubRole role, int domain, int observer, const HubNetwork& 
       discovery = "<ParticipantIndex>none</ParticipantIndex><Peers>";
       discovery += peer(net.world_address, 0);
       for (int i = 1; i <= kObserverSlots; ++i) discovery += peer(net.observer_address, i);
+      if (!net.late_observer_address.empty() && net.late_observer_address != net.observer_address) {
+        for (int i = 1; i <= kObserverSlots; ++i) discovery += peer(net.late_observer_address, i);
+      }
       // Observers that start late hear from every agent this often.
       discovery += "</Peers><SPDPInterval>2s</SPDPInterval>";
       break;

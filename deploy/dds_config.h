@@ -24,6 +24,10 @@ struct HubNetwork {
   std::string interface_address;  // the address to bind; empty: the loopback interface
   std::string world_address = "127.0.0.1";
   std::string observer_address = "127.0.0.1";
+  // Agents also peer this host's observer indexes: the launcher's, when the
+  // run's monitor is on another, so that a late `flotilla monitor RUN_DIR`
+  // there is heard too. Empty: none.
+  std::string late_observer_address = {};
 };
 
 // The configuration for one role; an observer's takes participant index

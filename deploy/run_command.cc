@@ -315,15 +315,16 @@ Status ConfigureDds(Launch& l) {
   const int d = static_cast<int>(l.domain);
   // Over several hosts every process binds its host's address and peers
   // with the world's host and the monitor's (where the observer indexes
-  // are; the launcher's own observer peers only the world).
+  // are; the launcher's own observer peers only the world), and the
+  // launcher's at those indexes: a late `flotilla monitor RUN_DIR` here.
   HubNetwork here;
   if (l.machines) {
     const std::string& hub = l.machines->hosts[l.machines->world].address;
     const std::string& mine = l.machines->hosts[l.local_host].address;
     const std::string& observers = l.machines->hosts[l.machines->monitor].address;
-    here = {mine, hub, observers};
+    here = {mine, hub, observers, mine};
     for (const HostSpec& h : l.machines->hosts) {
-      l.remote_dds.push_back(HubConfig(HubRole::kAgent, d, 1, {h.address, hub, observers}));
+      l.remote_dds.push_back(HubConfig(HubRole::kAgent, d, 1, {h.address, hub, observers, mine}));
     }
     l.remote_world_dds = HubConfig(HubRole::kWorld, d, 1, {hub, hub, observers});
     for (int k = 1; k <= kObserverSlots; ++k) {

@@ -109,7 +109,18 @@ TEST(DdsConfigTest, HostConfigurationsBindTheirAddressAndPeerTheHubs) {
         << agent;
   }
   EXPECT_EQ(agent.find("127.0.0.1"), std::string::npos) << agent;
+  EXPECT_EQ(agent.find("10.1.0.3:"), std::string::npos) << agent;
   EXPECT_NE(HubConfig(HubRole::kObserver, 7, 2, net).find("10.1.0.1:"), std::string::npos);
+  // The monitor on another host than the launcher's: the launcher's
+  // observer indexes too, for a late monitor there; once when they are one.
+  const std::string late = HubConfig(HubRole::kAgent, 7, 1, {"10.1.0.3", "10.1.0.1", "10.1.0.2", "10.1.0.4"});
+  const std::string one = HubConfig(HubRole::kAgent, 7, 1, {"10.1.0.3", "10.1.0.1", "10.1.0.2", "10.1.0.2"});
+  for (int i = 1; i <= flotilla::deploy::kObserverSlots; ++i) {
+    const std::string port = ":" + std::to_string(flotilla::deploy::UnicastDiscoveryPort(7, i));
+    EXPECT_NE(late.find("10.1.0.2" + port), std::string::npos) << late;
+    EXPECT_NE(late.find("10.1.0.4" + port), std::string::npos) << late;
+    EXPECT_EQ(one, agent);
+  }
   // The loopback default is what a one-host run has always written.
   EXPECT_NE(HubConfig(HubRole::kWorld, 7).find("<NetworkInterface name=\"lo\"/>"), std::string::npos);
   const flotilla::deploy::HubNetwork loopback{"127.0.0.1", "127.0.0.1", "127.0.0.1"};

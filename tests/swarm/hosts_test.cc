@@ -12,6 +12,9 @@
 #include <map>
 #include <set>
 
+#include "flotilla.pb.h"
+#include "monitor/mcap_reader.h"
+#include "monitor/recorder.h"
 #include "tests/swarm/netns_lab.h"
 #include "tests/swarm/swarm_harness.h"
 
@@ -19,6 +22,23 @@ namespace flotilla::swarm_testing {
 namespace {
 
 const std::string kInstall = fs::path(kBin).parent_path().string();
+
+// The robots whose status a recording holds.
+std::set<uint32_t> RobotsRecorded(const fs::path& mcap) {
+  std::set<uint32_t> robots;
+  auto r = monitor::McapReader::Open(mcap.string());
+  EXPECT_TRUE(r.ok()) << r.status();
+  if (!r.ok()) return robots;
+  const std::optional<uint16_t> ch = (*r)->ChannelByTopic(monitor::topics::kRobotStatus);
+  if (!ch) return robots;
+  const Status st = (*r)->ForEach([&](const monitor::mcap::Message& m) {
+    pb::RobotStatus s;
+    if (m.channel_id == *ch && s.ParseFromArray(m.data.data(), static_cast<int>(m.data.size()))) robots.insert(s.robot_id());
+    return true;
+  });
+  EXPECT_TRUE(st.ok()) << st;
+  return robots;
+}
 
 class HostsTest : public ::testing::Test {
  protected:
@@ -77,7 +97,8 @@ class HostsTest : public ::testing::Test {
 };
 
 // The launcher on host a, the world on host b, the monitor (the recording
-// and the dashboard, forwarded to a over ssh) on host c.
+// and the dashboard, forwarded to a over ssh) on host c; another monitor
+// of the run folder on a.
 TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldAndMonitorOnOthersAssemblesAndLeavesNothingBehind) {
   const fs::path dir = FreshDir("hosts");
   deploy::ProcessGroup g;
@@ -86,6 +107,23 @@ TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldAndMonitorOnOthersAssemblesAnd
   std::vector<std::string> args = kFast;
   args.insert(args.end(), {"--target-yield", "2", "--dashboard=0"});
   ASSERT_TRUE(LaunchIn(g, dir, 14, args, "b", "c"));
+  // A monitor of the run folder on the launcher's host beside the run's
+  // own on c (`flotilla monitor RUN_DIR`, as a user starts one to look in):
+  // the agents of every host peer this host's observer indexes too.
+  deploy::ProcessGroup extra;
+  const fs::path late_dir = FreshDir("hosts-late"), late = late_dir / "late.mcap";
+  fs::create_directories(late_dir);
+  const auto folder_ready = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!(fs::exists(dir / "plan.textproto") && fs::exists(dir / "dds-observer-3.xml")) &&
+         std::chrono::steady_clock::now() < folder_ready) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(extra
+                  .Spawn("flotilla monitor",
+                         {"/usr/sbin/ip", "netns", "exec", lab_->ns(0), kBin, "monitor", dir.string(), "--no-web",
+                          "--record", late.string()},
+                         (late.parent_path() / "monitor.log").string())
+                  .ok());
   // The dashboard, from the launcher's host, through the forward (a
   // loopback URL, as on one machine).
   auto dashboard_url = [&dir]() -> std::string {
@@ -102,9 +140,13 @@ TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldAndMonitorOnOthersAssemblesAnd
   const Outcome page = Shell(lab_->In(0, "/usr/bin/curl -s --max-time 5 '" + url + "'"));
   EXPECT_NE(page.output.find("<title>flotilla monitor</title>"), std::string::npos) << page.output;
   ASSERT_TRUE(g.WaitAll(120)) << "the launcher did not end";
+  extra.SignalAll(SIGTERM);
+  ASSERT_TRUE(extra.WaitAll(15)) << "the extra monitor did not stop";
   const std::string log = ReadText(dir / "launcher.log");
   ASSERT_EQ(g.children()[0].exit_code, 0) << log;
   EXPECT_NE(log.find("on 3 hosts (the world on b, the monitor on c)"), std::string::npos) << log;
+  // It heard every robot of every host.
+  EXPECT_EQ(RobotsRecorded(late).size(), 24u) << ReadText(late.parent_path() / "monitor.log");
   const nlohmann::json sum = ReadJson(dir / "summary.json");
   ASSERT_EQ(sum["hosts"].size(), 3u);
   int placed = 0;
@@ -153,6 +195,7 @@ TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldAndMonitorOnOthersAssemblesAnd
   EXPECT_EQ(recorded.code, 0) << recorded.output;
   ExpectEveryHostEmpty();
   Done(dir);
+  if (!::testing::Test::HasFailure()) fs::remove_all(late_dir);
 }
 
 // The world on host b, under DDS Security (each host is sent its own
