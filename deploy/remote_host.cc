@@ -327,6 +327,7 @@ void RemoteHost::Stop() {
 
 StatusOr<std::vector<std::string>> RemoteHost::Collect(double idle_s) {
   const auto idle = std::chrono::duration<double>(idle_s);
+  last_heard_ = std::chrono::steady_clock::now();  // silence counts from here, not from its last words mid-run
   while (!done_ && !lost_ && from_ >= 0 && std::chrono::steady_clock::now() - last_heard_ < idle) {
     std::vector<HostEvent> got;
     ReadSome(100, got);
