@@ -67,9 +67,11 @@ void ExpectOneDistribution(const std::string& extra, int domain, const deploy::S
               mean_in, mean_proc, ks.d, ks.p_value);
 }
 
-// At 300x a bus hop (0.2-0.7 ms wall) is 0.06-0.2 s simulated, against a
+// At 150x a bus hop (0.2-0.7 ms wall) is 0.03-0.1 s simulated, against a
 // mean of 186 s to the maximum yield and retries of 5 s: zero delay still.
-TEST(SwarmCompareTest, ProcessesAndInProcessAgreeOnAssemblyTime) { ExpectOneDistribution(" --rtf 300", 37, {}, false); }
+// At 300x a CI machine's stalls (tens of wall ms for a starved process)
+// once made the processes' mean 305 s, alone on the machine.
+TEST(SwarmCompareTest, ProcessesAndInProcessAgreeOnAssemblyTime) { ExpectOneDistribution(" --rtf 150", 37, {}, false); }
 
 TEST(SwarmCompareTest, ProcessesInVirtualTimeAndInProcessAgreeOverADelayedLossyLink) {
   deploy::SimOverrides link;
