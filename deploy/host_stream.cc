@@ -92,10 +92,14 @@ std::string EndedLine(const std::string& name, int exit_code, int signal) {
   return "ended " + name + " " + std::to_string(exit_code) + " " + std::to_string(signal) + "\n";
 }
 
+std::string FrameHeader(const char* word, const std::string& name, size_t length) {
+  return std::string(word) + " " + name + " " + std::to_string(length) + "\n";
+}
+
 namespace {
 
 std::string Frame(const char* word, const std::string& name, std::string_view content) {
-  std::string f = std::string(word) + " " + name + " " + std::to_string(content.size()) + "\n";
+  std::string f = FrameHeader(word, name, content.size());
   f.append(content);
   return f;
 }
@@ -121,7 +125,7 @@ Status SendFileFrames(const std::string& path, const std::string& name, uint64_t
     return got == want && left > 0;  // more may follow
   };
   auto send = [&](const char* word, const std::string& bytes) {
-    return say(std::string(word) + " " + name + " " + std::to_string(bytes.size()) + "\n") && say(bytes);
+    return say(FrameHeader(word, name, bytes.size())) && say(bytes);
   };
   // One piece ahead: the last piece of the file is the "file" frame.
   bool more = read_piece(piece);

@@ -15,6 +15,8 @@
 // file names, and anything else is an error that names the host.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -40,6 +42,7 @@ StatusOr<pb::HostLaunch> ReadLaunch(int fd);
 // What a host says.
 std::string StartedLine(const std::string& name, int pid);
 std::string EndedLine(const std::string& name, int exit_code, int signal);
+std::string FrameHeader(const char* word, const std::string& name, size_t length);  // "file NAME LENGTH\n"
 std::string FileFrame(const std::string& name, std::string_view content);
 std::string PartFrame(const std::string& name, std::string_view content);
 inline constexpr char kDoneLine[] = "done\n";
@@ -47,14 +50,18 @@ inline constexpr char kDoneLine[] = "done\n";
 // The world's process, on the host that runs it (HostLaunch.world), and
 // the files it leaves: what that host sends back beside its agents'.
 inline constexpr char kWorldName[] = "world";
+inline constexpr std::array<const char*, 3> kWorldFiles = {"world.log", "world.json", "history.pb"};
 inline bool IsWorldFile(const std::string& name) {
-  return name == "world.log" || name == "world.json" || name == "history.pb";
+  return std::find(kWorldFiles.begin(), kWorldFiles.end(), name) != kWorldFiles.end();
 }
 // The same for the monitor (HostLaunch.monitor). Its dashboard's URL is
 // said as the file monitor.url, sent as soon as the monitor wrote it.
 inline constexpr char kMonitorName[] = "monitor";
 inline constexpr char kDashboardUrlFile[] = "monitor.url";
-inline bool IsMonitorFile(const std::string& name) { return name == "monitor.log" || name == "recording.mcap"; }
+inline constexpr std::array<const char*, 2> kMonitorFiles = {"monitor.log", "recording.mcap"};
+inline bool IsMonitorFile(const std::string& name) {
+  return std::find(kMonitorFiles.begin(), kMonitorFiles.end(), name) != kMonitorFiles.end();
+}
 
 // A file name a host may send back or be sent: letters, digits, ._- in
 // '/'-separated parts, none empty, "." or "..", none leading '-'.

@@ -161,8 +161,8 @@ namespace {
 // The files a host's own processes leave: its agents', and its roles'.
 std::set<std::string> FilesOf(const pb::HostLaunch& launch) {
   std::set<std::string> names;
-  if (launch.world()) names.insert({"world.log", "world.json", "history.pb"});
-  if (launch.has_monitor()) names.insert({"monitor.log", "recording.mcap"});
+  if (launch.world()) names.insert(kWorldFiles.begin(), kWorldFiles.end());
+  if (launch.has_monitor()) names.insert(kMonitorFiles.begin(), kMonitorFiles.end());
   for (uint32_t h = launch.first_process(); h < launch.first_process() + launch.processes(); ++h) {
     const std::string agent = "agent-" + std::to_string(h);
     names.insert({agent + ".log", agent + ".json"});

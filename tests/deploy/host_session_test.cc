@@ -18,6 +18,7 @@
 #include "deploy/run_plan.h"
 #include "deploy/version.h"
 #include "tests/deploy/flotilla_process.h"
+#include "tests/deploy/host_stream_testing.h"
 
 namespace flotilla::deploy {
 namespace {
@@ -25,24 +26,13 @@ namespace {
 namespace fs = std::filesystem;
 using testing::Source;
 
-std::vector<HostEvent> FeedAll(HostStreamReader& r, const std::string& bytes, size_t piece) {
-  std::vector<HostEvent> out;
-  for (size_t i = 0; i < bytes.size(); i += piece) {
-    auto e = r.Feed(bytes.data() + i, std::min(piece, bytes.size() - i));
-    EXPECT_TRUE(e.ok()) << e.status();
-    if (!e.ok()) break;
-    out.insert(out.end(), e->begin(), e->end());
-  }
-  return out;
-}
-
 TEST(HostStreamTest, WhatAHostSaysIsReadInAnyPieces) {
   const std::string log(70000, 'x');
   const std::string bytes = StartedLine("agent-3", 41) + EndedLine("agent-3", 0, 0) + FileFrame("agent-3.log", log) +
                             FileFrame("agent-3.json", "") + EndedLine("agent-4", -1, 9) + kDoneLine;
   for (size_t piece : {size_t{1}, size_t{7}, size_t{4096}, bytes.size()}) {
     HostStreamReader r("b");
-    const std::vector<HostEvent> e = FeedAll(r, bytes, piece);
+    const std::vector<HostEvent> e = FeedInPieces(r, bytes, piece);
     ASSERT_EQ(e.size(), 6u) << piece;
     EXPECT_EQ(e[0].kind, HostEvent::Kind::kStarted);
     EXPECT_EQ(e[0].pid, 41);

@@ -14,6 +14,7 @@
 #include "deploy/host_stream.h"
 #include "deploy/received_files.h"
 #include "tests/deploy/flotilla_process.h"
+#include "tests/deploy/host_stream_testing.h"
 
 namespace flotilla::deploy {
 namespace {
@@ -53,16 +54,9 @@ size_t Count(const std::string& s, const std::string& what) {
   return n;
 }
 
-std::vector<HostEvent> Read(const std::string& said, size_t piece, uint64_t max_file = kMaxHostFileBytes) {
-  HostStreamReader r("b", max_file);
-  std::vector<HostEvent> out;
-  for (size_t i = 0; i < said.size(); i += piece) {
-    auto e = r.Feed(said.data() + i, std::min(piece, said.size() - i));
-    EXPECT_TRUE(e.ok()) << e.status();
-    if (!e.ok()) break;
-    out.insert(out.end(), e->begin(), e->end());
-  }
-  return out;
+std::vector<HostEvent> Read(const std::string& said, size_t piece) {
+  HostStreamReader r("b");
+  return FeedInPieces(r, said, piece);
 }
 
 std::vector<std::string> Listing(const fs::path& dir) {
