@@ -32,9 +32,12 @@ constexpr int64_t kIdleWaitNs = 20'000'000;  // the longest wait between looks a
 // a robot given up for dead (a stopped or starved process) is seen alive
 // again by a fresh sample once its lease holds again.
 constexpr int64_t kStatusRefreshNs = 1'000'000'000;
-// The world unmatched this long (wall) is gone; less is this process having
-// been stopped or starved past the world's lease (rediscovered within the
-// discovery interval, 1 s in deploy/cyclonedds.xml).
+// The world's clock not alive (its writer's liveliness lease, or its
+// participant unmatched) this long (wall) is gone; less is this process
+// having been stopped or starved, or cut from the world, past the lease
+// (rediscovered within the discovery interval, 1 s in deploy/cyclonedds.xml).
+// A world killed is seen within its lease and this grace; the launcher,
+// which sees its world end, stops the agents at once.
 constexpr int64_t kWorldGraceNs = 5'000'000'000;
 constexpr size_t kLinkWriterCache = 32;      // writers to peer hosts kept open
 constexpr uint8_t kProbe = 255;            // a LinkMessage type: a new writer's hello, not for a controller
@@ -193,7 +196,9 @@ class Host final : public RobotHost {
       }
       dds_subscription_matched_status_t ms{};
       dds_get_subscription_matched_status(clock_r_.get(), &ms);
-      if (ms.current_count > 0) {
+      dds_liveliness_changed_status_t live{};
+      dds_get_liveliness_changed_status(clock_r_.get(), &live);
+      if (ms.current_count > 0 && live.alive_count > 0) {
         world_seen = true;
         // Back once the world takes what this process writes again (a
         // reliable writer keeps it until the world's reader acknowledges).

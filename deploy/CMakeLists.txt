@@ -34,6 +34,7 @@ flotilla_warnings(flotilla_reports)
 # Launching: the `flotilla` command and the programs it starts.
 add_library(flotilla_deploy STATIC
   check_command.cc
+  cli_checks.cc
   dds_config.cc
   delay_honesty.cc
   domain_lease.cc

@@ -72,8 +72,10 @@ replace() {
 commas() { awk '{ n = sprintf("%.0f", $1); s = ""; while (length(n) > 3) { s = "," substr(n, length(n) - 2) s; n = substr(n, 1, length(n) - 3) } print n s }' <<< "$1"; }
 
 paper() {
-  console "$work/paper.md" "flotilla sim deploy/scenarios/paper_chain.textproto --csv $work/chain.csv --svg deploy/scenarios/paper_chain.svg"
-  sed -i "s|$work/||g" "$work/paper.md"
+  # As the tour runs it (outputs under runs/); the figure the README shows is a copy.
+  mkdir -p runs
+  console "$work/paper.md" "flotilla sim deploy/scenarios/paper_chain.textproto --csv runs/chain.csv --svg runs/paper_chain.svg"
+  cp runs/paper_chain.svg deploy/scenarios/paper_chain.svg
   replace paper "$work/paper.md"
   flotilla sim deploy/scenarios/paper_cross.textproto --svg deploy/scenarios/paper_cross.svg > /dev/null
 }

@@ -73,9 +73,12 @@ StatusOr<LoadedHistory> LoadHistoryFile(const std::string& path) {
 }
 
 StatusOr<LoadedHistory> ParseHistoryFile(const std::string& path, const std::string& bytes) {
+  // An empty message parses from anything empty: a history has its ruleset.
   pb::HistoryFile file;
-  if (!file.ParseFromString(bytes)) {
-    return Status::InvalidArgument(path + ": not a flotilla history file (or truncated)");
+  if (bytes.empty() || !file.ParseFromString(bytes) || !file.has_ruleset()) {
+    return Status::InvalidArgument(path + ": " + (bytes.empty() ? "an empty file, " : "") +
+                                   "not a flotilla history (history.pb) nor a recording (MCAP), or truncated; "
+                                   "flotilla check takes a run folder's history.pb or recording.mcap");
   }
   auto rs = RulesetFromProto(file.ruleset(), SourceMap(path + " (ruleset)", nullptr, nullptr));
   if (!rs.ok()) return rs.status();

@@ -157,6 +157,7 @@ Status StartMonitor(const pb::HostLaunch& launch, const fs::path& dir, ProcessGr
   std::vector<std::string> argv = {(ProgramDir() / "flotilla-monitor").string(), dir.string(), "--log-level", "info"};
   if (m.web()) {
     argv.insert(argv.end(), {"--listen", "127.0.0.1:" + std::to_string(m.port())});
+    if (m.require_token()) argv.push_back("--require-token");
   } else {
     argv.push_back("--no-web");
   }

@@ -50,6 +50,20 @@ Status CheckIdentity(const fs::path& file, const std::string& at) {
   return Status::Ok();
 }
 
+// The ssh options the launcher sets itself (ssh takes the first value it
+// is given, and the launcher's come first): each has a field of its own,
+// or is how the launcher must talk to the host.
+const char* OwnField(std::string key) {
+  std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (key == "port") return "give the port as the ssh block's `port` field";
+  if (key == "user") return "give the user as the ssh block's `user` field";
+  if (key == "hostname") return "give what ssh connects to as the ssh block's `host` field";
+  if (key == "identityfile") return "give the key as the ssh block's `identity_file` field";
+  if (key == "batchmode") return "the launcher never waits for a password (BatchMode=yes)";
+  if (key == "requesttty") return "the session has no terminal (ssh -T)";
+  return nullptr;
+}
+
 StatusOr<SshReach> SshFromProto(const pb::SshHost& s, const HostSpec& h, const SourceMap& where,
                                 const std::string& hosts_path) {
   SshReach r;
@@ -74,6 +88,9 @@ StatusOr<SshReach> SshFromProto(const pb::SshHost& s, const HostSpec& h, const S
                     std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isalnum(c); }) &&
                     o.find_first_of(" \t\n\"'\\") == std::string::npos;
     if (!ok) return Bad(where.At("option", i), "ssh option \"" + o + "\" is not KEY=VALUE (one word)");
+    if (const char* field = OwnField(key)) {
+      return Bad(where.At("option", i), "ssh option \"" + o + "\" would be overridden by the launcher's own; " + field);
+    }
     r.options.push_back(o);
   }
   return r;

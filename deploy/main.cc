@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "deploy/check_command.h"
+#include "deploy/cli_checks.h"
 #include "deploy/exit_code.h"
 #include "deploy/flow_command.h"
 #include "deploy/host_command.h"
@@ -54,6 +55,10 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::ExtrasError& e) {
+    app.exit(e);
+    if (auto hint = SuggestFlag(app, e.what())) std::cerr << *hint << "\n";
+    return kExitBadInput;
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return kExitBadInput;

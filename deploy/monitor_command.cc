@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "deploy/atomic_file.h"
+#include "deploy/cli_checks.h"
 #include "deploy/dds_config.h"
 #include "deploy/exit_code.h"
 #include "deploy/interrupt.h"
@@ -23,14 +24,14 @@ namespace fs = std::filesystem;
 void AddMonitorOptions(CLI::App& cmd, MonitorArgs& a) {
   cmd.add_option("run_folder", a.run_dir, "A run folder (flotilla run --out): its run, domain and DDS configuration");
   cmd.add_option("--domain", a.domain, "A DDS domain id: watch whatever run is there, learned from the bus")
-      ->check(CLI::Range(0, 232));
+      ->check(Within(0, 232));
   cmd.add_option("--listen", a.listen,
                  "ADDR:PORT of the dashboard; a port of 0 takes any free one. Off loopback a token is required")
       ->capture_default_str();
   cmd.add_flag("--require-token", a.require_token, "Require the printed token even on loopback");
   cmd.add_flag("--read-only", a.read_only, "Refuse the run controls (pause, resume, factor, stop)");
   cmd.add_option("--frame-rate", a.frame_rate_hz, "Scenes pushed to each browser per second, at most")
-      ->check(CLI::Range(1.0, 120.0))
+      ->check(Within(1, 120))
       ->capture_default_str();
   cmd.add_option("--web-root", a.web_root, "Serve the page from this folder instead of the built-in one (development)");
   cmd.add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: the run folder's, or cyclonedds.xml beside flotilla)");

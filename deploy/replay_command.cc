@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "deploy/cli_checks.h"
 #include "deploy/exit_code.h"
 #include "deploy/interrupt.h"
 #include "deploy/monitor_command.h"
@@ -23,16 +24,16 @@ namespace fs = std::filesystem;
 
 CLI::App* AddReplayCommand(CLI::App& app, ReplayArgs& a) {
   CLI::App* cmd = app.add_subcommand("replay", "Serve the dashboard from a recording (recording.mcap), with a timeline");
-  cmd->add_option("recording", a.recording, "A run's recording (MCAP)")->required();
+  cmd->add_option("recording", a.recording, "A run's recording (MCAP), or its run folder")->required();
   cmd->add_option("--listen", a.listen, "ADDR:PORT of the dashboard; 0 as the port takes any free one")
       ->capture_default_str();
   cmd->add_flag("--require-token", a.require_token, "Require the printed token even on loopback");
   cmd->add_option("--speed", a.speed, "Simulated seconds per wall second (default: the run's own factor)")
-      ->check(CLI::PositiveNumber);
+      ->check(Above(0));
   cmd->add_flag("--paused", a.paused, "Start paused at the beginning");
   cmd->add_option("--web-root", a.web_root, "Serve the page from this folder instead of the built-in one (development)");
   cmd->add_option("--publish", a.publish, "Also publish the replay on this DDS domain, as if live (any monitor or tool there sees it)")
-      ->check(CLI::Range(0, 232));
+      ->check(Within(0, 232));
   cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration for --publish (default: cyclonedds.xml beside flotilla)");
   return cmd;
 }
@@ -63,20 +64,28 @@ int RunReplay(const ReplayArgs& a, std::ostream& out, std::ostream& err) {
     err << "flotilla replay: " << s.message() << "\n";
     return ExitCodeFor(s);
   };
-  auto reader = monitor::McapReader::Open(a.recording);
+  // A run folder stands for its recording, as `flotilla monitor` takes one.
+  std::string path = a.recording;
+  if (fs::is_directory(path)) {
+    path = (fs::path(path) / "recording.mcap").string();
+    if (!fs::exists(path)) {
+      return fail(Status::NotFound(a.recording + ": a folder without a recording.mcap (was the run made with --no-record?)"));
+    }
+  }
+  auto reader = monitor::McapReader::Open(path);
   if (!reader.ok()) return fail(reader.status());
   const monitor::McapIntegrity& in = (*reader)->integrity();
   const monitor::mcap::Statistics& st = (*reader)->statistics();
   if (!in.complete) {
     // Say what was lost, then replay what is there.
-    out << "flotilla replay: " << a.recording << ": " << in.what;
+    out << "flotilla replay: " << path << ": " << in.what;
     if (in.bytes_lost > 0) out << "; the last " << in.bytes_lost << " bytes are lost";
     out << "; " << st.message_count << " messages up to " << Secs(static_cast<double>(st.message_end_time) * 1e-9)
         << " simulated are there\n";
   }
   auto plan = monitor::PlanOfRecording(**reader);
-  if (!plan.ok()) return fail(plan.status().WithPrefix(a.recording));
-  auto loaded = CheckRunPlan(*plan, SourceMap(a.recording + " (its run plan)", nullptr, nullptr));
+  if (!plan.ok()) return fail(plan.status().WithPrefix(path));
+  auto loaded = CheckRunPlan(*plan, SourceMap(path + " (its run plan)", nullptr, nullptr));
   if (!loaded.ok()) return fail(loaded.status());
   auto desc = DescribeRun(*loaded);
   if (!desc.ok()) return fail(desc.status());
@@ -86,7 +95,7 @@ int RunReplay(const ReplayArgs& a, std::ostream& out, std::ostream& err) {
   ro.speed = a.speed;
   ro.start_paused = a.paused;
   auto replay = monitor::Replay::Open(std::move(reader).value(), loaded->proto.real_time_factor(), ro);
-  if (!replay.ok()) return fail(replay.status().WithPrefix(a.recording));
+  if (!replay.ok()) return fail(replay.status().WithPrefix(path));
 
   monitor::MonitorOptions o;
   std::shared_ptr<monitor::Source> source(std::move(replay).value());
@@ -107,7 +116,7 @@ int RunReplay(const ReplayArgs& a, std::ostream& out, std::ostream& err) {
   InterruptWatcher interrupt;  // before any thread
   auto m = monitor::Monitor::Start(std::move(o));
   if (!m.ok()) return fail(m.status());
-  out << "flotilla replay: " << a.recording << " (" << st.message_count << " messages, "
+  out << "flotilla replay: " << path << " (" << st.message_count << " messages, "
       << Secs(static_cast<double>(st.message_end_time) * 1e-9) << " simulated) at " << (*m)->url() << "\n"
       << std::flush;
   (*m)->Run(interrupt.interrupted());

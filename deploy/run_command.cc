@@ -19,6 +19,7 @@
 #include <tuple>
 
 #include "deploy/atomic_file.h"
+#include "deploy/cli_checks.h"
 #include "deploy/dds_config.h"
 #include "deploy/domain_lease.h"
 #include "deploy/exit_code.h"
@@ -75,7 +76,7 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
                          "DDS Security: a certificate authority for the run, an identity and permissions per process; "
                          "only the run's processes join its domain, payloads encrypted (swarm.security)");
   cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds (exit 1: the run's condition not met)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(AtLeast(0));
   cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Encounters per simulated second, whole swarm");
   cmd->add_option("--link-delay", o.link_delay, "Per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
   cmd->add_option("--runs", o.runs,
@@ -99,9 +100,11 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--latch-timeout", o.latch_timeout_s, "Simulated seconds a contact may wait for both robots");
   cmd->add_option("--protocol", o.protocol,
                   "plain (default) or locked (links wait for quiescent sub-assemblies: no stale-label firings)");
-  cmd->add_flag("--dashboard{8350}", a.dashboard_port,
-                "Start the live dashboard with the run and print its URL (--dashboard=PORT; default 8350, or any "
-                "free port if that one is taken; 0: any free port)");
+  cmd->add_flag("--dashboard{" + std::to_string(kDefaultDashboardPort) + "}", a.dashboard_flag,
+                "Start the live dashboard with the run and print its URL (--dashboard=PORT; default " +
+                    std::to_string(kDefaultDashboardPort) + ", or any free port if that one is taken; 0: any free port)")
+      ->check(Within(0, 65535));
+  cmd->add_flag("--require-token", a.require_token, "The dashboard asks for its printed token even on loopback");
   cmd->add_flag("!--no-record", a.record, "Do not record the run (recording.mcap in the run folder)");
   cmd->add_flag("--record-links", a.record_links, "Record every link message too (many)");
   cmd->add_option("--hosts", a.hosts_path,
@@ -114,18 +117,8 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--format", a.format, "What to print at the end")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   cmd->callback([cmd, &a] {
     a.dashboard = cmd->count("--dashboard") > 0;
-    if (!a.dashboard) return;
-    int port = -1;
-    try {
-      size_t used = 0;
-      port = std::stoi(a.dashboard_port, &used);
-      if (used != a.dashboard_port.size()) port = -1;
-    } catch (...) {
-    }
-    if (port < 0 || port > 65535) {
-      throw CLI::ValidationError("--dashboard", "the port must be a number in 0..65535 (0: any free port), not \"" +
-                                                    a.dashboard_port + "\"");
-    }
+    if (a.require_token && !a.dashboard) throw CLI::ValidationError("--require-token", "is for --dashboard");
+    if (a.dashboard) a.dashboard_port = std::stoi(a.dashboard_flag);  // a whole number in range (Within)
   });
   return cmd;
 }
@@ -435,6 +428,7 @@ StatusOr<pb::HostLaunch> LaunchOf(const RunArgs& a, const Launch& l, const Place
     m->set_record_links(a.record_links);
     m->set_web(a.dashboard);
     m->set_port(static_cast<uint32_t>(l.dashboard_remote_port));
+    m->set_require_token(a.require_token);
     for (int k = 1; k <= kObserverSlots; ++k) AddFile(ObserverConfigName(k), l.remote_observer_dds[k - 1], false, launch);
   }
   if (world || monitor) {
@@ -487,8 +481,8 @@ Status StartRemoteRoles(const RunArgs& a, Launch& l, ProcessGroup& group) {
   const int monitor = l.machines->monitor, world = l.machines->world;
   if ((a.dashboard || a.record) && !l.machines->hosts[monitor].local) {
     if (a.dashboard) {
-      const int asked = std::stoi(a.dashboard_port);  // checked by the command line
-      l.dashboard_port = asked == 0 || (a.dashboard_port == "8350" && !PortFree(asked)) ? FreePort() : asked;
+      const int asked = a.dashboard_port;
+      l.dashboard_port = asked == 0 || (asked == kDefaultDashboardPort && !PortFree(asked)) ? FreePort() : asked;
       l.dashboard_remote_port = asked == 0 ? l.dashboard_port : asked;
     }
     if (Status st = StartRemote(a, l, group, l.placement[monitor]); !st.ok()) return st;
@@ -528,9 +522,10 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
     std::vector<std::string> argv = {l.monitor_bin.string(), l.run_dir.string(), "--log-level", "info"};
     if (a.dashboard) {
       // The default port, or any free one; a port asked for must be free.
-      const int asked = std::stoi(a.dashboard_port);  // checked by the command line
-      const int port = a.dashboard_port == "8350" && !PortFree(asked) ? 0 : asked;
+      const int asked = a.dashboard_port;
+      const int port = asked == kDefaultDashboardPort && !PortFree(asked) ? 0 : asked;
       argv.insert(argv.end(), {"--listen", "127.0.0.1:" + std::to_string(port)});
+      if (a.require_token) argv.push_back("--require-token");
     } else {
       argv.push_back("--no-web");
     }
@@ -618,6 +613,14 @@ struct Watched {
   bool clock_ran = false;
   bool wall_limited = false;  // stopped because --wall-limit passed
 };
+
+// The yield against the run's stop target, and the most the robots alive
+// allow where that is more (the dashboard says it the same way).
+std::string YieldText(const flotilla_dds_WorldStatus& st, const Launch& l) {
+  const uint32_t most = st.robots_alive / static_cast<uint32_t>(l.setup->target.size());
+  return std::to_string(st.yield) + "/" + std::to_string(st.max_yield) +
+         (st.state != 0 && most > st.max_yield ? " (max " + std::to_string(most) + ")" : "");
+}
 
 // Progress, interrupts, the world's end and early deaths, until the world ends.
 Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& observer,
@@ -708,21 +711,24 @@ Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& obs
       stop();
     }
     if (world_ended()) break;
-    if (auto st = observer.Poll()) {
-      if (st->state >= bus::kRunning) clock_ran = true;
+    const auto st = observer.Poll();
+    if (st && st->state >= bus::kRunning) clock_ran = true;
+    // A stopped world's status is the report's to tell (a world that
+    // refused to start stops without running).
+    if (st && st->state != bus::kStopped) {
       const std::string state = st->state == bus::kPaused ? "  (paused)" : "";
       if (tty) {
-        out << "\r  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << st->yield << "/"
-            << st->max_yield << "  robots " << (st->state == 0 ? st->robots_discovered : st->robots_alive) << "/"
+        out << "\r  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << YieldText(*st, l)
+            << "  robots " << (st->state == 0 ? st->robots_discovered : st->robots_alive) << "/"
             << st->robots_expected << (st->state == 0 ? " discovered" : " alive") << "  links " << st->links
             << "  wall " << static_cast<int>(wall()) << " s" << state << "   " << std::flush;
       } else if (const auto line = std::make_tuple(st->yield, st->max_yield, st->robots_alive);
-                 a.format == "text" && st->state >= bus::kRunning &&
+                 a.format == "text" && st->state != bus::kWaiting &&
                  (line != last_line || wall() - last_line_wall >= 60)) {
         last_line = line;
         last_line_wall = wall();
-        out << "  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << st->yield << "/"
-            << st->max_yield << "  robots alive " << st->robots_alive << "/" << st->robots_expected << "  links "
+        out << "  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << YieldText(*st, l)
+            << "  robots alive " << st->robots_alive << "/" << st->robots_expected << "  links "
             << st->links << "\n"
             << std::flush;
       }
@@ -789,12 +795,13 @@ void EndSessions(Launch& l, ProcessGroup& group, bool monitor_host) {
 
 // The world stopped the clock; the agents follow, on every host. Those
 // that do not are stopped; then each remote host sends its files.
-void StopAgents(Launch& l, ProcessGroup& group, bool clock_ran) {
-  // A world that died stops no clock: its agents see it gone only once its
-  // participant's lease (Cyclone's 10 s) and their grace (5 s) have passed;
-  // before its clock ran they wait for a clock that never comes.
+void StopAgents(Launch& l, ProcessGroup& group) {
+  // A world that died stops no clock, and the run is over: its agents are
+  // stopped at once (alone, they would see it gone only after its lease
+  // and their grace; before its clock ran they wait for a clock that never
+  // comes). A world that stopped its clock is followed by its agents.
   const WorldProcess::State world = l.world.Of(group, l.remotes);
-  const int wait_s = world.signal ? (clock_ran ? 25 : 0) : 10;
+  const int wait_s = world.signal ? 0 : 10;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(wait_s);
   auto local_agent = [&](size_t i) { return i >= static_cast<size_t>(l.agents_from) && !IsSession(l, static_cast<int>(i)); };
   auto agents_running = [&] {
@@ -819,7 +826,10 @@ void StopAgents(Launch& l, ProcessGroup& group, bool clock_ran) {
     for (size_t i = 0; i < group.children().size(); ++i) {
       if (local_agent(i)) group.Signal(static_cast<int>(i), SIGTERM);
     }
-    const auto grace = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    // An agent's orderly end waits (Cyclone's writer linger, 1 s) for what
+    // a dead world never acknowledges; a secure one's teardown on a busy
+    // machine took over 3 s.
+    const auto grace = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     while (agents_running() && std::chrono::steady_clock::now() < grace) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
@@ -1013,33 +1023,45 @@ RunFacts FactsOf(const RunArgs& a, const Launch& l, const ProcessGroup& group, c
 
 }  // namespace
 
-int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
-  auto fail = [&](const Status& s) {
-    err << "flotilla run: " << s.message() << "\n";
-    return ExitCodeFor(s);
-  };
+StatusOr<SimSetup> LoadRunSetup(const RunArgs& a) {
   // Over several hosts, discovery goes through the world's host (O(processes)).
   SimOverrides overrides = a.overrides;
   if (!a.hosts_path.empty()) {
     if (overrides.discovery && *overrides.discovery != "hub" && *overrides.discovery != "auto") {
-      return fail(Status::InvalidArgument("--hosts runs with hub discovery, not --discovery " + *overrides.discovery));
+      return Status::InvalidArgument("--hosts runs with hub discovery, not --discovery " + *overrides.discovery);
     }
     overrides.discovery = "hub";
   }
-  auto setup = LoadSimSetup(a.scenario_path, overrides);
-  if (!setup.ok()) return fail(setup.status());
+  return LoadSimSetup(a.scenario_path, overrides);
+}
+
+int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
+  auto setup = LoadRunSetup(a);
+  if (!setup.ok()) {
+    err << "flotilla run: " << setup.status().message() << "\n";
+    return ExitCodeFor(setup.status());
+  }
+  // Said once, before anything starts (a study's runs all share them): the
+  // scenario's warnings, and the factor against the delays studied from
+  // the bus's typical latency (the end of a run says what it measured).
   for (const std::string& w : setup->warnings) err << "flotilla run: warning: " << w << "\n";
-  if (IsStudy(a, *setup)) return RunStudy(a, *setup, out, err);
-  // Before anything starts: the factor against the delays studied, from the
-  // bus's typical latency (the end of the run says what it measured).
   if (auto w = DelayWarning(setup->swarm.real_time_factor, SmallestDelay(setup->agent.link.delay),
                             setup->swarm.real_time_factor * kTypicalBusHopP99WallS, false);
       w && !setup->swarm.virtual_time) {
     err << "flotilla run: warning: " << *w << "\n";
   }
+  if (IsStudy(a, *setup)) return RunStudy(a, *setup, out, err);
+  return RunOnce(a, *setup, out, err).code;
+}
+
+RunOutcome RunOnce(const RunArgs& a, const SimSetup& setup, std::ostream& out, std::ostream& err) {
+  auto fail = [&](const Status& s) {
+    err << "flotilla run: " << s.message() << "\n";
+    return RunOutcome{ExitCodeFor(s), false};
+  };
   Launch l;
-  l.setup = &*setup;
-  if (const int code = Prepare(a, l, err); code != kExitDone) return code;
+  l.setup = &setup;
+  if (const int code = Prepare(a, l, err); code != kExitDone) return {code, false};
 
   InterruptWatcher interrupt;
   auto observer = RunObserver::Open(l.domain, l.run_id, l.control_key, l.security);
@@ -1052,7 +1074,7 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     group.SignalAll(SIGKILL);
     if (st.code() == Status::Code::kCancelled) {
       err << "flotilla run: interrupted while starting the processes\n";
-      return kExitInterrupted;
+      return {kExitInterrupted, true};
     }
     return fail(st);
   }
@@ -1066,28 +1088,31 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     if (a.format == "text") out << "  dashboard " << l.dashboard_url << "\n" << std::flush;
   }
   const Watched w = Watch(a, l, group, *observer, interrupt.interrupted(), out, err);
-  StopAgents(l, group, w.clock_ran);
+  StopAgents(l, group);
+  // The run is over: what closes the dashboard kept open after it (Ctrl-C)
+  // is no part of it, neither its outcome nor its wall time.
+  const bool interrupted = interrupt.interrupted().load();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   StopMonitor(a, l, group, interrupt.interrupted(), out);
-  const int code = OutcomeCode(l, group, w, interrupt.interrupted().load());
+  const int code = OutcomeCode(l, group, w, interrupted);
 
-  const RunFacts facts =
-      FactsOf(a, l, group, w, *observer, code, std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  const RunFacts facts = FactsOf(a, l, group, w, *observer, code, wall_s);
   const nlohmann::json sum = Summarize(facts);
-  int final_code = code;
+  RunOutcome outcome{code, interrupt.interrupted().load()};
   if (!l.files_lost.ok()) {
     err << "flotilla run: " << l.files_lost.message() << "; the run's folder keeps only whole files\n";
   }
   if (Status st = WriteFileAtomically((l.run_dir / "summary.json").string(), sum.dump(2) + "\n"); !st.ok()) {
     err << "flotilla run: " << st.message() << "; the run's folder keeps only whole files (exit " << kExitNotWritten
         << ")\n";
-    final_code = kExitNotWritten;
+    outcome.code = kExitNotWritten;
   }
   if (a.format == "json") {
     out << sum.dump(2) << "\n";
   } else {
     Report(sum, out);
   }
-  return final_code;
+  return outcome;
 }
 
 }  // namespace flotilla::deploy

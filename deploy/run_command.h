@@ -16,6 +16,8 @@
 
 namespace flotilla::deploy {
 
+inline constexpr int kDefaultDashboardPort = 8350;
+
 struct RunArgs {
   std::string scenario_path;
   SimOverrides overrides;
@@ -25,7 +27,9 @@ struct RunArgs {
   std::string format = "text";
   double wall_limit_s = 0;   // stop the run after this many wall seconds (0: none)
   bool dashboard = false;    // start flotilla-monitor with the run
-  std::string dashboard_port = "8350";  // its port: a number; 0 for any free one
+  int dashboard_port = kDefaultDashboardPort;  // its port (the default: any free one if taken); 0 any free one
+  std::string dashboard_flag;  // --dashboard=PORT as given (CLI11 reads a flag's 0 as false): parsed into dashboard_port
+  bool require_token = false;  // the dashboard asks for its token even on loopback
   bool record = true;        // recording.mcap in the run folder
   bool record_links = false;
   std::string sweep;         // a study: KEY=V1,V2,... (deploy/run_study.h)
@@ -35,6 +39,22 @@ struct RunArgs {
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& args);
+// `flotilla run`: one run, or a study (deploy/run_study.h); its exit code.
 int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err);
+
+// The scenario with the command line's overrides, as a run resolves it
+// (over several hosts, with hub discovery).
+StatusOr<SimSetup> LoadRunSetup(const RunArgs& args);
+
+// One run's outcome: its exit code, and whether Ctrl-C (or SIGTERM) came,
+// while it ran or while its dashboard was held open after it (which leaves
+// the code as the run made it).
+struct RunOutcome {
+  int code = 0;
+  bool interrupted = false;
+};
+// One run of `setup` (loaded by LoadRunSetup from `args`); says nothing of
+// the setup's warnings (RunRun says them once).
+RunOutcome RunOnce(const RunArgs& args, const SimSetup& setup, std::ostream& out, std::ostream& err);
 
 }  // namespace flotilla::deploy

@@ -1,5 +1,6 @@
 #include "deploy/run_study.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -160,25 +161,36 @@ StatusOr<ValueRuns> RunProcesses(const RunArgs& a, const SimSetup& s, const Plan
       if (!k.ok()) return k.status();
       kept = std::move(k->figures);
     }
-    int rc = 0;
+    const std::string which =
+        "  " + (p.sweep.key.empty() ? std::string() : ValueText(p, vi) + ", ") + "run " + std::to_string(j + 1) + "/" +
+        std::to_string(p.runs);
+    RunOutcome rc;
     if (kept) {
-      rc = kept->exit_code;
+      rc.code = kept->exit_code;
       v.figures.push_back(std::move(*kept));
     } else {
+      auto setup = LoadRunSetup(r);
+      if (!setup.ok()) return setup.status();
       std::ostringstream report;
-      rc = RunRun(r, report, err);
+      rc = RunOnce(r, *setup, report, err);
       if (fs::exists(dir)) (void)WriteFileAtomically((dir / "report.txt").string(), report.str());
-      v.figures.push_back(FiguresOfRunDir(dir, rc));
+      if (rc.code == kExitInterrupted) {
+        // Cut short: no part of the study (--resume runs it again).
+        out << which << ": interrupted, not counted\n" << std::flush;
+        v.interrupted = true;
+        break;
+      }
+      v.figures.push_back(FiguresOfRunDir(dir, rc.code));
     }
     const RunFigures& f = v.figures.back();
-    out << "  " << (p.sweep.key.empty() ? std::string() : ValueText(p, vi) + ", ") << "run " << j + 1 << "/"
-        << p.runs << ": exit " << rc << ", yield " << Fixed(f.final_yield, 0) << ", "
+    out << which << ": exit " << rc.code << ", yield " << Fixed(f.final_yield, 0) << ", "
         << (f.target_yield_time_s >= 0 ? "target at " + Fixed(f.target_yield_time_s, 0) + " s"
                                        : std::string("target not reached"))
         << " (" << Fixed(f.wall_s, 0) << " s wall" << (kept ? ", kept from the earlier study" : "") << ")\n"
         << std::flush;
-    if (rc == kExitInterrupted) v.interrupted = true;
-    if (rc != kExitDone && v.code == kExitDone) v.code = rc;
+    // Ctrl-C while a kept-open dashboard closed: the run counts, the study stops.
+    if (rc.interrupted) v.interrupted = true;
+    if (rc.code != kExitDone && v.code == kExitDone) v.code = rc.code;
   }
   return v;
 }
@@ -240,7 +252,26 @@ struct Outputs {
   nlohmann::json values = nlohmann::json::array();
   std::vector<monitor::Panel> panels = std::vector<monitor::Panel>(2);
   monitor::Panel::Series processes_yield, processes_time, agents_yield, agents_time;
+  std::vector<monitor::Panel::Series> reached;  // no sweep: each level's runs at the target over time
 };
+
+// The fraction of `runs` at their target by each simulated time, as a step
+// curve (the empirical distribution of the time to the target; it tops
+// out at the fraction that reached it).
+monitor::Panel::Series ReachedOverTime(const std::string& name, const std::vector<RunFigures>& runs) {
+  std::vector<double> t;
+  for (const RunFigures& f : runs) {
+    if (f.target_yield_time_s >= 0) t.push_back(f.target_yield_time_s);
+  }
+  std::sort(t.begin(), t.end());
+  monitor::Panel::Series s{name, {{0, 0}}, false};
+  const double n = static_cast<double>(std::max<size_t>(1, runs.size()));
+  for (size_t i = 0; i < t.size(); ++i) {
+    s.points.push_back({t[i], static_cast<double>(i) / n});
+    s.points.push_back({t[i], static_cast<double>(i + 1) / n});
+  }
+  return s;
+}
 
 void AddValue(const Plan& p, size_t vi, const std::vector<RunFigures>& processes,
               const std::vector<RunFigures>* agents, Outputs& w, std::ostream& out) {
@@ -257,6 +288,7 @@ void AddValue(const Plan& p, size_t vi, const std::vector<RunFigures>& processes
     ys.points.push_back({v, m.final_yield});
     if (m.timed) ts.points.push_back({v, m.time_mean});
     PrintValue(p, vi, level, m, out);
+    if (p.sweep.key.empty()) w.reached.push_back(ReachedOverTime(ys.name, figures));
     return std::pair{ToJson(m), runs};
   };
   std::tie(entry["summary"], entry["runs"]) = add("processes", processes, w.processes_yield, w.processes_time);
@@ -282,7 +314,14 @@ Status WriteStudy(const RunArgs& a, const SimSetup& s, const Plan& p, bool inter
                                    {"study.json", j.dump(2) + "\n"}}) {
     if (Status st = WriteFileAtomically((p.dir / name).string(), text); !st.ok()) return st;
   }
-  if (p.sweep.key.empty()) return Status::Ok();
+  const std::string title = s.target.name() + ", " + std::to_string(s.agent.modules) + " robots as processes, " +
+                            std::to_string(p.runs) + (p.sweep.key.empty() ? " runs" : " runs per point");
+  if (p.sweep.key.empty()) {
+    // One setting: how the runs' times to the target spread.
+    monitor::Panel reached{"runs at the target yield (fraction)", w.reached};
+    return WriteFileAtomically((p.dir / "study.svg").string(),
+                               monitor::LinePlotSvg(title, "simulated time (s)", {reached}));
+  }
   w.panels[0].y_label = "final mean yield";
   w.panels[1].y_label = "mean time to the target yield (s)";
   w.panels[0].series.push_back(w.processes_yield);
@@ -291,8 +330,6 @@ Status WriteStudy(const RunArgs& a, const SimSetup& s, const Plan& p, bool inter
     w.panels[0].series.push_back(w.agents_yield);
     w.panels[1].series.push_back(w.agents_time);
   }
-  const std::string title = s.target.name() + ", " + std::to_string(s.agent.modules) + " robots as processes, " +
-                            std::to_string(p.runs) + " runs per point";
   return WriteFileAtomically((p.dir / "study.svg").string(), monitor::LinePlotSvg(title, p.sweep.key, w.panels));
 }
 
@@ -329,6 +366,7 @@ int RunStudy(const RunArgs& a, const SimSetup& s, std::ostream& stdout_, std::os
     auto runs = RunProcesses(a, s, p, vi, out, err);
     if (!runs.ok()) return fail(runs.status());
     interrupted = runs->interrupted;
+    if (runs->figures.empty()) break;  // interrupted before any of its runs ended
     if (code == kExitDone) code = runs->code;
     std::optional<std::vector<RunFigures>> agents;
     if (a.compare_agents && !interrupted) {
@@ -343,7 +381,7 @@ int RunStudy(const RunArgs& a, const SimSetup& s, std::ostream& stdout_, std::os
   if (Status st = WriteStudy(a, s, p, interrupted, w, j); !st.ok()) return fail(st);
   if (a.format == "json") stdout_ << j.dump(2) << "\n";
   out << "flotilla run: study " << (interrupted ? "interrupted" : "done") << "; " << (p.dir / "study.csv").string()
-      << (p.sweep.key.empty() ? "" : ", study.svg") << ", study.json\n";
+      << ", study.svg, study.json\n";
   return interrupted ? kExitInterrupted : code;
 }
 

@@ -217,14 +217,20 @@ nlohmann::json Summarize(const RunFacts& f) {
 void Report(const nlohmann::json& sum, std::ostream& out) {
   const int code = sum.value("exit_code", kExitSwarmFailed);
   const double wall = sum.value("wall_s", 0.0);
-  out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
-  // Why the world would not start: another run, or a claimed process.
+  // Why the world would not start (another run on the domain, a claimed
+  // process): that alone, since nothing ran.
   if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("conflict")) {
-    out << "  the world refused to start: " << sum["world"]["conflict"].get<std::string>() << "\n";
+    out << "flotilla run: the world refused to start (exit " << code << "): "
+        << sum["world"]["conflict"].get<std::string>() << "\n"
+        << "  run folder " << sum.value("run_dir", std::string()) << "\n";
+    return;
   }
+  out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
   if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("faults")) {
     const nlohmann::json& wj = sum["world"];
-    out << "  yield " << wj["final_yield"] << "/" << wj["target_yield"] << " at " << Secs(wj["sim_s"].get<double>())
+    const int target = wj.value("target_yield", 0), most = wj.value("max_yield", 0);
+    out << "  yield " << wj["final_yield"] << "/" << target << (most > target ? " (max " + std::to_string(most) + ")" : "")
+        << " at " << Secs(wj["sim_s"].get<double>())
         << " simulated, " << static_cast<int>(wall) << " s wall (robots discovered in "
         << Secs(wj["discovery_wall_s"].get<double>()) << ")\n"
         << "  encounters " << wj["encounters"] << ", contacts " << wj["contacts"] << ", links " << wj["links"]

@@ -33,7 +33,8 @@ def main():
     p.add_argument("--runs", type=int, default=50)
     p.add_argument("--delays", default="0,0.1,0.5,1,2", help="per-hop delays (s), comma-separated")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."))
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."),
+                   help="a folder for delay_sweep.png, or the figure's own file name (.png, .svg, .pdf)")
     a = p.parse_args()
     delays = [float(d) for d in a.delays.split(",")]
 
@@ -66,9 +67,10 @@ def main():
         ax.legend(fontsize="small")
     fig.suptitle(f"chain of 6, 24 robots, RGS (S_max 2), lossy link, {a.runs} runs a point")
     fig.tight_layout()
-    a.out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out / "delay_sweep.png", dpi=120)
-    print(f"wrote {a.out / 'delay_sweep.png'}")
+    where = a.out if a.out.suffix in (".png", ".svg", ".pdf") else a.out / "delay_sweep.png"
+    where.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(where, dpi=120)
+    print(f"wrote {where}")
 
 
 if __name__ == "__main__":

@@ -31,7 +31,8 @@ def main():
     p.add_argument("--runs", type=int, default=100)
     p.add_argument("--steps", type=int, default=100_000)
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."))
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."),
+                   help="a folder for figure3.png, or the figure's own file name (.png, .svg, .pdf)")
     a = p.parse_args()
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
@@ -53,9 +54,10 @@ def main():
     axes[0].legend(loc="lower right")
     fig.suptitle(f"24 Lily robots, pair mode, {a.runs} runs each")
     fig.tight_layout()
-    a.out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out / "figure3.png", dpi=120)
-    print(f"wrote {a.out / 'figure3.png'}")
+    where = a.out if a.out.suffix in (".png", ".svg", ".pdf") else a.out / "figure3.png"
+    where.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(where, dpi=120)
+    print(f"wrote {where}")
 
 
 if __name__ == "__main__":

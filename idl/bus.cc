@@ -120,6 +120,14 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
                           static_cast<dds_duration_t>(o_.liveliness_lease_s * 1e9));
       break;
     case Topic::kClock:
+      // Its writer's liveliness is the world's: a killed world is seen
+      // within the lease, not the participant's (Cyclone's 10 s).
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC,
+                          static_cast<dds_duration_t>(o_.liveliness_lease_s * 1e9));
+      break;
     case Topic::kWorldStatus:
     case Topic::kRunControl:
     case Topic::kRunInfo:
@@ -160,7 +168,7 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
     // them all until taken. History is not part of the match.
     dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 32);
   }
-  if (!writer && t == Topic::kRobotStatus) {
+  if (!writer && (t == Topic::kRobotStatus || t == Topic::kClock)) {
     // Readers accept any lease up to the writers' (requested <= offered).
     dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_INFINITY);
   }

@@ -53,11 +53,15 @@ std::string LinePlotSvg(const std::string& title, const std::string& x_label, co
     const double ox = kPanelW * static_cast<double>(p) + kLeft, pw = kPanelW - kLeft - kRight, ph = kPanelH - kTop - kBottom;
     auto X = [&](double v) { return ox + pw * (v - x0) / (x1 - x0); };
     auto Y = [&](double v) { return kTop + ph * (1 - v / y1); };
-    for (int i = 0; i <= std::max(5, ticks); ++i) {
-      const double xv = x0 + (x1 - x0) * std::min(i, 5) / 5, yv = step * std::min(i, ticks);
+    // Five intervals on x, `ticks` on y: each tick drawn once.
+    for (int i = 0; i <= 5; ++i) {
+      const double xv = x0 + (x1 - x0) * i / 5;
       svg += "<line x1=\"" + SvgNum(X(xv)) + "\" y1=\"" + SvgNum(kTop) + "\" x2=\"" + SvgNum(X(xv)) + "\" y2=\"" + SvgNum(kTop + ph) +
              "\" stroke=\"#eee\"/>\n<text x=\"" + SvgNum(X(xv)) + "\" y=\"" + SvgNum(kTop + ph + 18) +
              "\" text-anchor=\"middle\">" + Label(std::round(xv * 1000) / 1000) + "</text>\n";
+    }
+    for (int i = 0; i <= ticks; ++i) {
+      const double yv = step * i;
       svg += "<line x1=\"" + SvgNum(ox) + "\" y1=\"" + SvgNum(Y(yv)) + "\" x2=\"" + SvgNum(ox + pw) + "\" y2=\"" + SvgNum(Y(yv)) +
              "\" stroke=\"#eee\"/>\n<text x=\"" + SvgNum(ox - 6) + "\" y=\"" + SvgNum(Y(yv) + 4) + "\" text-anchor=\"end\">" +
              Label(yv) + "</text>\n";
@@ -72,7 +76,7 @@ std::string LinePlotSvg(const std::string& title, const std::string& x_label, co
       std::string line = "<polyline fill=\"none\" stroke=\"" + std::string(kColours[i % 6]) + "\" stroke-width=\"2\" points=\"";
       for (auto [x, y] : s.points) line += SvgNum(X(x)) + "," + SvgNum(Y(y)) + " ";
       svg += line + "\"/>\n";
-      for (auto [x, y] : s.points) {
+      for (auto [x, y] : s.markers ? s.points : std::vector<std::pair<double, double>>{}) {
         svg += "<circle cx=\"" + SvgNum(X(x)) + "\" cy=\"" + SvgNum(Y(y)) + "\" r=\"3\" fill=\"" + kColours[i % 6] + "\"/>\n";
       }
       svg += "<text x=\"" + SvgNum(ox + 8) + "\" y=\"" + SvgNum(kTop + 16 + 16 * static_cast<double>(i)) + "\" fill=\"" +

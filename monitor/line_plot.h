@@ -13,6 +13,7 @@ struct Panel {
   struct Series {
     std::string name;
     std::vector<std::pair<double, double>> points;  // (x, y)
+    bool markers = true;  // a dot at every point (off for a step curve)
   };
   std::vector<Series> series;
 };

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <mutex>
+#include <unordered_map>
 #include <nlohmann/json.hpp>
 
 #include "idl/bus.h"
@@ -142,6 +143,7 @@ class Impl final : public Monitor {
     ++run_version_;
     poses_ = {};
     last_.reset();
+    last_status_.clear();
     state_.joined_at_s = -1;
     spdlog::info("run {} ({}): {} robots, {}", desc_->run_id, desc_->name, desc_->modules,
                  desc_->spatial ? "tank" : "well-mixed");
@@ -218,11 +220,13 @@ class Impl final : public Monitor {
       // A replay that sought: the tracker starts over from the snapshot.
       tracker_ = std::make_unique<Tracker>(desc_->ruleset, desc_->target, desc_->modules);
       poses_ = {};
+      last_status_.clear();
     }
     for (const pb::WorldStatus& w : b.worlds) {
       if (w.run_id() == desc_->run_id || desc_->run_id == 0) tracker_->OnWorldStatus(ToObs(w));
     }
-    for (const pb::RobotStatus& s : b.statuses) {
+    for (pb::RobotStatus& s : b.statuses) {
+      StampLoss(s);
       if (s.lost()) {
         tracker_->OnRobotLost(static_cast<int>(s.robot_id()), tracker_->now());
       } else {
@@ -258,6 +262,28 @@ class Impl final : public Monitor {
       }
     }
     if (state_.joined_at_s < 0 && (!b.statuses.empty() || !b.worlds.empty())) state_.joined_at_s = tracker_->now();
+  }
+
+  // A robot's process gone has no time of its own: it gets the latest
+  // heard. Once the run has ended it is the run's end, not a loss: the
+  // robot's last state stands, marked as ended, so that the page, the
+  // recording and every replay of it end as the run did.
+  void StampLoss(pb::RobotStatus& s) {
+    const uint32_t id = s.robot_id();
+    if (id >= static_cast<uint32_t>(desc_->modules)) return;
+    if (!s.lost()) {
+      last_status_[id] = s;
+      return;
+    }
+    s.set_sim_time_ns(std::llround(tracker_->now() * 1e9));
+    if (!tracker_->run_ended()) return;
+    auto it = last_status_.find(id);
+    if (it == last_status_.end()) return;  // never heard: nothing of it stands
+    const int64_t t = s.sim_time_ns();
+    s = it->second;
+    if (!s.ended()) s.set_sim_time_ns(std::max(t, s.sim_time_ns()));
+    s.set_ended(true);
+    it->second = s;
   }
 
   void Publish(int64_t now) {
@@ -316,6 +342,7 @@ class Impl final : public Monitor {
   std::shared_ptr<const Scene> last_;
   MonitorState state_;
   PoseState poses_;
+  std::unordered_map<uint32_t, pb::RobotStatus> last_status_;  // each robot's, for its end
   uint64_t run_version_ = 0, seq_ = 0;
   uint32_t ignored_run_ = 0;
   int64_t last_made_ = 0;

@@ -29,6 +29,7 @@ RobotObs ToObs(const pb::RobotStatus& s) {
   r.t = ToS(s.sim_time_ns());
   r.seq = s.seq();
   r.bus_hop_us = s.bus_hop_us();
+  r.ended = s.ended();
   return r;
 }
 

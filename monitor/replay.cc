@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <thread>
 
 #include "monitor/recorder.h"
@@ -37,6 +38,11 @@ StatusOr<std::unique_ptr<Replay>> Replay::Open(std::unique_ptr<McapReader> reade
     if (auto ch = m.ChannelByTopic(t)) r->state_channels_.insert(*ch);
   }
   if (r->state_channels_.empty()) return Status::InvalidArgument(m.integrity().what.empty() ? "it holds no run" : m.integrity().what);
+  // Handed out too (to Foxglove clients and a replay published on a
+  // domain), though the tracker does not need them.
+  for (const char* t : {topics::kClock, topics::kLatchState}) {
+    if (auto ch = m.ChannelByTopic(t)) r->state_channels_.insert(*ch);
+  }
   r->snapshot_ch_ = m.ChannelByTopic(topics::kSnapshot).value_or(0);
   r->event_ch_ = m.ChannelByTopic(topics::kRuleEvent).value_or(0);
   r->world_ch_ = m.ChannelByTopic(topics::kWorldStatus).value_or(0);
@@ -68,6 +74,10 @@ Status Replay::ReadSpan(uint64_t from, uint64_t to, BusBatch& out) const {
       if (!Parse(m, out.poses.emplace_back())) out.poses.pop_back(), ++out.rejected;
     } else if (topic == topics::kWorldStatus) {
       if (!Parse(m, out.worlds.emplace_back())) out.worlds.pop_back(), ++out.rejected;
+    } else if (topic == topics::kClock) {
+      if (!Parse(m, out.clocks.emplace_back())) out.clocks.pop_back(), ++out.rejected;
+    } else if (topic == topics::kLatchState) {
+      if (!Parse(m, out.latches.emplace_back())) out.latches.pop_back(), ++out.rejected;
     }
     return true;
   }, &state_channels_);
@@ -155,22 +165,36 @@ void Replay::Poll(int64_t timeout_ns, BusBatch& out) {
 void Replay::Play() {
   if (pos_ > end_) Seek(0);  // from the start again
   playing_ = true;
+  note_.clear();
 }
-void Replay::Pause() { playing_ = false; }
+void Replay::Pause() {
+  playing_ = false;
+  note_.clear();
+}
 void Replay::SetSpeed(double s) {
   if (s > 0 && std::isfinite(s)) speed_ = std::min(s, 1e6);
 }
 void Replay::Seek(double t_s) {
   if (!std::isfinite(t_s)) return;
+  note_.clear();
   seek_ = static_cast<uint64_t>(std::clamp(t_s, 0.0, static_cast<double>(end_) * 1e-9) * 1e9);
+}
+
+std::string Replay::NothingAfter(const char* what) const {
+  char at[32];
+  std::snprintf(at, sizeof at, "%.1f", static_cast<double>(std::min(pos_, end_)) * 1e-9);
+  return std::string("no ") + what + " after " + at + " s";
 }
 
 void Replay::StepToNextEvent() {
   playing_ = false;
-  if (event_ch_ == 0) return;
+  note_.clear();
   const std::set<uint16_t> only = {event_ch_};
-  const auto t = FindForward(pos_, only, [](const mcap::Message&) { return true; });
-  if (!t) return;
+  const auto t = event_ch_ == 0 ? std::nullopt : FindForward(pos_, only, [](const mcap::Message&) { return true; });
+  if (!t) {
+    note_ = NothingAfter("rule event");
+    return;
+  }
   if (*t - pos_ > kLongJump) {
     seek_ = *t;
   } else {
@@ -180,6 +204,7 @@ void Replay::StepToNextEvent() {
 
 bool Replay::SeekToNextFault() {
   playing_ = false;
+  note_.clear();
   std::set<uint16_t> channels;
   if (event_ch_) channels.insert(event_ch_);
   if (world_ch_) channels.insert(world_ch_);
@@ -195,7 +220,10 @@ bool Replay::SeekToNextFault() {
     before = w;
     return rose;
   });
-  if (!t) return false;
+  if (!t) {
+    note_ = NothingAfter("fault");
+    return false;
+  }
   seek_ = *t;
   return true;
 }
@@ -218,6 +246,7 @@ std::optional<TimelineState> Replay::timeline() const {
   s.position_s = static_cast<double>(std::min(pos_, end_)) * 1e-9;
   s.playing = playing_;
   s.speed = speed_;
+  s.note = note_;
   return s;
 }
 

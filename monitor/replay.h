@@ -51,6 +51,7 @@ class Replay final : public Source {
   // The snapshot at or before `t`, if any.
   std::optional<pb::Snapshot> SnapshotBefore(uint64_t t) const;
   // The first log time after `from` at which `hit` says yes, searching forward by spans.
+  std::string NothingAfter(const char* what) const;  // "no fault after 12.0 s"
   std::optional<uint64_t> FindForward(uint64_t from, const std::set<uint16_t>& channels,
                                       const std::function<bool(const mcap::Message&)>& hit) const;
 
@@ -67,6 +68,7 @@ class Replay final : public Source {
   std::optional<std::pair<uint64_t, uint64_t>> pending_;  // a seek's span after its snapshot
   std::optional<uint64_t> step_to_;                     // a short step forward
   pb::WorldStatus last_world_;    // the latest handed out (faults are rises in its counts)
+  std::string note_;              // TimelineState::note
 };
 
 }  // namespace flotilla::monitor

@@ -88,7 +88,7 @@ std::string RunJson(const Tracker& t, const MonitorState& m) {
   if (m.timeline) {
     const TimelineState& r = *m.timeline;
     j["replay"] = {{"start", r.start_s}, {"end", r.end_s}, {"t", r.position_s}, {"playing", r.playing},
-                   {"speed", r.speed}};
+                   {"speed", r.speed}, {"note", r.note}};
   }
   return j.dump();
 }
@@ -184,7 +184,7 @@ std::shared_ptr<const Scene> MakeScene(const Tracker& t, const RunDescription& d
     o.label_n = static_cast<uint8_t>(v.label.n);
     o.latched = v.latched;
     o.bonded = v.bonded;
-    o.flags = static_cast<uint8_t>((v.seen ? kSeen : 0) | (v.lost ? kLost : 0) | (v.busy ? kBusy : 0) |
+    o.flags = static_cast<uint8_t>((v.seen ? kSeen : 0) | (v.lost ? kLost : 0) | (v.ended ? kEnded : 0) | (v.busy ? kBusy : 0) |
                                    (v.has_pose ? kHasPose : 0) | (as.is_target(as.component(r)) ? kInTarget : 0));
     o.assembly = key[r];
     o.committed = v.committed;

@@ -26,7 +26,7 @@ struct SceneRobot {
   friend bool operator==(const SceneRobot&, const SceneRobot&) = default;
 };
 // SceneRobot.flags
-inline constexpr uint8_t kSeen = 1, kLost = 2, kBusy = 4, kHasPose = 8, kInTarget = 16;
+inline constexpr uint8_t kSeen = 1, kLost = 2, kBusy = 4, kHasPose = 8, kInTarget = 16, kEnded = 32;
 
 // What the monitor says of its own connection to the run.
 struct MonitorState {

@@ -17,6 +17,7 @@ struct TimelineState {
   double start_s = 0, end_s = 0, position_s = 0;  // simulated
   bool playing = false;
   double speed = 1;  // simulated seconds per wall second
+  std::string note;  // what the last step or jump found ("no fault after 12.0 s"), until the next command
 };
 
 class Source {

@@ -66,6 +66,11 @@ void Tracker::NoteYield(double t) {
 void Tracker::OnRobotStatus(const RobotObs& s) {
   if (s.robot < 0 || s.robot >= modules()) return;
   RobotView& v = robots_[s.robot];
+  if (s.ended && !v.ended) {
+    v.ended = true;
+    v.busy = false;
+    ++version_;
+  }
   // A robot's statuses come in order from one writer; a restarted process
   // starts its sequence again, so a lower number is taken once it was lost.
   if (v.seen && !v.lost && s.seq != 0 && s.seq <= v.seq) return;
@@ -139,7 +144,13 @@ void Tracker::Reconcile(int robot, double t) {
 void Tracker::OnRobotLost(int robot, double t) {
   if (robot < 0 || robot >= modules()) return;
   RobotView& v = robots_[robot];
-  if (v.lost) return;
+  if (v.lost || v.ended) return;
+  if (run_ended()) {
+    v.ended = true;
+    v.busy = false;
+    ++version_;
+    return;
+  }
   v.lost = true;
   v.busy = false;
   ++counts_.lost;

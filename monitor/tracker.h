@@ -45,6 +45,7 @@ struct RobotObs {
   double t = 0;         // simulated seconds
   uint64_t seq = 0;
   uint32_t bus_hop_us = 0;
+  bool ended = false;   // its last state, as its process left after the run's end
 };
 
 // One robot's half of a rule application, or (kind 3) its label reset.
@@ -77,6 +78,7 @@ struct WorldObs {
 struct RobotView {
   bool seen = false;   // a status came
   bool lost = false;   // its liveliness was lost (the process died)
+  bool ended = false;  // its process left after the run had ended (not a fault)
   synth::Label label;
   double label_t = -1;  // simulated time of the label
   uint8_t latched = 0, bonded = 0;
@@ -119,6 +121,9 @@ class Tracker {
 
   // Events in, in the order the monitor heard them.
   void OnRobotStatus(const RobotObs& s);
+  // A robot's process is gone. Before the run's end that is a fault (its
+  // bonds end with it); once the world has said the run ended it is the
+  // run's orderly end, and what the robot last said stands.
   void OnRobotLost(int robot, double t);
   void OnRuleEvent(const RuleObs& e);
   void OnPoses(int first, std::span<const double> x, std::span<const double> y, std::span<const double> yaw);
@@ -153,6 +158,8 @@ class Tracker {
   const Histogram& propagation_wall() const { return prop_wall_; }
   const Histogram& bus_hop() const { return hop_; }
   const WorldObs& world() const { return world_; }
+  // The world has said the run is over (stopped, for whatever reason).
+  bool run_ended() const { return world_seen_ && world_.state == 2; }
   double now() const { return now_; }  // the latest simulated time heard
   // Bumped whenever anything the tables show changes (cheap change test).
   uint64_t version() const { return version_; }

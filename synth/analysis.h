@@ -1,5 +1,5 @@
 // What a ruleset does for its target: rule counts, concurrent steps (by the
-// schedule and by label depth, spec-grammar 1.7), update-propagation depth,
+// schedule and by label depth, docs/grammar.md §1.7), update-propagation depth,
 // and maximum yield.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Stage I, Grow Subtrees (spec-grammar 2.2): link rules that build the target
+// Stage I, Grow Subtrees (docs/grammar.md §2.2): link rules that build the target
 // from sub-assemblies of at most S_max modules, each distinctly labelled.
 // Also the blocks and plan that Stage II (RGS) and the schedules build on.
 #pragma once

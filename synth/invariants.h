@@ -1,4 +1,4 @@
-// The invariants I1-I7 of spec-grammar 3.9, checked on a synthesis made with
+// The invariants I1-I7 of docs/grammar.md §3.9, checked on a synthesis made with
 // record_trace. Each violation is one human-readable line.
 #pragma once
 

@@ -1,5 +1,5 @@
 // Extended labels (l_a, l_n) and relative extended labels (l_a, l_h), with the
-// hop convention and write-back of spec-grammar section 1.2.
+// hop convention and write-back of docs/grammar.md §1.2.
 #pragma once
 
 #include <compare>

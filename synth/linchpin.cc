@@ -1,4 +1,4 @@
-// Linchpin and extended Linchpin (spec-grammar 2.7): every piece is labelled
+// Linchpin and extended Linchpin (docs/grammar.md §2.7): every piece is labelled
 // distinctly and joined by the balanced schedule; no update rules.
 #include "synth/gs.h"
 #include "synth/schedule.h"

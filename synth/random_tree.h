@@ -1,4 +1,4 @@
-// Random lattice trees for property tests and benchmarks (spec-grammar 7.9.1):
+// Random lattice trees for property tests and benchmarks (docs/grammar.md §7.9.1):
 // grown cell by cell on the square lattice, each new cell touching exactly one
 // occupied cell, so that no two cells are adjacent without a bond.
 #pragma once

@@ -1,4 +1,4 @@
-// Stage II, ReGroup Subtrees (spec-grammar section 3): unify blocks by shape
+// Stage II, ReGroup Subtrees (docs/grammar.md §3): unify blocks by shape
 // (phases 1-3), join them by the block-level Linchpin schedule (phase 4) with
 // update propagation where P1-P3 require it, and add time-reversal reverse
 // rules with markers (3.7).

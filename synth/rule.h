@@ -1,4 +1,4 @@
-// A binary rule of the extended graph grammar (spec-grammar section 1.3):
+// A binary rule of the extended graph grammar (docs/grammar.md §1.3):
 // (kind, lhs1, lhs2 -> rhs1, rhs2). The module matching lhs[i] receives rhs[i].
 #pragma once
 

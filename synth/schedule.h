@@ -1,4 +1,4 @@
-// The block-level Linchpin join schedule (spec-grammar 2.7), shared by
+// The block-level Linchpin join schedule (docs/grammar.md §2.7), shared by
 // Linchpin (blocks of one vertex) and Stage II of RGS (GS blocks).
 #pragma once
 

@@ -1,4 +1,4 @@
-// Shape recognition (spec-grammar section 5): a canonical identifier of a
+// Shape recognition (docs/grammar.md §5): a canonical identifier of a
 // connected structure, invariant to rotation and translation, with mirror
 // images distinct and bonds included; and the congruences between structures.
 #pragma once

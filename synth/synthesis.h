@@ -1,5 +1,5 @@
 // The front door of synthesis: a target and options in, a ruleset with what
-// is known of how it builds the target out (spec-grammar sections 2-3).
+// is known of how it builds the target out (docs/grammar.md §2-3).
 #pragma once
 
 #include <optional>

@@ -1,4 +1,4 @@
-// The paper's microscopic model (spec-grammar 6.2): random pairwise
+// The paper's microscopic model (docs/grammar.md §6.2): random pairwise
 // encounters in a perfectly mixed swarm. One run is a pure function of
 // (ruleset, target, options, seed, run index).
 #pragma once

@@ -1,5 +1,5 @@
-// The state of a well-mixed swarm in the microscopic model (spec-grammar
-// 6.2): the assemblies (bonds, layouts, yield) plus every module's label, with
+// The state of a well-mixed swarm in the microscopic model (docs/grammar.md
+// §6.2): the assemblies (bonds, layouts, yield) plus every module's label, with
 // links, unlinks and the instant update closure applied by the rules. Owned
 // by one run; not thread-safe. The ruleset and target must outlive it.
 #pragma once

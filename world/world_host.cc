@@ -656,8 +656,8 @@ class Host final : public WorldHost {
     const bus::Identity& id = from->id;
     if (id.role != bus::Role::kAgent || id.run_id != c_.run_id) {
       if (id.role != bus::Role::kUnknown && id.run_id != c_.run_id && id.run_id != 0 && !running_) {
-        r_.conflict = fmt::format("another run (id {}) is on DDS domain {}: a {} of it publishes robot {}'s status; "
-                                  "give this run another --domain",
+        r_.conflict = fmt::format("DDS domain {1} is in use by another run (id {0}): its {2} process publishes "
+                                  "robot {3}'s status; give this run another --domain",
                                   id.run_id, c_.domain, bus::RoleName(id.role), s.robot_id);
       }
       rejected_.Count("robot status", id.run_id != c_.run_id ? "of another run" : "not from an agent");
@@ -721,7 +721,7 @@ class Host final : public WorldHost {
         return;
       }
       if (!running_) {
-        r_.conflict = fmt::format("another run (id {}) is on DDS domain {}: give this run another --domain",
+        r_.conflict = fmt::format("DDS domain {1} is in use by another run (id {0}); give this run another --domain",
                                   s.run_id, c_.domain);
       }
       if (!foreign_warned_) {
@@ -1119,8 +1119,10 @@ class Host final : public WorldHost {
     r_.wrong_structures = table_.assemblies().wrong_structures();
     r_.sample_time_s.push_back(ToS(sim_));
     r_.sample_yield.push_back(r_.final_yield);
-    PublishClock(2, static_cast<uint8_t>(end));
+    // The end's account goes out before the clock that ends the robots, so
+    // that an observer hears the run end before any robot leaves.
     PublishWorldStatus(2, static_cast<uint8_t>(end));
+    PublishClock(2, static_cast<uint8_t>(end));
     // Let the stop reach every robot before the participant goes.
     dds_wait_for_acks(clock_w_.get(), DDS_SECS(2));
     dds_wait_for_acks(wstatus_w_.get(), DDS_SECS(1));

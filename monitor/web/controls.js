@@ -83,7 +83,7 @@ export class ReplayBar {
     this.play.textContent = r.playing ? 'Pause' : 'Play';
     if (!this.dragging) {
       this.slider.value = String(Math.round((r.t - r.start) / Math.max(1e-9, r.end - r.start) * 1000));
-      this.time.textContent = this.#label(r.t);
+      this.time.textContent = this.#label(r.t) + (r.note ? ` · ${r.note}` : '');
     }
     if (document.activeElement !== this.speed) this.speed.placeholder = String(+r.speed.toPrecision(4));
   }

@@ -2,7 +2,7 @@
 // the page's one state object: robots as typed arrays, the rest as plain
 // objects. Nothing here draws.
 
-export const SEEN = 1, LOST = 2, BUSY = 4, HAS_POSE = 8, IN_TARGET = 16;
+export const SEEN = 1, LOST = 2, BUSY = 4, HAS_POSE = 8, IN_TARGET = 16, ENDED = 32;
 
 export function newState() {
   return {

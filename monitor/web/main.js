@@ -72,6 +72,13 @@ function connect() {
   };
   ws.onclose = () => {
     app.connected = false;
+    // A run that has ended and whose monitor has gone will not come back:
+    // the page keeps its last state and stops trying.
+    if (app.state.run?.state === 'stopped' && !app.state.run?.replay) {
+      app.ended = true;
+      setConn('the run has ended');
+      return;
+    }
     setConn('disconnected');
     setTimeout(connect, retry);
     retry = Math.min(retry * 2, 5000);
@@ -93,17 +100,34 @@ setInterval(ping, 2000);
 
 function setConn(s) { const b = $('conn'); b.dataset.state = s; b.textContent = s; }
 
+// The run's state as the badge says it. A replay says whether it plays,
+// then what the recorded run was doing at that moment.
+function runState(r, st) {
+  const why = st === 'waiting' ? ` for discovery (${r.discovered}/${r.expected} robots)` : st === 'stopped' && r.reason ? `: ${r.reason}` : '';
+  if (!r?.replay) return st + why;
+  if (st === 'stopped') return `replay at the end · ${st}${why}`;
+  return `replay ${r.replay.playing ? 'playing' : 'paused'}` + (r.t > 0 && st !== 'running' ? ` · ${st}` : '');
+}
+
+// The yield against the run's stop target, and the most the robots alive
+// allow where that is more (the terminal says it the same way).
+function yieldText(r) {
+  const target = r.world_max_yield || r.max_yield;
+  return `${r.yield} / ${target}` + (r.max_yield > target ? ` (max ${r.max_yield})` : '');
+}
+
 function header() {
   const s = app.state, r = s.run;
   $('run-name').textContent = s.hello ? `${s.hello.name || 'run'} · ${s.hello.world} · run ${s.hello.run_id}` : '';
   const st = r?.state ?? 'no run';
   const badge = $('run-state');
-  badge.dataset.state = st;
-  const why = st === 'waiting' ? ` for discovery (${r.discovered}/${r.expected} robots)` : st === 'stopped' && r.reason ? `: ${r.reason}` : '';
-  badge.textContent = st + why;
-  $('sim-time').textContent = r?.t !== undefined ? seconds(r.t) : '–';
+  badge.dataset.state = r?.replay && st !== 'stopped' ? (r.replay.playing ? 'running' : 'paused') : st;
+  badge.textContent = runState(r, st);
+  // A replay's time is its timeline's position (the world's status is written a few times a second).
+  const t = r?.replay ? r.replay.t : r?.t;
+  $('sim-time').textContent = t !== undefined ? seconds(t) : '–';
   $('rtf').textContent = r?.rtf ? String(+r.rtf.toPrecision(4)) : '–';
-  $('yield').textContent = r?.yield !== undefined ? `${r.yield} / ${r.max_yield}` : '–';
+  $('yield').textContent = r?.yield !== undefined ? yieldText(r) : '–';
   $('robots').textContent = r?.alive !== undefined ? `${r.alive} alive of ${r.expected}` : '–';
   const note = $('view-note');
   if (app.selected >= 0 && app.selected < s.robots.count) {

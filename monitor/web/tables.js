@@ -2,7 +2,7 @@
 // live firing counts, and robots (a page of them, the selected one first).
 // Rows are rebuilt only when what they show changed.
 
-import { BUSY, LOST, SEEN, labelText, slotsText } from './frames.js';
+import { BUSY, ENDED, LOST, SEEN, labelText, slotsText } from './frames.js';
 import { seconds } from './plots.js';
 
 const ROBOT_ROWS = 60;
@@ -108,7 +108,7 @@ export class Tables {
     }
     const rows = ids.map((i) => [i, labelText(r.labelA[i], r.labelN[i]), slotsText(r.latched[i], n),
       slotsText(r.bonded[i], n), r.flags[i] & BUSY ? 'busy' : '', r.committed[i], r.aborted[i], r.assembly[i],
-      r.flags[i] & LOST ? 'lost' : r.flags[i] & SEEN ? 'alive' : 'not seen']);
+      r.flags[i] & LOST ? 'lost' : r.flags[i] & ENDED ? 'ended' : r.flags[i] & SEEN ? 'alive' : 'not seen']);
     const key = JSON.stringify(rows) + selected;
     if (key === this.robotKey) return;
     this.robotKey = key;

@@ -227,7 +227,7 @@ class Study:
     """A study folder of ``flotilla run --runs N [--sweep KEY=...]``.
 
     summary: study.json; key: the swept key (None without a sweep);
-    values: the swept values; table(): study.csv, one row a (level, value);
+    values: the swept values ([nan] without a sweep); table(): study.csv, one row a (level, value);
     per_run(): one row a run of either level; run(v, i): run i of value v as a Run.
     """
 
@@ -242,7 +242,9 @@ class Study:
             raise Error(f"{where}: format {fmt!r}, not {STUDY_FORMAT!r}")
         self.key = self.summary.get("sweep") or None
         self._values = _field(self.summary, "values", where, list)
-        self.values = [_field(v, "value", f"{where}: values[{i}]", (int, float)) for i, v in enumerate(self._values)]
+        # A study of --runs alone has one setting and no value: NaN stands for it.
+        self.values = [_field(v, "value", f"{where}: values[{i}]", (int, float)) if self.key else float("nan")
+                       for i, v in enumerate(self._values)]
 
     def table(self, as_frame=False):
         """study.csv: per level and value, runs, reached fraction, times to the target, faults per run."""

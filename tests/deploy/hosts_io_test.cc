@@ -93,6 +93,14 @@ TEST_F(HostsIoTest, EveryBadValueIsNamedAtItsLine) {
   ExpectError(desk + ssh("b", "10.0.0.2", "user: \"lab;reboot\""), 5, "not a plain name");
   ExpectError(desk + ssh("b", "10.0.0.2", "option: \"ProxyCommand=sh -c x\""), 5, "not KEY=VALUE");
   ExpectError(desk + ssh("b", "10.0.0.2", "port: 70000"), 5, "not a port");
+  // ssh takes an option's first value, and the launcher's come first: one
+  // of those in `option` would be silently overridden, so it names its field.
+  ExpectError(desk + ssh("b", "10.0.0.2", "option: \"Port=1\""), 5, "the ssh block's `port` field");
+  ExpectError(desk + ssh("b", "10.0.0.2", "option: \"port=1\""), 5, "overridden by the launcher's own");
+  ExpectError(desk + ssh("b", "10.0.0.2", "option: \"User=x\""), 5, "`user` field");
+  ExpectError(desk + ssh("b", "10.0.0.2", "option: \"HostName=x\""), 5, "`host` field");
+  ExpectError(desk + ssh("b", "10.0.0.2", "option: \"IdentityFile=x\""), 5, "`identity_file` field");
+  ExpectError(desk + ssh("b", "10.0.0.2", "option: \"BatchMode=no\""), 5, "never waits for a password");
   ExpectError(desk + ssh("b", "10.0.0.2", "identity_file: \"nowhere\""), 5, "no identity file");
   Write("id_open", "key\n");
   chmod((dir_ / "id_open").c_str(), 0644);

@@ -68,7 +68,32 @@ TEST(MonitorCliTest, ATakenPortIsRefusedBeforeAnythingRuns) {
 TEST(MonitorCliTest, TheDashboardPortIsANumber) {
   const Result r = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --dashboard=eighty");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("the port must be a number"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--dashboard: must be a number (got eighty)"), std::string::npos) << r.err;
+  const Result far = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --dashboard=70000");
+  EXPECT_EQ(far.code, 2);
+  EXPECT_NE(far.err.find("must be from 0 to 65535 (got 70000)"), std::string::npos) << far.err;
+  const Result token = Flotilla("run " + Source("deploy/scenarios/swarm_chain.textproto") + " --require-token");
+  EXPECT_EQ(token.code, 2);
+  EXPECT_NE(token.err.find("--require-token: is for --dashboard"), std::string::npos) << token.err;
+}
+
+// A bound is said in words, never as CLI11's range of doubles, and a
+// mistyped flag gets the one it was meant to be.
+TEST(MonitorCliTest, BadValuesAndMistypedFlagsAreSaidPlainly) {
+  const std::string chain = Source("deploy/scenarios/swarm_chain.textproto");
+  const Result wall = Flotilla("run " + chain + " --wall-limit -5");
+  EXPECT_EQ(wall.code, 2);
+  EXPECT_NE(wall.err.find("--wall-limit: must be ≥ 0 (got -5)"), std::string::npos) << wall.err;
+  EXPECT_EQ(wall.err.find("1797693"), std::string::npos) << wall.err;
+  const Result speed = Flotilla("replay nowhere.mcap --speed 0");
+  EXPECT_EQ(speed.code, 2);
+  EXPECT_NE(speed.err.find("--speed: must be > 0 (got 0)"), std::string::npos) << speed.err;
+  const Result typo = Flotilla("run " + chain + " --modles 12");
+  EXPECT_EQ(typo.code, 2);
+  EXPECT_NE(typo.err.find("--modles: did you mean --modules?"), std::string::npos) << typo.err;
+  const Result far = Flotilla("run " + chain + " --zzzzzzzz 1");
+  EXPECT_EQ(far.code, 2);
+  EXPECT_EQ(far.err.find("did you mean"), std::string::npos) << far.err;
 }
 
 // The configurations of hub discovery are ones Cyclone takes, with the

@@ -115,8 +115,15 @@ TEST(AgentsCliTest, CheckRejectsWhatIsNotAHistory) {
   const std::string bad = Write("not_history.pb", "hello");
   const Result r = Flotilla("check " + bad);
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("not a flotilla history file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not a flotilla history (history.pb) nor a recording (MCAP)"), std::string::npos) << r.err;
   EXPECT_EQ(Flotilla("check /nonexistent.pb").code, 2);
+  // An empty file parses as an empty message: it is said to be empty, and
+  // what check takes, not that "the ruleset has no target".
+  const Result empty = Flotilla("check " + Write("empty.mcap", ""));
+  EXPECT_EQ(empty.code, 2);
+  EXPECT_NE(empty.err.find("an empty file, not a flotilla history"), std::string::npos) << empty.err;
+  EXPECT_NE(empty.err.find("takes a run folder's history.pb or recording.mcap"), std::string::npos) << empty.err;
+  EXPECT_EQ(empty.err.find("no 'target'"), std::string::npos) << empty.err;
 }
 
 TEST(AgentsCliTest, SweepWritesOneRowPerValue) {

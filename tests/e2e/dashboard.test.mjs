@@ -143,6 +143,89 @@ test('a live tank swarm: robots drawn, the yield changes, select, pause, resume,
   }
 });
 
+// Robots whose processes left after the run's end, as the page counts them.
+const ending = (page) => page.evaluate(() => {
+  const f = window.flotilla, r = f.state.robots;
+  let ended = 0, lost = 0;
+  for (let i = 0; i < r.count; i++) { if (r.flags[i] & 32) ended++; if (r.flags[i] & 2) lost++; }
+  const rows = Array.from(document.querySelectorAll('#robot-table tbody tr td:last-child')).map((td) => td.textContent);
+  const faults = Array.from(document.querySelectorAll('#faults li')).map((li) => li.dataset.kind);
+  return { ended, lost, rows, faults, run: f.state.run, conn: document.getElementById('conn').textContent,
+    badge: document.getElementById('run-state').textContent, yieldText: document.getElementById('yield').textContent,
+    lastYield: f.state.yield.at(-1), assemblies: f.state.assemblies.list.length };
+});
+
+test('a page kept open through the run\'s end shows how it ended, and so does its replay', { timeout: 300000 }, async () => {
+  const dir = mkdtempSync('/tmp/flotilla-e2e-end-');
+  const runDir = join(dir, 'run');
+  // Eight robots, chains of four: both built in seconds at 200x; no terminal,
+  // so the dashboard closes with the run.
+  const run = start(['run', join(here, '../swarm/chain4_8.textproto'), '--out', runDir, '--domain', '58',
+    '--rtf', '200', '--dashboard=0', '--wall-limit', '120']);
+  const ctx = await browser();
+  let replay;
+  try {
+    const url = await until('the dashboard URL', () => urlIn(run), 30000, () => run.output);
+    const page = await ctx.newPage();
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(e.message));
+    await page.goto(url);
+    const end = await run.ended;
+    assert.equal(end.code, 0, `the run reaches its target (exit 0):\n${run.output}`);
+    // The monitor is gone; the page keeps the end as the run left it.
+    const s = await until('the page to say the run ended', async () => {
+      const v = await ending(page);
+      return v.conn === 'the run has ended' && v.ended === 8 ? v : null;
+    }, 30000, () => run.output);
+    assert.equal(s.run.state, 'stopped');
+    assert.match(s.badge, /stopped: target yield reached/);
+    assert.equal(s.run.yield, 2, 'the final yield stands');
+    assert.equal(s.yieldText, '2 / 2');
+    assert.equal(s.lastYield[1], 2, 'the yield plot ends at the final yield');
+    assert.equal(s.assemblies, 2, 'both chains stand');
+    assert.equal(s.lost, 0, 'no robot lost');
+    assert.equal(s.run.counts.lost, 0);
+    assert.equal(s.run.counts.bonds_formed - s.run.counts.bonds_broken, 6, 'the chains\' six bonds stand');
+    assert.ok(s.rows.every((r) => r === 'ended'), `every robot ended: ${s.rows}`);
+    assert.ok(!s.faults.includes('robot_lost'), `no robot_lost fault: ${s.faults}`);
+    await page.waitForTimeout(1500);
+    assert.equal((await ending(page)).conn, 'the run has ended', 'the page stopped trying to reconnect');
+    await page.screenshot({ path: join(out, 'dashboard-ended.png') });
+    // Its replay, from the run folder, ends the same way.
+    replay = start(['replay', runDir, '--listen', '127.0.0.1:0', '--paused']);
+    const rurl = await until('the replay URL', () => urlIn(replay), 30000, () => replay.output);
+    const rpage = await ctx.newPage();
+    await rpage.goto(rurl);
+    // The header is redrawn four times a second: its badge follows the state.
+    const start0 = await until('the replay paused at the start', async () => {
+      const v = await ending(rpage);
+      return v.run?.replay && v.badge.startsWith('replay') ? v : null;
+    }, 30000);
+    assert.match(start0.badge, /^replay paused$/, `a paused replay says so: ${start0.badge}`);
+    const endAt = start0.run.replay.end;
+    await rpage.evaluate((t) => window.flotilla.send({ op: 'seek', t }), endAt);
+    const r = await until('the replay at the end', async () => {
+      const v = await ending(rpage);
+      return v.run?.replay?.t >= endAt - 1e-6 && v.ended === 8 && v.badge.includes('at the end') ? v : null;
+    }, 30000);
+    assert.equal(r.run.yield, 2);
+    assert.equal(r.assemblies, 2);
+    assert.equal(r.lost, 0);
+    assert.match(r.badge, /replay at the end · stopped: target yield reached/);
+    // Nothing ahead: the jump to the next fault says so.
+    await rpage.click('#replay-fault');
+    await until('no fault ahead, said', () => rpage.evaluate(() =>
+      /no fault after/.test(document.getElementById('replay-time').textContent)), 10000);
+    assert.deepEqual(errors, [], 'no page errors');
+  } finally {
+    await ctx.close();
+    run.kill('SIGTERM');
+    await run.ended;
+    if (replay) { replay.kill('SIGTERM'); await replay.ended; }
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
 test('a monitor started after the run began catches up, and its end changes nothing', { timeout: 300000 }, async () => {
   const dir = mkdtempSync('/tmp/flotilla-e2e-late-');
   const runDir = join(dir, 'run');

@@ -86,12 +86,19 @@ test('Foxglove clients see a live tank run and its replay', { timeout: 300000 },
     // The SDK's subprotocol works the same, and is echoed.
     const sdk = await listen(url, ['/flotilla/world_status'], 2, 'foxglove.sdk.v1');
     assert.equal(sdk.protocol, 'foxglove.sdk.v1');
+    // Every channel advertised carries messages, the clock and the latches too.
+    const all = live.channels.map((c) => c.topic);
+    await listen(url, all, 1);
     await run.ended;
 
     replay = start(['replay', join(dir, 'run', 'recording.mcap'), '--listen', '127.0.0.1:0', '--speed', '20']);
     const rurl = await until('the replay URL', () => urlIn(replay));
     const again = await listen(rurl, ['/flotilla/robot_status', '/tank/scene'], 10);
     assert.ok(again.robots.size > 1 && again.cubes > 0, 'the replay plays into Foxglove as if live');
+    // What the replay advertises it sends: the recorded clock and latch states too.
+    const every = await listen(rurl, again.channels.map((c) => c.topic), 1);
+    assert.ok(every.decoded['/flotilla/clock'] >= 1 && every.decoded['/flotilla/latch_state'] >= 1,
+      `every advertised channel plays: ${JSON.stringify(every.decoded)}`);
   } finally {
     if (run) { run.kill('SIGTERM'); await run.ended; }
     if (replay) { replay.kill('SIGTERM'); await replay.ended; }

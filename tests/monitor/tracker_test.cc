@@ -174,6 +174,61 @@ TEST_F(TrackerTest, AWrongStructureASplitAResetAndALostRobotAreFaultsOrCounts) {
   EXPECT_EQ(k.fault_count(), 4u);
 }
 
+// Once the world has said the run ended, the robots' processes leave: that
+// is the run's end, not a loss. The structures, labels and yield stand.
+TEST_F(TrackerTest, RobotsLeavingAfterTheRunsEndKeepWhatTheyBuilt) {
+  Tracker k(rules_, target_, 6);
+  BuildChain(k);
+  WorldObs w;
+  w.run_id = 7;
+  w.alive = 6;
+  w.state = 1;
+  w.t = 16;
+  k.OnWorldStatus(w);
+  w.state = 2;  // stopped: the target yield reached
+  w.reason = 1;
+  k.OnWorldStatus(w);
+  ASSERT_TRUE(k.run_ended());
+  const uint64_t faults = k.fault_count(), broken = k.counts().bonds_broken;
+  for (int r = 0; r < 6; ++r) k.OnRobotLost(r, 17.0);
+  // The monitor hands on each robot's last state marked as its end too.
+  RobotObs last = Status(2, labels_[2], bonds_[2], 17.0);
+  last.seq = seq_[2];  // the status it last wrote, again
+  last.ended = true;
+  k.OnRobotStatus(last);
+  k.Settle();
+  EXPECT_EQ(k.yield(), 1);
+  EXPECT_EQ(k.max_yield(), 1);
+  EXPECT_EQ(k.fault_count(), faults);
+  EXPECT_EQ(k.counts().lost, 0u);
+  EXPECT_EQ(k.counts().bonds_broken, broken);
+  EXPECT_EQ(k.assemblies().partner(0, 1), 1);
+  EXPECT_EQ(k.robots()[1].label, (synth::Label{8, 3}));
+  for (int r = 0; r < 6; ++r) {
+    EXPECT_TRUE(k.robots()[r].ended) << r;
+    EXPECT_FALSE(k.robots()[r].lost) << r;
+  }
+  ASSERT_FALSE(k.yield_timeline().empty());
+  EXPECT_EQ(k.yield_timeline().back().second, 1) << "the yield plot ends where the run did";
+}
+
+// A monitor replaying a recording (or joining late) may hear a robot's end
+// first: the status marked ended is its state, and it has ended.
+TEST_F(TrackerTest, AnEndedStatusHeardFirstIsTheRobotsLastState) {
+  Tracker live(rules_, target_, 6);
+  BuildChain(live);
+  Tracker late(rules_, target_, 6);
+  for (int r = 0; r < 6; ++r) {
+    RobotObs s = Status(r, labels_[r], bonds_[r], 20.0);
+    s.ended = true;
+    late.OnRobotStatus(s);
+  }
+  late.Settle();
+  EXPECT_EQ(late.yield(), 1);
+  EXPECT_TRUE(late.robots()[3].ended);
+  EXPECT_TRUE(late.faults().empty());
+}
+
 TEST_F(TrackerTest, AHalfClaimedBondIsNotABondAndAStaleStatusIsIgnored) {
   Tracker k(rules_, target_, 4);
   k.OnRobotStatus(Status(0, {1, 1}, {{1, {1, 3}}}, 1.0));

@@ -25,6 +25,9 @@ def is_png(path):
 def test_figure3_plots_the_chain_and_the_cross(tmp_path):
     out = run_example("figure3.py", "--runs", "6", "--steps", "10000", "--out", str(tmp_path))
     assert is_png(tmp_path / "figure3.png")
+    # --out may also name the figure's file: a file, not a folder of that name.
+    run_example("figure3.py", "--runs", "2", "--steps", "2000", "--out", str(tmp_path / "mine.png"))
+    assert is_png(tmp_path / "mine.png")
     for line in ("chain6 RGS (S_max 2)", "chain6 Linchpin", "cross6 RGS (S_max 2)", "cross6 Linchpin"):
         assert line in out
 

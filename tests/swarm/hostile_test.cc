@@ -548,6 +548,11 @@ TEST(HostileTest, ASecondRunOnTheSameDomainRefusesToStartAndTheFirstGoesOn) {
   EXPECT_EQ(second_code, 4) << second.Log();
   const std::string said = second.Log() + ReadText(second.dir / "world.log");
   EXPECT_NE(said.find("another run"), std::string::npos) << said;
+  // Said as what it is, and nothing of a run that never was.
+  EXPECT_NE(second.Log().find("the world refused to start (exit 4): DDS domain"), std::string::npos) << second.Log();
+  EXPECT_NE(second.Log().find("is in use by another run"), std::string::npos) << second.Log();
+  EXPECT_EQ(second.Log().find("discovered in"), std::string::npos) << second.Log();
+  EXPECT_EQ(second.Log().find("encounters 0"), std::string::npos) << second.Log();
   const nlohmann::json w2 = ReadJson(second.dir / "world.json");
   ASSERT_TRUE(w2.is_object());
   EXPECT_EQ(w2["end"], "conflict");

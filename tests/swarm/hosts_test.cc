@@ -224,7 +224,9 @@ TEST_F(HostsTest, AWorldKilledOnItsHostMidRunTakesEveryHostsAgentsWithIt) {
   kill(pids.at("world"), SIGKILL);
   ASSERT_TRUE(g.WaitAll(60)) << "the launcher did not end";
   EXPECT_EQ(g.children()[0].exit_code, 5) << ReadText(dir / "launcher.log");
-  // Every agent, on every host, ended by itself when the world's clock went.
+  // Every agent, on every host, ended with the world: stopped by its host
+  // as the launcher learnt of the world's end (exit 3), or by itself when
+  // the world's clock went (exit 1); never killed.
   const nlohmann::json sum = ReadJson(dir / "summary.json");
   int agents = 0;
   for (const auto& p : sum["processes"]) {
@@ -232,8 +234,7 @@ TEST_F(HostsTest, AWorldKilledOnItsHostMidRunTakesEveryHostsAgentsWithIt) {
     if (name.rfind("agent-", 0) != 0) continue;
     ++agents;
     EXPECT_EQ(p["signal"], 0) << p;
-    EXPECT_EQ(p["exit_code"], 1) << p;
-    EXPECT_NE(ReadText(dir / (name + ".log")).find("the world's clock is gone"), std::string::npos) << name;
+    EXPECT_TRUE(p["exit_code"] == 3 || p["exit_code"] == 1) << p;
   }
   EXPECT_EQ(agents, 24);
   EXPECT_NE(ReadText(dir / "launcher.log").find("the world died mid-run (Killed)"), std::string::npos)

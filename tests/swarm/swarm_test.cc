@@ -306,6 +306,16 @@ TEST(SwarmTest, AWorldKilledMidRunLosesNothing) {
   EXPECT_EQ(s["recording"]["complete"], true) << s["recording"].dump();
   EXPECT_EQ(s["recording"]["history_from_recording"], true) << s["recording"].dump();
   EXPECT_GT(s["recording"]["messages"]["/flotilla/rule_event"].get<int>(), 0);
+  // The launcher saw its world die and stopped every agent at once (exit 3),
+  // not left to notice the world gone by themselves (exit 1, seconds later).
+  int agents = 0;
+  for (const auto& p : s["processes"]) {
+    if (p["name"].get<std::string>().rfind("agent-", 0) != 0) continue;
+    ++agents;
+    EXPECT_EQ(p["signal"], 0) << p;
+    EXPECT_EQ(p["exit_code"], 3) << p;
+  }
+  EXPECT_EQ(agents, 24);
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
   EXPECT_NE(check.output.find("every one a valid step"), std::string::npos) << check.output;

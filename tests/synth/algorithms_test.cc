@@ -1,4 +1,4 @@
-// The exact expected outputs of spec-grammar 7.3-7.6 and 4.1-4.3, compared as
+// The exact expected outputs of docs/grammar.md §7.3-7.6 and 4.1-4.3, compared as
 // data (multisets of rules), never as strings.
 #include <gtest/gtest.h>
 

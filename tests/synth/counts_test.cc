@@ -1,4 +1,4 @@
-// The counts table of spec-grammar 7.7, row by row.
+// The counts table of docs/grammar.md §7.7, row by row.
 #include <gtest/gtest.h>
 
 #include "synth/analysis.h"

@@ -1,4 +1,4 @@
-// Invariants I1-I7 (spec-grammar 3.9) on every shipped target and on random
+// Invariants I1-I7 (docs/grammar.md §3.9) on every shipped target and on random
 // lattice trees (7.9.1), for RGS at S_max 1..5 and for the baselines.
 #include "synth/invariants.h"
 

@@ -1,4 +1,4 @@
-// Shape identifier cases of spec-grammar 7.8.
+// Shape identifier cases of docs/grammar.md §7.8.
 #include "synth/shape_id.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// The targets of spec-grammar 7.1, built in code (independently of the files
+// The targets of docs/grammar.md §7.1, built in code (independently of the files
 // shipped in deploy/targets), and helpers to write expected rulesets.
 #pragma once
 

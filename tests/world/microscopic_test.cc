@@ -1,4 +1,4 @@
-// The microscopic model against spec-grammar 7.9: never a wrong structure,
+// The microscopic model against docs/grammar.md §7.9: never a wrong structure,
 // chirality, eventual maximum yield, the paper's comparison, stability of
 // finished targets, and determinism (whatever the thread count).
 #include <gtest/gtest.h>

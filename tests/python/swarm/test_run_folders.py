@@ -76,3 +76,47 @@ def test_a_study_folder_reads_back(tmp_path):
     assert one.plan["link"] and one.recording is None and one.history().modules == 8
     pytest.importorskip("pandas")
     assert len(study.per_run(as_frame=True)) == 8
+
+
+def test_a_study_of_runs_alone_reads_back(tmp_path):
+    # No sweep: one setting, no value; its figure is the runs' times to the target.
+    out = tmp_path / "runs"
+    flotilla_run(tmp_path, "--out", str(out), "--runs", "2", "--no-record")
+    study = flotilla.Study(out)
+    assert study.key is None and len(study.values) == 1 and np.isnan(study.values[0])
+    assert len(study.table()) == 1
+    runs = study.per_run()
+    assert len(runs) == 2 and runs["reached"].all() and list(runs["run"]) == [0, 1]
+    assert study.run(0, 1).history().modules == 8
+    svg = (out / "study.svg").read_text()
+    assert "runs at the target yield (fraction)" in svg and "simulated time (s)" in svg
+    # Each tick label once: the axis's numbers are not drawn over each other.
+    import re
+    ticks = re.findall(r'text-anchor="end">([^<]+)</text>', svg)
+    assert len(ticks) == len(set(ticks)), ticks
+
+
+def test_an_interrupted_study_counts_only_the_runs_that_ended(tmp_path):
+    import signal
+    scenario = tmp_path / "scenario.textproto"
+    scenario.write_text(SCENARIO)
+    out = tmp_path / "cut"
+    p = subprocess.Popen([BIN, "run", str(scenario), "--domain", DOMAIN, "--out", str(out), "--runs", "4",
+                          "--no-record"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    said = []
+    for line in p.stdout:
+        said.append(line)
+        if "run 1/4:" in line:
+            p.send_signal(signal.SIGINT)  # while run 2 goes (or before it starts: it takes the signal then)
+            break
+    said.extend(p.stdout)
+    assert p.wait(timeout=120) == 3, "".join(said)
+    text = "".join(said)
+    cut = [l for l in said if "interrupted, not counted" in l]
+    ended = [l for l in said if ": exit " in l]
+    assert len(cut) == 1 and len(ended) >= 1, text
+    study = flotilla.Study(out)
+    assert study.summary["interrupted"] is True
+    assert len(study.per_run()) == len(ended), text
+    assert int(study.table()["runs"][0]) == len(ended)
+    assert f"{len(ended)} runs, target reached" in text or f"{len(ended)} run, target reached" in text
