@@ -120,3 +120,37 @@ def test_an_interrupted_study_counts_only_the_runs_that_ended(tmp_path):
     assert len(study.per_run()) == len(ended), text
     assert int(study.table()["runs"][0]) == len(ended)
     assert f"{len(ended)} runs, target reached" in text or f"{len(ended)} run, target reached" in text
+
+
+def test_closing_a_kept_open_dashboard_leaves_the_runs_result(tmp_path):
+    # On a terminal the dashboard stays open after the run until Ctrl-C: that
+    # Ctrl-C closes the page, and the run's code and wall time stay its own.
+    import pty
+    import signal
+    import time
+    scenario = tmp_path / "scenario.textproto"
+    scenario.write_text(SCENARIO)
+    out = tmp_path / "held"
+    master, slave = pty.openpty()
+    started = time.monotonic()
+    # Five simulated seconds cannot build two chains (five encounters at most): exit 1.
+    p = subprocess.Popen([BIN, "run", str(scenario), "--domain", DOMAIN, "--out", str(out), "--time-limit", "5",
+                          "--dashboard=0"], stdin=slave, stdout=slave, stderr=subprocess.STDOUT)
+    os.close(slave)
+    said = b""
+    held_at = None
+    while p.poll() is None and time.monotonic() - started < 120:
+        try:
+            said += os.read(master, 4096)
+        except OSError:
+            break
+        if held_at is None and b"Ctrl-C closes it" in said:
+            held_at = time.monotonic() - started
+            time.sleep(2)  # the page held open a while
+            p.send_signal(signal.SIGINT)
+    os.close(master)
+    assert held_at is not None, said.decode(errors="replace")
+    assert p.wait(timeout=60) == 1, said.decode(errors="replace")
+    run = flotilla.Run(out)
+    assert run.summary["exit_code"] == 1 and run.summary["world"]["end"] == "time_limit"
+    assert run.summary["wall_s"] <= held_at, (run.summary["wall_s"], held_at)
