@@ -8,6 +8,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(FLOTILLA_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(FLOTILLA_WERROR "Warnings are errors in flotilla's own code (on in the presets and CI)" OFF)
 option(FLOTILLA_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
 # The fuzz preset: every library instrumented for libFuzzer (clang only),
 # and of the tests only the fuzz targets (tests/fuzz).

@@ -253,7 +253,12 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
       else if (returned.count(robot)) back.push_back(robot);
     }
     if (!lost.empty()) out << "  robots lost: " << nlohmann::json(lost).dump() << "\n";
-    if (!back.empty()) out << "  robots given up for dead that came back: " << nlohmann::json(back).dump() << "\n";
+    // Back in the same process: it lived, and only its lease lapsed (its
+    // process stopped or starved by a busy machine, or its host cut off).
+    if (!back.empty()) {
+      out << "  robots given up for dead that came back (a lease missed, not a death: their process lived): "
+          << nlohmann::json(back).dump() << "\n";
+    }
     if (wj.value("restarted_processes", 0) > 0) {
       out << "  agent processes started again (their robots fresh): " << wj["restarted_processes"] << "\n";
     }

@@ -17,6 +17,13 @@ target_compile_definitions(swarm_bench PRIVATE FLOTILLA_BIN="$<TARGET_FILE:floti
 add_dependencies(swarm_bench flotilla flotilla-agent flotilla-world)
 flotilla_warnings(swarm_bench)
 
+add_executable(compare_bench compare_bench.cc)
+target_include_directories(compare_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(compare_bench PRIVATE flotilla_deploy)
+target_compile_definitions(compare_bench PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>" FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(compare_bench flotilla flotilla-agent flotilla-world)
+flotilla_warnings(compare_bench)
+
 add_executable(tank_bench tank_bench.cc)
 target_link_libraries(tank_bench PRIVATE flotilla_world PkgConfig::BT)
 flotilla_warnings(tank_bench)

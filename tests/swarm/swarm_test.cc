@@ -244,7 +244,9 @@ TEST(SwarmTest, AnAgentStoppedPastItsLeaseIsGivenUpThenTakenBack) {
     EXPECT_EQ(w["final_yield"], 4) << said;
     EXPECT_EQ(w["revived_robots"].size(), w["dead_robots"].size()) << said;
     EXPECT_EQ(said.find("robots lost:"), std::string::npos) << said;  // it came back
-    EXPECT_NE(said.find("robots given up for dead that came back: [5]"), std::string::npos) << said;
+    EXPECT_NE(said.find("robots given up for dead that came back (a lease missed, not a death: their process lived): [5]"),
+              std::string::npos)
+        << said;
   }
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
@@ -351,12 +353,13 @@ TEST(SwarmTest, AnAgentLostBeforeTheStartFailsTheRunAtOnce) {
     GTEST_SKIP() << "the clock started before the kill";
   }
   ASSERT_TRUE(ended) << ReadText(dir / "launcher.log");
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string text = ReadText(dir / "launcher.log");
   if (clock_started()) GTEST_SKIP() << "the clock started before the kill";
   EXPECT_EQ(procs.children()[0].exit_code, 4) << text;
   EXPECT_NE(text.find("agent-3 failed before the run started"), std::string::npos) << text;
-  EXPECT_LT(took, 30.0) << "well before the 60 s discovery timeout";
+  // The launcher stopped the world: it did not wait out the discovery.
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  EXPECT_EQ(w["end"], "stopped") << w.dump();
   ExpectNoneLeft(dir);
   Done(dir);
 }
