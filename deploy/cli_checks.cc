@@ -16,7 +16,9 @@ std::string Num(double v) {
 }
 
 // `test` on the value as a number; a word that is no number is said so.
-CLI::Validator NumberCheck(const std::string& bound, bool (*test)(double, double, double), double lo, double hi) {
+// `desc` is what --help shows after the type (ASCII: CLI11 aligns by bytes).
+CLI::Validator NumberCheck(const std::string& bound, const std::string& desc, bool (*test)(double, double, double),
+                           double lo, double hi) {
   return CLI::Validator(
       [=](std::string& text) -> std::string {
         char* end = nullptr;
@@ -25,7 +27,7 @@ CLI::Validator NumberCheck(const std::string& bound, bool (*test)(double, double
         if (!test(v, lo, hi)) return "must be " + bound + " (got " + text + ")";
         return {};
       },
-      bound);
+      desc);
 }
 
 size_t EditDistance(const std::string& a, const std::string& b) {
@@ -46,16 +48,16 @@ size_t EditDistance(const std::string& a, const std::string& b) {
 }  // namespace
 
 CLI::Validator AtLeast(double lo) {
-  return NumberCheck("≥ " + Num(lo), [](double v, double l, double) { return v >= l; }, lo, 0);
+  return NumberCheck("≥ " + Num(lo), ">=" + Num(lo), [](double v, double l, double) { return v >= l; }, lo, 0);
 }
 
 CLI::Validator Above(double lo) {
-  return NumberCheck("> " + Num(lo), [](double v, double l, double) { return v > l; }, lo, 0);
+  return NumberCheck("> " + Num(lo), ">" + Num(lo), [](double v, double l, double) { return v > l; }, lo, 0);
 }
 
 CLI::Validator Within(double lo, double hi) {
-  return NumberCheck("from " + Num(lo) + " to " + Num(hi), [](double v, double l, double h) { return v >= l && v <= h; },
-                     lo, hi);
+  return NumberCheck("from " + Num(lo) + " to " + Num(hi), Num(lo) + ".." + Num(hi),
+                     [](double v, double l, double h) { return v >= l && v <= h; }, lo, hi);
 }
 
 std::optional<std::string> SuggestFlag(const CLI::App& app, const std::string& error) {

@@ -15,8 +15,8 @@
 namespace flotilla::deploy {
 
 // The bus's own latency beside a swarm of 24 processes on 2 cores, p99 of
-// a link message's hop beyond its emulated delay (swarm_bench, README
-// "Measured": 1.9 ms); the estimate before a run has measured its own.
+// a link message's hop beyond its emulated delay (swarm_bench, docs/figures.md:
+// 1.9 ms); the estimate before a run has measured its own.
 inline constexpr double kTypicalBusHopP99WallS = 2e-3;
 // The error allowed, as a part of the smallest delay.
 inline constexpr double kDelayErrorShare = 0.1;

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Regenerates, in place, the figures and tables README.md quotes from runs:
+# Regenerates, in place, the figures and tables the README and the guides in
+# docs/ quote from runs:
 # each one between the lines "<!-- figures:NAME -->" and
-# "<!-- /figures:NAME -->" of README.md, and the plots under
+# "<!-- /figures:NAME -->" of the page, and the plots under
 # deploy/scenarios/. Run it from a built tree whenever behaviour changes, and
 # commit what it rewrote (git diff shows what moved).
 #
@@ -56,16 +57,20 @@ console() {
   } > "$out"
 }
 
-# Replaces what README.md holds between the markers of NAME by FILE.
+# Replaces what every page (README.md, the guides in docs/) holding the
+# markers of NAME holds between them by FILE.
 replace() {
-  local name="$1" file="$2"
-  grep -qx "<!-- figures:$name -->" README.md || { echo "figures.sh: README.md has no figures:$name marker" >&2; exit 1; }
-  awk -v name="$name" -v file="$file" '
-    $0 == "<!-- figures:" name " -->" { print; while ((getline line < file) > 0) print line; skip = 1; next }
-    $0 == "<!-- /figures:" name " -->" { skip = 0 }
-    !skip { print }' README.md > "$work/README.md"
-  cat "$work/README.md" > README.md
-  echo "figures.sh: $name rewritten"
+  local name="$1" file="$2" page pages
+  pages=$(grep -lx "<!-- figures:$name -->" README.md docs/*.md || true)
+  [[ -n "$pages" ]] || { echo "figures.sh: no page has a figures:$name marker" >&2; exit 1; }
+  for page in $pages; do
+    awk -v name="$name" -v file="$file" '
+      $0 == "<!-- figures:" name " -->" { print; while ((getline line < file) > 0) print line; close(file); skip = 1; next }
+      $0 == "<!-- /figures:" name " -->" { skip = 0 }
+      !skip { print }' "$page" > "$work/page.md"
+    cat "$work/page.md" > "$page"
+    echo "figures.sh: $name rewritten in $page"
+  done
 }
 
 # 1234567.8 -> 1,234,568

@@ -22,7 +22,7 @@
 
 int main(int argc, char** argv) {
   using namespace flotilla::deploy;
-  CLI::App app{"flotilla: programmable stochastic self-assembly of floating robotic modules"};
+  CLI::App app{"flotilla: programmable stochastic self-assembly of floating robotic modules", "flotilla"};
   app.require_subcommand(1);
   app.set_version_flag("--version", kFlotillaVersion);
   std::string log_level = "warn";

@@ -218,7 +218,7 @@ StatusOr<AgentRuns> RunAgentLevel(const RunArgs& a, const SimSetup& s, const Pla
 // Whether the two levels' times to the target are one distribution: the
 // two-sample Kolmogorov-Smirnov test over the runs that reached it (a
 // process run does not replay its agent-level twin event for event, so
-// agreement is in distribution; README "Virtual time").
+// agreement is in distribution; docs/swarm.md "Virtual time").
 nlohmann::json Agreement(const Plan& p, size_t vi, const std::vector<RunFigures>& processes,
                          const std::vector<RunFigures>& agents, std::ostream& out) {
   auto times = [](const std::vector<RunFigures>& runs) {

@@ -236,7 +236,7 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--mode", o.mode, "Encounter model: pair (default), pw-edge, pw-sweep");
   cmd->add_option("--p-rev", o.p_rev, "Probability of an unlink rule (default 0.01)");
   cmd->add_flag("--reverse-p-rev", o.reverse_p_rev,
-                "Micro: reverse updates fire like unlinks, with p_rev, instead of instantly (can strand pieces; README)");
+                "Micro: reverse updates fire like unlinks, with p_rev, instead of instantly (can strand pieces; docs/deviations.md)");
   cmd->add_option("--seed", o.seed, "Seed: the same seed gives the same results, whatever --threads");
   cmd->add_option("--threads", o.threads, "Worker threads (default: every core)");
   cmd->add_option("--level", o.level, "micro (the well-mixed model, default) or agents (robot controllers, virtual time)");

@@ -1,4 +1,4 @@
-// The JSON of `flotilla sim --format json` ("flotilla.sim.v1", README "JSON
+// The JSON of `flotilla sim --format json` ("flotilla.sim.v1", docs/formats.md "JSON
 // output"), in pieces shared by the command and the Python module, so that
 // both say the same of the same runs.
 #pragma once

@@ -1,5 +1,5 @@
 // What `flotilla synth` prints: the ruleset in the paper's notation with its
-// analysis, or the same as JSON (a stable interface, documented in README.md).
+// analysis, or the same as JSON (a stable interface, documented in docs/formats.md).
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -1,7 +1,7 @@
 # The Python module (import flotilla): pybind11 over the libraries the
 # command line runs, for Debian's python3 (whose numpy and pybind11 setup.sh
 # installs). The package lands in <build>/python/flotilla: put <build>/python
-# on PYTHONPATH (README "Python").
+# on PYTHONPATH (docs/python.md).
 if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
   # Debian's interpreter, not one earlier on PATH (pyenv and the like) that
   # lacks Debian's numpy.

@@ -122,6 +122,13 @@ flotilla_test(swarm_compare_tests
 target_compile_definitions(swarm_compare_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(swarm_compare_tests flotilla flotilla-agent flotilla-world)
 
+# docs/cli.md is what the command line declares: regenerated and compared.
+add_test(NAME cli_doc
+  COMMAND bash -c "diff -u ${PROJECT_SOURCE_DIR}/docs/cli.md <(bash ${PROJECT_SOURCE_DIR}/deploy/cli_doc.sh $<TARGET_FILE:flotilla>) || { echo 'docs/cli.md has drifted from the command line: deploy/cli_doc.sh build/default/bin/flotilla > docs/cli.md'; exit 1; }")
+set_tests_properties(cli_doc PROPERTIES LABELS docs)
+add_test(NAME docs_links COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_links.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs_links PROPERTIES LABELS docs)
+
 # Fast DDS on the bus: types from the same IDL by fastddsgen (generated code
 # is not ours: no -Werror).
 find_package(fastcdr REQUIRED)

@@ -1,7 +1,7 @@
 // The constant model of the spatial world (paper section 5.2): the tank, the
 // Lily module's body, the hydrodynamics and the latching connectors. SI
 // units throughout; defaults are the paper's values where it gives them, and
-// documented choices (README "The tank") where it does not.
+// documented choices (docs/tank.md) where it does not.
 #pragma once
 
 #include <numbers>

@@ -1,4 +1,4 @@
-// The fault matrix (README "Security and reliability"), each case with
+// The fault matrix (docs/reliability.md), each case with
 // "nothing lost" as its check: the history checks, the remaining robots
 // reach the yield they allow, no process is left behind, and the exit code
 // and message say what happened. Real processes on a real Cyclone domain

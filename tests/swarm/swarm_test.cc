@@ -32,7 +32,7 @@ using namespace swarm_testing;
 
 // The locked protocol (agent/PROTOCOL.md): at 1000x a millisecond of bus
 // latency is a simulated second, enough for plain RGS to fire now and then
-// on a label an update has not reached yet (README "Propagation delay"),
+// on a label an update has not reached yet (docs/propagation.md),
 // and a wrong structure traps 24 robots short of the target until the time
 // limit (seen once in a CI run: one stale firing, yield 2 of 4 at 200,000 s).
 const std::vector<std::string> kLocked = {"--protocol", "locked"};

@@ -58,7 +58,7 @@ TEST(MicroscopicTest, NeverAWrongStructureAndFinishedTargetsStay) {
     for (Algorithm a : {Algorithm::kRgs, Algorithm::kLinchpin, Algorithm::kSingleton}) {
       const EnsembleSummary s = Simulate(Synth(t, a), t, 3 * t.size(), 4, 30000);
       EXPECT_EQ(s.wrong_structures, 0u) << name << " " << synth::NameOf(a);
-      // Singleton's finished branching targets keep an applicable unlink (README).
+      // Singleton's finished branching targets keep an applicable unlink (docs/deviations.md).
       if (a != Algorithm::kSingleton) {
         EXPECT_EQ(s.targets_broken, 0u) << name << " " << synth::NameOf(a);
       }
