@@ -90,7 +90,7 @@ class Entity {
 
 // A participant's DDS Security credentials (DDS Security 1.1, Cyclone's
 // builtin plugins): paths of PEM and S/MIME files, as the launcher writes
-// them for a run (deploy/run_security.h).
+// them for a run (deploy/launch/run_security.h).
 struct SecurityFiles {
   std::string identity_ca;   // the CA that signed every identity (the run's)
   std::string certificate;   // this participant's identity

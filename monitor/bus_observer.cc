@@ -16,7 +16,7 @@ namespace flotilla::monitor {
 
 namespace {
 
-constexpr uint32_t kMaxId = 1u << 24;  // robot ids a run can have (deploy/run_plan.h)
+constexpr uint32_t kMaxId = 1u << 24;  // robot ids a run can have (deploy/io/run_plan.h)
 
 class Observer final : public BusObserver {
  public:

@@ -39,7 +39,7 @@ struct BusObserverOptions {
   // the world (bus::kObserverReady), which waits for it before the clock.
   int announce_ready_hosts = 0;
   int robots_per_process = 0;  // the run's, if known: a robot's process before the roster is heard
-  // A secure run's monitor credentials (deploy/run_security.h).
+  // A secure run's monitor credentials (deploy/launch/run_security.h).
   std::optional<bus::SecurityFiles> security;
 };
 

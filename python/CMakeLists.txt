@@ -18,7 +18,7 @@ set_target_properties(flotilla_python PROPERTIES
   OUTPUT_NAME _flotilla
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/flotilla)
 target_include_directories(flotilla_python PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(flotilla_python PRIVATE flotilla_files flotilla_reports)
+target_link_libraries(flotilla_python PRIVATE flotilla_io flotilla_report)
 flotilla_warnings(flotilla_python)
 
 # The pure-Python face of the package, beside the module.

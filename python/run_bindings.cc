@@ -13,9 +13,9 @@
 #include <set>
 #include <variant>
 
-#include "deploy/history_io.h"
-#include "deploy/recording_history_io.h"
-#include "deploy/run_plan.h"
+#include "deploy/io/history_io.h"
+#include "deploy/report/recording_history_io.h"
+#include "deploy/io/run_plan.h"
 #include "flotilla.pb.h"
 #include "monitor/mcap_reader.h"
 #include "monitor/recorder.h"

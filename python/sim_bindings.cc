@@ -1,6 +1,6 @@
-// Simulation for Python: flotilla.simulate over deploy/scenario_io.h (the
+// Simulation for Python: flotilla.simulate over deploy/io/scenario_io.h (the
 // setup resolved, defaulted and checked as `flotilla sim` resolves its
-// flags) and deploy/sim_ensemble.h (the runs, at the microscopic or the
+// flags) and deploy/report/sim_ensemble.h (the runs, at the microscopic or the
 // agent level, well-mixed or in the tank), with per-run numpy arrays and
 // the summary `flotilla sim --format json` prints. The GIL is released while
 // the runs go; Ctrl-C stops them.
@@ -12,9 +12,9 @@
 #include <functional>
 #include <map>
 
-#include "deploy/scenario_io.h"
-#include "deploy/sim_ensemble.h"
-#include "deploy/sim_json.h"
+#include "deploy/io/scenario_io.h"
+#include "deploy/report/sim_ensemble.h"
+#include "deploy/report/sim_json.h"
 #include "python/bindings.h"
 #include "python/columns.h"
 

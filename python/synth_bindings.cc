@@ -1,5 +1,5 @@
 // Targets and synthesis for Python: flotilla.Target and flotilla.Ruleset
-// over deploy/target_io.h, synth/synthesis.h and deploy/synth_report.h,
+// over deploy/io/target_io.h, synth/synthesis.h and deploy/report/synth_report.h,
 // the same code `flotilla synth` runs, so that the two say the same.
 #include "python/bindings.h"
 
@@ -11,10 +11,10 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "deploy/atomic_file.h"
-#include "deploy/ruleset_io.h"
-#include "deploy/synth_report.h"
-#include "deploy/target_io.h"
+#include "deploy/io/atomic_file.h"
+#include "deploy/io/ruleset_io.h"
+#include "deploy/report/synth_report.h"
+#include "deploy/io/target_io.h"
 #include "synth/analysis.h"
 #include "synth/invariants.h"
 #include "synth/rule.h"
@@ -101,7 +101,7 @@ Ruleset Synthesize(const synth::Target& t, const std::string& algo, int smax, in
   r.ruleset = r.synthesis->ruleset;
   r.algorithm = algo;
   r.smax = smax;
-  // As the command line names it (deploy/scenario_io.cc).
+  // As the command line names it (deploy/io/scenario_io.cc).
   r.name = algo;
   if (*a == synth::Algorithm::kRgs || *a == synth::Algorithm::kGs) r.name += " S_max " + std::to_string(smax);
   return r;

@@ -18,6 +18,7 @@ add_library(flotilla_world STATIC
   ensemble.cc
   microscopic.cc
   swarm_state.cc
+  world_report.cc
   yield_stats.cc
 )
 target_include_directories(flotilla_world PUBLIC ${PROJECT_SOURCE_DIR})

@@ -22,18 +22,6 @@
 
 namespace flotilla::world {
 
-const char* WorldEndName(WorldEnd e) {
-  switch (e) {
-    case WorldEnd::kTargetYield: return "target_yield";
-    case WorldEnd::kTimeLimit: return "time_limit";
-    case WorldEnd::kStopped: return "stopped";
-    case WorldEnd::kNotDiscovered: return "not_discovered";
-    case WorldEnd::kFailed: return "failed";
-    case WorldEnd::kConflict: return "conflict";
-  }
-  return "failed";
-}
-
 namespace {
 
 constexpr int64_t kClockPeriodNs = 10'000'000;    // clock samples, wall

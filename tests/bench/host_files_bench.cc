@@ -1,5 +1,5 @@
-// A host's files coming back to the launcher (deploy/host_stream.h,
-// deploy/received_files.h): a large recording sent in frames through a
+// A host's files coming back to the launcher (deploy/launch/host_stream.h,
+// deploy/launch/received_files.h): a large recording sent in frames through a
 // pipe (what ssh gives the session) and written whole as it arrives, beside
 // the same bytes copied through a pipe unframed, in the same command.
 // Prints the throughput of both, their ratio, and the memory the framed
@@ -21,8 +21,8 @@
 #include <thread>
 #include <vector>
 
-#include "deploy/host_stream.h"
-#include "deploy/received_files.h"
+#include "deploy/launch/host_stream.h"
+#include "deploy/launch/received_files.h"
 
 namespace {
 

@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "deploy/target_io.h"
+#include "deploy/io/target_io.h"
 #include "monitor/mcap_reader.h"
 #include "monitor/mcap_writer.h"
 #include "monitor/recorder.h"

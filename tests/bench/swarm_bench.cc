@@ -32,7 +32,7 @@
 #include <thread>
 #include <vector>
 
-#include "deploy/process_group.h"
+#include "deploy/launch/process_group.h"
 #include "world/yield_stats.h"
 
 namespace {

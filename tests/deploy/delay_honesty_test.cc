@@ -1,5 +1,5 @@
-// The real-time factor against the delays a run studies (deploy/delay_honesty.h).
-#include "deploy/delay_honesty.h"
+// The real-time factor against the delays a run studies (deploy/report/delay_honesty.h).
+#include "deploy/report/delay_honesty.h"
 
 #include <gtest/gtest.h>
 

@@ -13,10 +13,10 @@
 #include <set>
 #include <thread>
 
-#include "deploy/host_stream.h"
-#include "deploy/process_group.h"
-#include "deploy/run_plan.h"
-#include "deploy/version.h"
+#include "deploy/launch/host_stream.h"
+#include "deploy/launch/process_group.h"
+#include "deploy/io/run_plan.h"
+#include "deploy/launch/version.h"
 #include "tests/deploy/flotilla_process.h"
 #include "tests/deploy/host_stream_testing.h"
 

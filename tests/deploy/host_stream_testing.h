@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "deploy/host_stream.h"
+#include "deploy/launch/host_stream.h"
 
 namespace flotilla::deploy {
 

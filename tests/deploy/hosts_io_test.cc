@@ -1,6 +1,6 @@
 // Hosts files: what a valid one resolves to, every bad value named at its
 // file:line:col before anything starts, and the robots placed on the hosts.
-#include "deploy/hosts_io.h"
+#include "deploy/io/hosts_io.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>

@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "deploy/dds_config.h"
+#include "deploy/launch/dds_config.h"
 #include "idl/bus.h"
 #include "tests/deploy/flotilla_process.h"
 

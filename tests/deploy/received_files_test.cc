@@ -10,9 +10,9 @@
 #include <string>
 #include <string_view>
 
-#include "deploy/atomic_file.h"
-#include "deploy/host_stream.h"
-#include "deploy/received_files.h"
+#include "deploy/io/atomic_file.h"
+#include "deploy/launch/host_stream.h"
+#include "deploy/launch/received_files.h"
 #include "tests/deploy/flotilla_process.h"
 #include "tests/deploy/host_stream_testing.h"
 

@@ -1,4 +1,4 @@
-#include "deploy/ruleset_io.h"
+#include "deploy/io/ruleset_io.h"
 
 #include <gtest/gtest.h>
 

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <set>
 
-#include "deploy/host_limits.h"
-#include "deploy/run_plan.h"
+#include "deploy/launch/host_limits.h"
+#include "deploy/io/run_plan.h"
 #include "tests/deploy/flotilla_process.h"
 
 namespace {

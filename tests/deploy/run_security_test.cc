@@ -1,8 +1,8 @@
-// DDS Security of a run (deploy/run_security.h) on a real Cyclone domain
+// DDS Security of a run (deploy/launch/run_security.h) on a real Cyclone domain
 // with its shipped plugins: the run's credentials let its processes meet;
 // a participant without them meets nobody, and one with them may write and
 // read only what its permissions name.
-#include "deploy/run_security.h"
+#include "deploy/launch/run_security.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

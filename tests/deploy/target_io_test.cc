@@ -1,6 +1,6 @@
 // Loading targets from text format: every error names the file, line and
 // column and says what is wrong.
-#include "deploy/target_io.h"
+#include "deploy/io/target_io.h"
 
 #include <gtest/gtest.h>
 

@@ -158,24 +158,28 @@ const ending = (page) => page.evaluate(() => {
 test('a page kept open through the run\'s end shows how it ended, and so does its replay', { timeout: 300000 }, async () => {
   const dir = mkdtempSync('/tmp/flotilla-e2e-end-');
   const runDir = join(dir, 'run');
-  // Eight robots, chains of four: both built in seconds at 200x; no terminal,
-  // so the dashboard closes with the run.
-  const run = start(['run', join(here, '../swarm/chain4_8.textproto'), '--out', runDir, '--domain', '58',
-    '--rtf', '200', '--dashboard=0', '--wall-limit', '120']);
+  // The page is open before the run starts (a monitor that waits on the
+  // domain), so that it sees the whole run, however soon it ends: eight
+  // robots, chains of four, built in seconds at 200x.
+  const mon = start(['--domain', '58', '--listen', '127.0.0.1:0'], 'flotilla-monitor');
   const ctx = await browser();
-  let replay;
+  let replay, run;
   try {
-    const url = await until('the dashboard URL', () => urlIn(run), 30000, () => run.output);
+    const url = await until('the monitor URL', () => urlIn(mon), 30000, () => mon.output);
     const page = await ctx.newPage();
     const errors = [];
     page.on('pageerror', (e) => errors.push(e.message));
     await page.goto(url);
+    await until('the page to say it waits', () => page.evaluate(() =>
+      window.flotilla?.connected && window.flotilla.state.run?.state === 'no run'), 15000);
+    run = start(['run', join(here, '../swarm/chain4_8.textproto'), '--out', runDir, '--domain', '58',
+      '--rtf', '200', '--wall-limit', '120']);
     const end = await run.ended;
     assert.equal(end.code, 0, `the run reaches its target (exit 0):\n${run.output}`);
-    // The monitor is gone; the page keeps the end as the run left it.
-    const s = await until('the page to say the run ended', async () => {
+    // The run is over and its robots' processes gone: the page keeps the end.
+    let s = await until('the page to show the run ended', async () => {
       const v = await ending(page);
-      return v.conn === 'the run has ended' && v.ended === 8 ? v : null;
+      return v.ended === 8 && v.run?.state === 'stopped' ? v : null;
     }, 30000, () => run.output);
     assert.equal(s.run.state, 'stopped');
     assert.match(s.badge, /stopped: target yield reached/);
@@ -188,6 +192,14 @@ test('a page kept open through the run\'s end shows how it ended, and so does it
     assert.equal(s.run.counts.bonds_formed - s.run.counts.bonds_broken, 6, 'the chains\' six bonds stand');
     assert.ok(s.rows.every((r) => r === 'ended'), `every robot ended: ${s.rows}`);
     assert.ok(!s.faults.includes('robot_lost'), `no robot_lost fault: ${s.faults}`);
+    // Its monitor gone too, the page says the run has ended and stops trying.
+    mon.kill('SIGTERM');
+    await mon.ended;
+    s = await until('the page to say the run has ended', async () => {
+      const v = await ending(page);
+      return v.conn === 'the run has ended' ? v : null;
+    }, 15000);
+    assert.equal(s.ended, 8, 'what the page shows stands');
     await page.waitForTimeout(1500);
     assert.equal((await ending(page)).conn, 'the run has ended', 'the page stopped trying to reconnect');
     await page.screenshot({ path: join(out, 'dashboard-ended.png') });
@@ -219,8 +231,9 @@ test('a page kept open through the run\'s end shows how it ended, and so does it
     assert.deepEqual(errors, [], 'no page errors');
   } finally {
     await ctx.close();
-    run.kill('SIGTERM');
-    await run.ended;
+    mon.kill('SIGTERM');
+    await mon.ended;
+    if (run) { run.kill('SIGTERM'); await run.ended; }
     if (replay) { replay.kill('SIGTERM'); await replay.ended; }
     rmSync(dir, { recursive: true, force: true });
   }

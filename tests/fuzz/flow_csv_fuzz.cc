@@ -1,6 +1,6 @@
 // Flow fields as CSV (`flotilla flow show`, a scenario's tank flow) and the
 // field they make, sampled across the tank.
-#include "deploy/flow_io.h"
+#include "deploy/io/flow_io.h"
 #include "tests/fuzz/fuzz_files.h"
 
 using namespace flotilla;

@@ -2,7 +2,7 @@
 // (S_max 2), eight robots, two to a process.
 #pragma once
 
-#include "deploy/target_io.h"
+#include "deploy/io/target_io.h"
 #include "synth/synthesis.h"
 #include "tests/fuzz/fuzz_files.h"
 

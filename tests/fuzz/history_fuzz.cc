@@ -1,6 +1,6 @@
 // History files (binary idl/flotilla.proto HistoryFile) as `flotilla check`
 // reads and checks them.
-#include "deploy/history_io.h"
+#include "deploy/io/history_io.h"
 #include "tests/fuzz/fuzz_files.h"
 #include "world/history.h"
 

@@ -4,7 +4,7 @@
 // checked.
 #include <limits>
 
-#include "deploy/run_plan.h"
+#include "deploy/io/run_plan.h"
 #include "monitor/mcap_reader.h"
 #include "monitor/recording_history.h"
 #include "tests/fuzz/fuzz_files.h"

@@ -3,8 +3,8 @@
 // `sim` and `run` do before they run a file.
 #include <google/protobuf/text_format.h>
 
-#include "deploy/ruleset_check.h"
-#include "deploy/ruleset_io.h"
+#include "deploy/io/ruleset_check.h"
+#include "deploy/io/ruleset_io.h"
 #include "tests/fuzz/fuzz_files.h"
 
 using namespace flotilla;

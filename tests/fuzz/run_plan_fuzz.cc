@@ -1,7 +1,7 @@
 // The run plan (binary idl/flotilla.proto RunPlan): what every process of a
 // swarm reads from its run folder, and what observers read off the bus
 // (flotilla_run_info), so a stranger may write one.
-#include "deploy/run_plan.h"
+#include "deploy/io/run_plan.h"
 #include "tests/fuzz/fuzz_files.h"
 
 using namespace flotilla;

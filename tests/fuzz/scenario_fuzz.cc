@@ -5,7 +5,7 @@
 
 #include <filesystem>
 
-#include "deploy/scenario_io.h"
+#include "deploy/io/scenario_io.h"
 #include "tests/fuzz/fuzz_files.h"
 
 using namespace flotilla;

@@ -3,7 +3,7 @@
 // is the same target; small ones synthesize under RGS.
 #include <google/protobuf/text_format.h>
 
-#include "deploy/target_io.h"
+#include "deploy/io/target_io.h"
 #include "synth/synthesis.h"
 #include "tests/fuzz/fuzz_files.h"
 

@@ -1,6 +1,6 @@
 // Tracked globe trajectories as CSV (`flotilla flow from-trajectory` and
 // `calibrate`), and the field and step statistics made from them.
-#include "deploy/track_io.h"
+#include "deploy/io/track_io.h"
 #include "tests/fuzz/fuzz_files.h"
 #include "world/globe_track.h"
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "deploy/scenario_io.h"
+#include "deploy/io/scenario_io.h"
 #include "world/agent_world.h"
 
 namespace flotilla::testing {

@@ -24,7 +24,7 @@
 #include <thread>
 #include <vector>
 
-#include "deploy/process_group.h"
+#include "deploy/launch/process_group.h"
 #include "idl/bus.h"
 
 namespace flotilla {

@@ -20,7 +20,7 @@
 
 #include <gtest/gtest.h>
 
-#include "deploy/process_group.h"
+#include "deploy/launch/process_group.h"
 
 namespace flotilla::swarm_testing {
 

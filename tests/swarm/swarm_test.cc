@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "deploy/process_group.h"
+#include "deploy/launch/process_group.h"
 #include "idl/bus.h"
 #include "tests/swarm/swarm_harness.h"
 

@@ -1,0 +1,174 @@
+#include "deploy/io/run_plan.h"
+
+#include <cmath>
+#include <random>
+
+#include "deploy/io/textproto.h"
+#include "idl/bus.h"
+#include "synth/synthesis.h"
+
+namespace flotilla::deploy {
+
+uint32_t NewRunId() {
+  std::random_device entropy;  // the system's (getrandom)
+  uint32_t id = 0;
+  while (id == 0) id = static_cast<uint32_t>(entropy());
+  return id;
+}
+
+pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, const std::string& run_dir) {
+  pb::RunPlan p;
+  p.set_run_id(run_id);
+  p.set_domain_id(domain);
+  *p.mutable_ruleset() = s.ruleset_proto;
+  p.set_modules(static_cast<uint32_t>(s.agent.modules));
+  p.set_seed(s.ensemble.seed);
+  p.set_real_time_factor(s.swarm.real_time_factor);
+  p.set_robots_per_process(static_cast<uint32_t>(s.swarm.robots_per_process));
+  p.set_encounter_rate_hz(s.agent.encounter_rate_hz);
+  pb::Link* l = p.mutable_link();
+  const agent::DelaySpec& d = s.agent.link.delay;
+  switch (d.kind) {
+    case agent::DelaySpec::Kind::kConstant: l->set_delay("const:" + std::to_string(d.a)); break;
+    case agent::DelaySpec::Kind::kUniform: l->set_delay("uniform:" + std::to_string(d.a) + "," + std::to_string(d.b)); break;
+    case agent::DelaySpec::Kind::kNormal: l->set_delay("normal:" + std::to_string(d.a) + "," + std::to_string(d.b)); break;
+    case agent::DelaySpec::Kind::kExponential: l->set_delay("exp:" + std::to_string(d.a)); break;
+    case agent::DelaySpec::Kind::kSamples: {
+      std::string text = "samples-inline:";
+      for (size_t i = 0; i < d.samples.size(); ++i) text += (i ? "," : "") + std::to_string(d.samples[i]);
+      l->set_delay(text);
+      break;
+    }
+  }
+  l->set_loss(s.agent.link.loss);
+  l->set_duplication(s.agent.link.duplication);
+  l->set_reordering(s.agent.link.reordering);
+  l->set_rate_hz(s.agent.link.rate_hz);
+  p.set_retry_s(s.agent.controller.retry_s);
+  p.set_latch_timeout_s(s.agent.latch_timeout_s);
+  p.set_locked(s.agent.controller.locked);
+  const double pairs = 0.5 * s.agent.modules * (s.agent.modules - 1);
+  p.set_unlink_rate_hz(s.agent.unlink_rate_hz.value_or(s.agent.encounter_rate_hz / pairs));
+  p.set_p_rev(s.agent.controller.p_rev);
+  p.mutable_stop()->set_target_yield(static_cast<uint32_t>(s.swarm.target_yield));
+  p.mutable_stop()->set_time_limit_s(s.swarm.time_limit_s);
+  p.set_discovery_timeout_s(s.swarm.discovery_timeout_s);
+  p.set_liveliness_lease_s(s.swarm.liveliness_lease_s);
+  p.set_run_dir(run_dir);
+  p.set_world(s.tank ? "tank" : "well-mixed");
+  p.set_discovery(s.swarm.hub ? "hub" : "all");
+  p.set_pose_rate_hz(s.swarm.pose_rate_hz);
+  p.set_security(s.swarm.security);
+  p.set_virtual_time(s.swarm.virtual_time);
+  p.set_restart(s.swarm.restart);
+  p.set_name(s.name);
+  if (s.tank) *p.mutable_tank() = s.tank_config.resolved;
+  return p;
+}
+
+namespace {
+
+// "samples-inline:0.1,0.2" (what a plan carries for a samples file) or any ParseDelay text.
+StatusOr<agent::DelaySpec> PlanDelay(const std::string& text) {
+  const std::string inline_prefix = "samples-inline:";
+  if (text.rfind(inline_prefix, 0) != 0) return agent::ParseDelay(text);
+  agent::DelaySpec d;
+  d.kind = agent::DelaySpec::Kind::kSamples;
+  std::string rest = text.substr(inline_prefix.size());
+  size_t pos = 0;
+  while (pos <= rest.size()) {
+    const size_t comma = rest.find(',', pos);
+    const std::string item = rest.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    try {
+      d.samples.push_back(std::stod(item));
+    } catch (...) {
+      return Status::InvalidArgument("bad delay sample \"" + item + "\"");
+    }
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return d;
+}
+
+}  // namespace
+
+StatusOr<LoadedPlan> LoadRunPlan(const std::string& path) {
+  auto parsed = LoadTextproto<pb::RunPlan>(path);
+  if (!parsed.ok()) return parsed.status();
+  return CheckRunPlan(parsed->message, parsed->map());
+}
+
+StatusOr<LoadedPlan> ParseRunPlan(const std::string& bytes, const std::string& where) {
+  pb::RunPlan p;
+  if (!p.ParseFromString(bytes)) return Status::InvalidArgument(where + ": not a RunPlan");
+  return CheckRunPlan(p, SourceMap(where, nullptr, pb::RunPlan::descriptor()));
+}
+
+StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map) {
+  LoadedPlan plan;
+  plan.proto = proto;
+  const pb::RunPlan& p = plan.proto;
+  auto bad = [&](const std::string& field, const std::string& what) {
+    return Status::InvalidArgument(map.At(field) + ": " + what);
+  };
+  auto rs = RulesetFromProto(p.ruleset(), map.Nested("ruleset"));
+  if (!rs.ok()) return rs.status();
+  plan.ruleset = std::move(rs).value();
+  if (plan.ruleset.target.abstract()) return bad("ruleset", "the swarm needs a target with connectors");
+  if (plan.ruleset.ruleset.connectors() > bus::kMaxConnectors) {
+    return bad("ruleset", "the swarm's robots have at most " + std::to_string(bus::kMaxConnectors) +
+                              " connectors; this target has " + std::to_string(plan.ruleset.ruleset.connectors()));
+  }
+  if (p.modules() < 2) return bad("modules", "a swarm needs at least 2 robots");
+  if (p.modules() > kMaxSwarmRobots) {
+    return bad("modules", "a swarm has at most " + std::to_string(kMaxSwarmRobots) + " robots");
+  }
+  if (p.robots_per_process() < 1 || p.robots_per_process() > p.modules()) {
+    return bad("robots_per_process", "must be from 1 to the swarm's " + std::to_string(p.modules()) + " robots");
+  }
+  if (!(p.real_time_factor() > 0 && p.real_time_factor() <= bus::kMaxRealTimeFactor)) {
+    return bad("real_time_factor", "must be > 0 and at most " + std::to_string(static_cast<int>(bus::kMaxRealTimeFactor)));
+  }
+  // Rates and times: finite, and of the sign they must have (a plan on the
+  // bus may come from anyone).
+  struct Value {
+    const char* field;
+    double v;
+    bool zero_ok;
+  };
+  for (const Value& x : {Value{"encounter_rate_hz", p.encounter_rate_hz(), false},
+                         Value{"retry_s", p.retry_s(), true},
+                         Value{"unlink_rate_hz", p.unlink_rate_hz(), true},
+                         Value{"latch_timeout_s", p.latch_timeout_s(), true},
+                         Value{"discovery_timeout_s", p.discovery_timeout_s(), true},
+                         Value{"liveliness_lease_s", p.liveliness_lease_s(), true},
+                         Value{"pose_rate_hz", p.pose_rate_hz(), true},
+                         Value{"link", p.link().rate_hz(), true},
+                         Value{"stop", p.stop().time_limit_s(), true}}) {
+    if (!std::isfinite(x.v) || x.v < 0 || (!x.zero_ok && x.v == 0) || x.v > 1e12) {
+      return bad(x.field, std::string("must be a finite number ") + (x.zero_ok ? ">= 0" : "> 0"));
+    }
+  }
+  for (const Value& x : {Value{"p_rev", p.p_rev(), true}, Value{"link", p.link().loss(), true},
+                         Value{"link", p.link().duplication(), true}, Value{"link", p.link().reordering(), true}}) {
+    if (!(x.v >= 0 && x.v <= 1)) return bad(x.field, "a probability lies in 0..1");
+  }
+  if (p.stop().target_yield() > p.modules()) return bad("stop", "the target yield exceeds the robots");
+  if (p.observers() > 16) return bad("observers", "at most 16 monitors start with a run");
+  if (p.domain_id() > 232) return bad("domain_id", "a DDS domain id lies in 0..232");
+  auto d = PlanDelay(p.link().delay().empty() ? "0" : p.link().delay());
+  if (!d.ok()) return d.status().WithPrefix(map.At("link"));
+  plan.link.delay = *d;
+  plan.link.loss = p.link().loss();
+  plan.link.duplication = p.link().duplication();
+  plan.link.reordering = p.link().reordering();
+  plan.link.rate_hz = p.link().rate_hz();
+  plan.controller.retry_s = p.retry_s() > 0 ? p.retry_s() : 0.5;
+  plan.controller.p_rev = p.p_rev();
+  plan.controller.unlink_rate_hz = p.unlink_rate_hz();
+  plan.controller.locked = p.locked();
+  plan.controller.contact_timeout_s = p.latch_timeout_s() > 0 ? p.latch_timeout_s() : 30;
+  return plan;
+}
+
+}  // namespace flotilla::deploy

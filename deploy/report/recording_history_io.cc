@@ -1,0 +1,33 @@
+#include "deploy/report/recording_history_io.h"
+
+#include <cstring>
+#include <fstream>
+
+#include "deploy/io/run_plan.h"
+#include "monitor/mcap.h"
+#include "monitor/recording_history.h"
+
+namespace flotilla::deploy {
+
+bool IsRecording(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  return in.gcount() == 8 && std::memcmp(magic, monitor::mcap::kMagic, 8) == 0;
+}
+
+StatusOr<LoadedHistory> LoadRecordingHistory(const monitor::McapReader& r, const std::string& path) {
+  auto plan = monitor::PlanOfRecording(r);
+  if (!plan.ok()) return plan.status().WithPrefix(path);
+  auto loaded = CheckRunPlan(*plan, SourceMap(path + " (its run plan)", nullptr, nullptr));
+  if (!loaded.ok()) return loaded.status();
+  auto h = monitor::HistoryFromRecording(r, loaded->ruleset.ruleset, loaded->ruleset.target,
+                                         static_cast<int>(loaded->proto.modules()));
+  if (!h.ok()) return h.status().WithPrefix(path);
+  LoadedHistory out;
+  out.ruleset = loaded->ruleset;
+  out.runs.push_back(HistoryRun{0, std::move(h).value()});
+  return out;
+}
+
+}  // namespace flotilla::deploy

@@ -1,0 +1,12 @@
+# Studies: runs of processes one after another over a sweep's values (each
+# one RunOnce of the launcher), the sweep keys `sim` and `run` share, a
+# study's figures, and the agent level beside them.
+add_library(flotilla_study STATIC
+  run_study.cc
+  study_agents.cc
+  study_figures.cc
+  sweep.cc
+)
+target_include_directories(flotilla_study PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_study PUBLIC flotilla_launch flotilla_report flotilla_io nlohmann_json::nlohmann_json)
+flotilla_warnings(flotilla_study)

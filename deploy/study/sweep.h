@@ -1,0 +1,26 @@
+// `--sweep KEY=V1,V2,...`: one agent-level parameter and the values a study
+// runs it at, for `flotilla sim` (in process) and `flotilla run` (swarms of
+// processes) alike. Keys: link.delay (a constant, seconds), link.loss,
+// link.duplication, link.reordering, link.rate, encounter_rate.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "deploy/io/scenario_io.h"
+#include "synth/status.h"
+
+namespace flotilla::deploy {
+
+struct Sweep {
+  std::string key;
+  std::vector<double> values;
+};
+
+StatusOr<Sweep> ParseSweep(const std::string& text);
+// The value set into a resolved setup (flotilla sim) ...
+Status ApplySweep(const Sweep& sw, double v, SimSetup& s);
+// ... or into the command line's overrides (flotilla run resolves each run).
+Status ApplySweep(const Sweep& sw, double v, SimOverrides& o);
+
+}  // namespace flotilla::deploy
