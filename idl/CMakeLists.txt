@@ -20,3 +20,9 @@ add_library(flotilla_bus STATIC bus.cc host_clock.cc sender.cc rejections.cc con
 target_include_directories(flotilla_bus PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_bus PUBLIC flotilla_idl CycloneDDS::ddsc flotilla_synth spdlog::spdlog OpenSSL::Crypto)
 flotilla_warnings(flotilla_bus)
+
+# The Protobuf mirrors of the DDS types, both ways (recordings, replay).
+add_library(flotilla_mirror STATIC mirror.cc)
+target_include_directories(flotilla_mirror PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_mirror PUBLIC flotilla_idl flotilla_proto)
+flotilla_warnings(flotilla_mirror)

@@ -9,6 +9,7 @@
 #include <map>
 
 #include "idl/bus.h"
+#include "idl/mirror.h"
 #include "idl/control_auth.h"
 #include "idl/host_clock.h"
 
@@ -173,26 +174,14 @@ class Observer final : public BusObserver {
         return;
       }
       pb::WorldStatus& w = out.worlds.emplace_back();
-      w.set_run_id(s.run_id);
-      w.set_sim_time_ns(s.sim_time_ns);
-      w.set_state(s.state);
-      w.set_reason(s.reason);
+      bus::ToProto(s, &w);
+      // What a reader believes of the counts: bounded, a factor finite.
       w.set_real_time_factor(std::isfinite(s.real_time_factor) ? s.real_time_factor : 0);
       w.set_robots_expected(std::min(s.robots_expected, kMaxId));
       w.set_robots_discovered(std::min(s.robots_discovered, kMaxId));
       w.set_robots_alive(std::min(s.robots_alive, kMaxId));
       w.set_yield(std::min(s.yield, kMaxId));
       w.set_max_yield(std::min(s.max_yield, kMaxId));
-      w.set_encounters(s.encounters);
-      w.set_contacts(s.contacts);
-      w.set_links(s.links);
-      w.set_unlinks(s.unlinks);
-      w.set_wrong_structures(s.wrong_structures);
-      w.set_bonds_lost(s.bonds_lost);
-      w.set_timeout_releases(s.timeout_releases);
-      w.set_stale_firings(s.stale_firings);
-      w.set_label_resets(s.label_resets);
-      w.set_halves(s.halves);
     });
     bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
@@ -201,14 +190,8 @@ class Observer final : public BusObserver {
         return;
       }
       pb::Clock& c = out.clocks.emplace_back();
-      c.set_run_id(s.run_id);
-      c.set_sim_time_ns(s.sim_time_ns);
+      bus::ToProto(s, &c);
       c.set_real_time_factor(std::isfinite(s.real_time_factor) ? s.real_time_factor : 0);
-      c.set_anchor_wall_ns(s.anchor_wall_ns);
-      c.set_anchor_sim_ns(s.anchor_sim_ns);
-      c.set_state(s.state);
-      c.set_reason(s.reason);
-      c.set_robots_alive(s.robots_alive);
     });
   }
 
@@ -238,29 +221,13 @@ class Observer final : public BusObserver {
         return;
       }
       pb::RobotStatus& r = out.statuses.emplace_back();
-      r.set_robot_id(s.robot_id);
-      r.set_label_a(s.label_a);
-      r.set_label_n(s.label_n);
-      r.set_latched_mask(s.latched_mask);
-      r.set_bonded_mask(s.bonded_mask);
-      r.set_connectors(s.connectors);
-      r.set_sim_time_ns(s.sim_time_ns);
-      r.set_seq(s.seq);
-      r.set_busy(s.busy);
-      r.set_committed(s.committed);
-      r.set_aborted(s.aborted);
-      r.set_bus_hop_us(s.bus_hop_us);
-      for (int k = 0; k < bus::kMaxConnectors; ++k) {
-        if (s.peer[k] == bus::kNoRobot) continue;
-        if (s.peer[k] >= kMaxId) {
-          ++out.rejected;
-          continue;
-        }
-        pb::Peer* p = r.add_peer();
-        p->set_slot(static_cast<uint32_t>(k + 1));
-        p->set_robot(s.peer[k]);
-        p->set_peer_slot(s.peer_slot[k]);
-      }
+      bus::ToProto(s, &r);
+      // A peer beyond any swarm is no peer.
+      const int before = r.peer_size();
+      auto* peers = r.mutable_peer();
+      peers->erase(std::remove_if(peers->begin(), peers->end(), [](const pb::Peer& p) { return p.robot() >= kMaxId; }),
+                   peers->end());
+      out.rejected += static_cast<uint64_t>(before - r.peer_size());
     });
   }
 
@@ -274,21 +241,7 @@ class Observer final : public BusObserver {
         ++out.rejected;
         return;
       }
-      pb::RuleEvent& r = out.events.emplace_back();
-      r.set_robot(e.robot);
-      r.set_txn(e.txn);
-      r.set_kind(e.kind);
-      r.set_rule(e.rule);
-      r.set_swapped(e.swapped);
-      r.set_coordinator(e.coordinator);
-      r.set_slot(e.slot);
-      r.set_peer(e.peer);
-      r.set_before_a(e.before_a);
-      r.set_before_n(e.before_n);
-      r.set_after_a(e.after_a);
-      r.set_after_n(e.after_n);
-      r.set_sim_time_ns(e.sim_time_ns);
-      r.set_seq(e.seq);
+      bus::ToProto(e, &out.events.emplace_back());
     });
   }
 
@@ -307,15 +260,7 @@ class Observer final : public BusObserver {
           return;
         }
       }
-      pb::PoseBlock& p = out.poses.emplace_back();
-      p.set_first_robot(b.first_robot);
-      p.set_sim_time_ns(b.sim_time_ns);
-      p.set_wall_ns(b.wall_ns);
-      for (int k = 0; k < b.count; ++k) {
-        p.add_x_m(b.x_m[k]);
-        p.add_y_m(b.y_m[k]);
-        p.add_yaw_rad(b.yaw_rad[k]);
-      }
+      bus::ToProto(b, &out.poses.emplace_back());
     });
   }
 
@@ -327,14 +272,7 @@ class Observer final : public BusObserver {
         ++out.rejected;
         return;
       }
-      pb::LatchState& l = out.latches.emplace_back();
-      l.set_robot(s.robot);
-      l.set_slot(s.slot);
-      l.set_peer(s.peer);
-      l.set_peer_slot(s.peer_slot);
-      l.set_contact(s.contact);
-      l.set_state(s.state);
-      l.set_sim_time_ns(s.sim_time_ns);
+      bus::ToProto(s, &out.latches.emplace_back());
     });
   }
 
@@ -346,24 +284,7 @@ class Observer final : public BusObserver {
         ++out.rejected;
         return;
       }
-      pb::LinkMessage& l = out.links.emplace_back();
-      l.set_dst(m.dst);
-      l.set_dst_slot(m.dst_slot);
-      l.set_src(m.src);
-      l.set_src_slot(m.src_slot);
-      l.set_contact(m.contact);
-      l.set_deliver_ns(m.deliver_ns);
-      l.set_sent_wall_ns(m.sent_wall_ns);
-      l.set_delay_ns(m.delay_ns);
-      l.set_seq(m.seq);
-      l.set_type(m.type);
-      l.set_kind(m.kind);
-      l.set_txn(m.txn);
-      l.set_label_a(m.label_a);
-      l.set_label_h(m.label_h);
-      l.set_rule(m.rule);
-      l.set_swapped(m.swapped);
-      l.set_reason(m.reason);
+      bus::ToProto(m, &out.links.emplace_back());
     });
   }
 

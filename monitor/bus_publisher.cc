@@ -7,6 +7,7 @@
 
 #include "idl/bus.h"
 #include "idl/host_clock.h"
+#include "idl/mirror.h"
 
 namespace flotilla::monitor {
 
@@ -46,37 +47,16 @@ class Publisher final : public BusPublisher {
   void Publish(const BusBatch& b) override {
     for (const pb::WorldStatus& w : b.worlds) {
       flotilla_dds_WorldStatus s{};
+      bus::FromProto(w, &s);
       s.run_id = run_id_;
-      s.sim_time_ns = w.sim_time_ns();
-      s.state = static_cast<uint8_t>(w.state());
-      s.reason = static_cast<uint8_t>(w.reason());
-      s.real_time_factor = w.real_time_factor();
-      s.robots_expected = w.robots_expected();
-      s.robots_discovered = w.robots_discovered();
-      s.robots_alive = w.robots_alive();
-      s.yield = w.yield();
-      s.max_yield = w.max_yield();
-      s.encounters = w.encounters();
-      s.contacts = w.contacts();
-      s.links = w.links();
-      s.unlinks = w.unlinks();
-      s.wrong_structures = w.wrong_structures();
-      s.bonds_lost = w.bonds_lost();
-      s.timeout_releases = w.timeout_releases();
-      s.stale_firings = w.stale_firings();
-      s.label_resets = w.label_resets();
-      s.halves = w.halves();
       dds_write(wstatus_w_.get(), &s);
     }
     for (const pb::Clock& c : b.clocks) {
       flotilla_dds_Clock k{};
+      bus::FromProto(c, &k);
       k.run_id = run_id_;
-      k.sim_time_ns = c.sim_time_ns();
-      k.real_time_factor = c.real_time_factor();
-      k.state = static_cast<uint8_t>(c.state());
-      k.reason = static_cast<uint8_t>(c.reason());
-      k.robots_alive = c.robots_alive();
-      dds_write(clock_w_.get(), &k);  // no boot id: nobody takes it as the exact clock
+      k.boot_id_hi = k.boot_id_lo = 0;  // no boot id: nobody takes it as the exact clock
+      dds_write(clock_w_.get(), &k);
     }
     for (const pb::RobotStatus& r : b.statuses) {
       flotilla_dds_RobotStatus s{};
@@ -85,65 +65,25 @@ class Publisher final : public BusPublisher {
         dds_dispose(status_w_.get(), &s);  // the robot's instance goes, as a dead process's does
         continue;
       }
-      s.label_a = r.label_a();
-      s.label_n = static_cast<uint8_t>(r.label_n());
-      s.latched_mask = static_cast<uint8_t>(r.latched_mask());
-      s.bonded_mask = static_cast<uint8_t>(r.bonded_mask());
-      s.connectors = static_cast<uint16_t>(r.connectors());
-      s.sim_time_ns = r.sim_time_ns();
-      s.seq = r.seq();
-      s.busy = r.busy();
-      s.committed = r.committed();
-      s.aborted = r.aborted();
-      s.bus_hop_us = r.bus_hop_us();
-      for (int k = 0; k < bus::kMaxConnectors; ++k) s.peer[k] = bus::kNoRobot;
-      for (const pb::Peer& p : r.peer()) {
-        if (p.slot() < 1 || p.slot() > static_cast<uint32_t>(bus::kMaxConnectors)) continue;
-        s.peer[p.slot() - 1] = p.robot();
-        s.peer_slot[p.slot() - 1] = static_cast<uint8_t>(p.peer_slot());
-      }
+      bus::FromProto(r, &s);
       dds_write(status_w_.get(), &s);
+      // Its process left after the run's end: its last state, then its end.
+      if (r.ended()) dds_dispose(status_w_.get(), &s);
     }
     for (const pb::RuleEvent& e : b.events) {
       flotilla_dds_RuleEvent r{};
-      r.robot = e.robot();
-      r.txn = e.txn();
-      r.kind = static_cast<uint8_t>(e.kind());
-      r.rule = e.rule();
-      r.swapped = e.swapped();
-      r.coordinator = e.coordinator();
-      r.slot = static_cast<uint8_t>(e.slot());
-      r.peer = e.peer();
-      r.before_a = e.before_a();
-      r.before_n = static_cast<uint16_t>(e.before_n());
-      r.after_a = e.after_a();
-      r.after_n = static_cast<uint16_t>(e.after_n());
-      r.sim_time_ns = e.sim_time_ns();
-      r.seq = e.seq();
+      bus::FromProto(e, &r);
       dds_write(event_w_.get(), &r);
     }
     for (const pb::PoseBlock& p : b.poses) {
       flotilla_dds_PoseBlock d{};
-      d.first_robot = p.first_robot();
-      d.count = static_cast<uint16_t>(std::min({p.x_m_size(), p.y_m_size(), p.yaw_rad_size(), bus::kPoseBlock}));
-      d.sim_time_ns = p.sim_time_ns();
+      bus::FromProto(p, &d);
       d.wall_ns = bus::MonotonicNs();  // stamped now: this host's clock, for latency
-      for (int k = 0; k < d.count; ++k) {
-        d.x_m[k] = p.x_m(k);
-        d.y_m[k] = p.y_m(k);
-        d.yaw_rad[k] = p.yaw_rad(k);
-      }
       dds_write(pose_w_.get(), &d);
     }
     for (const pb::LatchState& l : b.latches) {
       flotilla_dds_LatchState s{};
-      s.robot = l.robot();
-      s.slot = static_cast<uint8_t>(l.slot());
-      s.peer = l.peer();
-      s.peer_slot = static_cast<uint8_t>(l.peer_slot());
-      s.contact = l.contact();
-      s.state = static_cast<uint8_t>(l.state());
-      s.sim_time_ns = l.sim_time_ns();
+      bus::FromProto(l, &s);
       dds_write(LatchWriter(static_cast<int>(l.robot()) / per_process_), &s);
     }
   }
