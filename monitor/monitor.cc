@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <mutex>
@@ -104,10 +105,35 @@ class Impl final : public Monitor {
         next_frame = t + period;
       }
     }
+    EndWithTheRun();
     CloseRecording();
   }
 
  private:
+  // The monitor closes after a run that ended: every robot whose leaving it
+  // has not heard yet (it is stopped soon after the robots) ends with the
+  // run, so that the page's last scene and the recording's end, and every
+  // replay of it, are the run's end whatever reached the monitor last.
+  void EndWithTheRun() {
+    if (!tracker_ || !tracker_->run_ended() || o_.source) return;
+    BusBatch last;
+    last.wall_ns = bus::MonotonicNs();
+    last.unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                       std::chrono::system_clock::now().time_since_epoch()).count();
+    const int64_t now_ns = std::llround(tracker_->now() * 1e9);
+    for (const auto& [id, st] : last_status_) {
+      const RobotView& v = tracker_->robots()[id];  // ids in last_status_ are the run's
+      if (v.ended || v.lost) continue;               // a robot lost mid-run stays lost
+      pb::RobotStatus e = st;
+      e.set_ended(true);
+      e.set_sim_time_ns(std::max(now_ns, st.sim_time_ns()));
+      last.statuses.push_back(std::move(e));
+    }
+    if (last.statuses.empty()) return;
+    Apply(last);
+    Publish(last.wall_ns);
+  }
+
   void CloseRecording() {
     if (!recorder_) return;
     if (Status st = recorder_->Close(); !st.ok()) {

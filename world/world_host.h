@@ -36,7 +36,7 @@ struct WorldConfig {
   double latch_timeout_s = 30;
   int target_yield = 0;            // stop at this yield; 0: the most the living robots allow
   double time_limit_s = 0;         // simulated; 0: none
-  double discovery_timeout_s = 60; // wall
+  double discovery_timeout_s = 60; // wall (the run's plan gives it: deploy/io/scenario_io.h SwarmOptions)
   double liveliness_lease_s = 1;
   double sample_every_s = 0;       // simulated seconds between yield samples; 0: time_limit / 200 or 10 s
   double pose_rate_hz = 10;        // spatial worlds: pose blocks written per wall second

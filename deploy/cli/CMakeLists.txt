@@ -6,6 +6,7 @@ add_library(flotilla_cli STATIC
   flow_command.cc
   monitor_command.cc
   process_main.cc
+  setup_flags.cc
   progress_bar.cc
   replay_command.cc
   run_command.cc

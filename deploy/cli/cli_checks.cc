@@ -9,12 +9,6 @@ namespace flotilla::deploy {
 
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 // `test` on the value as a number; a word that is no number is said so.
 // `desc` is what --help shows after the type (ASCII: CLI11 aligns by bytes).
 CLI::Validator NumberCheck(const std::string& bound, const std::string& desc, bool (*test)(double, double, double),
@@ -47,16 +41,22 @@ size_t EditDistance(const std::string& a, const std::string& b) {
 
 }  // namespace
 
+std::string HelpNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 CLI::Validator AtLeast(double lo) {
-  return NumberCheck("≥ " + Num(lo), ">=" + Num(lo), [](double v, double l, double) { return v >= l; }, lo, 0);
+  return NumberCheck("≥ " + HelpNumber(lo), ">=" + HelpNumber(lo), [](double v, double l, double) { return v >= l; }, lo, 0);
 }
 
 CLI::Validator Above(double lo) {
-  return NumberCheck("> " + Num(lo), ">" + Num(lo), [](double v, double l, double) { return v > l; }, lo, 0);
+  return NumberCheck("> " + HelpNumber(lo), ">" + HelpNumber(lo), [](double v, double l, double) { return v > l; }, lo, 0);
 }
 
 CLI::Validator Within(double lo, double hi) {
-  return NumberCheck("from " + Num(lo) + " to " + Num(hi), Num(lo) + ".." + Num(hi),
+  return NumberCheck("from " + HelpNumber(lo) + " to " + HelpNumber(hi), HelpNumber(lo) + ".." + HelpNumber(hi),
                      [](double v, double l, double h) { return v >= l && v <= h; }, lo, hi);
 }
 

@@ -10,6 +10,9 @@
 
 namespace flotilla::deploy {
 
+// A number as the command lines write it in help and errors (0.5, 60, 1e+06).
+std::string HelpNumber(double v);
+
 // Number validators that say their bound plainly.
 CLI::Validator AtLeast(double lo);             // must be ≥ lo
 CLI::Validator Above(double lo);               // must be > lo

@@ -2,11 +2,14 @@
 
 #include <CLI/CLI.hpp>
 
+
 #include "deploy/cli/cli_checks.h"
+#include "deploy/cli/setup_flags.h"
 #include "deploy/io/exit_code.h"
 #include "deploy/launch/run_once.h"
 #include "deploy/report/delay_honesty.h"
 #include "deploy/study/run_study.h"
+#include "deploy/study/sweep.h"
 
 namespace flotilla::deploy {
 
@@ -15,10 +18,8 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   SimOverrides& o = a.overrides;
   cmd->add_option("scenario", a.scenario_path, "Scenario file (.textproto); flags override its fields")->required();
   cmd->add_option("--out", a.out_dir, "Run folder (default runs/<scenario>-<date>-<time>)");
-  cmd->add_option("--modules", o.modules, "Robots in the swarm");
-  cmd->add_option("--seed", o.seed, "Seed of the world's encounters and the robots' draws");
-  cmd->add_option("--algo", o.algorithm, "Synthesize with this algorithm (singleton, linchpin, gs, rgs)");
-  cmd->add_option("--smax", o.smax, "S_max for gs and rgs");
+  AddSwarmFlags(*cmd, o);
+  AddLinkFlags(*cmd, o, "");
   cmd->add_option("--rtf", o.real_time_factor,
                   "Real-time factor: simulated seconds per wall second. The bus's own latency (about 2 ms p99) is "
                   "multiplied by it: keep factor x 2 ms below a tenth of the smallest --link-delay (warned otherwise), "
@@ -28,9 +29,11 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--discovery", o.discovery, "all (every process finds every other), hub (only the world; O(N)) or auto (hub above 32 processes)");
   cmd->add_option("--target-yield", o.target_yield, "Stop at this yield (default: the most the living robots allow)");
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
-  cmd->add_option("--pose-rate", o.pose_rate_hz, "Spatial worlds: poses written per wall second (default 10)");
+  cmd->add_option("--pose-rate", o.pose_rate_hz,
+                  "Spatial worlds: poses written per wall second (default " + HelpNumber(SwarmOptions{}.pose_rate_hz) + ")");
   cmd->add_option("--discovery-timeout", o.discovery_timeout_s,
-                  "Wall seconds the world waits for every robot before the clock starts (default 60)");
+                  "Wall seconds the world waits for every robot before the clock starts (default " +
+                      HelpNumber(SwarmOptions{}.discovery_timeout_s) + ")");
   cmd->add_flag_callback("--virtual-time", [&o] { o.virtual_time = true; },
                          "Virtual time (swarm.time \"virtual\"): the world grants time to the processes round by "
                          "round; link delays are exact, --rtf does not apply, and a run is a function of its seed");
@@ -43,29 +46,18 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
                          "only the run's processes join its domain, payloads encrypted (swarm.security)");
   cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds (exit 1: the run's condition not met)")
       ->check(AtLeast(0));
-  cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Encounters per simulated second, whole swarm");
-  cmd->add_option("--link-delay", o.link_delay, "Per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
   cmd->add_option("--runs", o.runs,
                   "A study: this many runs, one after another, each its own processes and run folder under --out "
                   "(seeds seed, seed+1, ...); study.csv and study.json sum them up");
   cmd->add_option("--sweep", a.sweep,
-                  "A study at each value: KEY=V1,V2,... with KEY link.delay, link.loss, link.duplication, "
-                  "link.reordering, link.rate or encounter_rate (as flotilla sim --sweep; --runs at each)");
+                  "A study at each value: KEY=V1,V2,... with KEY one of " + SweepKeys() +
+                      " (as flotilla sim --sweep; --runs at each)");
   cmd->add_flag("--compare-agents", a.compare_agents,
                "A study: run the in-process agent level on each value too, seeded as the process runs, its figures "
                "beside theirs (study.csv rows of level \"agents\")");
   cmd->add_flag("--resume", a.resume,
                 "A study: keep the runs an earlier study left in --out that ended under the plan this one gives "
                 "them (an interrupted study, or more runs or values), and run only the rest");
-  cmd->add_option("--loss", o.loss, "Probability a link message is lost");
-  cmd->add_option("--duplication", o.duplication, "Probability a link message arrives twice");
-  cmd->add_option("--reordering", o.reordering, "Probability a link message is overtaken");
-  cmd->add_option("--link-rate", o.link_rate_hz, "Link messages per second per connector (0: no limit)");
-  cmd->add_option("--unlink-rate", o.unlink_rate_hz, "Unlink attempts per bond per second");
-  cmd->add_option("--retry", o.retry_s, "Retransmission interval, simulated seconds");
-  cmd->add_option("--latch-timeout", o.latch_timeout_s, "Simulated seconds a contact may wait for both robots");
-  cmd->add_option("--protocol", o.protocol,
-                  "plain (default) or locked (links wait for quiescent sub-assemblies: no stale-label firings)");
   cmd->add_flag("--dashboard{" + std::to_string(kDefaultDashboardPort) + "}", a.dashboard_flag,
                 "Start the live dashboard with the run and print its URL (--dashboard=PORT; default " +
                     std::to_string(kDefaultDashboardPort) + ", or any free port if that one is taken; 0: any free port)")

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "deploy/cli/setup_flags.h"
 #include "deploy/io/atomic_file.h"
 #include "deploy/io/exit_code.h"
 #include "deploy/io/history_io.h"
@@ -84,8 +85,12 @@ int RunSweep(const SimArgs& a, const SimSetup& s, const InterruptWatcher& interr
     monitor::Panel::Series ys{r.name, {}}, ts{r.name, {}};
     for (double v : sw->values) {
       if (interrupt.interrupted().load()) break;
-      SimSetup at = s;
-      if (Status st = ApplySweep(*sw, v, at); !st.ok()) return fail(st);
+      // Each value resolved from the overrides, as `flotilla run --sweep` resolves each run.
+      SimOverrides o = a.overrides;
+      if (Status st = ApplySweep(*sw, v, o); !st.ok()) return fail(st);
+      auto resolved = LoadSimSetup(a.scenario_path, o);
+      if (!resolved.ok()) return fail(resolved.status());
+      const SimSetup& at = *resolved;
       auto res = RunOne(at, r, interrupt, r.name + " " + sw->key + "=" + Fixed(v, 3), false, interrupted);
       if (!res.ok()) return fail(res.status());
       const world::EnsembleSummary& m = res->summary;
@@ -226,10 +231,8 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("scenario", a.scenario_path, "Scenario file (.textproto); flags override its fields");
   cmd->add_option("--target", o.target_path, "Target file");
   cmd->add_option("--ruleset", o.ruleset_path, "Ruleset file (from flotilla synth -o)");
-  cmd->add_option("--algo", o.algorithm, "Synthesize with this algorithm (singleton, linchpin, gs, rgs)");
+  AddSwarmFlags(*cmd, o);
   cmd->add_option("--compare", o.compare, "Compare several algorithms, e.g. rgs,linchpin")->delimiter(',');
-  cmd->add_option("--smax", o.smax, "S_max for gs and rgs (default 2)");
-  cmd->add_option("--modules", o.modules, "Modules in the swarm (default 24)");
   cmd->add_option("--runs", o.runs, "Independent runs (default 100)");
   cmd->add_option("--steps", o.steps, "Encounters per run (default 100000)");
   cmd->add_option("--sample-every", o.sample_every, "Steps between yield samples (default steps/200)");
@@ -237,29 +240,17 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--p-rev", o.p_rev, "Probability of an unlink rule (default 0.01)");
   cmd->add_flag("--reverse-p-rev", o.reverse_p_rev,
                 "Micro: reverse updates fire like unlinks, with p_rev, instead of instantly (can strand pieces; docs/deviations.md)");
-  cmd->add_option("--seed", o.seed, "Seed: the same seed gives the same results, whatever --threads");
   cmd->add_option("--threads", o.threads, "Worker threads (default: every core)");
   cmd->add_option("--level", o.level, "micro (the well-mixed model, default) or agents (robot controllers, virtual time)");
   cmd->add_option("--world", o.world, "Agents: where robots meet: well-mixed (default) or tank (the Bullet tank)");
   cmd->add_option("--duration", o.duration_s, "Tank: simulated seconds per run (default 3600)");
   cmd->add_option("--flow", o.flow_path, "Tank: the flow field, a CSV from flotilla flow (default: the scenario's)");
-  cmd->add_option("--encounter-rate", o.encounter_rate_hz, "Agents: encounters per simulated second, whole swarm (default 1)");
-  cmd->add_option("--link-delay", o.link_delay, "Agents: per-hop delay: S, const:S, uniform:LO,HI, normal:M,SD, exp:M, samples:FILE");
-  cmd->add_option("--loss", o.loss, "Agents: probability a link message is lost");
-  cmd->add_option("--duplication", o.duplication, "Agents: probability a link message arrives twice");
-  cmd->add_option("--reordering", o.reordering, "Agents: probability a link message is overtaken");
-  cmd->add_option("--link-rate", o.link_rate_hz, "Agents: messages per second per connector (0: no limit)");
-  cmd->add_option("--retry", o.retry_s, "Agents: retransmission interval, seconds (default 0.5)");
-  cmd->add_option("--latch-timeout", o.latch_timeout_s, "Agents: seconds a contact may wait for both robots (default 30)");
-  cmd->add_option("--unlink-rate", o.unlink_rate_hz, "Agents: unlink attempts per bond per second (default: as pair mode)");
-  cmd->add_option("--protocol", o.protocol,
-                  "Agents: plain (default) or locked (links wait for quiescent sub-assemblies: no stale-label firings)");
+  AddLinkFlags(*cmd, o, "Agents: ");
   cmd->add_option("--history", a.history_path, "Agents: write every run's rule applications (for flotilla check)");
   cmd->add_option("--record", a.record_path,
                   "Agents: record run 0 as MCAP, as a swarm of processes records (flotilla replay, Foxglove)");
   cmd->add_option("--sweep", a.sweep,
-                  "Agents: repeat for each value, e.g. link.delay=0,0.1,0.5,1,2 (also link.loss, link.duplication, "
-                  "link.reordering, link.rate, encounter_rate)");
+                  "Agents: repeat for each value, e.g. link.delay=0,0.1,0.5,1,2 (keys: " + SweepKeys() + ")");
   cmd->add_option("--csv", a.csv_path, "Write the yield curve (mean, sd, 10/50/90 % quantiles) as CSV");
   cmd->add_option("--svg", a.svg_path, "Plot yield against step as SVG");
   cmd->add_option("--format", a.format, "What to print")->check(CLI::IsMember({"text", "json"}))->capture_default_str();

@@ -99,12 +99,12 @@ class SetupLoader {
       };
       if (!ov_.compare.empty()) {
         for (const std::string& a : ov_.compare) {
-          if (Status st = add(a, ov_.smax.value_or(2), "--compare"); !st.ok()) return st;
+          if (Status st = add(a, ov_.smax.value_or(synth::SynthOptions{}.smax), "--compare"); !st.ok()) return st;
         }
       } else if (!ov_.algorithm && sc_.compare_size() > 0) {
         for (int i = 0; i < sc_.compare_size(); ++i) {
           const pb::Synthesis& c = sc_.compare(i);
-          const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : 2);
+          const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : synth::SynthOptions{}.smax);
           if (Status st = add(c.algorithm().empty() ? "rgs" : c.algorithm(), smax, map_.At("compare", i)); !st.ok()) {
             return st;
           }
@@ -112,7 +112,7 @@ class SetupLoader {
       } else {
         const pb::Synthesis& c = sc_.synthesis();
         const std::string algo = ov_.algorithm.value_or(c.algorithm().empty() ? "rgs" : c.algorithm());
-        const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : 2);
+        const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : synth::SynthOptions{}.smax);
         if (Status st = add(algo, smax, ov_.algorithm ? std::string("--algo") : map_.At("synthesis")); !st.ok())
           return st;
       }
@@ -144,7 +144,7 @@ class SetupLoader {
   // The microscopic model and the ensemble.
   Status Ensemble(SimSetup& setup) const {
     const pb::Microscopic& m = sc_.microscopic();
-    setup.micro.modules = ov_.modules.value_or(sc_.modules() ? static_cast<int>(sc_.modules()) : 24);
+    setup.micro.modules = ov_.modules.value_or(sc_.modules() ? static_cast<int>(sc_.modules()) : world::MicroOptions{}.modules);
     if (setup.micro.modules < 2)
       return Bad(ov_.modules ? "--modules" : map_.At("modules"), "a swarm needs at least 2 modules");
     if (setup.micro.modules < setup.target.size()) {
@@ -201,7 +201,7 @@ class SetupLoader {
     ag.sample_every = setup.micro.sample_every;
     ag.controller.p_rev = setup.micro.p_rev;
     {
-      auto v = Positive(ov_.encounter_rate_hz, al.encounter_rate_hz(), 1.0, "--encounter-rate", map_.At("agents"),
+      auto v = Positive(ov_.encounter_rate_hz, al.encounter_rate_hz(), world::AgentOptions{}.encounter_rate_hz, "--encounter-rate", map_.At("agents"),
                         "agents.encounter_rate_hz");
       if (!v.ok()) return v.status();
       ag.encounter_rate_hz = *v;
@@ -225,10 +225,10 @@ class SetupLoader {
     ag.link.rate_hz = ov_.link_rate_hz.value_or(al.link().rate_hz());
     if (ag.link.rate_hz < 0) return Bad("--link-rate", "must be >= 0 (0: no limit)");
     {
-      auto v = Positive(ov_.retry_s, al.retry_s(), 0.5, "--retry", map_.At("agents"), "agents.retry_s");
+      auto v = Positive(ov_.retry_s, al.retry_s(), agent::ControllerOptions{}.retry_s, "--retry", map_.At("agents"), "agents.retry_s");
       if (!v.ok()) return v.status();
       ag.controller.retry_s = *v;
-      v = Positive(ov_.latch_timeout_s, al.latch_timeout_s(), 30.0, "--latch-timeout", map_.At("agents"),
+      v = Positive(ov_.latch_timeout_s, al.latch_timeout_s(), world::AgentOptions{}.latch_timeout_s, "--latch-timeout", map_.At("agents"),
                    "agents.latch_timeout_s");
       if (!v.ok()) return v.status();
       ag.latch_timeout_s = *v;
@@ -306,11 +306,11 @@ class SetupLoader {
     const pb::Swarm& sw = sc_.swarm();
     SwarmOptions& so = setup.swarm;
     {
-      auto v = Positive(ov_.real_time_factor, sw.real_time_factor(), 50.0, "--rtf", map_.At("swarm"),
+      auto v = Positive(ov_.real_time_factor, sw.real_time_factor(), SwarmOptions{}.real_time_factor, "--rtf", map_.At("swarm"),
                         "swarm.real_time_factor");
       if (!v.ok()) return v.status();
       so.real_time_factor = *v;
-      v = Positive(ov_.discovery_timeout_s, sw.discovery_timeout_s(), 60.0, "--discovery-timeout", map_.At("swarm"),
+      v = Positive(ov_.discovery_timeout_s, sw.discovery_timeout_s(), SwarmOptions{}.discovery_timeout_s, "--discovery-timeout", map_.At("swarm"),
                    "swarm.discovery_timeout_s");
       if (!v.ok()) return v.status();
       so.discovery_timeout_s = *v;

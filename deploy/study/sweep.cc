@@ -6,6 +6,40 @@
 
 namespace flotilla::deploy {
 
+namespace {
+
+// Every key a sweep may take, once: what it sets and what it must be.
+struct SweepKey {
+  const char* name;
+  bool probability;  // in [0, 1]; otherwise >= 0, and > 0 where `positive`
+  bool positive;
+  void (*set)(double v, SimOverrides& o);
+};
+
+constexpr SweepKey kKeys[] = {
+    {"link.delay", false, false, [](double v, SimOverrides& o) { o.link_delay = "const:" + std::to_string(v); }},
+    {"link.loss", true, false, [](double v, SimOverrides& o) { o.loss = v; }},
+    {"link.duplication", true, false, [](double v, SimOverrides& o) { o.duplication = v; }},
+    {"link.reordering", true, false, [](double v, SimOverrides& o) { o.reordering = v; }},
+    {"link.rate", false, false, [](double v, SimOverrides& o) { o.link_rate_hz = v; }},
+    {"encounter_rate", false, true, [](double v, SimOverrides& o) { o.encounter_rate_hz = v; }},
+};
+
+const SweepKey* KeyNamed(const std::string& name) {
+  for (const SweepKey& k : kKeys) {
+    if (name == k.name) return &k;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::string SweepKeys() {
+  std::string out;
+  for (const SweepKey& k : kKeys) out += std::string(out.empty() ? "" : ", ") + k.name;
+  return out;
+}
+
 StatusOr<Sweep> ParseSweep(const std::string& text) {
   const size_t eq = text.find('=');
   const auto bad = [&](const std::string& what) {
@@ -13,12 +47,7 @@ StatusOr<Sweep> ParseSweep(const std::string& text) {
   };
   if (eq == std::string::npos) return bad("expected KEY=V1,V2,...");
   Sweep sw{text.substr(0, eq), {}};
-  static const char* kKeys[] = {"link.delay", "link.loss", "link.duplication", "link.reordering", "link.rate",
-                                "encounter_rate"};
-  if (std::find(std::begin(kKeys), std::end(kKeys), sw.key) == std::end(kKeys)) {
-    return bad("unknown key \"" + sw.key +
-               "\" (link.delay, link.loss, link.duplication, link.reordering, link.rate, encounter_rate)");
-  }
+  if (!KeyNamed(sw.key)) return bad("unknown key \"" + sw.key + "\" (" + SweepKeys() + ")");
   std::stringstream ss(text.substr(eq + 1));
   for (std::string v; std::getline(ss, v, ',');) {
     try {
@@ -34,46 +63,12 @@ StatusOr<Sweep> ParseSweep(const std::string& text) {
   return sw;
 }
 
-Status ApplySweep(const Sweep& sw, double v, SimSetup& s) {
-  world::AgentOptions& a = s.agent;
-  if (sw.key == "link.delay") {
-    a.link.delay = {agent::DelaySpec::Kind::kConstant, v, 0, {}};
-  } else if (sw.key == "link.loss") {
-    a.link.loss = v;
-  } else if (sw.key == "link.duplication") {
-    a.link.duplication = v;
-  } else if (sw.key == "link.reordering") {
-    a.link.reordering = v;
-  } else if (sw.key == "link.rate") {
-    a.link.rate_hz = v;
-  } else if (sw.key == "encounter_rate") {
-    if (v <= 0) return Status::InvalidArgument("--sweep: encounter_rate must be > 0");
-    a.encounter_rate_hz = v;
-  }
-  if ((sw.key == "link.loss" || sw.key == "link.duplication" || sw.key == "link.reordering") && v > 1) {
-    return Status::InvalidArgument("--sweep: a probability must lie in [0, 1]");
-  }
-  return Status::Ok();
-}
-
 Status ApplySweep(const Sweep& sw, double v, SimOverrides& o) {
-  if ((sw.key == "link.loss" || sw.key == "link.duplication" || sw.key == "link.reordering") && v > 1) {
-    return Status::InvalidArgument("--sweep: a probability must lie in [0, 1]");
-  }
-  if (sw.key == "link.delay") {
-    o.link_delay = "const:" + std::to_string(v);
-  } else if (sw.key == "link.loss") {
-    o.loss = v;
-  } else if (sw.key == "link.duplication") {
-    o.duplication = v;
-  } else if (sw.key == "link.reordering") {
-    o.reordering = v;
-  } else if (sw.key == "link.rate") {
-    o.link_rate_hz = v;
-  } else if (sw.key == "encounter_rate") {
-    if (v <= 0) return Status::InvalidArgument("--sweep: encounter_rate must be > 0");
-    o.encounter_rate_hz = v;
-  }
+  const SweepKey* k = KeyNamed(sw.key);
+  if (!k) return Status::InvalidArgument("--sweep: unknown key \"" + sw.key + "\" (" + SweepKeys() + ")");
+  if (k->probability && v > 1) return Status::InvalidArgument("--sweep: a probability must lie in [0, 1]");
+  if (k->positive && v <= 0) return Status::InvalidArgument("--sweep: " + sw.key + " must be > 0");
+  k->set(v, o);
   return Status::Ok();
 }
 

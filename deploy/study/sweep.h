@@ -18,9 +18,10 @@ struct Sweep {
 };
 
 StatusOr<Sweep> ParseSweep(const std::string& text);
-// The value set into a resolved setup (flotilla sim) ...
-Status ApplySweep(const Sweep& sw, double v, SimSetup& s);
-// ... or into the command line's overrides (flotilla run resolves each run).
+// The value set into the command line's overrides, which each value's
+// setup is then resolved from (`sim` and `run` alike).
 Status ApplySweep(const Sweep& sw, double v, SimOverrides& o);
+// The keys, for help and errors: "link.delay, link.loss, ...".
+std::string SweepKeys();
 
 }  // namespace flotilla::deploy

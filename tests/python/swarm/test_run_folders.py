@@ -50,6 +50,11 @@ def test_a_run_folder_reads_back(tmp_path):
     rebuilt = run.recording.history()
     assert np.array_equal(rebuilt.applications["txn"], h.applications["txn"])
     assert run.recording.world_status()["yield"].max() == 2
+    # The run's orderly end: every robot ends with its last state, none is lost.
+    st = run.recording.robot_status()
+    assert not st["lost"].any()
+    assert set(st[st["ended"]]["robot_id"].tolist()) == set(range(8))
+    assert (st[st["ended"]]["time"] > 0).all()
     # Every half a robot committed is in the history (a last half may still
     # lack its peer's when the run stops).
     halves = int((~np.isnan(h.applications["t_c"])).sum() + (~np.isnan(h.applications["t_p"])).sum())
