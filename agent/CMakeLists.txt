@@ -13,6 +13,6 @@ add_library(flotilla_sample_checks STATIC sample_checks.cc)
 target_link_libraries(flotilla_sample_checks PUBLIC flotilla_agent flotilla_bus)
 flotilla_warnings(flotilla_sample_checks)
 
-add_library(flotilla_agent_dds STATIC robot_host.cc)
+add_library(flotilla_agent_dds STATIC robot_host_core.cc robot_effects.cc robot_links.cc robot_rounds.cc robot_world.cc)
 target_link_libraries(flotilla_agent_dds PUBLIC flotilla_agent flotilla_sample_checks flotilla_bus spdlog::spdlog)
 flotilla_warnings(flotilla_agent_dds)
