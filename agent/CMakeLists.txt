@@ -1,7 +1,7 @@
 # The robot: the transport-free controller core and the emulated link, and
 # later the flotilla-agent DDS adapter. Depends on synth only; knows
 # nothing of DDS outside the adapter.
-add_library(flotilla_agent STATIC controller.cc link_model.cc sample_limits.cc)
+add_library(flotilla_agent STATIC controller.cc locked_protocol.cc link_model.cc sample_limits.cc)
 target_include_directories(flotilla_agent PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_agent PUBLIC flotilla_synth)
 flotilla_warnings(flotilla_agent)

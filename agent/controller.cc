@@ -5,11 +5,9 @@
 
 namespace flotilla::agent {
 
-namespace {
-// A message of the locked protocol: its type and the lock's id.
-Message LockMessage(MsgType type, uint64_t lock) { return {type, TxnKind::kLink, lock, {}, 0, false, RejectReason::kBusy, 0}; }
-constexpr size_t kEndedLocksKept = 64;
-}  // namespace
+Message Controller::LockMessage(MsgType type, uint64_t lock) {
+  return {type, TxnKind::kLink, lock, {}, 0, false, RejectReason::kBusy, 0};
+}
 
 Controller::Controller(uint32_t id, const synth::Ruleset& rules, const ControllerOptions& options, uint64_t seed)
     : id_(id), rules_(rules), o_(options), n_(rules.connectors()), rng_(seed, id), ports_(rules.connectors() + 1) {}
@@ -133,185 +131,6 @@ void Controller::Finish(Effects& out) {
   TryStartWork(out);
 }
 
-void Controller::SetLockTimer(Purpose p, int tries, Effects& out) {
-  lock_->tries = tries;
-  lock_->timer = SetTimer(p, 0, RetryInterval(tries), out);
-}
-
-// Takes the lock of this robot's sub-assembly, as its root, for a link on
-// `link_slot` or an unlink of `unlink_slot`: passed along every bond, each
-// module answers once its subtree has.
-void Controller::BeginLock(int link_slot, int unlink_slot, Effects& out) {
-  Lock l;
-  l.id = (static_cast<uint64_t>(id_) << 32) | next_lock_++;
-  l.link_slot = link_slot;
-  l.unlink_slot = unlink_slot;
-  if (txn_) l.txn = txn_->id;  // the coordinator's, accepted by its peer
-  // Every bond, the unlink's too: its accepted peer joins the lock.
-  for (int s = 1; s <= n_; ++s) {
-    if (ports_[s].state == Port::kBonded) l.children.insert(s);
-  }
-  l.awaiting = l.children;
-  lock_ = l;
-  for (int s : lock_->children) Send(s, LockMessage(MsgType::kLock, lock_->id), out);
-  if (lock_->awaiting.empty()) {
-    LockAnswered(out);
-  } else {
-    SetLockTimer(Purpose::kLockRetry, 1, out);
-  }
-}
-
-void Controller::LockAnswered(Effects& out) {
-  Lock& l = *lock_;
-  l.timer = 0;
-  if (l.parent != 0) {
-    l.answered = true;
-    Send(l.parent, LockMessage(l.failed ? MsgType::kLockFailed : MsgType::kLocked, l.id), out);
-    return;
-  }
-  if (l.failed) {
-    ++counters_.lock_failed;
-    l.release = true;
-    if (txn_ && txn_->coordinator && txn_->id == l.txn) {  // the accepted transaction is off
-      Send(txn_->slot, {MsgType::kReject, txn_->kind, txn_->id, {}, 0, false, RejectReason::kAbort}, out);
-      if (txn_->kind == TxnKind::kLink) Release(txn_->slot, out);
-      ++counters_.aborted;
-      held_accept_.reset();
-      Finish(out);
-      return;
-    }
-    if (held_offer_) {  // the participant's: the coordinator may let go at once
-      Send(l.link_slot, {MsgType::kReject, TxnKind::kLink, held_offer_->txn, {}, 0, false, RejectReason::kBusy}, out);
-    }
-    if (l.link_slot && ports_[l.link_slot].state == Port::kContact) Release(l.link_slot, out);
-    TryEndLock(out);
-    return;
-  }
-  l.acquired = true;
-  LockAcquired(out);
-}
-
-// The root's sub-assembly is locked and quiescent: its transaction may go.
-void Controller::LockAcquired(Effects& out) {
-  const int slot = lock_->link_slot ? lock_->link_slot : lock_->unlink_slot;
-  const Port::State need = lock_->link_slot ? Port::kContact : Port::kBonded;
-  if (ports_[slot].state != need) {  // the contact or the bond is gone meanwhile
-    lock_->release = true;
-    TryEndLock(out);
-    return;
-  }
-  // What waited for the lock: the coordinator's peer's Accept, or the
-  // participant's offer.
-  if (held_accept_) {
-    const Message m = *held_accept_;
-    held_accept_.reset();
-    OnMessage(slot, m, out);
-  } else if (held_offer_) {
-    const Message m = *held_offer_;
-    held_offer_.reset();
-    OnMessage(slot, m, out);
-  }
-}
-
-// Ends this robot's part in its lock once it is released and idle (every
-// update it had to pass on delivered), and passes the Unlock on.
-void Controller::TryEndLock(Effects& out) {
-  if (!lock_ || !lock_->release || !Idle()) return;
-  const uint64_t id = lock_->id;
-  for (int s : lock_->children) {
-    if (ports_[s].state == Port::kBonded) unlocking_[s] = id;
-  }
-  ended_locks_.push_back(id);
-  if (ended_locks_.size() > kEndedLocksKept) ended_locks_.pop_front();
-  lock_.reset();
-  held_offer_.reset();
-  held_accept_.reset();
-  unlock_tries_ = 1;
-  SendUnlocks(out);
-}
-
-void Controller::SendUnlocks(Effects& out) {
-  for (auto it = unlocking_.begin(); it != unlocking_.end();) {
-    if (ports_[it->first].state != Port::kBonded) {
-      it = unlocking_.erase(it);
-      continue;
-    }
-    Send(it->first, LockMessage(MsgType::kUnlock, it->second), out);
-    ++it;
-  }
-  unlock_timer_ = unlocking_.empty() ? 0 : SetTimer(Purpose::kUnlockRetry, 0, RetryInterval(unlock_tries_), out);
-}
-
-void Controller::OnLockMessage(int slot, const Message& m, Effects& out) {
-  const bool ended = std::find(ended_locks_.begin(), ended_locks_.end(), m.txn) != ended_locks_.end();
-  switch (m.type) {
-    case MsgType::kLock: {
-      if (lock_ && lock_->id == m.txn) {  // again: our answer was lost, or is on its way
-        if (lock_->answered && lock_->parent == slot) {
-          Send(slot, LockMessage(lock_->failed ? MsgType::kLockFailed : MsgType::kLocked, m.txn), out);
-        }
-        return;
-      }
-      if (std::find(refused_locks_.begin(), refused_locks_.end(), m.txn) != refused_locks_.end()) {
-        Send(slot, LockMessage(MsgType::kLockFailed, m.txn), out);  // our answer was lost
-        return;
-      }
-      if (ended || ports_[slot].state != Port::kBonded) return;  // a late copy
-      // The accepted peer of the root's unlink joins while it waits for the
-      // commit (that wait is the lock's own transaction).
-      const bool unlink_peer = txn_ && txn_->kind == TxnKind::kUnlink && !txn_->coordinator &&
-                               txn_->phase == Txn::kAccepted && txn_->slot == slot &&
-                               ports_[slot].peer == (m.txn >> 32) && work_.empty() && backoff_.empty() &&
-                               unlocking_.empty();
-      if (lock_ || !(Idle() || unlink_peer)) {
-        Send(slot, LockMessage(MsgType::kLockFailed, m.txn), out);
-        refused_locks_.push_back(m.txn);  // never to be taken later
-        if (refused_locks_.size() > kEndedLocksKept) refused_locks_.pop_front();
-        return;
-      }
-      Lock l;
-      l.id = m.txn;
-      l.parent = slot;
-      for (int s = 1; s <= n_; ++s) {
-        if (s != slot && ports_[s].state == Port::kBonded) l.children.insert(s);
-      }
-      l.awaiting = l.children;
-      lock_ = l;
-      for (int s : lock_->children) Send(s, LockMessage(MsgType::kLock, m.txn), out);
-      if (lock_->awaiting.empty()) {
-        LockAnswered(out);
-      } else {
-        SetLockTimer(Purpose::kLockRetry, 1, out);
-      }
-      return;
-    }
-    case MsgType::kLocked:
-    case MsgType::kLockFailed:
-      if (!lock_ || lock_->id != m.txn || !lock_->awaiting.erase(slot)) return;
-      lock_->failed |= m.type == MsgType::kLockFailed;
-      if (lock_->awaiting.empty()) LockAnswered(out);
-      return;
-    case MsgType::kUnlock:
-      Send(slot, LockMessage(MsgType::kUnlocked, m.txn), out);
-      if (lock_ && lock_->id == m.txn) {
-        if (lock_->parent == slot) {
-          lock_->release = true;
-          TryEndLock(out);
-        }
-      } else if (!ended) {  // overtook its Lock: that one must not be taken
-        ended_locks_.push_back(m.txn);
-        if (ended_locks_.size() > kEndedLocksKept) ended_locks_.pop_front();
-      }
-      return;
-    case MsgType::kUnlocked: {
-      auto it = unlocking_.find(slot);
-      if (it != unlocking_.end() && it->second == m.txn) unlocking_.erase(it);
-      return;
-    }
-    default: return;
-  }
-}
-
 // Applies this robot's half of the transaction's rule.
 void Controller::ApplyHalf(bool coordinator, Effects& out) {
   Txn& t = *txn_;
@@ -334,183 +153,150 @@ void Controller::ApplyHalf(bool coordinator, Effects& out) {
   }
 }
 
+// One handler per message; the locked protocol's own messages, and its
+// admission of offers and accepts, live in locked_protocol.cc.
 void Controller::OnMessage(int slot, const Message& m, Effects& out) {
   if (m.type >= MsgType::kLock) {
     if (o_.locked) OnLockMessage(slot, m, out);
     return;
   }
-  Port& port = ports_[slot];
   const bool mine = txn_ && txn_->id == m.txn && txn_->slot == slot;
   switch (m.type) {
-    case MsgType::kOffer: {
-      if (mine && !txn_->coordinator) {  // our Accept was lost: say it again
-        Send(slot, txn_->last, out);
-        return;
-      }
-      if (port.last_done == m.txn) return;  // finished already
-      const Port::State need = m.kind == TxnKind::kLink ? Port::kContact : Port::kBonded;
-      if (port.state != need) return;  // the latch this offer is about is gone
-      // The coordinator releases a rejected link's latch (and, if it went
-      // silent, our contact timer does).
-      auto reject = [&](RejectReason why) { Send(slot, {MsgType::kReject, m.kind, m.txn, {}, 0, false, why}, out); };
-      if (o_.locked) {
-        const bool ours = lock_ && lock_->parent == 0 && lock_->link_slot == slot && m.kind == TxnKind::kLink;
-        if (ours && !lock_->acquired) {  // a copy, while we lock
-          held_offer_ = m;
-          return;
-        }
-        // Inside a lock, only its own updates (and those that cross the link
-        // being made); no other link or unlink.
-        const bool refused = lock_ && !ours && (m.kind != TxnKind::kUpdate || (lock_->id != m.lock && slot != lock_->link_slot));
-        if (refused) {
-          ++counters_.busy_rejects;
-          reject(RejectReason::kBusy);
-          return;
-        }
-        if (m.kind == TxnKind::kLink && !ours && !txn_) {
-          // A link that a rule allows: lock our sub-assembly first, then
-          // answer (a free robot's lock is taken at once).
-          if (rules_.Find(synth::RuleKind::kLink, m.label, synth::Rel(label_, slot, n_)).empty()) {
-            reject(RejectReason::kNoRule);
-            return;
-          }
-          if (!Idle()) {
-            ++counters_.busy_rejects;
-            reject(RejectReason::kBusy);
-            return;
-          }
-          held_offer_ = m;
-          BeginLock(slot, 0, out);
-          return;
-        }
-      }
-      if (txn_) {
-        ++counters_.busy_rejects;
-        reject(RejectReason::kBusy);
-        return;
-      }
-      const auto matches = rules_.Find(RuleKindOf(m.kind), m.label, synth::Rel(label_, slot, n_));
-      if (matches.empty()) {
-        reject(RejectReason::kNoRule);
-        return;
-      }
-      const synth::Match pick = matches[rng_.Below(static_cast<uint32_t>(matches.size()))];
-      const double p = rules_.rule(pick.rule).p.value_or(m.kind == TxnKind::kUnlink ? o_.p_rev : 1.0);
-      if (!rng_.Bernoulli(p)) {
-        reject(RejectReason::kDeclined);
-        return;
-      }
-      Txn t{};
-      t.id = m.txn;
-      t.kind = m.kind;
-      t.slot = slot;
-      t.coordinator = false;
-      t.phase = Txn::kAccepted;
-      t.rule = pick.rule;
-      t.swapped = pick.swapped;
-      t.last = {MsgType::kAccept, m.kind, m.txn, synth::Rel(label_, slot, n_), pick.rule, pick.swapped,
-                RejectReason::kBusy};
-      txn_ = t;
-      if (lock_ && lock_->parent == 0 && m.kind == TxnKind::kLink) lock_->txn = m.txn;
-      port.contact_timer = 0;
-      Send(slot, t.last, out);
-      txn_->timer = SetTimer(Purpose::kRetry, slot, o_.retry_s, out);
-      return;
-    }
-    case MsgType::kAccept: {
-      if (!mine || !txn_->coordinator) {
-        // An accept of an offer of ours that is over (a retransmitted offer
-        // reached a peer after we gave up on it): let the peer go.
-        if ((m.txn >> 32) == id_) Send(slot, {MsgType::kReject, m.kind, m.txn, {}, 0, false, RejectReason::kAbort}, out);
-        return;
-      }
-      if (txn_->phase == Txn::Phase::kCommitted) {  // our Commit was lost
-        Send(slot, txn_->last, out);
-        return;
-      }
-      if (o_.locked && txn_->kind != TxnKind::kUpdate && !(lock_ && lock_->acquired && lock_->txn == txn_->id)) {
-        // The peer accepted (locked, for a link): now our own lock, then
-        // the commit, once our labels are quiescent.
-        if (!lock_) {
-          if (!work_.empty() || !backoff_.empty() || !unlocking_.empty()) {  // not quiescent: give up
-            Send(slot, {MsgType::kReject, txn_->kind, txn_->id, {}, 0, false, RejectReason::kAbort}, out);
-            if (txn_->kind == TxnKind::kLink) Release(slot, out);
-            ++counters_.aborted;
-            ++counters_.lock_failed;
-            Finish(out);
-            return;
-          }
-          held_accept_ = m;
-          BeginLock(txn_->kind == TxnKind::kLink ? slot : 0, txn_->kind == TxnKind::kUnlink ? slot : 0, out);
-        } else if (!lock_->acquired && lock_->txn == txn_->id) {
-          held_accept_ = m;  // a copy, while we lock
-        }
-        return;
-      }
-      // Locked since the offer (plain) or since the lock (locked), so our
-      // label is the one the rule needs; the participant is locked since it
-      // accepted.
-      bool valid = false;
-      for (const synth::Match& mt : rules_.Find(RuleKindOf(txn_->kind), synth::Rel(label_, slot, n_), m.label)) {
-        valid |= mt.rule == m.rule && mt.swapped == m.swapped;
-      }
-      if (!valid && !txn_->applied_early) {
-        Send(slot, {MsgType::kReject, txn_->kind, txn_->id, {}, 0, false, RejectReason::kAbort}, out);
-        if (txn_->kind == TxnKind::kLink) Release(slot, out);
-        ++counters_.aborted;
-        Finish(out);
-        return;
-      }
-      txn_->rule = m.rule;
-      txn_->swapped = m.swapped;
-      if (!txn_->applied_early) ApplyHalf(true, out);
-      txn_->phase = Txn::kCommitted;
-      txn_->tries = 1;
-      txn_->last = {MsgType::kCommit, txn_->kind, txn_->id, {}, m.rule, m.swapped, RejectReason::kBusy};
-      Send(slot, txn_->last, out);
-      txn_->timer = SetTimer(Purpose::kRetry, slot, o_.retry_s, out);
-      QueueUpdates(txn_->kind == TxnKind::kUnlink ? slot : -1);
-      return;
-    }
-    case MsgType::kReject: {
-      if (!mine || txn_->phase == Txn::kCommitted) return;
-      if (txn_->kind == TxnKind::kLink) Release(slot, out);
-      if (txn_->coordinator && txn_->kind == TxnKind::kUpdate && m.reason == RejectReason::kBusy) {
-        // The neighbour is busy; the check is still due. Try again a little later.
-        SetTimer(Purpose::kBackoff, slot, o_.backoff_s * rng_.Uniform(), out);
-        backoff_.insert(slot);
-      }
-      if (m.reason == RejectReason::kBusy || m.reason == RejectReason::kAbort) {
-        ++counters_.aborted;
-      } else {
-        ++counters_.no_rule;
-      }
-      Finish(out);
-      return;
-    }
-    case MsgType::kCommit: {
-      if (mine && !txn_->coordinator && txn_->phase == Txn::kAccepted) {
-        ApplyHalf(false, out);
-        if (txn_->kind == TxnKind::kUnlink) Release(slot, out);  // the participant lets go last
-        if (txn_->kind == TxnKind::kUnlink && lock_ && lock_->parent == slot) {
-          lock_->parent = 0;  // cut off from the root: this part's lock is ours to end
-          lock_->release = true;
-        }
-        const TxnKind kind = txn_->kind;
-        Send(slot, {MsgType::kDone, kind, m.txn, {}, 0, false, RejectReason::kBusy}, out);
-        port.last_done = m.txn;
-        QueueUpdates(slot);  // the coordinator checks this bond itself
-        Finish(out);
-      } else if (port.last_done == m.txn) {
-        Send(slot, {MsgType::kDone, m.kind, m.txn, {}, 0, false, RejectReason::kBusy}, out);
-      }
-      return;
-    }
-    case MsgType::kDone: {
+    case MsgType::kOffer: return OnOffer(slot, m, mine, out);
+    case MsgType::kAccept: return OnAccept(slot, m, mine, out);
+    case MsgType::kReject: return OnReject(slot, m, mine, out);
+    case MsgType::kCommit: return OnCommit(slot, m, mine, out);
+    case MsgType::kDone:
       if (mine && txn_->coordinator && txn_->phase == Txn::kCommitted) Finish(out);
       return;
-    }
     default: return;  // the locked protocol's, handled above
+  }
+}
+
+void Controller::Reject(int slot, const Message& m, RejectReason why, Effects& out) {
+  Send(slot, {MsgType::kReject, m.kind, m.txn, {}, 0, false, why}, out);
+}
+
+// A peer offers a transaction over `slot`: accept it if a rule allows it
+// (and it fires), otherwise say why not.
+void Controller::OnOffer(int slot, const Message& m, bool mine, Effects& out) {
+  Port& port = ports_[slot];
+  if (mine && !txn_->coordinator) {  // our Accept was lost: say it again
+    Send(slot, txn_->last, out);
+    return;
+  }
+  if (port.last_done == m.txn) return;  // finished already
+  const Port::State need = m.kind == TxnKind::kLink ? Port::kContact : Port::kBonded;
+  if (port.state != need) return;  // the latch this offer is about is gone
+  // The coordinator releases a rejected link's latch (and, if it went
+  // silent, our contact timer does).
+  if (o_.locked && AdmitLockedOffer(slot, m, out)) return;
+  if (txn_) {
+    ++counters_.busy_rejects;
+    Reject(slot, m, RejectReason::kBusy, out);
+    return;
+  }
+  const auto matches = rules_.Find(RuleKindOf(m.kind), m.label, synth::Rel(label_, slot, n_));
+  if (matches.empty()) {
+    Reject(slot, m, RejectReason::kNoRule, out);
+    return;
+  }
+  const synth::Match pick = matches[rng_.Below(static_cast<uint32_t>(matches.size()))];
+  const double p = rules_.rule(pick.rule).p.value_or(m.kind == TxnKind::kUnlink ? o_.p_rev : 1.0);
+  if (!rng_.Bernoulli(p)) {
+    Reject(slot, m, RejectReason::kDeclined, out);
+    return;
+  }
+  Txn t{};
+  t.id = m.txn;
+  t.kind = m.kind;
+  t.slot = slot;
+  t.coordinator = false;
+  t.phase = Txn::kAccepted;
+  t.rule = pick.rule;
+  t.swapped = pick.swapped;
+  t.last = {MsgType::kAccept, m.kind, m.txn, synth::Rel(label_, slot, n_), pick.rule, pick.swapped,
+            RejectReason::kBusy};
+  txn_ = t;
+  if (lock_ && lock_->parent == 0 && m.kind == TxnKind::kLink) lock_->txn = m.txn;
+  port.contact_timer = 0;
+  Send(slot, t.last, out);
+  txn_->timer = SetTimer(Purpose::kRetry, slot, o_.retry_s, out);
+}
+
+// The peer accepted our offer: commit, if the rule it names is still ours.
+void Controller::OnAccept(int slot, const Message& m, bool mine, Effects& out) {
+  if (!mine || !txn_->coordinator) {
+    // An accept of an offer of ours that is over (a retransmitted offer
+    // reached a peer after we gave up on it): let the peer go.
+    if ((m.txn >> 32) == id_) Send(slot, {MsgType::kReject, m.kind, m.txn, {}, 0, false, RejectReason::kAbort}, out);
+    return;
+  }
+  if (txn_->phase == Txn::Phase::kCommitted) {  // our Commit was lost
+    Send(slot, txn_->last, out);
+    return;
+  }
+  if (o_.locked && AdmitLockedAccept(slot, m, out)) return;
+  // Locked since the offer (plain) or since the lock (locked), so our
+  // label is the one the rule needs; the participant is locked since it
+  // accepted.
+  bool valid = false;
+  for (const synth::Match& mt : rules_.Find(RuleKindOf(txn_->kind), synth::Rel(label_, slot, n_), m.label)) {
+    valid |= mt.rule == m.rule && mt.swapped == m.swapped;
+  }
+  if (!valid && !txn_->applied_early) {
+    Send(slot, {MsgType::kReject, txn_->kind, txn_->id, {}, 0, false, RejectReason::kAbort}, out);
+    if (txn_->kind == TxnKind::kLink) Release(slot, out);
+    ++counters_.aborted;
+    Finish(out);
+    return;
+  }
+  txn_->rule = m.rule;
+  txn_->swapped = m.swapped;
+  if (!txn_->applied_early) ApplyHalf(true, out);
+  txn_->phase = Txn::kCommitted;
+  txn_->tries = 1;
+  txn_->last = {MsgType::kCommit, txn_->kind, txn_->id, {}, m.rule, m.swapped, RejectReason::kBusy};
+  Send(slot, txn_->last, out);
+  txn_->timer = SetTimer(Purpose::kRetry, slot, o_.retry_s, out);
+  QueueUpdates(txn_->kind == TxnKind::kUnlink ? slot : -1);
+}
+
+// The peer refused our offer (or gave it up): the transaction ends.
+void Controller::OnReject(int slot, const Message& m, bool mine, Effects& out) {
+  if (!mine || txn_->phase == Txn::kCommitted) return;
+  if (txn_->kind == TxnKind::kLink) Release(slot, out);
+  if (txn_->coordinator && txn_->kind == TxnKind::kUpdate && m.reason == RejectReason::kBusy) {
+    // The neighbour is busy; the check is still due. Try again a little later.
+    SetTimer(Purpose::kBackoff, slot, o_.backoff_s * rng_.Uniform(), out);
+    backoff_.insert(slot);
+  }
+  if (m.reason == RejectReason::kBusy || m.reason == RejectReason::kAbort) {
+    ++counters_.aborted;
+  } else {
+    ++counters_.no_rule;
+  }
+  Finish(out);
+}
+
+// The coordinator committed: apply our half and say Done (again, to a
+// Commit repeated after we finished).
+void Controller::OnCommit(int slot, const Message& m, bool mine, Effects& out) {
+  Port& port = ports_[slot];
+  if (mine && !txn_->coordinator && txn_->phase == Txn::kAccepted) {
+    ApplyHalf(false, out);
+    if (txn_->kind == TxnKind::kUnlink) Release(slot, out);  // the participant lets go last
+    if (txn_->kind == TxnKind::kUnlink && lock_ && lock_->parent == slot) {
+      lock_->parent = 0;  // cut off from the root: this part's lock is ours to end
+      lock_->release = true;
+    }
+    const TxnKind kind = txn_->kind;
+    Send(slot, {MsgType::kDone, kind, m.txn, {}, 0, false, RejectReason::kBusy}, out);
+    port.last_done = m.txn;
+    QueueUpdates(slot);  // the coordinator checks this bond itself
+    Finish(out);
+  } else if (port.last_done == m.txn) {
+    Send(slot, {MsgType::kDone, m.kind, m.txn, {}, 0, false, RejectReason::kBusy}, out);
   }
 }
 
@@ -521,36 +307,7 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
   timers_.erase(it);
   Port& port = ports_[info.slot];
   switch (info.purpose) {
-    case Purpose::kRetry: {
-      if (!txn_ || txn_->timer != id) return;
-      // A locked link's or unlink's peer answers once the locks are taken.
-      const bool patient = txn_->phase != Txn::kOffered || (o_.locked && txn_->kind != TxnKind::kUpdate);
-      if (txn_->tries < (patient ? o_.max_commit_tries : o_.max_tries)) {
-        ++txn_->tries;
-        Send(txn_->slot, txn_->last, out);
-        txn_->timer = SetTimer(Purpose::kRetry, txn_->slot, RetryInterval(txn_->tries), out);
-        return;
-      }
-      // The peer went silent.
-      if (txn_->phase == Txn::kOffered) {
-        if (txn_->kind == TxnKind::kLink) Release(txn_->slot, out);
-        // Nothing was applied and the bond's update is still due: a peer
-        // starved of CPU (or a long burst of loss) must not leave its label
-        // stale for good. A dead peer's latch is released by the world,
-        // which ends this.
-        if (txn_->kind == TxnKind::kUpdate) {
-          SetTimer(Purpose::kBackoff, txn_->slot, o_.backoff_s * rng_.Uniform(), out);
-          backoff_.insert(txn_->slot);
-        }
-        ++counters_.aborted;
-      } else {
-        Release(txn_->slot, out);
-        ++counters_.timeout_releases;
-        if (txn_->phase == Txn::kAccepted) ++counters_.aborted;
-      }
-      Finish(out);
-      return;
-    }
+    case Purpose::kRetry: return OnRetryTimer(id, out);
     case Purpose::kContact:
       if (port.state == Port::kContact && port.contact_timer == id && !(txn_ && txn_->slot == info.slot)) {
         Release(info.slot, out);
@@ -572,34 +329,42 @@ void Controller::OnTimer(uint64_t id, Effects& out) {
       }
       TryStartWork(out);
       return;
-    case Purpose::kLockRetry:
-      if (!lock_ || lock_->timer != id || lock_->awaiting.empty()) return;
-      if (lock_->tries >= o_.max_commit_tries) {  // silent children: taken for not quiescent
-        lock_->failed = true;
-        lock_->awaiting.clear();
-        LockAnswered(out);
-        return;
-      }
-      for (int s : lock_->awaiting) Send(s, LockMessage(MsgType::kLock, lock_->id), out);
-      SetLockTimer(Purpose::kLockRetry, lock_->tries + 1, out);
-      return;
-    case Purpose::kUnlockRetry:
-      if (id != unlock_timer_) return;
-      unlock_timer_ = 0;
-      if (++unlock_tries_ > o_.max_commit_tries) {
-        // A child that never acknowledges is taken for dead, as in doubt: its
-        // bond goes, and the fragment starts again (OnReleased).
-        for (const auto& [s, lock] : unlocking_) {
-          if (ports_[s].state == Port::kBonded) Release(s, out);
-          ++counters_.timeout_releases;
-        }
-        unlocking_.clear();
-        return;
-      }
-      SendUnlocks(out);
-      return;
+    case Purpose::kLockRetry: return OnLockRetryTimer(id, out);
+    case Purpose::kUnlockRetry: return OnUnlockRetryTimer(id, out);
   }
 }
+// Our transaction's message went unanswered: say it again, or, past the
+// tries allowed, give the transaction up.
+void Controller::OnRetryTimer(uint64_t id, Effects& out) {
+  if (!txn_ || txn_->timer != id) return;
+  // A locked link's or unlink's peer answers once the locks are taken.
+  const bool patient = txn_->phase != Txn::kOffered || (o_.locked && txn_->kind != TxnKind::kUpdate);
+  if (txn_->tries < (patient ? o_.max_commit_tries : o_.max_tries)) {
+    ++txn_->tries;
+    Send(txn_->slot, txn_->last, out);
+    txn_->timer = SetTimer(Purpose::kRetry, txn_->slot, RetryInterval(txn_->tries), out);
+    return;
+  }
+  // The peer went silent.
+  if (txn_->phase == Txn::kOffered) {
+    if (txn_->kind == TxnKind::kLink) Release(txn_->slot, out);
+    // Nothing was applied and the bond's update is still due: a peer
+    // starved of CPU (or a long burst of loss) must not leave its label
+    // stale for good. A dead peer's latch is released by the world,
+    // which ends this.
+    if (txn_->kind == TxnKind::kUpdate) {
+      SetTimer(Purpose::kBackoff, txn_->slot, o_.backoff_s * rng_.Uniform(), out);
+      backoff_.insert(txn_->slot);
+    }
+    ++counters_.aborted;
+  } else {
+    Release(txn_->slot, out);
+    ++counters_.timeout_releases;
+    if (txn_->phase == Txn::kAccepted) ++counters_.aborted;
+  }
+  Finish(out);
+}
+
 
 void Controller::OnReleased(int slot, Effects& out) {
   Port& port = ports_[slot];

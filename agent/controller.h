@@ -204,6 +204,19 @@ class Controller {
   void TryEndLock(Effects& out);
   void SendUnlocks(Effects& out);
   void SetLockTimer(Purpose p, int tries, Effects& out);
+  bool AdmitLockedOffer(int slot, const Message& m, Effects& out);
+  void OnLockRetryTimer(uint64_t id, Effects& out);
+  void OnUnlockRetryTimer(uint64_t id, Effects& out);
+  void OnRetryTimer(uint64_t id, Effects& out);
+  bool AdmitLockedAccept(int slot, const Message& m, Effects& out);
+  // A message of the locked protocol: its type and the lock's id.
+  static Message LockMessage(MsgType type, uint64_t lock);
+  // The plain protocol's messages (`mine`: about our transaction on `slot`).
+  void OnOffer(int slot, const Message& m, bool mine, Effects& out);
+  void OnAccept(int slot, const Message& m, bool mine, Effects& out);
+  void OnReject(int slot, const Message& m, bool mine, Effects& out);
+  void OnCommit(int slot, const Message& m, bool mine, Effects& out);
+  void Reject(int slot, const Message& m, RejectReason why, Effects& out);
 
   const uint32_t id_;
   const synth::Ruleset& rules_;
