@@ -2,9 +2,20 @@
 
 namespace flotilla::agent::host {
 
+// What came of a controller's event, written out in order: its halves
+// applied and label resets (rule events), its messages (over the emulated
+// link), its latch requests, its timers.
 void Host::ApplyEffects(int r, Effects& out) {
   Robot& robot = robots_[r];
   const int64_t now = Now();
+  WriteRuleEvents(robot, out, now);
+  for (const Effects::Send& s : out.sends) SendOverTheLink(robot, s, now);
+  WriteLatchRequests(robot, out, now);
+  for (const Effects::Timer& t : out.timers) timers_.push({now + ToNs(t.delay_s), seq_++, r, t.id});
+  robot.dirty = true;
+}
+
+void Host::WriteRuleEvents(Robot& robot, const Effects& out, int64_t now) {
   const uint32_t id = robot.c.id();
   for (const Effects::Applied& ap : out.applied) {
     flotilla_dds_RuleEvent e{};
@@ -36,50 +47,58 @@ void Host::ApplyEffects(int r, Effects& out) {
     spdlog::info("robot {} takes its initial label again (it was ({},{}))", id, x.before.a, x.before.n);
     WriteEvent(e);
   }
-  for (const Effects::Send& s : out.sends) {
-    Port& p = robot.ports[s.slot];
-    if (p.contact == 0) continue;  // no latch: the message goes nowhere
-    ++stats_.messages_sent;
-    const int peer_host = static_cast<int>(p.peer) / c_.robots_per_host;
-    for (double t : p.dir.Send(ToS(now), robot.rng)) {
-      flotilla_dds_LinkMessage m{};
-      m.dst = p.peer;
-      m.dst_slot = static_cast<uint8_t>(p.peer_slot);
-      m.src = id;
-      m.src_slot = static_cast<uint8_t>(s.slot);
-      m.contact = p.contact;
-      m.deliver_ns = ToNs(t);
-      m.delay_ns = m.deliver_ns - now;
-      m.seq = ++send_seq_[peer_host];
-      m.type = static_cast<uint8_t>(s.msg.type);
-      m.kind = static_cast<uint8_t>(s.msg.kind);
-      m.txn = s.msg.txn;
-      m.label_a = s.msg.label.a;
-      m.label_h = s.msg.label.h;
-      m.rule = s.msg.rule;
-      m.swapped = s.msg.swapped;
-      m.reason = static_cast<uint8_t>(s.msg.reason);
-      m.lock = s.msg.lock;
-      m.sent_wall_ns = WallNs();
-      m.round = vt_round_;
-      if (peer_host == c_.host) {
-        // A robot of this process (scaling mode): handed over in memory,
-        // as composable nodes do; the emulated link still sets its arrival.
-        // (Cyclone would also deadlock writing to this reader from its own
-        // listener.)
-        OnLink(m);
-        continue;
-      }
-      spdlog::trace("robot {}:{} sends type {} kind {} txn {:x} reason {} to {}:{} over contact {}", id, s.slot,
-                    m.type, m.kind, m.txn, m.reason, m.dst, m.dst_slot, m.contact);
-      const dds_entity_t w = LinkWriter(peer_host);
-      if (w == relay_w_.get()) ++stats_.relayed;
-      if (Write(w, &m, "link message") && c_.virtual_time) {
-        ++links_to_[static_cast<size_t>(peer_host)];
-        round_sent_ns_ = std::min(round_sent_ns_, m.deliver_ns);
-      }
+}
+
+// One message, as many times as the emulated link delivers it (lost: none;
+// duplicated: twice), each with the simulated time it arrives at.
+void Host::SendOverTheLink(Robot& robot, const Effects::Send& s, int64_t now) {
+  Port& p = robot.ports[s.slot];
+  if (p.contact == 0) return;  // no latch: the message goes nowhere
+  ++stats_.messages_sent;
+  const uint32_t id = robot.c.id();
+  const int peer_host = static_cast<int>(p.peer) / c_.robots_per_host;
+  for (double t : p.dir.Send(ToS(now), robot.rng)) {
+    flotilla_dds_LinkMessage m{};
+    m.dst = p.peer;
+    m.dst_slot = static_cast<uint8_t>(p.peer_slot);
+    m.src = id;
+    m.src_slot = static_cast<uint8_t>(s.slot);
+    m.contact = p.contact;
+    m.deliver_ns = ToNs(t);
+    m.delay_ns = m.deliver_ns - now;
+    m.seq = ++send_seq_[peer_host];
+    m.type = static_cast<uint8_t>(s.msg.type);
+    m.kind = static_cast<uint8_t>(s.msg.kind);
+    m.txn = s.msg.txn;
+    m.label_a = s.msg.label.a;
+    m.label_h = s.msg.label.h;
+    m.rule = s.msg.rule;
+    m.swapped = s.msg.swapped;
+    m.reason = static_cast<uint8_t>(s.msg.reason);
+    m.lock = s.msg.lock;
+    m.sent_wall_ns = WallNs();
+    m.round = vt_round_;
+    if (peer_host == c_.host) {
+      // A robot of this process (scaling mode): handed over in memory,
+      // as composable nodes do; the emulated link still sets its arrival.
+      // (Cyclone would also deadlock writing to this reader from its own
+      // listener.)
+      OnLink(m);
+      continue;
+    }
+    spdlog::trace("robot {}:{} sends type {} kind {} txn {:x} reason {} to {}:{} over contact {}", id, s.slot,
+                  m.type, m.kind, m.txn, m.reason, m.dst, m.dst_slot, m.contact);
+    const dds_entity_t w = LinkWriter(peer_host);
+    if (w == relay_w_.get()) ++stats_.relayed;
+    if (Write(w, &m, "link message") && c_.virtual_time) {
+      ++links_to_[static_cast<size_t>(peer_host)];
+      round_sent_ns_ = std::min(round_sent_ns_, m.deliver_ns);
     }
   }
+}
+
+// Keep or release: an unlink's participant says so (reason 1).
+void Host::WriteLatchRequests(const Robot& robot, const Effects& out, int64_t now) {
   const bool unlink_done = std::any_of(out.applied.begin(), out.applied.end(), [](const Effects::Applied& ap) {
     return ap.kind == TxnKind::kUnlink && !ap.coordinator;
   });
@@ -87,7 +106,7 @@ void Host::ApplyEffects(int r, Effects& out) {
     const Port& p = robot.ports[l.slot];
     if (p.contact == 0) continue;
     flotilla_dds_LatchRequest q{};
-    q.robot = id;
+    q.robot = robot.c.id();
     q.slot = static_cast<uint8_t>(l.slot);
     q.contact = p.contact;
     q.keep = l.keep;
@@ -95,8 +114,6 @@ void Host::ApplyEffects(int r, Effects& out) {
     q.sim_time_ns = now;
     if (Write(request_w_.get(), &q, "latch request")) ++requests_out_;
   }
-  for (const Effects::Timer& t : out.timers) timers_.push({now + ToNs(t.delay_s), seq_++, r, t.id});
-  robot.dirty = true;
 }
 
 bool Host::MayAnnounce(int64_t start) {

@@ -64,9 +64,50 @@ Status Host::Init() {
   return Status::Ok();
 }
 
+// The main thread's loop, as its steps: wait for the bus (or the next
+// delivery or timer), take the world's clock, watch that the world is
+// there, take what the world and the peers sent (round by round in virtual
+// time), and write what changed.
 HostEnd Host::Run(const std::atomic<bool>& stop) {
   main_thread_ = std::this_thread::get_id();
-  const int64_t start = WallNs();
+  start_ns_ = WallNs();
+  Prepare();
+  HostEnd end = HostEnd::kInterrupted;
+  while (!stop.load(std::memory_order_relaxed)) {
+    Wait();
+    HostLock lock(*this);
+    if (TakeClock()) {
+      end = HostEnd::kStopped;
+      break;
+    }
+    if (WorldGone()) {
+      end = HostEnd::kWorldGone;
+      break;
+    }
+    TakeRoster();
+    if (c_.virtual_time) {
+      if (!TakeGrants()) {
+        end = HostEnd::kWorldGone;
+        break;
+      }
+    } else {
+      TakeLatchStates();
+      Pump();
+    }
+    WriteWhatChanged();
+  }
+  // No callback may run past here (it would outlive this host's state);
+  // Cyclone waits for one in progress. Not under the lock it takes.
+  dds_set_listener(link_r_.get(), nullptr);
+  dds_set_listener(latch_r_.get(), nullptr);
+  HostLock lock(*this);
+  Finish();
+  return end;
+}
+
+// Before the loop: a small swarm's writers to every process, and the
+// listener that handles link messages and latch states where they arrive.
+void Host::Prepare() {
   {
     HostLock lock(*this);
     // A small swarm opens its writers to every process now, while the world
@@ -93,93 +134,87 @@ HostEnd Host::Run(const std::atomic<bool>& stop) {
     dds_set_listener(latch_r_.get(), listener);
     dds_delete_listener(listener);
   }
-  HostEnd end = HostEnd::kInterrupted;
-  bool world_seen = false;
-  while (!stop.load(std::memory_order_relaxed)) {
-    int64_t timeout = kIdleWaitNs;
-    {
-      HostLock lock(*this);
-      if (running_ && !c_.virtual_time && NextDue() != INT64_MAX) {
-        timeout = std::min(timeout, clock_.WallUntil(NextDue(), WallNs()));
-      }
-    }
-    if (timeout > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout);
-    dds_set_guardcondition(wake_.get(), false);
+}
+
+// Until the bus has something, the next delivery or timer is due, or the
+// idle wait ends.
+void Host::Wait() {
+  int64_t timeout = kIdleWaitNs;
+  {
     HostLock lock(*this);
-    bool stopped = false;
-    bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
-      if (!info.valid_data || !ClockHolds(s, info)) return;
-      // Running (1) or paused (3): the clock runs at the factor, or stands.
-      const bool on = s.state == 1 || s.state == 3;
-      const double rate = s.state == 1 ? s.real_time_factor : 0;
-      if (on && s.boot_id_hi == boot_.first && s.boot_id_lo == boot_.second && boot_.first != 0) {
-        clock_.SetExact({s.anchor_wall_ns, s.anchor_sim_ns, rate});
-      } else {
-        clock_.Update(s.sim_time_ns, on ? rate : s.real_time_factor, WallNs());
-      }
-      if (on && !running_) {
-        running_ = true;
-        stats_.discovered_after_s = ToS(WallNs() - start);
-        spdlog::info("clock running after {:.2f} s", stats_.discovered_after_s);
-      }
-      if (s.state == 2) stopped = true;
-    });
-    if (stopped) {
-      end = HostEnd::kStopped;
-      break;
-    }
-    dds_subscription_matched_status_t ms{};
-    dds_get_subscription_matched_status(clock_r_.get(), &ms);
-    dds_liveliness_changed_status_t live{};
-    dds_get_liveliness_changed_status(clock_r_.get(), &live);
-    if (ms.current_count > 0 && live.alive_count > 0) {
-      world_seen = true;
-      // Back once the world takes what this process writes again (a
-      // reliable writer keeps it until the world's reader acknowledges).
-      if (world_lost_at_ != 0 && bus::MatchedReaders(event_w_.get()) > 0 &&
-          bus::MatchedReaders(request_w_.get()) > 0) {
-        WorldBack();
-      }
-    } else if (world_seen) {
-      // Lost for a moment (this process was stopped or starved past the
-      // world's lease) or for good: a grace period tells them apart.
-      const int64_t wall = WallNs();
-      if (world_lost_at_ == 0) world_lost_at_ = wall;
-      if (wall - world_lost_at_ > kWorldGraceNs) {
-        spdlog::warn("the world's clock is gone");
-        end = HostEnd::kWorldGone;
-        break;
-      }
-    }
-    TakeRoster();
-    if (c_.virtual_time) {
-      if (!TakeGrants()) {
-        end = HostEnd::kWorldGone;
-        break;
-      }
-    } else {
-      TakeLatchStates();
-      Pump();
-    }
-    // Writers the listener wanted, opened here (with their probe).
-    for (int host : wanted_writers_) LinkWriter(host);
-    wanted_writers_.clear();
-    if (const int64_t wall = WallNs(); wall - last_refresh_ >= kStatusRefreshNs) {
-      for (Robot& r : robots_) r.dirty = true;
-      last_refresh_ = wall;
-    }
-    if (!announced_) announced_ = MayAnnounce(start);
-    for (int i = 0; i < count_ && announced_; ++i) {
-      if (robots_[i].dirty) PublishStatus(i);
+    if (running_ && !c_.virtual_time && NextDue() != INT64_MAX) {
+      timeout = std::min(timeout, clock_.WallUntil(NextDue(), WallNs()));
     }
   }
-  // No callback may run past here (it would outlive this host's state);
-  // Cyclone waits for one in progress. Not under the lock it takes.
-  dds_set_listener(link_r_.get(), nullptr);
-  dds_set_listener(latch_r_.get(), nullptr);
-  HostLock lock(*this);
-  Finish();
-  return end;
+  if (timeout > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout);
+  dds_set_guardcondition(wake_.get(), false);
+}
+
+// The world's clock samples: simulated time as the world runs it (exact on
+// its host); true once it says the run stopped.
+bool Host::TakeClock() {
+  bool stopped = false;
+  bus::TakeAll<flotilla_dds_Clock>(clock_r_.get(), [&](const flotilla_dds_Clock& s, const dds_sample_info_t& info) {
+    if (!info.valid_data || !ClockHolds(s, info)) return;
+    // Running (1) or paused (3): the clock runs at the factor, or stands.
+    const bool on = s.state == 1 || s.state == 3;
+    const double rate = s.state == 1 ? s.real_time_factor : 0;
+    if (on && s.boot_id_hi == boot_.first && s.boot_id_lo == boot_.second && boot_.first != 0) {
+      clock_.SetExact({s.anchor_wall_ns, s.anchor_sim_ns, rate});
+    } else {
+      clock_.Update(s.sim_time_ns, on ? rate : s.real_time_factor, WallNs());
+    }
+    if (on && !running_) {
+      running_ = true;
+      stats_.discovered_after_s = ToS(WallNs() - start_ns_);
+      spdlog::info("clock running after {:.2f} s", stats_.discovered_after_s);
+    }
+    if (s.state == 2) stopped = true;
+  });
+  return stopped;
+}
+
+// Whether the world's clock writer is alive (its liveliness lease, its
+// participant matched): back once the world takes what this process writes
+// again; gone when it stays away past the grace.
+bool Host::WorldGone() {
+  dds_subscription_matched_status_t ms{};
+  dds_get_subscription_matched_status(clock_r_.get(), &ms);
+  dds_liveliness_changed_status_t live{};
+  dds_get_liveliness_changed_status(clock_r_.get(), &live);
+  if (ms.current_count > 0 && live.alive_count > 0) {
+    world_seen_ = true;
+    // (A reliable writer keeps what it wrote until the world's reader
+    // acknowledges it.)
+    if (world_lost_at_ != 0 && bus::MatchedReaders(event_w_.get()) > 0 &&
+        bus::MatchedReaders(request_w_.get()) > 0) {
+      WorldBack();
+    }
+    return false;
+  }
+  if (!world_seen_) return false;
+  // Lost for a moment (this process was stopped or starved past the
+  // world's lease) or for good: a grace period tells them apart.
+  const int64_t wall = WallNs();
+  if (world_lost_at_ == 0) world_lost_at_ = wall;
+  if (wall - world_lost_at_ <= kWorldGraceNs) return false;
+  spdlog::warn("the world's clock is gone");
+  return true;
+}
+
+// The writers the listener wanted (opened here, with their probe), and the
+// robots' status: written when changed, and every second whatever.
+void Host::WriteWhatChanged() {
+  for (int host : wanted_writers_) LinkWriter(host);
+  wanted_writers_.clear();
+  if (const int64_t wall = WallNs(); wall - last_refresh_ >= kStatusRefreshNs) {
+    for (Robot& r : robots_) r.dirty = true;
+    last_refresh_ = wall;
+  }
+  if (!announced_) announced_ = MayAnnounce(start_ns_);
+  for (int i = 0; i < count_ && announced_; ++i) {
+    if (robots_[i].dirty) PublishStatus(i);
+  }
 }
 
 void Host::Finish() {

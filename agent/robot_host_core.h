@@ -219,6 +219,9 @@ class Host final : public RobotHost {
     ApplyEffects(r, out);
   }
   void ApplyEffects(int r, Effects& out);
+  void WriteRuleEvents(Robot& robot, const Effects& out, int64_t now);
+  void SendOverTheLink(Robot& robot, const Effects::Send& s, int64_t now);
+  void WriteLatchRequests(const Robot& robot, const Effects& out, int64_t now);
 
   // The world's readers of what this process writes, and the recording
   // monitors' reader of rule events, matched on this side: a reliable
@@ -245,6 +248,12 @@ class Host final : public RobotHost {
   bool Write(dds_entity_t w, const void* sample, const char* what);
 
   void Finish();
+  // Run's steps.
+  void Prepare();
+  void Wait();
+  bool TakeClock();
+  bool WorldGone();
+  void WriteWhatChanged();
 
   const HostConfig c_;
   bus::Participant pp_;
@@ -273,6 +282,8 @@ class Host final : public RobotHost {
   std::priority_queue<TimerEv, std::vector<TimerEv>, std::greater<TimerEv>> timers_;
   uint64_t seq_ = 0, event_seq_ = 0;
   int64_t last_refresh_ = 0;  // wall: every status written again
+  int64_t start_ns_ = 0;       // wall: when Run began
+  bool world_seen_ = false;    // the world's clock writer seen alive once
   int64_t world_lost_at_ = 0; // wall: the world's clock unmatched since (0: matched)
   std::unordered_map<int, uint64_t> send_seq_;  // link messages to each process, numbered from 1
   // Who may say what (under the lock): the swarm's limits, the world's

@@ -75,19 +75,35 @@ Status Host::Init() {
   return Status::Ok();
 }
 
+// The run as its phases: discovery, the binding of every process, then
+// the clock (real time) or the rounds (virtual time) until the run ends.
 WorldReport Host::Run(const std::atomic<bool>& stop) {
+  if (std::optional<WorldEnd> end = Discover(stop)) return Finish(*end);
+  // Running. Every process is bound to its participant now; the relay
+  // listener reads those bindings from here on.
+  bound_.store(true, std::memory_order_release);
+  PublishRoster();
+  epoch_ = bus::MonotonicNs();
+  clock_ = {epoch_, 0, c_.real_time_factor};
+  running_ = true;
+  if (c_.virtual_time) return RunVirtual(stop);
+  return Finish(RunClock(stop));
+}
+
+// Until every robot's status is seen and every endpoint matched both
+// ways; the end of a run that never started, if it did not.
+std::optional<WorldEnd> Host::Discover(const std::atomic<bool>& stop) {
   const int64_t start = bus::MonotonicNs();
-  // Discovery: every robot's status seen, and every endpoint matched both ways.
-  int64_t last_clock = 0, last_status = 0, last_pose = 0, last_progress = start;
+  int64_t last_clock = 0, last_status = 0, last_progress = start;
   for (;;) {
-    if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
+    if (stop.load() || stop_requested_) return WorldEnd::kStopped;
     dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
     TakeStatus();
     TakeControl();
     TakeRunInfo();
     if (!r_.conflict.empty()) {
       spdlog::error("{}", r_.conflict);
-      return Finish(WorldEnd::kConflict);
+      return WorldEnd::kConflict;
     }
     const int64_t wall = bus::MonotonicNs();
     if (Discovered()) break;
@@ -108,46 +124,24 @@ WorldReport Host::Run(const std::atomic<bool>& stop) {
         if (!seen_[i]) r_.undiscovered.push_back(i);
       }
       spdlog::error("{} of {} robots discovered in {:.0f} s", discovered_, c_.modules, c_.discovery_timeout_s);
-      return Finish(WorldEnd::kNotDiscovered);
+      return WorldEnd::kNotDiscovered;
     }
   }
   r_.discovery_wall_s = ToS(bus::MonotonicNs() - start);
   spdlog::info("{} robots discovered in {:.2f} s; clock starts at {}x", c_.modules, r_.discovery_wall_s,
                c_.real_time_factor);
+  return std::nullopt;
+}
 
-  // Running. Every process is bound to its participant now; the relay
-  // listener reads those bindings from here on.
-  bound_.store(true, std::memory_order_release);
-  PublishRoster();
-  epoch_ = bus::MonotonicNs();
-  clock_ = {epoch_, 0, c_.real_time_factor};
-  running_ = true;
-  if (c_.virtual_time) return RunVirtual(stop);
+// Real time: the environment's events up to the clock, the robots' words,
+// the stop conditions, the clock and the status told; until the run ends.
+WorldEnd Host::RunClock(const std::atomic<bool>& stop) {
   double next_sample = 0;
+  int64_t last_clock = 0, last_status = 0, last_pose = 0;
   std::vector<Touch> touches;
   for (;;) {
     const int64_t wall = bus::MonotonicNs();
-    const int64_t now = Now(wall);
-    // The environment's events and the latch deadlines due, in time order;
-    // for at most kMaxCatchUpNs of wall time, so that the bus is served
-    // even when the environment is slower than the clock.
-    bool behind = false;
-    for (int n = 1;; ++n) {
-      if ((n & 63) == 0 && bus::MonotonicNs() - wall > kMaxCatchUpNs) {
-        behind = true;
-        break;
-      }
-      if (NextWorldEvent() > now) break;
-      StepWorldEvent(touches);
-    }
-    // An environment slower than the clock (a large tank at a high
-    // factor) falls behind it: say so once, with the cure.
-    if (behind && !lag_warned_ && sim_ < now - ToNs(1.0)) {
-      spdlog::warn("the environment runs {:.1f} s (simulated) behind the clock: lower the real-time factor",
-                   ToS(now - sim_));
-      lag_warned_ = true;
-    }
-    if (!behind) sim_ = now;
+    const bool behind = CatchUp(wall, touches);
     TakeRequests();
     TakeEvents();
     TakeStatus();
@@ -156,9 +150,9 @@ WorldReport Host::Run(const std::atomic<bool>& stop) {
     Track();
     Sample(next_sample);
     const int target = TargetYield();
-    if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
-    if (c_.time_limit_s > 0 && ToS(sim_) >= c_.time_limit_s) return Finish(WorldEnd::kTimeLimit);
-    if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
+    if (target > 0 && table_.assemblies().yield() >= target) return WorldEnd::kTargetYield;
+    if (c_.time_limit_s > 0 && ToS(sim_) >= c_.time_limit_s) return WorldEnd::kTimeLimit;
+    if (stop.load() || stop_requested_) return WorldEnd::kStopped;
     const uint8_t state = paused_ ? bus::kPaused : bus::kRunning;
     // A new segment of the clock is announced at once, but only once the
     // environment stands at its start, so that a paused status tells the
@@ -179,15 +173,44 @@ WorldReport Host::Run(const std::atomic<bool>& stop) {
       PublishPoses();
       last_pose = wall;
     }
-    // Sleep until the next event is due, or the bus has something.
-    const int64_t next = NextWorldEvent();
-    int64_t wait = kMaxWaitNs;
-    if (next != INT64_MAX && clock_.rate > 0) {
-      wait = std::min<int64_t>(wait, static_cast<int64_t>(static_cast<double>(next - Now(bus::MonotonicNs())) /
-                                                          clock_.rate));
-    }
-    if (wait > 0) dds_waitset_wait(ws_.get(), nullptr, 0, wait);
+    SleepUntilDue();
   }
+}
+
+// The environment's events and the latch deadlines due, in time order; for
+// at most kMaxCatchUpNs of wall time, so that the bus is served even when
+// the environment is slower than the clock. Whether it fell behind.
+bool Host::CatchUp(int64_t wall, std::vector<Touch>& touches) {
+  const int64_t now = Now(wall);
+  bool behind = false;
+  for (int n = 1;; ++n) {
+    if ((n & 63) == 0 && bus::MonotonicNs() - wall > kMaxCatchUpNs) {
+      behind = true;
+      break;
+    }
+    if (NextWorldEvent() > now) break;
+    StepWorldEvent(touches);
+  }
+  // An environment slower than the clock (a large tank at a high factor)
+  // falls behind it: say so once, with the cure.
+  if (behind && !lag_warned_ && sim_ < now - ToNs(1.0)) {
+    spdlog::warn("the environment runs {:.1f} s (simulated) behind the clock: lower the real-time factor",
+                 ToS(now - sim_));
+    lag_warned_ = true;
+  }
+  if (!behind) sim_ = now;
+  return behind;
+}
+
+// Until the next event is due, or the bus has something.
+void Host::SleepUntilDue() {
+  const int64_t next = NextWorldEvent();
+  int64_t wait = kMaxWaitNs;
+  if (next != INT64_MAX && clock_.rate > 0) {
+    wait = std::min<int64_t>(wait, static_cast<int64_t>(static_cast<double>(next - Now(bus::MonotonicNs())) /
+                                                        clock_.rate));
+  }
+  if (wait > 0) dds_waitset_wait(ws_.get(), nullptr, 0, wait);
 }
 
 void Host::Sample(double& next_sample) {

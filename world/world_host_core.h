@@ -57,6 +57,11 @@ class Host final : public WorldHost {
   WorldReport Run(const std::atomic<bool>& stop) override;
 
  private:
+  // Run's phases.
+  std::optional<WorldEnd> Discover(const std::atomic<bool>& stop);
+  WorldEnd RunClock(const std::atomic<bool>& stop);
+  bool CatchUp(int64_t wall, std::vector<Touch>& touches);
+  void SleepUntilDue();
   // The yield at each sampling time up to now (simulated).
   void Sample(double& next_sample);
 

@@ -50,46 +50,68 @@ CLI::App* AddMonitorCommand(CLI::App& app, MonitorArgs& a) {
   return cmd;
 }
 
-int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err) {
-  auto fail = [&](const Status& s) {
-    err << "flotilla monitor: " << s.message() << "\n";
-    return ExitCodeFor(s);
-  };
-  if (a.run_dir.empty() == !a.domain.has_value()) {
-    return fail(Status::InvalidArgument("give a run folder or --domain D (one of them)"));
-  }
-  monitor::MonitorOptions o;
-  fs::path dds = a.dds_config;
-  if (!a.run_dir.empty()) {
-    const fs::path plan_path = fs::path(a.run_dir) / "plan.textproto";
-    if (!fs::exists(plan_path)) return fail(Status::NotFound(a.run_dir + ": not a run folder (no plan.textproto)"));
-    auto plan = LoadRunPlan(plan_path.string());
-    if (!plan.ok()) return fail(plan.status());
-    auto d = DescribeRun(*plan);
-    if (!d.ok()) return fail(d.status());
-    o.domain = plan->proto.domain_id();
-    o.run = std::move(d).value();
-    // A secure run is watched with its monitors' identity, from its folder.
-    auto security = PlannedSecurity(plan->proto, {SecureRole::kMonitor, 0});
-    if (!security.ok()) return fail(security.status());
-    o.bus.security = *security;
-  } else {
+namespace {
+
+// The run from its folder (its plan, and a secure run's monitor identity),
+// or a bare domain to wait on.
+Status RunOf(const MonitorArgs& a, monitor::MonitorOptions& o) {
+  if (a.run_dir.empty()) {
     o.domain = *a.domain;
+    return Status::Ok();
   }
-  // The DDS configurations to try in turn: under hub discovery the run
-  // folder has one for each observer's participant index.
+  const fs::path plan_path = fs::path(a.run_dir) / "plan.textproto";
+  if (!fs::exists(plan_path)) return Status::NotFound(a.run_dir + ": not a run folder (no plan.textproto)");
+  auto plan = LoadRunPlan(plan_path.string());
+  if (!plan.ok()) return plan.status();
+  auto d = DescribeRun(*plan);
+  if (!d.ok()) return d.status();
+  o.domain = plan->proto.domain_id();
+  o.run = std::move(d).value();
+  auto security = PlannedSecurity(plan->proto, {SecureRole::kMonitor, 0});
+  if (!security.ok()) return security.status();
+  o.bus.security = *security;
+  return Status::Ok();
+}
+
+// The DDS configurations to try in turn: under hub discovery the run
+// folder has one for each observer's participant index.
+StatusOr<std::vector<fs::path>> ConfigsOf(const MonitorArgs& a) {
   std::vector<fs::path> configs;
-  if (!dds.empty()) {
-    configs.push_back(dds);
+  if (!a.dds_config.empty()) {
+    configs.push_back(a.dds_config);
   } else if (!a.run_dir.empty() && fs::exists(fs::path(a.run_dir) / ObserverConfigName(1))) {
     for (int k = 1; k <= kObserverSlots; ++k) configs.push_back(fs::path(a.run_dir) / ObserverConfigName(k));
   } else if (!getenv("CYCLONEDDS_URI")) {
     configs.push_back(ProgramDir() / "cyclonedds.xml");
   }
   for (const fs::path& c : configs) {
-    if (!fs::exists(c)) return fail(Status::NotFound(c.string() + ": no such DDS configuration"));
+    if (!fs::exists(c)) return Status::NotFound(c.string() + ": no such DDS configuration");
   }
-  if (a.no_web && a.record.empty()) return fail(Status::InvalidArgument("--no-web with nothing to do: give --record FILE"));
+  return configs;
+}
+
+// The run controls: with the run's key (named, or its folder's), else the
+// page watches only.
+Status ControlsOf(const MonitorArgs& a, monitor::MonitorOptions& o) {
+  o.controls = !a.read_only;
+  if (!o.controls) return Status::Ok();
+  const bool named = !a.control_key.empty();
+  const fs::path key_path =
+      named ? fs::path(a.control_key) : (a.run_dir.empty() ? fs::path() : fs::path(a.run_dir) / "control.key");
+  if (!key_path.empty() && (named || fs::exists(key_path))) {
+    auto key = bus::ReadControlKey(key_path.string());
+    if (!key.ok()) return key.status();
+    o.bus.control_key = *key;
+  } else {
+    o.controls = false;
+    spdlog::info("no control key for the run: the dashboard watches only (--control-key FILE to control it)");
+  }
+  return Status::Ok();
+}
+
+// Everything else the monitor is asked to do (after its run).
+Status OptionsOf(const MonitorArgs& a, monitor::MonitorOptions& o) {
+  if (a.no_web && a.record.empty()) return Status::InvalidArgument("--no-web with nothing to do: give --record FILE");
   o.describe = DescribeRunBytes;
   o.web = !a.no_web;
   o.web_options.listen = a.listen;
@@ -103,20 +125,7 @@ int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err
     o.record = r;
   }
   o.frame_rate_hz = a.frame_rate_hz;
-  o.controls = !a.read_only;
-  if (o.controls) {
-    const bool named = !a.control_key.empty();
-    const fs::path key_path = named ? fs::path(a.control_key)
-                                    : (a.run_dir.empty() ? fs::path() : fs::path(a.run_dir) / "control.key");
-    if (!key_path.empty() && (named || fs::exists(key_path))) {
-      auto key = bus::ReadControlKey(key_path.string());
-      if (!key.ok()) return fail(key.status());
-      o.bus.control_key = *key;
-    } else {
-      o.controls = false;
-      spdlog::info("no control key for the run: the dashboard watches only (--control-key FILE to control it)");
-    }
-  }
+  if (Status st = ControlsOf(a, o); !st.ok()) return st;
   if (o.run) {
     o.bus.run_id = o.run->run_id;
     o.bus.robots_per_process = o.run->robots_per_process;
@@ -126,17 +135,40 @@ int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err
   if (o.run && o.bus.control_key) {
     o.bus.announce_ready_hosts = (o.run->modules + o.run->robots_per_process - 1) / o.run->robots_per_process;
   }
+  return Status::Ok();
+}
 
-  InterruptWatcher interrupt;  // before any thread, so that they all leave the signals to it
+// Joins the domain on the first configuration that takes it.
+StatusOr<std::unique_ptr<monitor::Monitor>> StartOn(const std::vector<fs::path>& configs,
+                                                    const monitor::MonitorOptions& o) {
+  if (configs.empty()) return monitor::Monitor::Start(o);
   StatusOr<std::unique_ptr<monitor::Monitor>> m = Status::Unavailable("no DDS configuration");
-  if (configs.empty()) {
-    m = monitor::Monitor::Start(o);
-  }
   for (const fs::path& c : configs) {
     setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(c).string()).c_str(), 1);
     m = monitor::Monitor::Start(o);
     if (m.ok() || m.status().code() != Status::Code::kUnavailable) break;
   }
+  return m;
+}
+
+}  // namespace
+
+int RunMonitorCommand(const MonitorArgs& a, std::ostream& out, std::ostream& err) {
+  auto fail = [&](const Status& s) {
+    err << "flotilla monitor: " << s.message() << "\n";
+    return ExitCodeFor(s);
+  };
+  if (a.run_dir.empty() == !a.domain.has_value()) {
+    return fail(Status::InvalidArgument("give a run folder or --domain D (one of them)"));
+  }
+  monitor::MonitorOptions o;
+  if (Status st = RunOf(a, o); !st.ok()) return fail(st);
+  auto configs = ConfigsOf(a);
+  if (!configs.ok()) return fail(configs.status());
+  if (Status st = OptionsOf(a, o); !st.ok()) return fail(st);
+
+  InterruptWatcher interrupt;  // before any thread, so that they all leave the signals to it
+  auto m = StartOn(*configs, o);
   if (!m.ok()) return fail(m.status());
   if (!a.no_web) out << "flotilla monitor: " << (*m)->url() << "\n" << std::flush;
   if (!a.record.empty()) out << "flotilla monitor: recording into " << a.record << "\n" << std::flush;

@@ -48,6 +48,111 @@ CLI::App* AddSynthCommand(CLI::App& app, SynthArgs& a) {
   return cmd;
 }
 
+namespace {
+
+// What the command works on: a synthesis of a target, or a ruleset file;
+// the report points into it (it does not move).
+struct Subject {
+  std::optional<synth::Target> target;
+  std::optional<synth::Synthesis> synthesis;
+  std::optional<RulesetFile> file;
+  SynthReport report;
+};
+
+Status SynthesizeTarget(const SynthArgs& a, Subject& s) {
+  auto t = LoadTarget(a.target_path);
+  if (!t.ok()) return t.status();
+  s.target = std::move(t).value();
+  synth::SynthOptions o;
+  o.algorithm = *synth::ParseAlgorithm(a.algorithm);
+  o.smax = a.smax;
+  o.root = a.root;
+  o.flip = a.flip;
+  o.record_trace = a.check;
+  auto syn = synth::Synthesize(*s.target, o);
+  if (!syn.ok()) return syn.status();
+  s.synthesis = std::move(syn).value();
+  SynthReport& r = s.report;
+  r.algorithm = a.algorithm;
+  r.smax = a.smax;
+  r.ruleset = &s.synthesis->ruleset;
+  r.analysis = synth::Analyze(*s.synthesis, *s.target);
+  r.final_labels = s.synthesis->final_labels;
+  r.plan = s.synthesis->plan;
+  if (r.analysis->schedule_steps != r.analysis->label_depth_steps) {
+    spdlog::warn("concurrent steps disagree: schedule {}, label depth {}", r.analysis->schedule_steps,
+                 r.analysis->label_depth_steps);
+  }
+  return Status::Ok();
+}
+
+Status LoadRulesetFile(const SynthArgs& a, Subject& s) {
+  if (a.check) {
+    return Status::InvalidArgument("--check needs a synthesis (a target file); use --verify on a ruleset file");
+  }
+  auto f = LoadRuleset(a.ruleset_path);
+  if (!f.ok()) return f.status();
+  s.file = std::move(f).value();
+  s.target = s.file->target;
+  s.report.algorithm = s.file->algorithm.empty() ? "file" : s.file->algorithm;
+  s.report.smax = s.file->smax;
+  s.report.ruleset = &s.file->ruleset;
+  return Status::Ok();
+}
+
+// --verify: every configuration of the swarm explored; a long exploration
+// says how far it has come every few seconds.
+Status VerifySubject(const SynthArgs& a, Subject& s, std::ostream& err) {
+  synth::VerifyOptions vo;
+  vo.modules = a.modules.value_or(2 * s.target->size());
+  vo.max_states = a.max_states;
+  vo.async = a.verify_async;
+  vo.locked = a.protocol == "locked";
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  vo.progress = [&](size_t found, size_t explored) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last < std::chrono::seconds(5)) return;
+    last = now;
+    err << "flotilla synth: verify: " << found << " states found, " << explored << " explored ("
+        << static_cast<int>(std::chrono::duration<double>(now - start).count()) << " s; --max-states "
+        << a.max_states << ")\n"
+        << std::flush;
+  };
+  auto v = synth::Verify(*s.report.ruleset, *s.target, vo);
+  s.report.verify_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!v.ok()) return v.status();
+  s.report.verify = std::move(v).value();
+  return Status::Ok();
+}
+
+// -o and what is printed: the paper's notation, JSON or the text format.
+Status Write(const SynthArgs& a, const Subject& s, std::ostream& out) {
+  std::string textproto;
+  if (s.synthesis && (!a.out_path.empty() || a.format == "textproto")) {
+    google::protobuf::TextFormat::PrintToString(RulesetToProto(*s.synthesis, *s.target), &textproto);
+  } else if (s.file && a.format == "textproto") {
+    auto parsed = ReadFile(a.ruleset_path);
+    if (!parsed.ok()) return parsed.status();
+    textproto = *parsed;
+  }
+  if (!a.out_path.empty()) {
+    if (!s.synthesis) return Status::InvalidArgument("-o writes a synthesized ruleset; give a target file");
+    if (Status st = WriteFileAtomically(a.out_path, textproto); !st.ok()) return st;
+    spdlog::info("wrote {}", a.out_path);
+  }
+  if (a.format == "json") {
+    out << Json(s.report).dump(2) << "\n";
+  } else if (a.format == "textproto") {
+    out << textproto;
+  } else {
+    out << PaperText(s.report);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 int RunSynth(const SynthArgs& a, std::ostream& out, std::ostream& err) {
   auto fail = [&](const Status& s) {
     err << "flotilla synth: " << s.message() << "\n";
@@ -57,104 +162,26 @@ int RunSynth(const SynthArgs& a, std::ostream& out, std::ostream& err) {
     return fail(Status::InvalidArgument("give a target file, or --ruleset FILE"));
   }
   if (a.modules && *a.modules < 1) return fail(Status::InvalidArgument("--modules must be >= 1"));
-
-  std::optional<synth::Target> target;
-  std::optional<synth::Synthesis> synthesis;
-  std::optional<RulesetFile> file;
-  SynthReport report;
-  if (!a.target_path.empty()) {
-    auto t = LoadTarget(a.target_path);
-    if (!t.ok()) return fail(t.status());
-    target = std::move(t).value();
-    synth::SynthOptions o;
-    o.algorithm = *synth::ParseAlgorithm(a.algorithm);
-    o.smax = a.smax;
-    o.root = a.root;
-    o.flip = a.flip;
-    o.record_trace = a.check;
-    auto s = synth::Synthesize(*target, o);
-    if (!s.ok()) return fail(s.status());
-    synthesis = std::move(s).value();
-    report.algorithm = a.algorithm;
-    report.smax = a.smax;
-    report.ruleset = &synthesis->ruleset;
-    report.analysis = synth::Analyze(*synthesis, *target);
-    report.final_labels = synthesis->final_labels;
-    report.plan = synthesis->plan;
-    if (report.analysis->schedule_steps != report.analysis->label_depth_steps) {
-      spdlog::warn("concurrent steps disagree: schedule {}, label depth {}", report.analysis->schedule_steps,
-                   report.analysis->label_depth_steps);
-    }
-  } else {
-    if (a.check) {
-      return fail(Status::InvalidArgument("--check needs a synthesis (a target file); use --verify on a ruleset file"));
-    }
-    auto f = LoadRuleset(a.ruleset_path);
-    if (!f.ok()) return fail(f.status());
-    file = std::move(f).value();
-    target = file->target;
-    report.algorithm = file->algorithm.empty() ? "file" : file->algorithm;
-    report.smax = file->smax;
-    report.ruleset = &file->ruleset;
-  }
-  report.target = &*target;
-  if (a.modules) report.modules = *a.modules;
-  spdlog::debug("{} rules for {} ({} modules)", report.ruleset->rules().size(), target->name(), target->size());
+  Subject s;
+  if (Status st = a.target_path.empty() ? LoadRulesetFile(a, s) : SynthesizeTarget(a, s); !st.ok()) return fail(st);
+  s.report.target = &*s.target;
+  if (a.modules) s.report.modules = *a.modules;
+  spdlog::debug("{} rules for {} ({} modules)", s.report.ruleset->rules().size(), s.target->name(), s.target->size());
 
   bool failed = false;
   if (a.check) {
-    report.invariants = synth::CheckInvariants(*target, *synthesis);
-    failed |= !report.invariants->empty();
+    s.report.invariants = synth::CheckInvariants(*s.target, *s.synthesis);
+    failed |= !s.report.invariants->empty();
   }
   if (a.verify_async && !a.verify) return fail(Status::InvalidArgument("--async goes with --verify"));
   if (a.protocol == "locked" && !a.verify_async) {
     return fail(Status::InvalidArgument("--protocol locked goes with --verify --async (instant updates never wait)"));
   }
   if (a.verify) {
-    synth::VerifyOptions vo;
-    vo.modules = a.modules.value_or(2 * target->size());
-    vo.max_states = a.max_states;
-    vo.async = a.verify_async;
-    vo.locked = a.protocol == "locked";
-    const auto start = std::chrono::steady_clock::now();
-    // A long exploration says how far it has come, every few seconds.
-    auto last = start;
-    vo.progress = [&](size_t found, size_t explored) {
-      const auto now = std::chrono::steady_clock::now();
-      if (now - last < std::chrono::seconds(5)) return;
-      last = now;
-      err << "flotilla synth: verify: " << found << " states found, " << explored << " explored ("
-          << static_cast<int>(std::chrono::duration<double>(now - start).count()) << " s; --max-states "
-          << a.max_states << ")\n"
-          << std::flush;
-    };
-    auto v = synth::Verify(*report.ruleset, *target, vo);
-    report.verify_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!v.ok()) return fail(v.status());
-    report.verify = std::move(v).value();
-    failed |= !report.verify->ok();
+    if (Status st = VerifySubject(a, s, err); !st.ok()) return fail(st);
+    failed |= !s.report.verify->ok();
   }
-
-  std::string textproto;
-  if (synthesis && (!a.out_path.empty() || a.format == "textproto")) {
-    google::protobuf::TextFormat::PrintToString(RulesetToProto(*synthesis, *target), &textproto);
-  } else if (file && a.format == "textproto") {
-    auto parsed = ReadFile(a.ruleset_path);
-    if (!parsed.ok()) return fail(parsed.status());
-    textproto = *parsed;
-  }
-  if (!a.out_path.empty()) {
-    if (!synthesis) return fail(Status::InvalidArgument("-o writes a synthesized ruleset; give a target file"));
-    if (Status s = WriteFileAtomically(a.out_path, textproto); !s.ok()) return fail(s);
-    spdlog::info("wrote {}", a.out_path);
-  }
-  if (a.format == "json") {
-    out << Json(report).dump(2) << "\n";
-  } else if (a.format == "textproto") {
-    out << textproto;
-  } else {
-    out << PaperText(report);
-  }
+  if (Status st = Write(a, s, out); !st.ok()) return fail(st);
   return failed ? kExitRunFailed : kExitDone;
 }
 

@@ -24,41 +24,30 @@
 #include "idl/control_auth.h"
 #include "world/world_host.h"
 
-int main(int argc, char** argv) {
-  using namespace flotilla;
-  using namespace flotilla::deploy;
-  CLI::App app{"flotilla-world: the world of a flotilla swarm (time, encounters, latches) on the DDS bus"};
-  ProcessArgs args;
-  AddProcessOptions(app, args, false);
-  CLI11_PARSE(app, argc, argv);
-  SetUpProcess(args, "world");
-  InterruptWatcher interrupt;
+namespace {
 
-  auto plan = LoadRunPlan(args.plan_path);
-  if (!plan.ok()) {
-    std::cerr << "flotilla-world: " << plan.status().message() << "\n";
-    return kExitBadInput;
-  }
-  const pb::RunPlan& p = plan->proto;
-  const std::string world_name = args.world.empty() ? (p.world().empty() ? "well-mixed" : p.world()) : args.world;
-  if (world_name != "well-mixed" && world_name != "tank") {
-    std::cerr << "flotilla-world: unknown world \"" << world_name << "\" (well-mixed or tank)\n";
-    return kExitBadInput;
-  }
+using namespace flotilla;
+using namespace flotilla::deploy;
+
+// The world's configuration from the run's plan (a field the plan leaves
+// out takes WorldConfig's own default).
+StatusOr<world::WorldConfig> ConfigOf(const LoadedPlan& plan) {
+  const pb::RunPlan& p = plan.proto;
+  const world::WorldConfig defaults;
   world::WorldConfig c;
   c.domain = p.domain_id();
   c.run_id = p.run_id();
   c.modules = static_cast<int>(p.modules());
   c.robots_per_host = static_cast<int>(p.robots_per_process());
-  c.rules = &plan->ruleset.ruleset;
-  c.target = &plan->ruleset.target;
+  c.rules = &plan.ruleset.ruleset;
+  c.target = &plan.ruleset.target;
   c.real_time_factor = p.real_time_factor();
-  c.latch_timeout_s = p.latch_timeout_s() > 0 ? p.latch_timeout_s() : 30;
+  c.latch_timeout_s = p.latch_timeout_s() > 0 ? p.latch_timeout_s() : defaults.latch_timeout_s;
   c.target_yield = static_cast<int>(p.stop().target_yield());
   c.time_limit_s = p.stop().time_limit_s();
-  c.discovery_timeout_s = p.discovery_timeout_s() > 0 ? p.discovery_timeout_s() : 60;
-  c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
-  c.pose_rate_hz = p.pose_rate_hz() > 0 ? p.pose_rate_hz() : 10;
+  c.discovery_timeout_s = p.discovery_timeout_s() > 0 ? p.discovery_timeout_s() : defaults.discovery_timeout_s;
+  c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : defaults.liveliness_lease_s;
+  c.pose_rate_hz = p.pose_rate_hz() > 0 ? p.pose_rate_hz() : defaults.pose_rate_hz;
   c.observers = static_cast<int>(p.observers());
   c.virtual_time = p.virtual_time();
   c.restart = p.restart();
@@ -74,55 +63,85 @@ int main(int argc, char** argv) {
     }
   }
   auto security = PlannedSecurity(p, {SecureRole::kWorld, 0});
-  if (!security.ok()) {
-    std::cerr << "flotilla-world: " << security.status().message() << "\n";
-    return kExitBadInput;
-  }
+  if (!security.ok()) return security.status();
   c.security = *security;
+  return c;
+}
+
+// Where the robots meet: well mixed, or the plan's tank (resolved by
+// flotilla run, or the defaults).
+StatusOr<std::unique_ptr<world::Environment>> EnvironmentOf(const pb::RunPlan& p, const std::string& world_name,
+                                                            const std::string& plan_path, int modules) {
   const Rng env_rng(p.seed() ^ 0xE1C0'47E5'0000'0001ull, 0);
-  std::unique_ptr<world::Environment> env;
-  if (world_name == "tank") {
-    // The plan's tank, resolved by flotilla run (or the defaults).
-    auto tank = TankFromProto(p.tank(), SourceMap(args.plan_path, nullptr, nullptr), args.plan_path);
-    if (!tank.ok()) {
-      std::cerr << "flotilla-world: " << tank.status().message() << "\n";
-      return kExitBadInput;
-    }
-    if (c.modules > world::MaxModules(tank->setup.model)) {
-      std::cerr << "flotilla-world: " << c.modules << " modules do not fit the tank\n";
-      return kExitBadInput;
-    }
-    env = std::make_unique<world::Tank>(tank->setup.model, tank->setup.flow, c.modules, env_rng);
-  } else {
-    env = std::make_unique<world::WellMixed>(p.encounter_rate_hz(), env_rng);
+  if (world_name != "tank") return std::unique_ptr<world::Environment>(std::make_unique<world::WellMixed>(p.encounter_rate_hz(), env_rng));
+  auto tank = TankFromProto(p.tank(), SourceMap(plan_path, nullptr, nullptr), plan_path);
+  if (!tank.ok()) return tank.status();
+  if (modules > world::MaxModules(tank->setup.model)) {
+    return Status::InvalidArgument(std::to_string(modules) + " modules do not fit the tank");
   }
-  auto host = world::WorldHost::Create(c, std::move(env));
+  return std::unique_ptr<world::Environment>(
+      std::make_unique<world::Tank>(tank->setup.model, tank->setup.flow, modules, env_rng));
+}
+
+// world.json and history.pb, each whole or not at all.
+Status WriteResults(const pb::RunPlan& p, const world::WorldReport& r) {
+  if (p.run_dir().empty()) return Status::Ok();
+  const std::filesystem::path dir(p.run_dir());
+  Status st = WriteFileAtomically((dir / "world.json").string(), WorldReportJson(r).dump(2) + "\n");
+  if (st.ok()) st = WriteHistoryFile((dir / "history.pb").string(), p.ruleset(), {HistoryRun{0, r.history}});
+  return st;
+}
+
+int ExitFor(const world::WorldReport& r) {
+  switch (r.end) {
+    case world::WorldEnd::kTargetYield: return r.target_lowered ? kExitTargetLowered : kExitDone;
+    case world::WorldEnd::kTimeLimit: return kExitRunFailed;
+    case world::WorldEnd::kStopped: return kExitInterrupted;
+    case world::WorldEnd::kNotDiscovered: return kExitSwarmFailed;
+    case world::WorldEnd::kFailed: return kExitRunFailed;
+    case world::WorldEnd::kConflict: return kExitSwarmFailed;
+  }
+  return kExitRunFailed;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"flotilla-world: the world of a flotilla swarm (time, encounters, latches) on the DDS bus"};
+  ProcessArgs args;
+  AddProcessOptions(app, args, false);
+  CLI11_PARSE(app, argc, argv);
+  SetUpProcess(args, "world");
+  InterruptWatcher interrupt;
+  auto bad = [](const Status& s) {
+    std::cerr << "flotilla-world: " << s.message() << "\n";
+    return kExitBadInput;
+  };
+
+  auto plan = LoadRunPlan(args.plan_path);
+  if (!plan.ok()) return bad(plan.status());
+  const pb::RunPlan& p = plan->proto;
+  const std::string world_name = args.world.empty() ? (p.world().empty() ? "well-mixed" : p.world()) : args.world;
+  if (world_name != "well-mixed" && world_name != "tank") {
+    return bad(Status::InvalidArgument("unknown world \"" + world_name + "\" (well-mixed or tank)"));
+  }
+  auto c = ConfigOf(*plan);
+  if (!c.ok()) return bad(c.status());
+  auto env = EnvironmentOf(p, world_name, args.plan_path, c->modules);
+  if (!env.ok()) return bad(env.status());
+  auto host = world::WorldHost::Create(*c, std::move(env).value());
   if (!host.ok()) {
     spdlog::error("{}", host.status().message());
     return ExitCodeFor(host.status());
   }
-  spdlog::info("{} robots in {} processes on domain {}, {}x real time", c.modules, plan->hosts(), c.domain,
-               c.real_time_factor);
+  spdlog::info("{} robots in {} processes on domain {}, {}x real time", c->modules, plan->hosts(), c->domain,
+               c->real_time_factor);
   const world::WorldReport r = (*host)->Run(interrupt.interrupted());
   spdlog::info("{}: yield {}/{} at {:.0f} s simulated ({:.1f} s wall)", world::WorldEndName(r.end), r.final_yield,
                r.target_yield, r.sim_s, r.wall_s);
-  int code = kExitRunFailed;
-  if (!p.run_dir().empty()) {
-    const std::filesystem::path dir(p.run_dir());
-    Status st = WriteFileAtomically((dir / "world.json").string(), WorldReportJson(r).dump(2) + "\n");
-    if (st.ok()) st = WriteHistoryFile((dir / "history.pb").string(), p.ruleset(), {HistoryRun{0, r.history}});
-    if (!st.ok()) {
-      spdlog::error("{}", st.message());
-      return kExitNotWritten;
-    }
+  if (Status st = WriteResults(p, r); !st.ok()) {
+    spdlog::error("{}", st.message());
+    return kExitNotWritten;
   }
-  switch (r.end) {
-    case world::WorldEnd::kTargetYield: code = r.target_lowered ? kExitTargetLowered : kExitDone; break;
-    case world::WorldEnd::kTimeLimit: code = kExitRunFailed; break;
-    case world::WorldEnd::kStopped: code = kExitInterrupted; break;
-    case world::WorldEnd::kNotDiscovered: code = kExitSwarmFailed; break;
-    case world::WorldEnd::kFailed: code = kExitRunFailed; break;
-    case world::WorldEnd::kConflict: code = kExitSwarmFailed; break;
-  }
-  return code;
+  return ExitFor(r);
 }

@@ -51,142 +51,213 @@ std::string YieldText(const flotilla_dds_WorldStatus& st, const Launch& l) {
 
 }  // namespace
 
-// Progress, interrupts, the world's end and early deaths, until the world ends.
-Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& observer,
-              const std::atomic<bool>& interrupted, std::ostream& out, std::ostream& err) {
-  Watched w;
-  const auto started = std::chrono::steady_clock::now();
-  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
-  const bool tty = isatty(STDOUT_FILENO) != 0 && a.format == "text";
-  bool stop_sent = false, clock_ran = false, monitor_said = false;
-  std::optional<std::pair<std::string, std::chrono::steady_clock::time_point>> first_early;
-  std::optional<std::chrono::steady_clock::time_point> stop_at;
-  // A log (not a terminal) gets a line when the yield, its target or the
-  // living robots change, and at least once a minute, so that a run that
-  // is slow to finish still shows it is running.
-  std::tuple<uint32_t, uint32_t, uint32_t> last_line{UINT32_MAX, 0, 0};
-  double last_line_wall = 0;
-  auto world_ended = [&] { return l.world.Of(group, l.remotes).exited; };
-  auto stop = [&] {
-    observer.Stop();
-    l.world.Signal(group, l.remotes, SIGTERM);
-    stop_sent = true;
-    stop_at = std::chrono::steady_clock::now();
-  };
-  for (;;) {
-    for (int i : group.Reap()) {
-      const ProcessGroup::Child& c = group.children()[i];
-      if (i == l.monitor) {
-        spdlog::warn("the dashboard ended ({}); the run goes on", c.signal ? strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string EndText(int signal, int exit_code) {
+  return signal ? std::string("signal ") + strsignal(signal) : "exit " + std::to_string(exit_code);
+}
+
+// One run watched until its world ends, a step at a time: what ended on
+// this host and on the others, the restarts due, a process lost before the
+// start, the progress, and the stop (Ctrl-C, the wall limit).
+class Watcher {
+ public:
+  Watcher(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& observer, const std::atomic<bool>& interrupted,
+          std::ostream& out, std::ostream& err)
+      : a_(a), l_(l), group_(group), observer_(observer), interrupted_(interrupted), out_(out), err_(err),
+        tty_(isatty(STDOUT_FILENO) != 0 && a.format == "text") {}
+
+  Watched Run() {
+    for (;;) {
+      TakeLocalEnds();
+      bool started_more = StartRestartsDue();
+      started_more |= PollRemotes();
+      if (started_more) WriteProcessList(l_, group_);
+      FailAnEarlyStart();
+      if (WorldEnded()) break;
+      Progress(observer_.Poll());
+      StopWhenAsked();
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    if (tty_) out_ << "\n";
+    w_.clock_ran = clock_ran_;
+    SayHowTheWorldEnded();
+    return w_;
+  }
+
+ private:
+  double Wall() const { return std::chrono::duration<double>(Clock::now() - started_).count(); }
+  bool WorldEnded() const { return l_.world.Of(group_, l_.remotes).exited; }
+
+  void Early(const std::string& name) {
+    w_.early.push_back(name);
+    if (!clock_ran_ && !first_early_) first_early_ = {name, Clock::now()};
+  }
+
+  void Stop() {
+    observer_.Stop();
+    l_.world.Signal(group_, l_.remotes, SIGTERM);
+    stop_sent_ = true;
+    stop_at_ = Clock::now();
+  }
+
+  // This host's children that ended: the dashboard (the run goes on), a
+  // remote host's session (its agents gone with it), an agent early.
+  void TakeLocalEnds() {
+    for (int i : group_.Reap()) {
+      const ProcessGroup::Child& c = group_.children()[i];
+      if (i == l_.monitor) {
+        spdlog::warn("the dashboard ended ({}); the run goes on", EndText(c.signal, c.exit_code));
         continue;
       }
-      if (IsSession(l, i)) {
-        // A remote host's session lost: its agents are gone with it.
-        if (world_ended()) continue;
-        w.early.push_back(c.name);
-        spdlog::warn("the ssh session of {} ended mid-run ({}); see {}", c.name,
-                     c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code),
-                     (l.run_dir / (c.name + ".log")).string());
-        if (!clock_ran && !first_early) first_early = {c.name, std::chrono::steady_clock::now()};
+      if (IsSession(l_, i)) {
+        if (WorldEnded()) continue;
+        spdlog::warn("the ssh session of {} ended mid-run ({}); see {}", c.name, EndText(c.signal, c.exit_code),
+                     (l_.run_dir / (c.name + ".log")).string());
+        Early(c.name);
         continue;
       }
       // An agent ends by itself only when the world's clock stops (exit 0).
-      const bool world = !l.world.remote() && i == l.world.child();
-      if (world || world_ended() || (c.signal == 0 && c.exit_code == kExitDone)) continue;
-      w.early.push_back(c.name);
-      spdlog::warn("{} ended early ({})", c.name,
-                   c.signal ? std::string("signal ") + strsignal(c.signal) : "exit " + std::to_string(c.exit_code));
+      const bool world = !l_.world.remote() && i == l_.world.child();
+      if (world || WorldEnded() || (c.signal == 0 && c.exit_code == kExitDone)) continue;
+      spdlog::warn("{} ended early ({})", c.name, EndText(c.signal, c.exit_code));
       // (Scheduled even before the observer has seen the clock run: a death
       // before the start fails the run first, a second after it.)
-      if (l.restarts.Ended(c.name, std::chrono::steady_clock::now())) {
-        spdlog::warn("{} starts again in {:.0f} s, its robots fresh", c.name, l.restarts.wait_s());
+      if (l_.restarts.Ended(c.name, Clock::now())) {
+        spdlog::warn("{} starts again in {:.0f} s, its robots fresh", c.name, l_.restarts.wait_s());
       }
-      if (!clock_ran && !first_early) first_early = {c.name, std::chrono::steady_clock::now()};
+      Early(c.name);
     }
-    bool started_more = false;
-    for (const std::string& name : l.restarts.Due(std::chrono::steady_clock::now())) {
-      if (world_ended()) break;
-      auto r = group.Spawn(name, l.agent_argv.at(name), (l.run_dir / (name + ".log")).string());
+  }
+
+  // --restart fresh: the agents whose time to start again has come.
+  bool StartRestartsDue() {
+    bool started = false;
+    for (const std::string& name : l_.restarts.Due(Clock::now())) {
+      if (WorldEnded()) break;
+      auto r = group_.Spawn(name, l_.agent_argv.at(name), (l_.run_dir / (name + ".log")).string());
       if (!r.ok()) spdlog::error("{} cannot start again: {}", name, r.status().message());
-      started_more = true;
+      started = true;
     }
-    for (RemoteHost& r : l.remotes) {
+    return started;
+  }
+
+  // What every remote host said: its processes' starts and ends.
+  bool PollRemotes() {
+    bool started = false;
+    for (RemoteHost& r : l_.remotes) {
       const size_t before = r.agents().size();
       const bool world_known = r.world() != nullptr;
       for (const HostEvent& e : r.Poll()) {
         if (r.IsRole(e.name)) continue;  // the world's end is the loop's; the monitor's is not a robot's
-        if (world_ended() || (e.signal == 0 && e.exit_code == kExitDone)) continue;
-        w.early.push_back(e.name);
-        spdlog::warn("{} on host {} ended early ({})", e.name, r.name(),
-                     e.signal ? std::string("signal ") + strsignal(e.signal) : "exit " + std::to_string(e.exit_code));
-        if (!clock_ran && !first_early) first_early = {e.name, std::chrono::steady_clock::now()};
+        if (WorldEnded() || (e.signal == 0 && e.exit_code == kExitDone)) continue;
+        spdlog::warn("{} on host {} ended early ({})", e.name, r.name(), EndText(e.signal, e.exit_code));
+        Early(e.name);
       }
-      started_more |= r.agents().size() != before || (r.world() != nullptr) != world_known;
-      if (r.monitor() && r.monitor()->ended && !monitor_said) {
-        monitor_said = true;
+      started |= r.agents().size() != before || (r.world() != nullptr) != world_known;
+      if (r.monitor() && r.monitor()->ended && !monitor_said_) {
+        monitor_said_ = true;
         spdlog::warn("the monitor on host {} ended (exit {}); the run goes on", r.name(), r.monitor()->exit_code);
       }
     }
-    if (started_more) WriteProcessList(l, group);
-    // A process lost before the clock ran: the world would wait for it
-    // until the discovery timeout, so the swarm cannot start; say so now.
-    // (The world's status comes at 5 Hz: a death just after the start is
-    // given a second to show that the clock did run.)
-    if (first_early && !clock_ran && !stop_sent &&
-        std::chrono::steady_clock::now() - first_early->second > std::chrono::seconds(1)) {
-      err << "flotilla run: " << first_early->first << " failed before the run started; see "
-          << (l.run_dir / (first_early->first + ".log")).string() << "\n";
-      w.startup_failed = true;
-      stop();
-    }
-    if (world_ended()) break;
-    const auto st = observer.Poll();
-    if (st && st->state >= bus::kRunning) clock_ran = true;
-    // A stopped world's status is the report's to tell (a world that
-    // refused to start stops without running).
-    if (st && st->state != bus::kStopped) {
-      const std::string state = st->state == bus::kPaused ? "  (paused)" : "";
-      if (tty) {
-        out << "\r  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << YieldText(*st, l)
-            << "  robots " << (st->state == 0 ? st->robots_discovered : st->robots_alive) << "/"
-            << st->robots_expected << (st->state == 0 ? " discovered" : " alive") << "  links " << st->links
-            << "  wall " << static_cast<int>(wall()) << " s" << state << "   " << std::flush;
-      } else if (const auto line = std::make_tuple(st->yield, st->max_yield, st->robots_alive);
-                 a.format == "text" && st->state != bus::kWaiting &&
-                 (line != last_line || wall() - last_line_wall >= 60)) {
-        last_line = line;
-        last_line_wall = wall();
-        out << "  t " << Secs(static_cast<double>(st->sim_time_ns) * 1e-9) << "  yield " << YieldText(*st, l)
-            << "  robots alive " << st->robots_alive << "/" << st->robots_expected << "  links "
-            << st->links << "\n"
-            << std::flush;
-      }
-    }
-    const bool over_time = a.wall_limit_s > 0 && wall() > a.wall_limit_s;
-    if ((interrupted.load() || over_time) && !stop_sent) {
-      w.wall_limited = over_time && !interrupted.load();
-      if (w.wall_limited) err << "flotilla run: the wall-clock limit (" << a.wall_limit_s << " s) passed: stopping\n";
-      stop();
-    }
-    if (stop_at && std::chrono::steady_clock::now() - *stop_at > std::chrono::seconds(10)) {
-      l.world.Signal(group, l.remotes, SIGKILL);  // a world that does not stop
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return started;
   }
-  if (tty) out << "\n";
-  w.clock_ran = clock_ran;
-  const WorldProcess::State world = l.world.Of(group, l.remotes);
-  if (world.session_lost) {
-    const RemoteHost& r = l.remotes[l.world.host()];
-    const fs::path log = l.run_dir / ("host-" + r.name() + ".log");
-    const std::string said = LastLogLine(log);
-    err << "flotilla run: the session with the world's host " << r.name() << " was lost" << (clock_ran ? " mid-run" : "")
-        << (said.empty() ? "" : " (" + said + ")") << "; see " << log.string() << "\n";
-  } else if (world.signal && clock_ran) {
-    err << "flotilla run: the world died mid-run (" << strsignal(world.signal) << "); see "
-        << (l.run_dir / "world.log").string() << (l.world.remote() ? " (sent back by its host)" : "") << "\n";
+
+  // A process lost before the clock ran: the world would wait for it
+  // until the discovery timeout, so the swarm cannot start; say so now.
+  // (The world's status comes at 5 Hz: a death just after the start is
+  // given a second to show that the clock did run.)
+  void FailAnEarlyStart() {
+    if (!first_early_ || clock_ran_ || stop_sent_ || Clock::now() - first_early_->second <= std::chrono::seconds(1)) {
+      return;
+    }
+    err_ << "flotilla run: " << first_early_->first << " failed before the run started; see "
+         << (l_.run_dir / (first_early_->first + ".log")).string() << "\n";
+    w_.startup_failed = true;
+    Stop();
   }
-  return w;
+
+  // A line on a terminal, redrawn; in a log, one when the yield, its target
+  // or the living robots change, and at least once a minute, so that a run
+  // slow to finish still shows it runs. A stopped world's status is the
+  // report's to tell (a world that refused to start stops without running).
+  void Progress(const std::optional<flotilla_dds_WorldStatus>& st) {
+    if (st && st->state >= bus::kRunning) clock_ran_ = true;
+    if (!st || st->state == bus::kStopped) return;
+    const std::string t = Secs(static_cast<double>(st->sim_time_ns) * 1e-9);
+    if (tty_) {
+      out_ << "\r  t " << t << "  yield " << YieldText(*st, l_) << "  robots "
+           << (st->state == 0 ? st->robots_discovered : st->robots_alive) << "/" << st->robots_expected
+           << (st->state == 0 ? " discovered" : " alive") << "  links " << st->links << "  wall "
+           << static_cast<int>(Wall()) << " s" << (st->state == bus::kPaused ? "  (paused)" : "") << "   "
+           << std::flush;
+      return;
+    }
+    const auto line = std::make_tuple(st->yield, st->max_yield, st->robots_alive);
+    if (a_.format != "text" || st->state == bus::kWaiting || (line == last_line_ && Wall() - last_line_wall_ < 60)) {
+      return;
+    }
+    last_line_ = line;
+    last_line_wall_ = Wall();
+    out_ << "  t " << t << "  yield " << YieldText(*st, l_) << "  robots alive " << st->robots_alive << "/"
+         << st->robots_expected << "  links " << st->links << "\n"
+         << std::flush;
+  }
+
+  // Ctrl-C or the wall limit stops the world; one that does not stop within
+  // 10 s is killed.
+  void StopWhenAsked() {
+    const bool over_time = a_.wall_limit_s > 0 && Wall() > a_.wall_limit_s;
+    if ((interrupted_.load() || over_time) && !stop_sent_) {
+      w_.wall_limited = over_time && !interrupted_.load();
+      if (w_.wall_limited) err_ << "flotilla run: the wall-clock limit (" << a_.wall_limit_s << " s) passed: stopping\n";
+      Stop();
+    }
+    if (stop_at_ && Clock::now() - *stop_at_ > std::chrono::seconds(10)) {
+      l_.world.Signal(group_, l_.remotes, SIGKILL);  // a world that does not stop
+    }
+  }
+
+  void SayHowTheWorldEnded() {
+    const WorldProcess::State world = l_.world.Of(group_, l_.remotes);
+    if (world.session_lost) {
+      const RemoteHost& r = l_.remotes[l_.world.host()];
+      const fs::path log = l_.run_dir / ("host-" + r.name() + ".log");
+      const std::string said = LastLogLine(log);
+      err_ << "flotilla run: the session with the world's host " << r.name() << " was lost"
+           << (clock_ran_ ? " mid-run" : "") << (said.empty() ? "" : " (" + said + ")") << "; see " << log.string()
+           << "\n";
+    } else if (world.signal && clock_ran_) {
+      err_ << "flotilla run: the world died mid-run (" << strsignal(world.signal) << "); see "
+           << (l_.run_dir / "world.log").string() << (l_.world.remote() ? " (sent back by its host)" : "") << "\n";
+    }
+  }
+
+  const RunArgs& a_;
+  Launch& l_;
+  ProcessGroup& group_;
+  RunObserver& observer_;
+  const std::atomic<bool>& interrupted_;
+  std::ostream& out_;
+  std::ostream& err_;
+  const bool tty_;
+  const Clock::time_point started_ = Clock::now();
+  Watched w_;
+  bool stop_sent_ = false, clock_ran_ = false, monitor_said_ = false;
+  std::optional<std::pair<std::string, Clock::time_point>> first_early_;
+  std::optional<Clock::time_point> stop_at_;
+  std::tuple<uint32_t, uint32_t, uint32_t> last_line_{UINT32_MAX, 0, 0};
+  double last_line_wall_ = 0;
+};
+
+}  // namespace
+
+// Progress, interrupts, the world's end and early deaths, until the world ends.
+Watched Watch(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& observer,
+              const std::atomic<bool>& interrupted, std::ostream& out, std::ostream& err) {
+  return Watcher(a, l, group, observer, interrupted, out, err).Run();
 }
 
 }  // namespace flotilla::deploy::launch

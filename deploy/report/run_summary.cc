@@ -117,6 +117,86 @@ const char* OutcomeName(int code) {
   return "unknown";
 }
 
+namespace {
+
+// Every agent process's report (agent-K.json), summed: hop samples, link
+// messages, controller counters and latch events, samples refused.
+struct AgentTotals {
+  std::vector<double> hop, err_s, bus_hop;
+  uint64_t sent = 0, delivered = 0, dropped = 0, early = 0, handoffs = 0, relayed = 0;
+  std::map<std::string, uint64_t> controller, latches, refused;
+
+  void Add(const nlohmann::json& aj) {
+    for (double v : aj.value("hop_excess_samples_s", std::vector<double>())) hop.push_back(v);
+    for (double v : aj.value("delay_error_samples_s", std::vector<double>())) err_s.push_back(v);
+    for (double v : aj.value("bus_hop_samples_s", std::vector<double>())) bus_hop.push_back(v);
+    const nlohmann::json m = aj.value("messages", nlohmann::json::object());
+    early += m.value("early", uint64_t{0});
+    handoffs += m.value("handoffs", uint64_t{0});
+    sent += m.value("sent", uint64_t{0});
+    delivered += m.value("delivered", uint64_t{0});
+    dropped += m.value("dropped", uint64_t{0});
+    relayed += m.value("relayed", uint64_t{0});
+    if (aj.contains("controller") && aj["controller"].is_object()) {
+      for (const auto& [k, n] : aj["controller"].items()) {
+        if (n.is_number_unsigned()) controller[k] += n.get<uint64_t>();
+      }
+    }
+    for (const char* k : {"contacts", "releases", "halves"}) latches[k] += aj.value(k, uint64_t{0});
+    if (aj.contains("rejected") && aj["rejected"].is_object()) {
+      for (const auto& [why, n] : aj["rejected"].items()) refused[why] += n.get<uint64_t>();
+    }
+  }
+};
+
+// Every process's end, and the agents' reports read defensively (the
+// summary must come out whatever a process left).
+nlohmann::json ProcessesOf(const RunFacts& f, AgentTotals& totals) {
+  nlohmann::json procs = nlohmann::json::array();
+  std::set<std::string> counted;
+  for (const ProcessEnd& c : f.processes) {
+    nlohmann::json pj = {{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}};
+    if (!c.host.empty()) pj["host"] = c.host;
+    procs.push_back(pj);
+    // A process started again writes the one agent-K.json: count it once.
+    if (c.name.rfind("agent-", 0) != 0 || !counted.insert(c.name).second) continue;
+    auto aj = ReadJson(f.run_dir / (c.name + ".json"));
+    if (!aj || !aj->is_object()) continue;
+    try {
+      totals.Add(*aj);
+    } catch (const nlohmann::json::exception& e) {
+      spdlog::warn("{}.json: {}", c.name, e.what());
+    }
+  }
+  return procs;
+}
+
+// The link: messages, hops beyond the emulated delay, the delay error and
+// whether the factor kept it honest (deploy/report/delay_honesty.h).
+nlohmann::json LinkOf(const RunFacts& f, AgentTotals& t) {  // the samples reordered (quantiles)
+  nlohmann::json link;
+  link["messages"] = {{"sent", t.sent},         {"delivered", t.delivered}, {"dropped", t.dropped},
+                      {"early", t.early},       {"handoffs", t.handoffs},   {"relayed", t.relayed}};
+  if (!t.hop.empty()) {
+    link["hop_excess_wall_s"] = {{"p50", world::Quantile(t.hop, 0.5)}, {"p99", world::Quantile(t.hop, 0.99)}};
+    link["bus_hop_wall_s"] = {{"p50", world::Quantile(t.bus_hop, 0.5)}, {"p99", world::Quantile(t.bus_hop, 0.99)}};
+    link["delay_error_sim_s"] = {{"p50", world::Quantile(t.err_s, 0.5)}, {"p99", world::Quantile(t.err_s, 0.99)}};
+  }
+  link["delay_sim_s"] = {{"smallest", f.smallest_delay_s}, {"mean", f.mean_delay_s}};
+  if (f.virtual_time) {
+    // Every message arrives at the time its sender chose, by construction.
+    link["delay_error_sim_s"] = {{"p50", 0.0}, {"p99", 0.0}};
+    link["delay_honest"] = true;
+  } else if (!t.err_s.empty() && f.smallest_delay_s > 0) {
+    const double p99 = world::Quantile(t.err_s, 0.99);
+    link["delay_honest"] = p99 <= kDelayErrorShare * f.smallest_delay_s;
+    if (auto w = DelayWarning(f.real_time_factor, f.smallest_delay_s, p99, true)) link["delay_warning"] = *w;
+  }
+  return link;
+}
+
+}  // namespace
+
 nlohmann::json Summarize(const RunFacts& f) {
   nlohmann::json sum;
   sum["scenario"] = f.scenario_path;
@@ -134,138 +214,73 @@ nlohmann::json Summarize(const RunFacts& f) {
   sum["wall_s"] = f.wall_s;
   if (!f.dashboard_url.empty()) sum["dashboard"] = f.dashboard_url;
   if (auto wj = ReadJson(f.run_dir / "world.json")) sum["world"] = *wj;
-  std::vector<double> hop, err_s, bus_hop;
-  uint64_t sent = 0, delivered = 0, dropped = 0, early_msgs = 0, handoffs = 0, relayed = 0;
-  // Every process's controller counters and latch events, summed.
-  std::map<std::string, uint64_t> controller, latches;
   // Samples refused on the bus, by who refused them and why.
-  std::map<std::string, uint64_t> refused_by_agents;
   nlohmann::json rejected = nlohmann::json::object();
   if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("rejected")) {
     rejected["world"] = sum["world"]["rejected"];
   }
-  nlohmann::json procs = nlohmann::json::array();
-  std::set<std::string> counted;
-  for (const ProcessEnd& c : f.processes) {
-    nlohmann::json pj = {{"name", c.name}, {"pid", c.pid}, {"exit_code", c.exit_code}, {"signal", c.signal}};
-    if (!c.host.empty()) pj["host"] = c.host;
-    procs.push_back(pj);
-    // A process started again writes the one agent-K.json: count it once.
-    if (c.name.rfind("agent-", 0) != 0 || !counted.insert(c.name).second) continue;
-    auto aj = ReadJson(f.run_dir / (c.name + ".json"));
-    if (!aj || !aj->is_object()) continue;
-    try {
-      for (double v : aj->value("hop_excess_samples_s", std::vector<double>())) hop.push_back(v);
-      for (double v : aj->value("delay_error_samples_s", std::vector<double>())) err_s.push_back(v);
-      for (double v : aj->value("bus_hop_samples_s", std::vector<double>())) bus_hop.push_back(v);
-      const nlohmann::json m = aj->value("messages", nlohmann::json::object());
-      early_msgs += m.value("early", uint64_t{0});
-      handoffs += m.value("handoffs", uint64_t{0});
-      sent += m.value("sent", uint64_t{0});
-      delivered += m.value("delivered", uint64_t{0});
-      dropped += m.value("dropped", uint64_t{0});
-      relayed += m.value("relayed", uint64_t{0});
-      if (aj->contains("controller") && (*aj)["controller"].is_object()) {
-        for (const auto& [k, n] : (*aj)["controller"].items()) {
-          if (n.is_number_unsigned()) controller[k] += n.get<uint64_t>();
-        }
-      }
-      for (const char* k : {"contacts", "releases", "halves"}) latches[k] += aj->value(k, uint64_t{0});
-      if (aj->contains("rejected") && (*aj)["rejected"].is_object()) {
-        for (const auto& [why, n] : (*aj)["rejected"].items()) refused_by_agents[why] += n.get<uint64_t>();
-      }
-    } catch (const nlohmann::json::exception& e) {
-      spdlog::warn("{}.json: {}", c.name, e.what());
-    }
-  }
-  sum["processes"] = procs;
+  AgentTotals totals;
+  sum["processes"] = ProcessesOf(f, totals);
   if (!f.machines.is_null()) sum["hosts"] = f.machines;
-  rejected["agents"] = refused_by_agents;
+  rejected["agents"] = totals.refused;
   sum["rejected"] = rejected;
   sum["ended_early"] = f.early;
-  nlohmann::json link;
-  link["messages"] = {{"sent", sent},         {"delivered", delivered}, {"dropped", dropped},
-                      {"early", early_msgs}, {"handoffs", handoffs},   {"relayed", relayed}};
-  nlohmann::json agents = {{"controller", controller}};
-  for (const auto& [k, n] : latches) agents[k] = n;
+  nlohmann::json agents = {{"controller", totals.controller}};
+  for (const auto& [k, n] : totals.latches) agents[k] = n;
   sum["agents"] = agents;
-  if (!hop.empty()) {
-    link["hop_excess_wall_s"] = {{"p50", world::Quantile(hop, 0.5)}, {"p99", world::Quantile(hop, 0.99)}};
-    link["bus_hop_wall_s"] = {{"p50", world::Quantile(bus_hop, 0.5)}, {"p99", world::Quantile(bus_hop, 0.99)}};
-    link["delay_error_sim_s"] = {{"p50", world::Quantile(err_s, 0.5)}, {"p99", world::Quantile(err_s, 0.99)}};
-  }
-  // Beside the error, the delays it is an error of, and whether the factor
-  // kept it within a tenth of the smallest (deploy/report/delay_honesty.h).
-  link["delay_sim_s"] = {{"smallest", f.smallest_delay_s}, {"mean", f.mean_delay_s}};
   sum["time"] = f.virtual_time ? "virtual" : "real";
   sum["protocol"] = f.locked ? "locked" : "plain";
-  if (f.virtual_time) {
-    // Every message arrives at the time its sender chose, by construction.
-    link["delay_error_sim_s"] = {{"p50", 0.0}, {"p99", 0.0}};
-    link["delay_honest"] = true;
-  } else if (!err_s.empty() && f.smallest_delay_s > 0) {
-    const double p99 = world::Quantile(err_s, 0.99);
-    link["delay_honest"] = p99 <= kDelayErrorShare * f.smallest_delay_s;
-    if (auto w = DelayWarning(f.real_time_factor, f.smallest_delay_s, p99, true)) link["delay_warning"] = *w;
-  }
-  sum["link"] = link;
+  sum["link"] = LinkOf(f, totals);
   sum["poses"] = {{"samples", f.pose_samples}, {"robots", f.pose_robots}};
   if (!f.recording.empty()) sum["recording"] = RecordingSummary(f);
   return sum;
 }
 
-void Report(const nlohmann::json& sum, std::ostream& out) {
-  const int code = sum.value("exit_code", kExitSwarmFailed);
-  const double wall = sum.value("wall_s", 0.0);
-  // Why the world would not start (another run on the domain, a claimed
-  // process): that alone, since nothing ran.
-  if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("conflict")) {
-    out << "flotilla run: the world refused to start (exit " << code << "): "
-        << sum["world"]["conflict"].get<std::string>() << "\n"
-        << "  run folder " << sum.value("run_dir", std::string()) << "\n";
-    return;
+namespace {
+
+// The world's account: the yield, the counts, the faults, the robots lost
+// and back, the processes started again, a lowered target.
+void ReportWorld(const nlohmann::json& wj, double wall, std::ostream& out) {
+  const int target = wj.value("target_yield", 0), most = wj.value("max_yield", 0);
+  out << "  yield " << wj["final_yield"] << "/" << target << (most > target ? " (max " + std::to_string(most) + ")" : "")
+      << " at " << Secs(wj["sim_s"].get<double>()) << " simulated, " << static_cast<int>(wall)
+      << " s wall (robots discovered in " << Secs(wj["discovery_wall_s"].get<double>()) << ")\n"
+      << "  encounters " << wj["encounters"] << ", contacts " << wj["contacts"] << ", links " << wj["links"]
+      << ", unlinks " << wj["unlinks"] << ", rule applications " << wj["applications"] << "\n"
+      << "  faults: wrong structures " << wj["faults"]["wrong_structures"] << ", bonds lost "
+      << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
+      << wj["faults"]["timeout_releases"] << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
+  // A robot given up for dead (perhaps more than once) is lost if it did
+  // not come back as often; otherwise it is back.
+  std::map<int, int> away;
+  for (const nlohmann::json& r : wj["dead_robots"]) ++away[r.get<int>()];
+  std::set<int> returned;
+  for (const nlohmann::json& r : wj["revived_robots"]) {
+    --away[r.get<int>()];
+    returned.insert(r.get<int>());
   }
-  out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
-  if (sum.contains("world") && sum["world"].is_object() && sum["world"].contains("faults")) {
-    const nlohmann::json& wj = sum["world"];
-    const int target = wj.value("target_yield", 0), most = wj.value("max_yield", 0);
-    out << "  yield " << wj["final_yield"] << "/" << target << (most > target ? " (max " + std::to_string(most) + ")" : "")
-        << " at " << Secs(wj["sim_s"].get<double>())
-        << " simulated, " << static_cast<int>(wall) << " s wall (robots discovered in "
-        << Secs(wj["discovery_wall_s"].get<double>()) << ")\n"
-        << "  encounters " << wj["encounters"] << ", contacts " << wj["contacts"] << ", links " << wj["links"]
-        << ", unlinks " << wj["unlinks"] << ", rule applications " << wj["applications"] << "\n"
-        << "  faults: wrong structures " << wj["faults"]["wrong_structures"] << ", bonds lost "
-        << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
-        << wj["faults"]["timeout_releases"] << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
-    // A robot given up for dead (perhaps more than once) is lost if it did
-    // not come back as often; otherwise it is back.
-    std::map<int, int> away;
-    for (const nlohmann::json& r : wj["dead_robots"]) ++away[r.get<int>()];
-    std::set<int> returned;
-    for (const nlohmann::json& r : wj["revived_robots"]) {
-      --away[r.get<int>()];
-      returned.insert(r.get<int>());
-    }
-    std::vector<int> lost, back;
-    for (const auto& [robot, n] : away) {
-      if (n > 0) lost.push_back(robot);
-      else if (returned.count(robot)) back.push_back(robot);
-    }
-    if (!lost.empty()) out << "  robots lost: " << nlohmann::json(lost).dump() << "\n";
-    // Back in the same process: it lived, and only its lease lapsed (its
-    // process stopped or starved by a busy machine, or its host cut off).
-    if (!back.empty()) {
-      out << "  robots given up for dead that came back (a lease missed, not a death: their process lived): "
-          << nlohmann::json(back).dump() << "\n";
-    }
-    if (wj.value("restarted_processes", 0) > 0) {
-      out << "  agent processes started again (their robots fresh): " << wj["restarted_processes"] << "\n";
-    }
-    if (wj.value("target_lowered", false)) {
-      out << "  the target yield was lowered to " << wj["target_yield"] << " (what the living robots allowed)\n";
-    }
+  std::vector<int> lost, back;
+  for (const auto& [robot, n] : away) {
+    if (n > 0) lost.push_back(robot);
+    else if (returned.count(robot)) back.push_back(robot);
   }
+  if (!lost.empty()) out << "  robots lost: " << nlohmann::json(lost).dump() << "\n";
+  // Back in the same process: it lived, and only its lease lapsed (its
+  // process stopped or starved by a busy machine, or its host cut off).
+  if (!back.empty()) {
+    out << "  robots given up for dead that came back (a lease missed, not a death: their process lived): "
+        << nlohmann::json(back).dump() << "\n";
+  }
+  if (wj.value("restarted_processes", 0) > 0) {
+    out << "  agent processes started again (their robots fresh): " << wj["restarted_processes"] << "\n";
+  }
+  if (wj.value("target_lowered", false)) {
+    out << "  the target yield was lowered to " << wj["target_yield"] << " (what the living robots allowed)\n";
+  }
+}
+
+// Samples refused, the link's hops and delay errors, the transactions.
+void ReportBus(const nlohmann::json& sum, std::ostream& out) {
   if (sum.contains("rejected")) {
     auto total = [&](const char* who) {
       uint64_t n = 0;
@@ -302,7 +317,11 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
         << ", busy " << c.value("busy_rejects", 0) << ", latches given up " << c.value("timeout_releases", 0)
         << ", lost in doubt " << c.value("lost_latches", 0) << "\n";
   }
-  if (!sum["ended_early"].empty()) out << "  ended early: " << sum["ended_early"].dump() << "\n";
+}
+
+// The recording and the files the run folder holds (a full disk leaves
+// some out: each file is whole or absent).
+void ReportFiles(const nlohmann::json& sum, std::ostream& out) {
   const std::string dir = sum.value("run_dir", "");
   if (sum.contains("recording")) {
     const nlohmann::json& r = sum["recording"];
@@ -312,7 +331,6 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
     if (r.value("history_from_recording", false)) out << "; the history was rebuilt from it";
     out << ")\n";
   }
-  // Only what is there (a full disk leaves some out: each file is whole or absent).
   const bool history = std::filesystem::exists(dir + "/history.pb"), summary = std::filesystem::exists(dir + "/summary.json");
   if (history && summary) {
     out << "  history " << dir << "/history.pb (flotilla check), summary " << dir << "/summary.json\n";
@@ -322,6 +340,26 @@ void Report(const nlohmann::json& sum, std::ostream& out) {
   } else {
     out << "  not written: history.pb, summary.json\n";
   }
+}
+
+}  // namespace
+
+void Report(const nlohmann::json& sum, std::ostream& out) {
+  const int code = sum.value("exit_code", kExitSwarmFailed);
+  const bool world = sum.contains("world") && sum["world"].is_object();
+  // Why the world would not start (another run on the domain, a claimed
+  // process): that alone, since nothing ran.
+  if (world && sum["world"].contains("conflict")) {
+    out << "flotilla run: the world refused to start (exit " << code << "): "
+        << sum["world"]["conflict"].get<std::string>() << "\n"
+        << "  run folder " << sum.value("run_dir", std::string()) << "\n";
+    return;
+  }
+  out << "flotilla run: " << OutcomeName(code) << " (exit " << code << ")\n";
+  if (world && sum["world"].contains("faults")) ReportWorld(sum["world"], sum.value("wall_s", 0.0), out);
+  ReportBus(sum, out);
+  if (!sum["ended_early"].empty()) out << "  ended early: " << sum["ended_early"].dump() << "\n";
+  ReportFiles(sum, out);
 }
 
 }  // namespace flotilla::deploy

@@ -26,6 +26,45 @@ std::string Seconds(double s) {
   return buf;
 }
 
+// --verify's findings, as `flotilla synth` prints them.
+std::string VerifyText(const synth::VerifyReport& v, double seconds) {
+  std::string out;
+  out += std::string("verify") + (v.async ? (v.locked ? " (asynchronous updates, locked protocol)" : " (asynchronous updates)") : "") + ": " + std::to_string(v.modules) +
+         " modules, " + std::to_string(v.states) + " states, " + std::to_string(v.transitions) + " transitions, " +
+         Seconds(seconds) + "\n";
+  if (!v.complete) out += "  INCOMPLETE: stopped at the state limit; raise --max-states\n";
+  if (v.complete && v.max_yield > 0) {
+    if (v.deadlocked_states == 0) {
+      out += "  maximum yield " + std::to_string(v.max_yield) + " is reachable from every reachable state\n";
+    } else {
+      out += "  DEADLOCK: from " + std::to_string(v.deadlocked_states) + " state(s) the maximum yield " +
+             std::to_string(v.max_yield) + " can no longer be reached, e.g.\n    " + v.example_deadlock + "\n";
+    }
+  }
+  out += std::string("  finished target ") + (v.target_absorbing ? "is absorbing" : "is NOT absorbing") + "\n";
+  if (v.stable_wrong.empty()) {
+    out += "  no stable non-target structure\n";
+  } else {
+    out += "  stable non-target structures (no rule can change them):\n";
+    for (const std::string& s : v.stable_wrong) out += "    " + s + "\n";
+  }
+  if (v.async) {
+    if (v.wrong_shapes.empty()) {
+      out += "  no shape the instant model never forms\n";
+    } else {
+      out += "  WRONG STRUCTURES: shapes the instant model never forms:\n";
+      for (const std::string& s : v.wrong_shapes) out += "    " + s + "\n";
+    }
+    if (!v.trace.empty()) {
+      out += "  shortest trace to a wrong structure (" + std::to_string(v.trace.size() - 1) + " transitions):\n";
+      for (size_t i = 0; i < v.trace.size(); ++i) {
+        out += "    " + (i + 1 < v.trace.size() ? std::to_string(i + 1) + ". " : std::string()) + v.trace[i] + "\n";
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string PaperText(const SynthReport& r) {
@@ -73,42 +112,7 @@ std::string PaperText(const SynthReport& r) {
       for (const std::string& v : *r.invariants) out += "  " + v + "\n";
     }
   }
-  if (r.verify) {
-    const synth::VerifyReport& v = *r.verify;
-    out += std::string("verify") + (v.async ? (v.locked ? " (asynchronous updates, locked protocol)" : " (asynchronous updates)") : "") + ": " + std::to_string(v.modules) +
-           " modules, " + std::to_string(v.states) + " states, " + std::to_string(v.transitions) + " transitions, " +
-           Seconds(r.verify_seconds) + "\n";
-    if (!v.complete) out += "  INCOMPLETE: stopped at the state limit; raise --max-states\n";
-    if (v.complete && v.max_yield > 0) {
-      if (v.deadlocked_states == 0) {
-        out += "  maximum yield " + std::to_string(v.max_yield) + " is reachable from every reachable state\n";
-      } else {
-        out += "  DEADLOCK: from " + std::to_string(v.deadlocked_states) + " state(s) the maximum yield " +
-               std::to_string(v.max_yield) + " can no longer be reached, e.g.\n    " + v.example_deadlock + "\n";
-      }
-    }
-    out += std::string("  finished target ") + (v.target_absorbing ? "is absorbing" : "is NOT absorbing") + "\n";
-    if (v.stable_wrong.empty()) {
-      out += "  no stable non-target structure\n";
-    } else {
-      out += "  stable non-target structures (no rule can change them):\n";
-      for (const std::string& s : v.stable_wrong) out += "    " + s + "\n";
-    }
-    if (v.async) {
-      if (v.wrong_shapes.empty()) {
-        out += "  no shape the instant model never forms\n";
-      } else {
-        out += "  WRONG STRUCTURES: shapes the instant model never forms:\n";
-        for (const std::string& s : v.wrong_shapes) out += "    " + s + "\n";
-      }
-      if (!v.trace.empty()) {
-        out += "  shortest trace to a wrong structure (" + std::to_string(v.trace.size() - 1) + " transitions):\n";
-        for (size_t i = 0; i < v.trace.size(); ++i) {
-          out += "    " + (i + 1 < v.trace.size() ? std::to_string(i + 1) + ". " : std::string()) + v.trace[i] + "\n";
-        }
-      }
-    }
-  }
+  if (r.verify) out += VerifyText(*r.verify, r.verify_seconds);
   return out;
 }
 

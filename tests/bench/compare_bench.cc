@@ -19,7 +19,7 @@
 #include "world/yield_stats.h"
 
 int main(int argc, char** argv) {
-  int runs = 30, domain = 38;
+  int runs = 30, domain = 42;
   std::vector<std::string> factors = {"150", "300"};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--runs")) runs = std::atoi(argv[i + 1]);

@@ -161,7 +161,7 @@ test('a page kept open through the run\'s end shows how it ended, and so does it
   // The page is open before the run starts (a monitor that waits on the
   // domain), so that it sees the whole run, however soon it ends: eight
   // robots, chains of four, built in seconds at 200x.
-  const mon = start(['--domain', '58', '--listen', '127.0.0.1:0'], 'flotilla-monitor');
+  const mon = start(['--domain', '43', '--listen', '127.0.0.1:0'], 'flotilla-monitor');
   const ctx = await browser();
   let replay, run;
   try {
@@ -172,7 +172,7 @@ test('a page kept open through the run\'s end shows how it ended, and so does it
     await page.goto(url);
     await until('the page to say it waits', () => page.evaluate(() =>
       window.flotilla?.connected && window.flotilla.state.run?.state === 'no run'), 15000);
-    run = start(['run', join(here, '../swarm/chain4_8.textproto'), '--out', runDir, '--domain', '58',
+    run = start(['run', join(here, '../swarm/chain4_8.textproto'), '--out', runDir, '--domain', '43',
       '--rtf', '200', '--wall-limit', '120']);
     const end = await run.ended;
     assert.equal(end.code, 0, `the run reaches its target (exit 0):\n${run.output}`);

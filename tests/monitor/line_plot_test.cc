@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -13,11 +12,15 @@
 namespace flotilla::monitor {
 namespace {
 
+// The texts of the labels anchored `anchor` ("end": y ticks; "middle": x
+// ticks and axis titles). (No std::regex: GCC 12's libstdc++ regex trips
+// -Wmaybe-uninitialized in the sanitizer build.)
 std::vector<std::string> Labels(const std::string& svg, const std::string& anchor) {
-  const std::regex label("text-anchor=\"" + anchor + "\">([^<]*)</text>");
+  const std::string open = "text-anchor=\"" + anchor + "\">";
   std::vector<std::string> out;
-  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), label); it != std::sregex_iterator(); ++it) {
-    out.push_back((*it)[1]);
+  for (size_t at = svg.find(open); at != std::string::npos; at = svg.find(open, at)) {
+    at += open.size();
+    out.push_back(svg.substr(at, svg.find("</text>", at) - at));
   }
   return out;
 }
