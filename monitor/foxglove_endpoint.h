@@ -25,7 +25,7 @@
 #include <thread>
 #include <vector>
 
-#include "monitor/web_server.h"
+#include "monitor/foxglove_channel.h"
 
 namespace flotilla::monitor {
 

@@ -21,6 +21,7 @@
 #include <string_view>
 #include <vector>
 
+#include "monitor/foxglove_channel.h"
 #include "monitor/scene.h"
 #include "synth/status.h"
 
@@ -35,15 +36,6 @@ struct WebOptions {
   std::string web_root;         // serve the page from this folder instead (development)
   // Foxglove (/foxglove) is also open to pages of these origins (its web app).
   std::vector<std::string> foxglove_origins = {"https://app.foxglove.dev"};
-};
-
-// A channel the Foxglove endpoint (/foxglove) advertises.
-struct FoxgloveChannel {
-  uint32_t id = 0;
-  std::string topic;
-  std::string encoding = "protobuf";
-  std::string schema_name;
-  std::string schema;  // binary (a FileDescriptorSet); sent base64
 };
 
 struct WebStats {
