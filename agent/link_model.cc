@@ -74,18 +74,43 @@ StatusOr<DelaySpec> ParseDelay(const std::string& text) {
   if (kind == "const" && need(1)) {
     d = {DelaySpec::Kind::kConstant, v[0], 0, {}};
   } else if (kind == "uniform" && need(2)) {
-    if (v[1] < v[0]) return bad("high below low");
     d = {DelaySpec::Kind::kUniform, v[0], v[1], {}};
   } else if (kind == "normal" && need(2)) {
-    if (v[1] < 0) return bad("negative standard deviation");
     d = {DelaySpec::Kind::kNormal, v[0], v[1], {}};
   } else if (kind == "exp" && need(1)) {
     d = {DelaySpec::Kind::kExponential, v[0], 0, {}};
   } else {
     return bad("unknown form");
   }
-  if (d.a < 0) return bad("a delay cannot be negative");
+  if (Status st = CheckDelay(d); !st.ok()) return bad(st.message());
   return d;
+}
+
+Status CheckDelay(const DelaySpec& d) {
+  auto bad = [](const std::string& what) { return Status::InvalidArgument(what); };
+  if (!std::isfinite(d.a) || !std::isfinite(d.b)) return bad("a delay is a finite number of seconds");
+  switch (d.kind) {
+    case DelaySpec::Kind::kConstant:
+    case DelaySpec::Kind::kExponential:
+      if (d.a < 0) return bad("a delay cannot be negative");
+      return Status::Ok();
+    case DelaySpec::Kind::kUniform:
+      if (d.a < 0) return bad("a delay cannot be negative");
+      if (d.b < d.a) return bad("high below low");
+      return Status::Ok();
+    case DelaySpec::Kind::kNormal:
+      if (d.a < 0) return bad("a delay cannot be negative");
+      if (d.b < 0) return bad("negative standard deviation");
+      return Status::Ok();
+    case DelaySpec::Kind::kSamples:
+      if (d.samples.empty()) return bad("no delay samples");
+      for (double v : d.samples) {
+        if (!std::isfinite(v)) return bad("a delay is a finite number of seconds");
+        if (v < 0) return bad("a delay cannot be negative");
+      }
+      return Status::Ok();
+  }
+  return bad("not a kind of delay");
 }
 
 std::vector<double> LinkDirection::Send(double now, Rng& rng) {

@@ -30,6 +30,11 @@ struct DelaySpec {
 // number means const.
 StatusOr<DelaySpec> ParseDelay(const std::string& text);
 
+// Whether a delay is one a link can draw from: finite, no negative delay,
+// high not below low, a standard deviation not negative, samples given.
+// Says what is wrong otherwise (ParseDelay and a run plan's reader use it).
+Status CheckDelay(const DelaySpec& d);
+
 struct LinkOptions {
   DelaySpec delay;          // per hop
   double loss = 0;          // probability a message is lost

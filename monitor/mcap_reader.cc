@@ -179,6 +179,52 @@ void McapReader::Learn(uint8_t op, std::string_view content) {
   }
 }
 
+// A chunk found by the scan: kept and indexed if it parses and its CRC
+// holds, its schemas and channels learnt, its messages counted.
+void McapReader::ScanChunk(uint64_t at, uint64_t len, const std::string& record) {
+  ChunkHead h;
+  mcap::ChunkIndex ix;
+  ix.chunk_start_offset = at;
+  ix.chunk_length = kRecordHead + len;
+  if (!ParseChunk(record, h) || h.uncompressed > kMaxChunk) {
+    ++integrity_.chunks_dropped;
+    return;
+  }
+  ix.message_start_time = h.start;
+  ix.message_end_time = h.end;
+  ix.compression = h.compression;
+  ix.compressed_size = h.records.size();
+  ix.uncompressed_size = h.uncompressed;
+  StatusOr<std::string> records = ChunkRecords(ix);
+  if (!records.ok()) {
+    ++integrity_.chunks_dropped;
+    return;
+  }
+  In in(*records);
+  while (in.ok() && in.left() > 0) {
+    const uint8_t rop = in.U8();
+    const std::string_view content = in.Take(in.U64());
+    if (!in.ok()) break;
+    if (rop == mcap::kSchema || rop == mcap::kChannel) Learn(rop, content);
+    if (rop == mcap::kMessage) CountMessage(content);
+  }
+  chunks_.push_back(std::move(ix));
+  ++stats_.chunk_count;
+}
+
+void McapReader::CountMessage(std::string_view content) {
+  In m(content);
+  const uint16_t ch = m.U16();
+  m.U32();
+  const uint64_t t = m.U64();
+  if (!m.ok()) return;
+  if (stats_.message_count == 0) stats_.message_start_time = stats_.message_end_time = t;
+  stats_.message_start_time = std::min(stats_.message_start_time, t);
+  stats_.message_end_time = std::max(stats_.message_end_time, t);
+  ++stats_.message_count;
+  ++stats_.channel_message_counts[ch];
+}
+
 // Reads the data section record by record: every complete chunk whose CRC
 // holds is kept (and indexed here), the rest is counted as lost.
 void McapReader::Scan() {
@@ -212,50 +258,7 @@ void McapReader::Scan() {
       }
     }
     if (op == mcap::kSchema || op == mcap::kChannel) Learn(op, buf);
-    if (op == mcap::kChunk) {
-      ChunkHead h;
-      mcap::ChunkIndex ix;
-      ix.chunk_start_offset = at;
-      ix.chunk_length = kRecordHead + len;
-      std::string records;
-      bool good = ParseChunk(buf, h) && h.uncompressed <= kMaxChunk;
-      if (good) {
-        ix.message_start_time = h.start;
-        ix.message_end_time = h.end;
-        ix.compression = h.compression;
-        ix.compressed_size = h.records.size();
-        ix.uncompressed_size = h.uncompressed;
-        auto r = ChunkRecords(ix);
-        good = r.ok();
-        if (good) records = std::move(r).value();
-      }
-      if (!good) {
-        ++integrity_.chunks_dropped;
-      } else {
-        // Its schemas and channels, and its messages for the statistics.
-        In in(records);
-        while (in.ok() && in.left() > 0) {
-          const uint8_t rop = in.U8();
-          const std::string_view content = in.Take(in.U64());
-          if (!in.ok()) break;
-          if (rop == mcap::kSchema || rop == mcap::kChannel) Learn(rop, content);
-          if (rop == mcap::kMessage) {
-            In m(content);
-            const uint16_t ch = m.U16();
-            m.U32();
-            const uint64_t t = m.U64();
-            if (!m.ok()) continue;
-            if (stats_.message_count == 0) stats_.message_start_time = stats_.message_end_time = t;
-            stats_.message_start_time = std::min(stats_.message_start_time, t);
-            stats_.message_end_time = std::max(stats_.message_end_time, t);
-            ++stats_.message_count;
-            ++stats_.channel_message_counts[ch];
-          }
-        }
-        chunks_.push_back(std::move(ix));
-        ++stats_.chunk_count;
-      }
-    }
+    if (op == mcap::kChunk) ScanChunk(at, len, buf);
     at += kRecordHead + len;
   }
   stats_.channel_count = static_cast<uint32_t>(channels_.size());

@@ -60,6 +60,8 @@ class McapReader {
   McapReader(std::string path, int fd, uint64_t size);
   Status ReadSummary();  // false-ish (not ok) when there is none to trust
   void Scan();           // the recovery path
+  void ScanChunk(uint64_t at, uint64_t len, const std::string& record);
+  void CountMessage(std::string_view content);  // a message record, into the statistics
   StatusOr<std::string> ChunkRecords(const mcap::ChunkIndex& ix) const;
   void ParseRecords(std::string_view records, bool in_chunk, const Visit* f, bool* stop) const;
   bool Pread(uint64_t at, uint64_t n, std::string& out) const;

@@ -205,90 +205,98 @@ Status McapWriter::Flush() {
   return Status::Ok();
 }
 
+void McapWriter::ChunkIndexRecord(std::string& out, const mcap::ChunkIndex& ix) {
+  std::string c;
+  Out o(c);
+  o.U64(ix.message_start_time);
+  o.U64(ix.message_end_time);
+  o.U64(ix.chunk_start_offset);
+  o.U64(ix.chunk_length);
+  o.U16U64Map(ix.message_index_offsets);
+  o.U64(ix.message_index_length);
+  o.Str(ix.compression);
+  o.U64(ix.compressed_size);
+  o.U64(ix.uncompressed_size);
+  Record(out, mcap::kChunkIndex, c);
+}
+
+void McapWriter::StatisticsRecord(std::string& out) {
+  st_.schema_count = static_cast<uint16_t>(schemas_.size());
+  st_.channel_count = static_cast<uint32_t>(channels_.size());
+  std::string c;
+  Out o(c);
+  o.U64(st_.message_count);
+  o.U16(st_.schema_count);
+  o.U32(st_.channel_count);
+  o.U32(st_.attachment_count);
+  o.U32(st_.metadata_count);
+  o.U32(st_.chunk_count);
+  o.U64(st_.message_start_time);
+  o.U64(st_.message_end_time);
+  o.U16U64Map(st_.channel_message_counts);
+  Record(out, mcap::kStatistics, c);
+}
+
+Status McapWriter::WriteDataEnd() {
+  std::string tail, content;
+  Out d(content);
+  d.U32(data_crc_);
+  Record(tail, mcap::kDataEnd, content);
+  return Emit(tail);
+}
+
+// The summary grouped by opcode, its offsets, the footer and the magic.
+Status McapWriter::WriteSummary() {
+  const uint64_t summary_start = offset_;
+  std::string summary;
+  struct Group {
+    uint8_t op;
+    uint64_t start, length;
+  };
+  std::vector<Group> groups;
+  auto group = [&](uint8_t op, auto&& fill) {
+    const size_t before = summary.size();
+    fill();
+    if (summary.size() > before) groups.push_back({op, summary_start + before, summary.size() - before});
+  };
+  group(mcap::kSchema, [&] {
+    for (const mcap::Schema& s : schemas_) SchemaRecord(summary, s);
+  });
+  group(mcap::kChannel, [&] {
+    for (const mcap::Channel& c : channels_) ChannelRecord(summary, c);
+  });
+  group(mcap::kChunkIndex, [&] {
+    for (const mcap::ChunkIndex& ix : chunk_indexes_) ChunkIndexRecord(summary, ix);
+  });
+  group(mcap::kStatistics, [&] { StatisticsRecord(summary); });
+  const uint64_t offsets_start = summary_start + summary.size();
+  for (const Group& g : groups) {
+    std::string c;
+    Out o(c);
+    o.U8(g.op);
+    o.U64(g.start);
+    o.U64(g.length);
+    Record(summary, mcap::kSummaryOffset, c);
+  }
+  // The footer's CRC covers the summary, the offsets and the footer up to
+  // its own CRC field.
+  std::string footer;
+  Out f(footer);
+  f.U8(mcap::kFooter);
+  f.U64(20);
+  f.U64(summary.empty() ? 0 : summary_start);
+  f.U64(groups.empty() ? 0 : offsets_start);
+  const uint32_t crc = Crc32(Crc32(0, summary), footer);
+  f.U32(crc);
+  return Emit(summary + footer + std::string(mcap::kMagic, 8));
+}
+
 Status McapWriter::Close() {
   if (closed_) return error_;
   closed_ = true;
   Status st = error_.ok() ? EndChunk() : error_;
-  if (st.ok()) {
-    // Data End, then the summary grouped by opcode, its offsets, the footer.
-    std::string tail, content;
-    Out d(content);
-    d.U32(data_crc_);
-    Record(tail, mcap::kDataEnd, content);
-    st = Emit(tail);
-  }
-  if (st.ok()) {
-    const uint64_t summary_start = offset_;
-    std::string summary;
-    struct Group {
-      uint8_t op;
-      uint64_t start, length;
-    };
-    std::vector<Group> groups;
-    auto group = [&](uint8_t op, auto&& fill) {
-      const size_t before = summary.size();
-      fill();
-      if (summary.size() > before) groups.push_back({op, summary_start + before, summary.size() - before});
-    };
-    group(mcap::kSchema, [&] {
-      for (const mcap::Schema& s : schemas_) SchemaRecord(summary, s);
-    });
-    group(mcap::kChannel, [&] {
-      for (const mcap::Channel& c : channels_) ChannelRecord(summary, c);
-    });
-    group(mcap::kChunkIndex, [&] {
-      for (const mcap::ChunkIndex& ix : chunk_indexes_) {
-        std::string c;
-        Out o(c);
-        o.U64(ix.message_start_time);
-        o.U64(ix.message_end_time);
-        o.U64(ix.chunk_start_offset);
-        o.U64(ix.chunk_length);
-        o.U16U64Map(ix.message_index_offsets);
-        o.U64(ix.message_index_length);
-        o.Str(ix.compression);
-        o.U64(ix.compressed_size);
-        o.U64(ix.uncompressed_size);
-        Record(summary, mcap::kChunkIndex, c);
-      }
-    });
-    group(mcap::kStatistics, [&] {
-      st_.schema_count = static_cast<uint16_t>(schemas_.size());
-      st_.channel_count = static_cast<uint32_t>(channels_.size());
-      std::string c;
-      Out o(c);
-      o.U64(st_.message_count);
-      o.U16(st_.schema_count);
-      o.U32(st_.channel_count);
-      o.U32(st_.attachment_count);
-      o.U32(st_.metadata_count);
-      o.U32(st_.chunk_count);
-      o.U64(st_.message_start_time);
-      o.U64(st_.message_end_time);
-      o.U16U64Map(st_.channel_message_counts);
-      Record(summary, mcap::kStatistics, c);
-    });
-    const uint64_t offsets_start = summary_start + summary.size();
-    for (const Group& g : groups) {
-      std::string c;
-      Out o(c);
-      o.U8(g.op);
-      o.U64(g.start);
-      o.U64(g.length);
-      Record(summary, mcap::kSummaryOffset, c);
-    }
-    // The footer's CRC covers the summary, the offsets and the footer up
-    // to its own CRC field.
-    std::string footer;
-    Out f(footer);
-    f.U8(mcap::kFooter);
-    f.U64(20);
-    f.U64(summary.empty() ? 0 : summary_start);
-    f.U64(groups.empty() ? 0 : offsets_start);
-    const uint32_t crc = Crc32(Crc32(0, summary), footer);
-    f.U32(crc);
-    st = Emit(summary + footer + std::string(mcap::kMagic, 8));
-  }
+  if (st.ok()) st = WriteDataEnd();
+  if (st.ok()) st = WriteSummary();
   if (st.ok() && fdatasync(fd_) != 0 && errno != EINVAL) st = Status::DataLoss(path_ + ": " + std::strerror(errno));
   if (::close(fd_) != 0 && st.ok()) st = Status::DataLoss(path_ + ": " + std::strerror(errno));
   fd_ = -1;

@@ -67,6 +67,10 @@ class McapWriter {
   static void Record(std::string& out, uint8_t op, std::string_view content);
   void SchemaRecord(std::string& out, const mcap::Schema& s) const;
   void ChannelRecord(std::string& out, const mcap::Channel& c) const;
+  static void ChunkIndexRecord(std::string& out, const mcap::ChunkIndex& ix);
+  void StatisticsRecord(std::string& out);  // counts the schemas and channels first
+  Status WriteDataEnd();
+  Status WriteSummary();
 
   std::string path_;
   int fd_ = -1;

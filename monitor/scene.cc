@@ -149,6 +149,101 @@ std::string AssembliesJson(const Tracker& t) {
   return json{{"free", free}, {"list", list}}.dump();
 }
 
+// The sub-assembly key of every robot (its component's least member), one
+// pass over the components.
+std::vector<uint32_t> AssemblyKeys(const world::Assemblies& as, int n) {
+  std::vector<uint32_t> key(n, 0);
+  std::vector<char> keyed(n, 0);
+  for (int r = 0; r < n; ++r) {
+    if (keyed[r]) continue;
+    const std::vector<int>& members = as.members(as.component(r));
+    const uint32_t k = static_cast<uint32_t>(*std::min_element(members.begin(), members.end()));
+    for (int v : members) {
+      key[v] = k;
+      keyed[v] = 1;
+    }
+  }
+  return key;
+}
+
+void FillRobots(const Tracker& t, Scene& s) {
+  const int n = t.modules();
+  const world::Assemblies& as = t.assemblies();
+  const std::vector<uint32_t> key = AssemblyKeys(as, n);
+  s.robots.resize(n);
+  for (int r = 0; r < n; ++r) {
+    const RobotView& v = t.robots()[r];
+    SceneRobot& o = s.robots[r];
+    o.label_a = v.label.a;
+    o.label_n = static_cast<uint8_t>(v.label.n);
+    o.latched = v.latched;
+    o.bonded = v.bonded;
+    o.flags = static_cast<uint8_t>((v.seen ? kSeen : 0) | (v.lost ? kLost : 0) | (v.ended ? kEnded : 0) |
+                                   (v.busy ? kBusy : 0) | (v.has_pose ? kHasPose : 0) |
+                                   (as.is_target(as.component(r)) ? kInTarget : 0));
+    o.assembly = key[r];
+    o.committed = v.committed;
+    o.aborted = v.aborted;
+  }
+}
+
+// Poses quantized, int16 over a little more than the tank's radius (0.02 mm
+// a unit at 120 cm); the previous scene's when no new block came.
+void FillPoses(const Tracker& t, const RunDescription& d, const PoseState& poses, const Scene* previous, Scene& s) {
+  const int n = t.modules();
+  s.pose_scale_m = std::max(d.tank_radius_m, 0.01) * 1.25 / 32767.0;
+  s.pose_seq = poses.seq;
+  s.pose_stamp_ns = poses.stamp_ns;
+  if (previous && previous->pose_seq == poses.seq && previous->qx.size() == static_cast<size_t>(n)) {
+    s.qx = previous->qx;
+    s.qy = previous->qy;
+    s.qyaw = previous->qyaw;
+    return;
+  }
+  s.qx.resize(n);
+  s.qy.resize(n);
+  s.qyaw.resize(n);
+  auto q = [&](double x) {
+    return static_cast<int16_t>(std::clamp(std::lround(x / s.pose_scale_m), -32767L, 32767L));
+  };
+  for (int r = 0; r < n; ++r) {
+    const RobotView& v = t.robots()[r];
+    s.qx[r] = q(v.x);
+    s.qy[r] = q(v.y);
+    double turn = v.yaw / (2 * std::numbers::pi);
+    turn -= std::floor(turn);
+    s.qyaw[r] = static_cast<uint16_t>(std::lround(turn * 65536.0) & 0xFFFF);
+  }
+}
+
+// The tables and the layouts: the previous scene's while they are fresh
+// enough (or unchanged), since they are the costly parts to write.
+void FillSlowParts(const Tracker& t, const Scene* previous, int64_t now_ns, Scene& s) {
+  const bool tables_fresh = previous && previous->tables_json &&
+                            (previous->tables_version == t.version() || now_ns - previous->tables_made_ns < kTablesEveryNs);
+  if (tables_fresh) {
+    s.tables_version = previous->tables_version;
+    s.tables_made_ns = previous->tables_made_ns;
+    s.tables_json = previous->tables_json;
+  } else {
+    s.tables_version = t.version();
+    s.tables_made_ns = now_ns;
+    s.tables_json = std::make_shared<const std::string>(TablesJson(t));
+  }
+  const bool layout_fresh = previous && previous->assemblies_json &&
+                            (previous->layout_version == t.layout_version() ||
+                             now_ns - previous->layout_made_ns < kLayoutEveryNs);
+  if (layout_fresh) {
+    s.layout_version = previous->layout_version;
+    s.layout_made_ns = previous->layout_made_ns;
+    s.assemblies_json = previous->assemblies_json;
+  } else {
+    s.layout_version = t.layout_version();
+    s.layout_made_ns = now_ns;
+    s.assemblies_json = std::make_shared<const std::string>(AssembliesJson(t));
+  }
+}
+
 }  // namespace
 
 std::shared_ptr<const Scene> MakeScene(const Tracker& t, const RunDescription& d, const MonitorState& m,
@@ -162,86 +257,10 @@ std::shared_ptr<const Scene> MakeScene(const Tracker& t, const RunDescription& d
   s->sim_t = t.now();
   s->made_ns = now_ns;
   s->spatial = d.spatial;
-  const int n = t.modules();
-  const world::Assemblies& as = t.assemblies();
-  // The sub-assembly keys, one pass over the components.
-  std::vector<uint32_t> key(n, 0);
-  std::vector<char> keyed(n, 0);
-  for (int r = 0; r < n; ++r) {
-    if (keyed[r]) continue;
-    const std::vector<int>& members = as.members(as.component(r));
-    const uint32_t k = static_cast<uint32_t>(*std::min_element(members.begin(), members.end()));
-    for (int v : members) {
-      key[v] = k;
-      keyed[v] = 1;
-    }
-  }
-  s->robots.resize(n);
-  for (int r = 0; r < n; ++r) {
-    const RobotView& v = t.robots()[r];
-    SceneRobot& o = s->robots[r];
-    o.label_a = v.label.a;
-    o.label_n = static_cast<uint8_t>(v.label.n);
-    o.latched = v.latched;
-    o.bonded = v.bonded;
-    o.flags = static_cast<uint8_t>((v.seen ? kSeen : 0) | (v.lost ? kLost : 0) | (v.ended ? kEnded : 0) | (v.busy ? kBusy : 0) |
-                                   (v.has_pose ? kHasPose : 0) | (as.is_target(as.component(r)) ? kInTarget : 0));
-    o.assembly = key[r];
-    o.committed = v.committed;
-    o.aborted = v.aborted;
-  }
-  if (d.spatial) {
-    // int16 over a little more than the tank's radius: 0.02 mm a unit at 120 cm.
-    s->pose_scale_m = std::max(d.tank_radius_m, 0.01) * 1.25 / 32767.0;
-    s->pose_seq = poses.seq;
-    s->pose_stamp_ns = poses.stamp_ns;
-    if (previous && previous->pose_seq == poses.seq && previous->qx.size() == static_cast<size_t>(n)) {
-      s->qx = previous->qx;
-      s->qy = previous->qy;
-      s->qyaw = previous->qyaw;
-    } else {
-      s->qx.resize(n);
-      s->qy.resize(n);
-      s->qyaw.resize(n);
-      for (int r = 0; r < n; ++r) {
-        const RobotView& v = t.robots()[r];
-        auto q = [&](double x) {
-          return static_cast<int16_t>(std::clamp(std::lround(x / s->pose_scale_m), -32767L, 32767L));
-        };
-        s->qx[r] = q(v.x);
-        s->qy[r] = q(v.y);
-        double turn = v.yaw / (2 * std::numbers::pi);
-        turn -= std::floor(turn);
-        s->qyaw[r] = static_cast<uint16_t>(std::lround(turn * 65536.0) & 0xFFFF);
-      }
-    }
-  }
+  FillRobots(t, *s);
+  if (d.spatial) FillPoses(t, d, poses, previous, *s);
   s->run_json = RunJson(t, m);
-  // The tables and the layouts: the previous scene's while they are fresh
-  // enough (or unchanged).
-  const bool tables_fresh = previous && previous->tables_json &&
-                            (previous->tables_version == t.version() || now_ns - previous->tables_made_ns < kTablesEveryNs);
-  if (tables_fresh) {
-    s->tables_version = previous->tables_version;
-    s->tables_made_ns = previous->tables_made_ns;
-    s->tables_json = previous->tables_json;
-  } else {
-    s->tables_version = t.version();
-    s->tables_made_ns = now_ns;
-    s->tables_json = std::make_shared<const std::string>(TablesJson(t));
-  }
-  const bool layout_fresh = previous && previous->assemblies_json &&
-                            (previous->layout_version == t.layout_version() ||
-                             now_ns - previous->layout_made_ns < kLayoutEveryNs);
-  if (layout_fresh) {
-    s->layout_version = previous->layout_version;
-    s->layout_made_ns = previous->layout_made_ns;
-    s->assemblies_json = previous->assemblies_json;
-  } else {
-    s->layout_version = t.layout_version();
-    s->layout_made_ns = now_ns;
-    s->assemblies_json = std::make_shared<const std::string>(AssembliesJson(t));
-  }
+  FillSlowParts(t, previous, now_ns, *s);
   s->timeline = t.yield_timeline();
   s->faults.assign(t.faults().begin(), t.faults().end());
   return s;

@@ -64,6 +64,29 @@ class Explorer {
     rep.max_yield = o_.modules / t_.size();
     rep.async = async_;
     rep.locked = locked_;
+    if (Status st = Explore(rep); !st.ok()) return st;
+    rep.states = states_.size();
+    rep.transitions = edges_.size();
+    const std::vector<int> yield = Classify(rep);
+    if (rep.complete && rep.max_yield > 0) FindDeadlocks(yield, rep);
+    return rep;
+  }
+
+  // Every shape (unlabelled) of more than one module in the states found.
+  std::set<ShapeId> Shapes() const {
+    std::set<ShapeId> out;
+    std::set<std::string> keys;
+    for (const State& s : states_) {
+      for (size_t c = 0; c < s.comps.size(); ++c) {
+        if (s.comps[c].size() > 1 && keys.insert(s.keys[c]).second) out.insert(ShapeIdOf(StructOf(s.comps[c])));
+      }
+    }
+    return out;
+  }
+
+ private:
+  // Breadth first from the isolated modules, up to max_states.
+  Status Explore(VerifyReport& rep) {
     State init;
     for (int i = 0; i < o_.modules; ++i) init.comps.push_back({{Label{}}, {}});
     Normalize(init);
@@ -80,12 +103,13 @@ class Explorer {
       for (auto& [ns, move] : next) targets.insert(Intern(std::move(ns), static_cast<int>(s), move));
       for (int id : targets) edges_.push_back({static_cast<int>(s), id});
     }
-    rep.states = states_.size();
-    rep.transitions = edges_.size();
+    return Status::Ok();
+  }
 
-    // Yield, stable wrong structures, absorbing targets; asynchronously,
-    // shapes the instant model never forms, and the way to the first wrong
-    // structure (states are numbered in breadth-first order).
+  // Every state's yield; stable wrong structures and absorbing targets;
+  // asynchronously, shapes the instant model never forms, and the way to
+  // the first wrong structure (states are numbered in breadth-first order).
+  std::vector<int> Classify(VerifyReport& rep) {
     std::vector<int> yield(states_.size(), 0);
     std::set<std::string> wrong_seen;
     std::set<ShapeId> shapes_seen;
@@ -114,48 +138,38 @@ class Explorer {
       }
     }
     if (async_ && first_wrong >= 0) rep.trace = Trace(first_wrong);
-    if (rep.complete && rep.max_yield > 0) {
-      std::vector<std::vector<int>> back(states_.size());
-      for (auto [from, to] : edges_) back[to].push_back(from);
-      std::vector<char> good(states_.size(), 0);
-      std::deque<int> queue;
-      for (size_t s = 0; s < states_.size(); ++s) {
-        if (yield[s] == rep.max_yield) {
-          good[s] = 1;
-          queue.push_back(static_cast<int>(s));
-        }
-      }
-      while (!queue.empty()) {
-        const int s = queue.front();
-        queue.pop_front();
-        for (int p : back[s]) {
-          if (!good[p]) {
-            good[p] = 1;
-            queue.push_back(p);
-          }
-        }
-      }
-      for (size_t s = 0; s < states_.size(); ++s) {
-        if (good[s]) continue;
-        if (rep.deadlocked_states++ == 0) rep.example_deadlock = DescribeState(states_[s]);
-      }
-    }
-    return rep;
+    return yield;
   }
 
-  // Every shape (unlabelled) of more than one module in the states found.
-  std::set<ShapeId> Shapes() const {
-    std::set<ShapeId> out;
-    std::set<std::string> keys;
-    for (const State& s : states_) {
-      for (size_t c = 0; c < s.comps.size(); ++c) {
-        if (s.comps[c].size() > 1 && keys.insert(s.keys[c]).second) out.insert(ShapeIdOf(StructOf(s.comps[c])));
+  // States from which no path reaches the maximum yield (backwards from the
+  // states at it).
+  void FindDeadlocks(const std::vector<int>& yield, VerifyReport& rep) const {
+    std::vector<std::vector<int>> back(states_.size());
+    for (auto [from, to] : edges_) back[to].push_back(from);
+    std::vector<char> good(states_.size(), 0);
+    std::deque<int> queue;
+    for (size_t s = 0; s < states_.size(); ++s) {
+      if (yield[s] == rep.max_yield) {
+        good[s] = 1;
+        queue.push_back(static_cast<int>(s));
       }
     }
-    return out;
+    while (!queue.empty()) {
+      const int s = queue.front();
+      queue.pop_front();
+      for (int p : back[s]) {
+        if (!good[p]) {
+          good[p] = 1;
+          queue.push_back(p);
+        }
+      }
+    }
+    for (size_t s = 0; s < states_.size(); ++s) {
+      if (good[s]) continue;
+      if (rep.deadlocked_states++ == 0) rep.example_deadlock = DescribeState(states_[s]);
+    }
   }
 
- private:
   Structure StructOf(const Comp& c) const { return {n_, c.size(), c.bonds}; }
 
   // No update rule matches a bond of it: nothing is in flight.

@@ -58,14 +58,9 @@ class World {
 
   AgentRunResult Run(const std::atomic<bool>* stop) {
     AgentRunResult r;
-    const int max_yield = o_.modules / target_.size();
-    const uint64_t every = o_.sample_every == 0 ? o_.steps : o_.sample_every;
-    const Assemblies& as = table_.assemblies();
-    r.run.yield.push_back(static_cast<uint16_t>(as.yield()));
+    r.run.yield.push_back(static_cast<uint16_t>(table_.assemblies().yield()));
     r.sample_time_s.push_back(0);
     Push(Make(Event::kEncounter, env_->next_time()));
-    uint64_t encounters = 0;
-    std::vector<Touch> touches;
     if (o_.trace) {
       for (int i = 0; i < o_.modules; ++i) Trace(i);
     }
@@ -79,53 +74,89 @@ class World {
       }
       now_ = e.t;
       if (o_.trace && now_ >= next_tick) {
-        Tick(encounters);
+        Tick(encounters_);
         next_tick = now_ + std::max(1e-3, o_.trace->every_s());
       }
-      if (e.type == Event::kEncounter) {
-        if (encounters >= o_.steps) break;
-        if (stop && (encounters & 1023) == 0 && stop->load(std::memory_order_relaxed)) {
+      if (!Dispatch(e, stop, r)) break;
+      if (NoteYield(r)) break;
+    }
+    Finish(r);
+    return r;
+  }
+
+ private:
+  // One event; false when the run is over (steps spent, or stopped).
+  bool Dispatch(const Event& e, const std::atomic<bool>* stop, AgentRunResult& r) {
+    switch (e.type) {
+      case Event::kEncounter: {
+        if (encounters_ >= o_.steps) return false;
+        if (stop && (encounters_ & 1023) == 0 && stop->load(std::memory_order_relaxed)) {
           r.run.interrupted = true;
-          break;
+          return false;
         }
-        touches.clear();
-        if (env_->Step(table_, touches)) ++encounters;
-        if (touches.empty()) ++r.run.null_steps;
-        for (const Touch& t : touches) {
-          if (table_.CanOpen(t.a, t.sa, t.b, t.sb)) OpenContact(t);
-        }
-        Push(Make(Event::kEncounter, env_->next_time()));
-        if (encounters % every == 0) {
-          r.run.yield.push_back(static_cast<uint16_t>(as.yield()));
-          r.sample_time_s.push_back(now_);
-        }
-      } else if (e.type == Event::kDeliver) {
+        Encounter(r);
+        return true;
+      }
+      case Event::kDeliver: {
         const LatchTable::Latch* L = table_.At(e.robot, e.slot);
-        if (L && L->id == e.id) Handle(e.robot, [&](agent::Controller& c, agent::Effects& out) {
-            c.OnMessage(e.slot, e.msg, out);
-          });
-      } else if (e.type == Event::kTimer) {
+        if (L && L->id == e.id) {
+          Handle(e.robot, [&](agent::Controller& c, agent::Effects& out) { c.OnMessage(e.slot, e.msg, out); });
+        }
+        return true;
+      }
+      case Event::kTimer:
         Handle(e.robot, [&](agent::Controller& c, agent::Effects& out) { c.OnTimer(e.id, out); });
-      } else if (e.type == Event::kLatchDeadline) {
+        return true;
+      case Event::kLatchDeadline: {
         const LatchTable::Latch* L = table_.Find(e.id);
         if (L && !L->bonded) {
           ++timeout_releases_;
           ReleaseLatch(e.id, false);
         }
+        return true;
       }
-      const int y = as.yield();
-      if (y > 0 && r.first_target_time_s < 0) {
-        r.first_target_time_s = now_;
-        r.run.first_target_step = static_cast<int64_t>(encounters);
-      }
-      if (max_yield > 0 && y == max_yield && r.max_yield_time_s < 0) {
-        r.max_yield_time_s = now_;
-        r.run.max_yield_step = static_cast<int64_t>(encounters);
-        r.run.links_at_max_yield = static_cast<int64_t>(table_.links());
-      }
-      if (o_.stop_at_yield > 0 && y >= o_.stop_at_yield) break;
     }
-    r.run.steps = encounters;
+    return true;
+  }
+
+  // The environment's next step: contacts opened where latches may, the
+  // next encounter scheduled, the yield sampled.
+  void Encounter(AgentRunResult& r) {
+    touches_.clear();
+    if (env_->Step(table_, touches_)) ++encounters_;
+    if (touches_.empty()) ++r.run.null_steps;
+    for (const Touch& t : touches_) {
+      if (table_.CanOpen(t.a, t.sa, t.b, t.sb)) OpenContact(t);
+    }
+    Push(Make(Event::kEncounter, env_->next_time()));
+    const uint64_t every = o_.sample_every == 0 ? o_.steps : o_.sample_every;
+    if (encounters_ % every == 0) {
+      r.run.yield.push_back(static_cast<uint16_t>(table_.assemblies().yield()));
+      r.sample_time_s.push_back(now_);
+    }
+  }
+
+  // The first target and the maximum yield, when they come; true when the
+  // run stops at this yield.
+  bool NoteYield(AgentRunResult& r) {
+    const int max_yield = o_.modules / target_.size();
+    const int y = table_.assemblies().yield();
+    if (y > 0 && r.first_target_time_s < 0) {
+      r.first_target_time_s = now_;
+      r.run.first_target_step = static_cast<int64_t>(encounters_);
+    }
+    if (max_yield > 0 && y == max_yield && r.max_yield_time_s < 0) {
+      r.max_yield_time_s = now_;
+      r.run.max_yield_step = static_cast<int64_t>(encounters_);
+      r.run.links_at_max_yield = static_cast<int64_t>(table_.links());
+    }
+    return o_.stop_at_yield > 0 && y >= o_.stop_at_yield;
+  }
+
+  // The run's counters, its faults and its history.
+  void Finish(AgentRunResult& r) {
+    const Assemblies& as = table_.assemblies();
+    r.run.steps = encounters_;
     r.run.final_yield = as.yield();
     r.run.counters.links = table_.links();
     r.run.counters.unlinks = table_.unlinks();
@@ -145,13 +176,11 @@ class World {
       f.timeout_releases += c.counters().timeout_releases;
       f.lost_latches += c.counters().lost_latches;
     }
-    if (o_.trace) Tick(encounters);
+    if (o_.trace) Tick(encounters_);
     r.history = recorder_.TakeHistory();
     r.history.end_time_s = now_;
-    return r;
   }
 
- private:
   // The emulated link of one latch, both directions.
   struct Link {
     agent::LinkDirection ab, ba;
@@ -293,6 +322,8 @@ class World {
   std::priority_queue<Event, std::vector<Event>, std::greater<Event>> queue_;
   uint64_t seq_ = 0;
   double now_ = 0;
+  uint64_t encounters_ = 0;
+  std::vector<Touch> touches_;  // reused from step to step
   uint64_t timeout_releases_ = 0, messages_ = 0;
   std::vector<Pose> poses_;  // for the trace
 };

@@ -16,6 +16,43 @@ uint32_t NewRunId() {
   return id;
 }
 
+namespace {
+
+pb::DelayModel DelayToProto(const agent::DelaySpec& d) {
+  pb::DelayModel m;
+  switch (d.kind) {
+    case agent::DelaySpec::Kind::kConstant: m.set_kind(pb::DelayModel::CONSTANT); break;
+    case agent::DelaySpec::Kind::kUniform: m.set_kind(pb::DelayModel::UNIFORM); break;
+    case agent::DelaySpec::Kind::kNormal: m.set_kind(pb::DelayModel::NORMAL); break;
+    case agent::DelaySpec::Kind::kExponential: m.set_kind(pb::DelayModel::EXPONENTIAL); break;
+    case agent::DelaySpec::Kind::kSamples: m.set_kind(pb::DelayModel::SAMPLES); break;
+  }
+  m.set_a(d.a);
+  m.set_b(d.b);
+  for (double v : d.samples) m.add_samples(v);
+  return m;
+}
+
+// The plan's delay, checked as a delay the scenario gave would be.
+StatusOr<agent::DelaySpec> DelayFromProto(const pb::DelayModel& m) {
+  agent::DelaySpec d;
+  switch (m.kind()) {
+    case pb::DelayModel::CONSTANT: d.kind = agent::DelaySpec::Kind::kConstant; break;
+    case pb::DelayModel::UNIFORM: d.kind = agent::DelaySpec::Kind::kUniform; break;
+    case pb::DelayModel::NORMAL: d.kind = agent::DelaySpec::Kind::kNormal; break;
+    case pb::DelayModel::EXPONENTIAL: d.kind = agent::DelaySpec::Kind::kExponential; break;
+    case pb::DelayModel::SAMPLES: d.kind = agent::DelaySpec::Kind::kSamples; break;
+    default: return Status::InvalidArgument("kind " + std::to_string(m.kind()) + " is not a kind of delay");
+  }
+  d.a = m.a();
+  d.b = m.b();
+  d.samples.assign(m.samples().begin(), m.samples().end());
+  if (Status st = agent::CheckDelay(d); !st.ok()) return st;
+  return d;
+}
+
+}  // namespace
+
 pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, const std::string& run_dir) {
   pb::RunPlan p;
   p.set_run_id(run_id);
@@ -26,20 +63,8 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   p.set_real_time_factor(s.swarm.real_time_factor);
   p.set_robots_per_process(static_cast<uint32_t>(s.swarm.robots_per_process));
   p.set_encounter_rate_hz(s.agent.encounter_rate_hz);
+  *p.mutable_link_delay() = DelayToProto(s.agent.link.delay);
   pb::Link* l = p.mutable_link();
-  const agent::DelaySpec& d = s.agent.link.delay;
-  switch (d.kind) {
-    case agent::DelaySpec::Kind::kConstant: l->set_delay("const:" + std::to_string(d.a)); break;
-    case agent::DelaySpec::Kind::kUniform: l->set_delay("uniform:" + std::to_string(d.a) + "," + std::to_string(d.b)); break;
-    case agent::DelaySpec::Kind::kNormal: l->set_delay("normal:" + std::to_string(d.a) + "," + std::to_string(d.b)); break;
-    case agent::DelaySpec::Kind::kExponential: l->set_delay("exp:" + std::to_string(d.a)); break;
-    case agent::DelaySpec::Kind::kSamples: {
-      std::string text = "samples-inline:";
-      for (size_t i = 0; i < d.samples.size(); ++i) text += (i ? "," : "") + std::to_string(d.samples[i]);
-      l->set_delay(text);
-      break;
-    }
-  }
   l->set_loss(s.agent.link.loss);
   l->set_duplication(s.agent.link.duplication);
   l->set_reordering(s.agent.link.reordering);
@@ -66,31 +91,6 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   return p;
 }
 
-namespace {
-
-// "samples-inline:0.1,0.2" (what a plan carries for a samples file) or any ParseDelay text.
-StatusOr<agent::DelaySpec> PlanDelay(const std::string& text) {
-  const std::string inline_prefix = "samples-inline:";
-  if (text.rfind(inline_prefix, 0) != 0) return agent::ParseDelay(text);
-  agent::DelaySpec d;
-  d.kind = agent::DelaySpec::Kind::kSamples;
-  std::string rest = text.substr(inline_prefix.size());
-  size_t pos = 0;
-  while (pos <= rest.size()) {
-    const size_t comma = rest.find(',', pos);
-    const std::string item = rest.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
-    try {
-      d.samples.push_back(std::stod(item));
-    } catch (...) {
-      return Status::InvalidArgument("bad delay sample \"" + item + "\"");
-    }
-    if (comma == std::string::npos) break;
-    pos = comma + 1;
-  }
-  return d;
-}
-
-}  // namespace
 
 StatusOr<LoadedPlan> LoadRunPlan(const std::string& path) {
   auto parsed = LoadTextproto<pb::RunPlan>(path);
@@ -156,8 +156,11 @@ StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map
   if (p.stop().target_yield() > p.modules()) return bad("stop", "the target yield exceeds the robots");
   if (p.observers() > 16) return bad("observers", "at most 16 monitors start with a run");
   if (p.domain_id() > 232) return bad("domain_id", "a DDS domain id lies in 0..232");
-  auto d = PlanDelay(p.link().delay().empty() ? "0" : p.link().delay());
-  if (!d.ok()) return d.status().WithPrefix(map.At("link"));
+  if (!p.link().delay().empty()) {
+    return bad("link", "a run plan carries its delay typed, in link_delay, not as text");
+  }
+  auto d = DelayFromProto(p.link_delay());
+  if (!d.ok()) return d.status().WithPrefix(map.At("link_delay"));
   plan.link.delay = *d;
   plan.link.loss = p.link().loss();
   plan.link.duplication = p.link().duplication();

@@ -60,16 +60,7 @@ class SetupLoader {
   // The target (a flag, inline, or a file named by the scenario; a ruleset
   // file carries its own, used when no other is given) and the rulesets.
   Status Rulesets(SimSetup& setup) const {
-    std::optional<StatusOr<synth::Target>> target;
-    if (ov_.target) {
-      target = *ov_.target;
-    } else if (!ov_.target_path.empty()) {
-      target = LoadTarget(ov_.target_path);
-    } else if (sc_.has_target()) {
-      target = TargetFromProto(sc_.target(), map_.Nested("target"));
-    } else if (!sc_.target_file().empty()) {
-      target = LoadTarget(Resolve(path_, sc_.target_file()));
-    }
+    std::optional<StatusOr<synth::Target>> target = ChosenTarget();
     if (target && !target->ok()) return target->status();
 
     // The rulesets: a file, a list to compare, or one synthesis.
@@ -90,40 +81,65 @@ class SetupLoader {
         return Status::InvalidArgument((path_.empty() ? std::string("flotilla sim") : path_) +
                                        ": no target: give --target FILE, or target_file or target in the scenario");
       }
-      const synth::Target& t = **target;
-      auto add = [&](const std::string& algo, int smax, const std::string& where) -> Status {
-        auto r = Synthesized(t, algo, smax, where);
-        if (!r.ok()) return r.status();
-        setup.rulesets.push_back(std::move(r).value());
-        return Status::Ok();
-      };
-      if (!ov_.compare.empty()) {
-        for (const std::string& a : ov_.compare) {
-          if (Status st = add(a, ov_.smax.value_or(synth::SynthOptions{}.smax), "--compare"); !st.ok()) return st;
-        }
-      } else if (!ov_.algorithm && sc_.compare_size() > 0) {
-        for (int i = 0; i < sc_.compare_size(); ++i) {
-          const pb::Synthesis& c = sc_.compare(i);
-          const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : synth::SynthOptions{}.smax);
-          if (Status st = add(c.algorithm().empty() ? "rgs" : c.algorithm(), smax, map_.At("compare", i)); !st.ok()) {
-            return st;
-          }
-        }
-      } else {
-        const pb::Synthesis& c = sc_.synthesis();
-        const std::string algo = ov_.algorithm.value_or(c.algorithm().empty() ? "rgs" : c.algorithm());
-        const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : synth::SynthOptions{}.smax);
-        if (Status st = add(algo, smax, ov_.algorithm ? std::string("--algo") : map_.At("synthesis")); !st.ok())
-          return st;
-      }
+      if (Status st = Synthesize(**target, setup); !st.ok()) return st;
     }
     setup.target = std::move(*target).value();
-    {
-      synth::Synthesis syn;
-      syn.ruleset = setup.rulesets.front().ruleset;
-      setup.ruleset_proto = RulesetToProto(syn, setup.target, /*canonical=*/false);
-      setup.ruleset_proto.set_algorithm(setup.rulesets.front().name);
+    synth::Synthesis syn;
+    syn.ruleset = setup.rulesets.front().ruleset;
+    setup.ruleset_proto = RulesetToProto(syn, setup.target, /*canonical=*/false);
+    setup.ruleset_proto.set_algorithm(setup.rulesets.front().name);
+    if (Status st = CheckRulesets(setup); !st.ok()) return st;
+    // A ruleset from a file (perhaps edited by hand) is checked; synthesized
+    // ones hold the invariants by construction (flotilla synth --check).
+    if (!ov_.ruleset && !ruleset_path.empty()) {
+      setup.warnings = RulesetWarnings(setup.rulesets.front().ruleset, setup.target, ruleset_path);
     }
+    return Status::Ok();
+  }
+
+  // The target a flag or the scenario names, if any.
+  std::optional<StatusOr<synth::Target>> ChosenTarget() const {
+    if (ov_.target) return StatusOr<synth::Target>(*ov_.target);
+    if (!ov_.target_path.empty()) return LoadTarget(ov_.target_path);
+    if (sc_.has_target()) return TargetFromProto(sc_.target(), map_.Nested("target"));
+    if (!sc_.target_file().empty()) return LoadTarget(Resolve(path_, sc_.target_file()));
+    return std::nullopt;
+  }
+
+  // The rulesets synthesized for the target: --compare's, the scenario's
+  // compare list, or its one synthesis (--algo and --smax over it).
+  Status Synthesize(const synth::Target& t, SimSetup& setup) const {
+    auto add = [&](const std::string& algo, int smax, const std::string& where) -> Status {
+      auto r = Synthesized(t, algo, smax, where);
+      if (!r.ok()) return r.status();
+      setup.rulesets.push_back(std::move(r).value());
+      return Status::Ok();
+    };
+    const int default_smax = synth::SynthOptions{}.smax;
+    if (!ov_.compare.empty()) {
+      for (const std::string& a : ov_.compare) {
+        if (Status st = add(a, ov_.smax.value_or(default_smax), "--compare"); !st.ok()) return st;
+      }
+      return Status::Ok();
+    }
+    if (!ov_.algorithm && sc_.compare_size() > 0) {
+      for (int i = 0; i < sc_.compare_size(); ++i) {
+        const pb::Synthesis& c = sc_.compare(i);
+        const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : default_smax);
+        if (Status st = add(c.algorithm().empty() ? "rgs" : c.algorithm(), smax, map_.At("compare", i)); !st.ok()) {
+          return st;
+        }
+      }
+      return Status::Ok();
+    }
+    const pb::Synthesis& c = sc_.synthesis();
+    const std::string algo = ov_.algorithm.value_or(c.algorithm().empty() ? "rgs" : c.algorithm());
+    const int smax = ov_.smax.value_or(c.smax() ? static_cast<int>(c.smax()) : default_smax);
+    return add(algo, smax, ov_.algorithm ? std::string("--algo") : map_.At("synthesis"));
+  }
+
+  // The microscopic model needs connectors, and every ruleset the target's.
+  static Status CheckRulesets(const SimSetup& setup) {
     if (setup.target.abstract()) {
       return Status::InvalidArgument("the microscopic model needs modules with connectors, not an abstract target");
     }
@@ -132,11 +148,6 @@ class SetupLoader {
         return Status::InvalidArgument("ruleset " + r.name + " is for N = " + std::to_string(r.ruleset.connectors()) +
                                        " but the target has N = " + std::to_string(setup.target.connectors()));
       }
-    }
-    // A ruleset from a file (perhaps edited by hand) is checked; synthesized
-    // ones hold the invariants by construction (flotilla synth --check).
-    if (!ov_.ruleset && !ruleset_path.empty()) {
-      setup.warnings = RulesetWarnings(setup.rulesets.front().ruleset, setup.target, ruleset_path);
     }
     return Status::Ok();
   }

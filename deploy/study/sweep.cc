@@ -1,12 +1,20 @@
 #include "deploy/study/sweep.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
 namespace flotilla::deploy {
 
 namespace {
+
+// The shortest text that reads back as exactly v.
+std::string Exact(double v) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return ec == std::errc() ? std::string(buf, end) : std::to_string(v);
+}
 
 // Every key a sweep may take, once: what it sets and what it must be.
 struct SweepKey {
@@ -17,7 +25,7 @@ struct SweepKey {
 };
 
 constexpr SweepKey kKeys[] = {
-    {"link.delay", false, false, [](double v, SimOverrides& o) { o.link_delay = "const:" + std::to_string(v); }},
+    {"link.delay", false, false, [](double v, SimOverrides& o) { o.link_delay = "const:" + Exact(v); }},
     {"link.loss", true, false, [](double v, SimOverrides& o) { o.loss = v; }},
     {"link.duplication", true, false, [](double v, SimOverrides& o) { o.duplication = v; }},
     {"link.reordering", true, false, [](double v, SimOverrides& o) { o.reordering = v; }},

@@ -34,6 +34,10 @@ TEST(DelayTest, RejectsBadForms) {
     }
   }
   EXPECT_EQ(ParseDelay("samples:/nonexistent").status().code(), Status::Code::kNotFound);
+  // Not a number a link can wait for.
+  for (const char* bad : {"const:nan", "const:inf", "uniform:0,inf", "normal:0.1,nan", "exp:-inf"}) {
+    EXPECT_FALSE(ParseDelay(bad).ok()) << bad;
+  }
 }
 
 TEST(DelayTest, SamplesFromAFile) {

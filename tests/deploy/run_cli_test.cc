@@ -190,4 +190,32 @@ TEST(RunPlanTest, RoundTripsThroughTheRunFolder) {
   EXPECT_NE(b.status().message().find(bad), std::string::npos) << b.status().message();
 }
 
+// The delay goes from the scenario to the agents typed: no digit is lost on
+// the way, and a plan's delay is checked as a scenario's would be.
+TEST(RunPlanTest, CarriesTheDelayExactly) {
+  flotilla::deploy::SimOverrides ov;
+  ov.link_delay = "normal:0.123456789012345,1e-9";
+  auto setup = flotilla::deploy::LoadSimSetup(Source("deploy/scenarios/swarm_chain.textproto"), ov);
+  ASSERT_TRUE(setup.ok()) << setup.status().message();
+  const flotilla::pb::RunPlan plan = flotilla::deploy::MakeRunPlan(*setup, 5, 6, "/tmp/x");
+  auto loaded = flotilla::deploy::ParseRunPlan(plan.SerializeAsString(), "plan.pb");
+  ASSERT_TRUE(loaded.ok()) << loaded.status().message();
+  EXPECT_EQ(loaded->link.delay.kind, flotilla::agent::DelaySpec::Kind::kNormal);
+  EXPECT_EQ(loaded->link.delay.a, 0.123456789012345);
+  EXPECT_EQ(loaded->link.delay.b, 1e-9);
+
+  auto refused = [&](const std::string& edit, const std::string& field) {
+    flotilla::pb::RunPlan p = plan;
+    ASSERT_TRUE(google::protobuf::TextFormat::MergeFromString(edit, &p)) << edit;
+    auto r = flotilla::deploy::ParseRunPlan(p.SerializeAsString(), "plan.pb");
+    ASSERT_FALSE(r.ok()) << edit;
+    EXPECT_NE(r.status().message().find(field), std::string::npos) << r.status().message();
+  };
+  refused("link { delay: \"0.1\" }", "link");
+  refused("link_delay { kind: UNIFORM a: 0.3 b: 0.1 }", "high below low");
+  refused("link_delay { kind: CONSTANT a: -1 }", "negative");
+  refused("link_delay { kind: SAMPLES }", "no delay samples");
+  refused("link_delay { kind: CONSTANT a: inf }", "finite");
+}
+
 }  // namespace
