@@ -61,8 +61,12 @@ bool AllGone(const fs::path& dir, std::chrono::seconds limit) {
 TEST(FaultTest, AThirdOfTheAgentsKilledLeaveTheRestToReachWhatTheyAllow) {
   const fs::path dir = FreshDir("kill-third");
   deploy::ProcessGroup launcher;
+  // The locked protocol: the test is about the deaths, and under the plain
+  // one a stale firing now and then builds a wrong structure of 7 that
+  // leaves the 10 living robots no chain to build.
   ASSERT_TRUE(Launch(launcher, dir, 8,
-                     {"--modules", std::to_string(kFifteen), "--rtf", "200", "--retry", "5", "--latch-timeout", "300"}));
+                     {"--modules", std::to_string(kFifteen), "--rtf", "200", "--retry", "5", "--latch-timeout", "300",
+                      "--protocol", "locked"}));
   ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "world.log");
   const auto pids = Pids(dir);
   std::vector<int> victims;
@@ -84,6 +88,7 @@ TEST(FaultTest, AThirdOfTheAgentsKilledLeaveTheRestToReachWhatTheyAllow) {
   EXPECT_EQ(w["target_yield"], allowed);
   EXPECT_EQ(w["final_yield"], allowed);
   EXPECT_EQ(w["faults"]["wrong_structures"], 0);
+  EXPECT_EQ(w["faults"]["stale_firings"], 0);
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
   EXPECT_EQ(ReadJson(dir / "summary.json")["ended_early"].size(), victims.size());
