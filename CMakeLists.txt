@@ -10,8 +10,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(FLOTILLA_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(FLOTILLA_WERROR "Warnings are errors in flotilla's own code (on in the presets and CI)" OFF)
 option(FLOTILLA_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
-# The fuzz preset: every library instrumented for libFuzzer (clang only),
-# and of the tests only the fuzz targets (tests/fuzz).
+# Every library instrumented for libFuzzer (clang only, with the
+# sanitizers), so that the targets in tests/fuzz are fuzzers; with
+# FLOTILLA_SANITIZE too (the asan preset) the tests build beside them, alone
+# only the fuzz targets.
 option(FLOTILLA_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
 option(FLOTILLA_PYTHON "Build the Python module (python/: import flotilla)" ON)
 if(FLOTILLA_PYTHON)
@@ -22,15 +24,14 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FlotillaWarnings)
 
-if(FLOTILLA_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  add_link_options(-fsanitize=address,undefined)
-endif()
 if(FLOTILLA_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "FLOTILLA_FUZZ needs clang (libFuzzer): use the preset, cmake --preset fuzz")
+    message(FATAL_ERROR "FLOTILLA_FUZZ needs clang (libFuzzer): use the preset, cmake --preset asan")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(FLOTILLA_SANITIZE OR FLOTILLA_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -18,6 +18,7 @@
 #include "agent/host_stats.h"
 #include "agent/link_model.h"
 #include "idl/bus.h"
+#include "idl/run_defaults.h"
 #include "synth/ruleset.h"
 #include "synth/status.h"
 
@@ -33,7 +34,7 @@ struct HostConfig {
   ControllerOptions controller;
   LinkOptions link;
   uint64_t seed = 1;
-  double liveliness_lease_s = 1;
+  double liveliness_lease_s = run_defaults::kLivelinessLeaseS;
   // Robot-to-robot writers (false under hub discovery, where processes never
   // discover each other: every link message goes through the world's relay).
   bool direct_links = true;

@@ -16,7 +16,7 @@ packages=(
   libzstd-dev                  # compressed recordings (MCAP chunks)
   libssl-dev openssl           # run controls signed with the run's key (HMAC); DDS Security certificates
   chromium                     # the browser tests (driven by playwright-core from tests/e2e)
-  clang-14 libclang-rt-14-dev  # the fuzz preset: libFuzzer and its sanitizers (tests/fuzz)
+  clang-14 libclang-rt-14-dev  # the asan preset: clang, its sanitizers and libFuzzer (tests/fuzz)
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
   python3-matplotlib python3-pandas  # the Python examples (examples/) and data frames
   openssh-client openssh-server iproute2  # swarms over several hosts (flotilla run --hosts) and their namespace test

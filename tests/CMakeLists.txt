@@ -1,5 +1,5 @@
-# The fuzz preset builds the fuzz targets only (instrumented for libFuzzer).
-if(FLOTILLA_FUZZ)
+# FLOTILLA_FUZZ without the sanitizer build: the fuzz targets only.
+if(FLOTILLA_FUZZ AND NOT FLOTILLA_SANITIZE)
   add_subdirectory(fuzz)
   return()
 endif()
@@ -54,7 +54,8 @@ if(FLOTILLA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# The fuzz targets, here as regression tests over their corpora.
+# The fuzz targets: fuzzers under FLOTILLA_FUZZ, otherwise regression tests
+# over their corpora.
 add_subdirectory(fuzz)
 
 flotilla_test(world_tests

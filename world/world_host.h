@@ -21,6 +21,7 @@
 #include "synth/target.h"
 #include "world/environment.h"
 #include "world/history.h"
+#include "idl/run_defaults.h"
 #include "world/world_report.h"
 
 namespace flotilla::world {
@@ -32,14 +33,14 @@ struct WorldConfig {
   int robots_per_host = 1;
   const synth::Ruleset* rules = nullptr;
   const synth::Target* target = nullptr;
-  double real_time_factor = 50;
-  double latch_timeout_s = 30;
+  double real_time_factor = run_defaults::kRealTimeFactor;
+  double latch_timeout_s = run_defaults::kLatchTimeoutS;
   int target_yield = 0;            // stop at this yield; 0: the most the living robots allow
   double time_limit_s = 0;         // simulated; 0: none
-  double discovery_timeout_s = 60; // wall (the run's plan gives it: deploy/io/scenario_io.h SwarmOptions)
-  double liveliness_lease_s = 1;
+  double discovery_timeout_s = run_defaults::kDiscoveryTimeoutS;
+  double liveliness_lease_s = run_defaults::kLivelinessLeaseS;
   double sample_every_s = 0;       // simulated seconds between yield samples; 0: time_limit / 200 or 10 s
-  double pose_rate_hz = 10;        // spatial worlds: pose blocks written per wall second
+  double pose_rate_hz = run_defaults::kPoseRateHz;
   // What the run is, for observers without its run folder (opaque here: a
   // serialized RunPlan), published once on flotilla_run_info.
   std::string run_info;

@@ -13,6 +13,7 @@
 #include "synth/target.h"
 #include "world/agent_world.h"
 #include "world/ensemble.h"
+#include "idl/run_defaults.h"
 
 namespace flotilla::deploy {
 
@@ -24,15 +25,15 @@ struct NamedRuleset {
 
 // How the scenario runs as processes (`flotilla run`).
 struct SwarmOptions {
-  double real_time_factor = 50;
+  double real_time_factor = run_defaults::kRealTimeFactor;
   int robots_per_process = 1;     // more than 1: the scaling mode
-  double discovery_timeout_s = 60;
-  double liveliness_lease_s = 1;
+  double discovery_timeout_s = run_defaults::kDiscoveryTimeoutS;
+  double liveliness_lease_s = run_defaults::kLivelinessLeaseS;
   uint32_t domain_id = 0;         // 0: lease a free one
   bool hub = false;               // hub discovery (resolved from "auto", "all", "hub")
   int target_yield = 0;           // the stop condition; 0: the most the living robots allow
   double time_limit_s = 0;        // simulated; 0: none
-  double pose_rate_hz = 10;       // spatial worlds: poses written per wall second
+  double pose_rate_hz = run_defaults::kPoseRateHz;  // spatial worlds
   bool security = false;          // DDS Security (deploy/launch/run_security.h)
   bool virtual_time = false;      // swarm.time "virtual": time granted round by round
   bool restart = false;           // swarm.restart "fresh": a dead agent process started again

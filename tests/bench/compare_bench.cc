@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   std::printf("%-16s %10s %8s %8s %8s\n", "processes", "mean (s)", "ratio", "KS D", "KS p");
   for (const auto& [name, extra] : modes) {
     std::string why;
-    const auto t = flotilla::testing::ProcessTimes(extra, domain, runs, false, &why);
+    const auto t = flotilla::testing::ProcessTimes(extra, {domain}, runs, false, &why);
     if (!t) {
       std::printf("%-16s %s\n", name.c_str(), why.c_str());
       continue;

@@ -1,11 +1,11 @@
 # One fuzz target per input surface (README "Security and reliability").
 #
-# Each target is a LLVMFuzzerTestOneInput. In the fuzz preset (clang,
-# libFuzzer) it is a fuzzer, and ctest runs each for FLOTILLA_FUZZ_SECONDS
+# Each target is a LLVMFuzzerTestOneInput. Under FLOTILLA_FUZZ (the asan
+# preset: clang, libFuzzer) it is a fuzzer, and ctest runs each for FLOTILLA_FUZZ_SECONDS
 # from its seed corpus; in the other builds it is linked with replay_main.cc
 # and ctest runs it over its seed corpus and the inputs that once crashed it
 # (regressions/<name>/), so that every crash found stays fixed in every build.
-set(FLOTILLA_FUZZ_SECONDS 8 CACHE STRING "Seconds each fuzz target runs under ctest in the fuzz preset")
+set(FLOTILLA_FUZZ_SECONDS 8 CACHE STRING "Seconds each fuzz target runs under ctest under FLOTILLA_FUZZ")
 set(FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 add_custom_target(fuzz_targets)
 

@@ -1,4 +1,4 @@
-// The fuzz targets outside the fuzz preset: runs LLVMFuzzerTestOneInput on
+// The fuzz targets outside FLOTILLA_FUZZ (every build but asan's): runs LLVMFuzzerTestOneInput on
 // every file named, and on every file under every folder named (the seed
 // corpus and the inputs that once crashed it), so that the default and the
 // sanitizer builds keep every finding fixed.

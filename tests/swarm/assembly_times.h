@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "deploy/io/scenario_io.h"
@@ -41,33 +42,60 @@ inline std::vector<double> InProcessTimes(const deploy::SimOverrides& overrides,
   return t;
 }
 
-// `runs` process runs (seeds 100..) with the command line's `extra` flags on
-// DDS domain `domain`; the times as their world.json says; nullopt, with
+// One process run of the scenario (seed `seed`, domain `domain`, the
+// command line's `extra` flags) into `dir`: its time to the assembly as its
+// world.json says, or nullopt with `why` set.
+inline std::optional<double> ProcessTime(const std::string& extra, int domain, int seed, bool first,
+                                         const std::filesystem::path& dir, std::string* why) {
+  const std::string cmd = std::string(FLOTILLA_BIN) + " run " + CompareScenario() + " --domain " +
+                          std::to_string(domain) + " --seed " + std::to_string(seed) + extra + " --out " + dir.string() +
+                          " > /dev/null 2>&1";
+  if (std::system(cmd.c_str()) != 0) {
+    *why = "the run of seed " + std::to_string(seed) + " failed: see " + dir.string();
+    return std::nullopt;
+  }
+  std::ifstream in(dir / "world.json");
+  const nlohmann::json w = nlohmann::json::parse(in, nullptr, false);
+  if (!w.is_object() || w.value("final_yield", 0) != (first ? 1 : 2)) {
+    *why = "the run of seed " + std::to_string(seed) + " did not reach the assembly: see " + dir.string();
+    return std::nullopt;
+  }
+  return w[first ? "first_target_time_s" : "max_yield_time_s"].get<double>();
+}
+
+// `runs` process runs (seeds 100..), as many at once as `domains` has DDS
+// domains (one each: runs side by side never hear each other). In virtual
+// time a run is a function of its seed, so side by side changes nothing; in
+// real time (compare_bench) one domain, one run at a time. nullopt, with
 // `why` set, if a run failed or did not reach the assembly.
-inline std::optional<std::vector<double>> ProcessTimes(const std::string& extra, int domain, int runs, bool first,
-                                                       std::string* why) {
-  std::vector<double> t;
+inline std::optional<std::vector<double>> ProcessTimes(const std::string& extra, const std::vector<int>& domains,
+                                                       int runs, bool first, std::string* why) {
   const std::filesystem::path base =
       std::filesystem::temp_directory_path() / ("flotilla-compare-" + std::to_string(getpid()));
-  for (int run = 0; run < runs; ++run) {
-    const std::filesystem::path dir = base / std::to_string(run);
-    const std::string cmd = std::string(FLOTILLA_BIN) + " run " + CompareScenario() + " --domain " +
-                            std::to_string(domain) + " --seed " + std::to_string(100 + run) + extra + " --out " +
-                            dir.string() + " > /dev/null 2>&1";
-    if (std::system(cmd.c_str()) != 0) {
-      *why = "run " + std::to_string(run) + " failed: see " + dir.string();
-      return std::nullopt;
+  std::vector<std::optional<double>> t(static_cast<size_t>(runs));
+  std::vector<std::string> whys(domains.size());
+  const int k = static_cast<int>(domains.size());
+  for (int start = 0; start < runs; start += k) {
+    std::vector<std::thread> side;
+    for (int j = 0; j < k && start + j < runs; ++j) {
+      const int run = start + j;
+      side.emplace_back([&, run, j] {
+        t[static_cast<size_t>(run)] = ProcessTime(extra, domains[static_cast<size_t>(j)], 100 + run, first,
+                                                  base / std::to_string(run), &whys[static_cast<size_t>(j)]);
+      });
     }
-    std::ifstream in(dir / "world.json");
-    const nlohmann::json w = nlohmann::json::parse(in, nullptr, false);
-    if (!w.is_object() || w.value("final_yield", 0) != (first ? 1 : 2)) {
-      *why = "run " + std::to_string(run) + " did not reach the assembly: see " + dir.string();
-      return std::nullopt;
+    for (std::thread& th : side) th.join();
+    for (int j = 0; j < k && start + j < runs; ++j) {
+      if (!t[static_cast<size_t>(start + j)]) {
+        *why = whys[static_cast<size_t>(j)];
+        return std::nullopt;
+      }
     }
-    t.push_back(w[first ? "first_target_time_s" : "max_yield_time_s"].get<double>());
   }
   std::filesystem::remove_all(base);
-  return t;
+  std::vector<double> out;
+  for (const auto& x : t) out.push_back(*x);
+  return out;
 }
 
 inline double Mean(const std::vector<double>& v) {

@@ -23,11 +23,13 @@ namespace {
 
 // `first`: the time to the first target (the process runs stop there);
 // otherwise to the maximum yield.
-void ExpectOneDistribution(const std::string& extra, int domain, const deploy::SimOverrides& link, bool first) {
+// Two runs side by side, each on its own domain of `domains`.
+void ExpectOneDistribution(const std::string& extra, const std::vector<int>& domains, const deploy::SimOverrides& link,
+                           bool first) {
   const std::vector<double> t_in = testing::InProcessTimes(link, 400, first);
   ASSERT_EQ(t_in.size(), 400u);
   std::string why;
-  const auto t_proc = testing::ProcessTimes(extra, domain, 30, first, &why);
+  const auto t_proc = testing::ProcessTimes(extra, domains, 30, first, &why);
   ASSERT_TRUE(t_proc) << why;
   const world::KsResult ks = world::KolmogorovSmirnov(t_in, *t_proc);
   const char* what = first ? "time to the first target" : "time to maximum yield";
@@ -38,7 +40,7 @@ void ExpectOneDistribution(const std::string& extra, int domain, const deploy::S
 }
 
 TEST(SwarmCompareTest, ProcessesInVirtualTimeAndInProcessAgreeOnAssemblyTime) {
-  ExpectOneDistribution(" --virtual-time", 37, {}, false);
+  ExpectOneDistribution(" --virtual-time", {37, 44}, {}, false);
 }
 
 TEST(SwarmCompareTest, ProcessesInVirtualTimeAndInProcessAgreeOverADelayedLossyLink) {
@@ -47,7 +49,7 @@ TEST(SwarmCompareTest, ProcessesInVirtualTimeAndInProcessAgreeOverADelayedLossyL
   link.loss = 0.2;
   // To the first chain: at these delays about one run in 200 builds a wrong
   // structure (issue 17's subject) and never reaches the maximum yield.
-  ExpectOneDistribution(" --virtual-time --link-delay uniform:0.2,1 --loss 0.2 --target-yield 1", 19, link, true);
+  ExpectOneDistribution(" --virtual-time --link-delay uniform:0.2,1 --loss 0.2 --target-yield 1", {19, 45}, link, true);
 }
 
 }  // namespace

@@ -145,16 +145,22 @@ TEST(SwarmTest, TwentyFourProcessesAssembleInTheTank) {
 }
 
 // SIGKILL one agent that holds a latch: the world notices through
-// liveliness, releases its latches, and the 23 left build the 3 chains they can.
+// liveliness, releases its latches, and the 11 left build the chain they
+// can (the locked protocol, as the other assembly tests: a plain run's rare
+// wrong structure could leave the living no chain to build).
 TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   const fs::path dir = FreshDir("kill");
   constexpr int kDomain = 35;
   deploy::ProcessGroup launcher;
   // At 200x: the world notices a death a lease (1 s wall) later, 200 s
   // simulated, well before the others could finish (at 1000x they
-  // sometimes did first).
+  // sometimes did first). Twelve robots: two chains take every one, so one
+  // lost lowers the target to one chain of the 11 living, which comes
+  // soon (the 23 living of 24 need three chains: 19,500 s simulated for
+  // one run in ten, a tail past the launcher's bound).
   std::vector<std::string> args = kFast;
   args[1] = "200";
+  args.insert(args.end(), {"--modules", "12", "--protocol", "locked"});
   ASSERT_TRUE(Launch(launcher, dir, kDomain, args));
 
   // Watch the robots' status on the bus for the first robot with a bond.
@@ -186,9 +192,9 @@ TEST(SwarmTest, AKilledAgentsLatchesAreReleasedAndTheRestAssemble) {
   const nlohmann::json w = ReadJson(dir / "world.json");
   EXPECT_EQ(w["dead_robots"], nlohmann::json::array({victim}));
   EXPECT_GE(w["released_on_death"].get<int>(), 1);
-  EXPECT_EQ(w["target_yield"], 3);
+  EXPECT_EQ(w["target_yield"], 1);
   EXPECT_EQ(w["target_lowered"], true);
-  EXPECT_EQ(w["final_yield"], 3);
+  EXPECT_EQ(w["final_yield"], 1);
   // Its partners lost a bond without a rule: they started again, and the
   // history (resets included) replays.
   EXPECT_GE(w["faults"]["label_resets"].get<int>(), 1) << w["faults"].dump();
