@@ -35,6 +35,12 @@ if(FLOTILLA_SANITIZE OR FLOTILLA_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# A program loads only the shared libraries it uses: every robot is its own
+# process, and a flotilla-agent that also mapped and relocated civetweb,
+# Bullet and zstd (through the static libraries' link interfaces) spent
+# that at every start, 250 times for 250 robots.
+add_link_options(LINKER:--as-needed)
+
 find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(spdlog REQUIRED)

@@ -28,6 +28,7 @@ struct HostStats {
   uint64_t early = 0;     // messages that arrived before the world's notice of their contact
   uint64_t handoffs = 0;  // link data the listener left to the main thread (it held the lock)
   uint64_t hop_samples_seen = 0;   // every delivered message, kept or not
+  uint64_t late_hops = 0;          // of them, later than HostConfig.late_hop_s beyond their delay
   double discovered_after_s = -1;  // wall seconds from start until the clock ran
   ControllerCounters counters;     // summed over the hosted robots
   // Samples refused ("topic: why" -> count): not from the world or the

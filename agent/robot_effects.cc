@@ -147,6 +147,8 @@ void Host::PublishStatus(int r) {
   s.busy = robot.c.busy();
   s.committed = static_cast<uint32_t>(robot.c.counters().committed);
   s.aborted = static_cast<uint32_t>(robot.c.counters().aborted);
+  s.hops = static_cast<uint32_t>(robot.hops);
+  s.late_hops = static_cast<uint32_t>(robot.late_hops);
   Write(status_w_.get(), &s, "robot status");
   robot.dirty = false;
 }

@@ -27,7 +27,8 @@ namespace flotilla::agent {
 struct HostConfig {
   uint32_t domain = 0;
   uint32_t run_id = 0;
-  int host = 0;               // this process's index: its partition is bus::HostPartition(host)
+  int host = 0;               // this process's index: its partition is bus::HostPartition(host, mailbox_group)
+  int mailbox_group = 1;      // processes sharing a partition (bus::MailboxGroup)
   int robots_per_host = 1;    // robot r lives on host r / robots_per_host
   int modules = 0;            // robots in the swarm
   const synth::Ruleset* rules = nullptr;
@@ -35,6 +36,9 @@ struct HostConfig {
   LinkOptions link;
   uint64_t seed = 1;
   double liveliness_lease_s = run_defaults::kLivelinessLeaseS;
+  // Real time: a link message delivered later (wall) than its emulated
+  // delay by more than this is counted late (RobotStatus.late_hops).
+  double late_hop_s = run_defaults::kLateHopS;
   // Robot-to-robot writers (false under hub discovery, where processes never
   // discover each other: every link message goes through the world's relay).
   bool direct_links = true;

@@ -3,7 +3,7 @@
 namespace flotilla::agent::host {
 
 Status Host::Init() {
-  const std::vector<std::string> mine = {bus::HostPartition(c_.host)};
+  const std::vector<std::string> mine = {bus::HostPartition(c_.host, c_.mailbox_group)};
   const std::vector<std::string> world = {bus::kWorldPartition};
   struct Want {
     bus::Entity* e;
@@ -139,9 +139,10 @@ void Host::Prepare() {
 // Until the bus has something, the next delivery or timer is due, or the
 // idle wait ends.
 void Host::Wait() {
-  int64_t timeout = kIdleWaitNs;
+  int64_t timeout;
   {
     HostLock lock(*this);
+    timeout = announced_ ? kIdleWaitNs : kPollNs;
     if (running_ && !c_.virtual_time && NextDue() != INT64_MAX) {
       timeout = std::min(timeout, clock_.WallUntil(NextDue(), WallNs()));
     }
@@ -162,7 +163,10 @@ bool Host::TakeClock() {
     if (on && s.boot_id_hi == boot_.first && s.boot_id_lo == boot_.second && boot_.first != 0) {
       clock_.SetExact({s.anchor_wall_ns, s.anchor_sim_ns, rate});
     } else {
-      clock_.Update(s.sim_time_ns, on ? rate : s.real_time_factor, WallNs());
+      // Waiting or stopped, the clock stands: one that ran from a waiting
+      // sample would be ahead by the wait times the factor once the world
+      // starts (a clock never runs backward), and every status stamped so.
+      clock_.Update(s.sim_time_ns, on ? rate : 0, WallNs());
     }
     if (on && !running_) {
       running_ = true;

@@ -32,7 +32,13 @@ inline int64_t WallNs() { return bus::MonotonicNs(); }
 inline int64_t ToNs(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
 inline double ToS(int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
-constexpr int64_t kIdleWaitNs = 20'000'000;  // the longest wait between looks at the bus
+// The longest wait between looks at the bus, once the robots are announced:
+// the bus, the next delivery or timer and the listener wake this thread
+// sooner, so an idle robot process wakes 4 times a second, not 50 (250
+// idle processes kept a core busy). Before that, the matching of the
+// writers is polled (no condition tells it), and so are a round's writers.
+constexpr int64_t kIdleWaitNs = 250'000'000;
+constexpr int64_t kPollNs = 20'000'000;
 // Every robot's status is written again this often (wall), changed or not:
 // a robot given up for dead (a stopped or starved process) is seen alive
 // again by a fresh sample once its lease holds again.
@@ -124,6 +130,14 @@ class Host final : public RobotHost {
 
   bool LatchHolds(const flotilla_dds_LatchState& s, const dds_sample_info_t& info);
 
+  // A robot of another process that shares this one's partition (hub
+  // discovery, bus::MailboxGroup): what is addressed to it is not for here,
+  // and nothing is wrong with it.
+  bool ForNeighbour(uint32_t robot) const {
+    const int host = static_cast<int>(robot / static_cast<uint32_t>(c_.robots_per_host));
+    return host != c_.host && limits_.Robot(robot) && host / c_.mailbox_group == c_.host / c_.mailbox_group;
+  }
+
   // A link message from the bus: from the world's relay or from the
   // process that hosts its sender (the first participant to claim that
   // process), between robots and connectors of the swarm, with what the
@@ -163,6 +177,9 @@ class Host final : public RobotHost {
     Rng rng;
     uint64_t status_seq = 0;
     bool dirty = true;
+    // Link messages delivered to it (their latency measured) and, of them,
+    // those later than c_.late_hop_s beyond their delay.
+    uint64_t hops = 0, late_hops = 0;
   };
   struct Delivery {
     int64_t at;

@@ -57,6 +57,7 @@ bool Host::LinkHolds(const flotilla_dds_LinkMessage& s, const dds_sample_info_t&
     return false;
   }
   const bool relayed = FromWorld(from);
+  if (relayed && ForNeighbour(s.dst)) return false;  // the relay's word to a process sharing the partition
   const int src_host = static_cast<int>(s.src / static_cast<uint32_t>(c_.robots_per_host));
   if (!relayed) {
     if (from->id.role != bus::Role::kAgent || from->id.run_id != c_.run_id || from->id.host != src_host ||
@@ -151,6 +152,12 @@ void Host::ProcessDue() {
       const double excess = ToS(WallNs() - x.sent_wall) - ToS(x.delay_ns) / clock_.rate();
       const double error = std::abs(ToS(now - x.at));
       const double bus = ToS(x.arrived_wall - x.sent_wall);
+      Robot& to = robots_[x.robot];
+      ++to.hops;
+      if (excess > c_.late_hop_s) {
+        ++to.late_hops;
+        ++stats_.late_hops;
+      }
       const uint64_t k = stats_.hop_samples_seen++;
       if (stats_.hop_excess_s.size() < kMaxSamples) {
         stats_.hop_excess_s.push_back(excess);
@@ -183,7 +190,7 @@ dds_entity_t Host::LinkWriter(int host) {
   }
   if (it == link_w_.end()) {
     if (link_w_.size() >= kLinkWriterCache) Evict();
-    auto w = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(host)});
+    auto w = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(host, c_.mailbox_group)});
     if (!w.ok()) {
       spdlog::error("{}", w.status().ToString());
       return relay_w_.get();

@@ -55,7 +55,7 @@ bool Host::RunRound(uint64_t round, int64_t time_ns, uint64_t want_links, uint64
                     want_latches > latches_in_ ? want_latches - latches_in_ : 0, ToS(kRoundWaitNs));
       return false;
     }
-    dds_waitset_wait(round_ws_.get(), nullptr, 0, kIdleWaitNs);
+    dds_waitset_wait(round_ws_.get(), nullptr, 0, writers_matched_ ? kIdleWaitNs : kPollNs);
   }
   vt_round_ = round;
   vt_now_ = std::max(vt_now_, time_ns);
@@ -90,14 +90,16 @@ void Host::TakeRoundInputs() {
   bus::TakeAll<flotilla_dds_LatchState>(latch_r_.get(), [&](const flotilla_dds_LatchState& s,
                                                            const dds_sample_info_t& info) {
     if (!info.valid_data) return;
-    if (FromWorld(latch_s_.Of(info.publication_handle))) ++latches_in_;
+    // Counted as the world counted them: those for this process's robots.
+    if (FromWorld(latch_s_.Of(info.publication_handle)) && !ForNeighbour(s.robot)) ++latches_in_;
     if (LatchHolds(s, info)) pending_latches_.push_back(s);
   });
   bus::TakeAll<flotilla_dds_LinkMessage>(link_r_.get(), [&](const flotilla_dds_LinkMessage& s,
                                                            const dds_sample_info_t& info) {
     if (!info.valid_data || s.type == kProbe) return;
     const bus::Sender* from = link_s_.Of(info.publication_handle);
-    if (from && (FromWorld(from) || (from->id.role == bus::Role::kAgent && from->id.run_id == c_.run_id))) {
+    if (from && (FromWorld(from) || (from->id.role == bus::Role::kAgent && from->id.run_id == c_.run_id)) &&
+        !ForNeighbour(s.dst)) {
       ++links_in_;
     }
     if (LinkHolds(s, info)) arrived_.push_back(s);

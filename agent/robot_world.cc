@@ -17,19 +17,28 @@ void Host::WorldBack() {
 }
 
 void Host::TakeRoster() {
-  bus::TakeAll<flotilla_dds_Roster>(roster_r_.get(), [&](const flotilla_dds_Roster& s, const dds_sample_info_t& info) {
+  bus::TakeLoaned<flotilla_dds_Roster>(roster_r_.get(), [&](const flotilla_dds_Roster& s,
+                                                            const dds_sample_info_t& info) {
     if (!info.valid_data) return;
     if (s.run_id != c_.run_id || !FromWorld(roster_s_.Of(info.publication_handle))) {
       rejected_.Count("roster", "not from this run's world");
       return;
     }
-    dds_guid_t g{};
-    std::memcpy(g.v, s.participant, sizeof g.v);
-    const int host = static_cast<int>(s.host);
-    // A process started again (swarm.restart "fresh") numbers its link
-    // messages from 1 again.
-    if (auto it = roster_.find(host); it != roster_.end() && !bus::SameParticipant(it->second, g)) seq_in_.erase(host);
-    roster_[host] = g;
+    if (const char* why = RosterProblem(hosts_, s)) {
+      rejected_.Count("roster", why);
+      return;
+    }
+    for (uint32_t k = 0; k < s.participants._length / 16; ++k) {
+      dds_guid_t g{};
+      std::memcpy(g.v, s.participants._buffer + 16 * k, sizeof g.v);
+      const int host = static_cast<int>(s.first_host + k);
+      // A process started again (swarm.restart "fresh") numbers its link
+      // messages from 1 again.
+      if (auto it = roster_.find(host); it != roster_.end() && !bus::SameParticipant(it->second, g)) {
+        seq_in_.erase(host);
+      }
+      roster_[host] = g;
+    }
   });
 }
 
@@ -63,6 +72,7 @@ bool Host::LatchHolds(const flotilla_dds_LatchState& s, const dds_sample_info_t&
     rejected_.Count("latch state", "not from the world");
     return false;
   }
+  if (ForNeighbour(s.robot)) return false;  // for a process that shares the partition
   if (const char* why = LatchStateProblem(limits_, here_, s)) {
     rejected_.Count("latch state", why);
     return false;

@@ -21,6 +21,19 @@ const char* TimeGrantProblem(int hosts, const flotilla_dds_TimeGrant& g) {
   return nullptr;
 }
 
+const char* RosterProblem(int hosts, const flotilla_dds_Roster& r) {
+  const uint32_t n = r.participants._length / 16;
+  if (r.participants._length % 16 != 0 || n == 0 || n > static_cast<uint32_t>(bus::kRosterBlock) ||
+      !r.participants._buffer) {
+    return "not whole participant ids, or too many";
+  }
+  if (r.first_host % bus::kRosterBlock != 0 ||
+      (hosts > 0 && static_cast<uint64_t>(r.first_host) + n > static_cast<uint64_t>(hosts))) {
+    return "processes out of range";
+  }
+  return nullptr;
+}
+
 const char* TimeReportProblem(int hosts, const flotilla_dds_TimeReport& r) {
   if (r.host >= static_cast<uint32_t>(hosts)) return "process out of range";
   if (r.links_to._length != static_cast<uint32_t>(hosts) || (hosts > 0 && !r.links_to._buffer)) {

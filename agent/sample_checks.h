@@ -27,6 +27,9 @@ struct HostedRobots {
 const char* ClockProblem(const flotilla_dds_Clock& s);
 // Virtual time: a grant to a swarm of `hosts` processes.
 const char* TimeGrantProblem(int hosts, const flotilla_dds_TimeGrant& g);
+// A roster block: whole GUIDs of processes of the run (a block at most;
+// `hosts` 0: the number of processes unknown, any block in range of one).
+const char* RosterProblem(int hosts, const flotilla_dds_Roster& r);
 const char* LatchStateProblem(const SampleLimits& limits, const HostedRobots& here, const flotilla_dds_LatchState& s);
 // A link message that is not a probe (a new writer's hello, which carries
 // nothing a controller reads).

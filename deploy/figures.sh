@@ -14,8 +14,9 @@
 # (Figure 3 b, e: about 15 minutes on 2 cores), propagation (propagation
 # delay at the agent level, plain and locked: about 15 minutes),
 # delay-study (the propagation-delay study with processes in virtual time,
-# 80 runs of 24 processes beside the agent level: about an hour). Default:
-# all but tank, propagation and delay-study.
+# 80 runs of 24 processes beside the agent level: about an hour), scale (50
+# to 250 robot processes on one host: about 12 minutes). Default: all but
+# tank, propagation, delay-study and scale.
 # DIR: where flotilla is (default build/default/bin).
 # --keep-runs: delay-study resumes the study runs/delay-study holds
 # (flotilla run --resume) instead of running it afresh: only when nothing
@@ -30,7 +31,7 @@ while [[ $# -gt 0 ]]; do
   case "$1" in
     --bin) bin="$(cd "$2" && pwd)"; shift 2 ;;
     --keep-runs) keep_runs=1; shift ;;
-    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "figures.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac
@@ -232,9 +233,23 @@ tank() {
   replace tank "$work/tank.md"
 }
 
+# The cost of robot processes on one host, 50 to 250 (tests/bench/scale_bench):
+# the table and the curve.
+scale() {
+  local bench="$bin/../tests/bench/scale_bench"
+  [[ -x "$bench" ]] || { echo "figures.sh: no $bench (a build with benchmarks)" >&2; exit 2; }
+  {
+    echo '```console'
+    echo "\$ tests/bench/scale_bench --wall 45 --svg deploy/scenarios/scale_curve.svg"
+    "$bench" --wall 45 --svg deploy/scenarios/scale_curve.svg
+    echo '```'
+  } > "$work/scale.md"
+  replace scale "$work/scale.md"
+}
+
 for name in "${names[@]}"; do
   case "$name" in
-    paper|agents|delay|demo|virtual|study|tank|propagation|delay-study) "$name" ;;
-    *) echo "figures.sh: no figure \"$name\" (paper, agents, delay, demo, virtual, study, tank, propagation, delay-study)" >&2; exit 2 ;;
+    paper|agents|delay|demo|virtual|study|tank|propagation|delay-study|scale) "$name" ;;
+    *) echo "figures.sh: no figure \"$name\" (paper, agents, delay, demo, virtual, study, tank, propagation, delay-study, scale)" >&2; exit 2 ;;
   esac
 done

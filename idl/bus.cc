@@ -1,5 +1,7 @@
 #include "idl/bus.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace flotilla::bus {
@@ -48,7 +50,12 @@ const char* TopicName(Topic t) {
   return "";
 }
 
-std::string HostPartition(int host) { return "h" + std::to_string(host); }
+std::string HostPartition(int host, int group) { return "h" + std::to_string(host / std::max(1, group)); }
+
+int MailboxGroup(int processes, bool hub) {
+  if (!hub || processes <= 1) return 1;
+  return std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(processes)) / 2)));
+}
 
 namespace {
 

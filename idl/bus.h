@@ -34,11 +34,23 @@ enum class Topic {
 };
 const char* TopicName(Topic t);
 
-// The partition of everything addressed to the robots of host (process) k:
-// latch states and link messages. Writer-side selection: a writer in "h7"
-// sends only to the process that reads "h7".
-std::string HostPartition(int host);
+// The partition of everything addressed to the robots of host (process) k,
+// latch states and link messages: "h" and k / group. Writer-side selection:
+// a writer in "h7" sends only to the processes that read "h7". A group of
+// one (all-to-all discovery) is a partition a process. Under hub discovery
+// every process discovers every writer of the world, one per partition and
+// topic: a partition a process made that N x 2N endpoint announcements
+// (128,000 at 250 processes, seconds of both cores), so processes share a
+// partition in groups of MailboxGroup, and drop what is for the others.
+std::string HostPartition(int host, int group = 1);
+// Processes a partition for a swarm of `processes`: 1 unless `hub`, then
+// about sqrt(processes) / 2 (8 at 250: 32 writers of the world a topic, a
+// sample read by 8 processes).
+int MailboxGroup(int processes, bool hub);
+// The partitions there are: ceil(processes / group).
+inline int Mailboxes(int processes, int group) { return (processes + group - 1) / group; }
 inline constexpr const char* kWorldPartition = "world";  // what only the world reads
+inline constexpr int kRosterBlock = 256;  // processes a Roster sample binds, at most
 inline constexpr uint8_t kResetEvent = 3;     // RuleEvent.kind of a label reset (after link, update, unlink)
 // RuleEvent.kind 4, written by the world: robot's connector `slot` lost its
 // bond to `peer`'s connector `before_n` without an unlink rule.

@@ -19,6 +19,8 @@ void ToProto(const flotilla_dds_RobotStatus& s, pb::RobotStatus* out) {
   out->set_committed(s.committed);
   out->set_aborted(s.aborted);
   out->set_bus_hop_us(s.bus_hop_us);
+  out->set_hops(s.hops);
+  out->set_late_hops(s.late_hops);
   for (int k = 0; k < kMaxConnectors; ++k) {
     if (s.peer[k] == kNoRobot) continue;
     pb::Peer* p = out->add_peer();
@@ -41,6 +43,8 @@ void FromProto(const pb::RobotStatus& p, flotilla_dds_RobotStatus* out) {
   out->committed = p.committed();
   out->aborted = p.aborted();
   out->bus_hop_us = p.bus_hop_us();
+  out->hops = p.hops();
+  out->late_hops = p.late_hops();
   std::fill(std::begin(out->peer), std::end(out->peer), kNoRobot);
   for (const pb::Peer& q : p.peer()) {
     if (q.slot() < 1 || q.slot() > static_cast<uint32_t>(kMaxConnectors)) continue;
@@ -128,6 +132,8 @@ void ToProto(const flotilla_dds_WorldStatus& s, pb::WorldStatus* out) {
   out->set_stale_firings(s.stale_firings);
   out->set_label_resets(s.label_resets);
   out->set_halves(s.halves);
+  out->set_hops(s.hops);
+  out->set_late_hops(s.late_hops);
 }
 
 void FromProto(const pb::WorldStatus& p, flotilla_dds_WorldStatus* out) {
@@ -151,6 +157,8 @@ void FromProto(const pb::WorldStatus& p, flotilla_dds_WorldStatus* out) {
   out->stale_firings = p.stale_firings();
   out->label_resets = p.label_resets();
   out->halves = p.halves();
+  out->hops = p.hops();
+  out->late_hops = p.late_hops();
 }
 
 void ToProto(const flotilla_dds_Clock& s, pb::Clock* out) {

@@ -10,5 +10,10 @@ inline constexpr double kDiscoveryTimeoutS = 60;  // wall: every robot found by 
 inline constexpr double kLivelinessLeaseS = 1;    // wall: a robot silent this long is given up
 inline constexpr double kLatchTimeoutS = 30;      // simulated: a contact not kept by both by then is released
 inline constexpr double kPoseRateHz = 10;         // spatial worlds: pose blocks a wall second
+// Wall: a link message this much later than its emulated delay is late; a
+// run with more than kLateShare of its messages late says its delays are
+// not honest (while it runs and in its report).
+inline constexpr double kLateHopS = 0.05;
+inline constexpr double kLateShare = 0.01;
 
 }  // namespace flotilla::run_defaults

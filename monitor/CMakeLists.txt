@@ -45,5 +45,5 @@ add_custom_command(
 # monitor that joins them to the tracker.
 find_package(civetweb CONFIG REQUIRED)  # needs Debian's civetweb package (toolchain.md section 6)
 add_library(flotilla_monitor_app STATIC bus_observer.cc bus_publisher.cc foxglove_endpoint.cc monitor.cc web_server.cc ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cc)
-target_link_libraries(flotilla_monitor_app PUBLIC flotilla_monitor flotilla_bus flotilla_mirror spdlog::spdlog PRIVATE civetweb::civetweb)
+target_link_libraries(flotilla_monitor_app PUBLIC flotilla_monitor flotilla_bus flotilla_mirror spdlog::spdlog PRIVATE flotilla_sample_checks civetweb::civetweb)
 flotilla_warnings(flotilla_monitor_app)

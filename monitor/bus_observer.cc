@@ -8,6 +8,7 @@
 #include <cstring>
 #include <map>
 
+#include "agent/sample_checks.h"
 #include "idl/bus.h"
 #include "idl/mirror.h"
 #include "idl/control_auth.h"
@@ -152,16 +153,19 @@ class Observer final : public BusObserver {
   }
 
   void TakeRoster(BusBatch& out) {
-    bus::TakeAll<flotilla_dds_Roster>(roster_r_.get(), [&](const flotilla_dds_Roster& s, const dds_sample_info_t& info) {
+    bus::TakeLoaned<flotilla_dds_Roster>(roster_r_.get(), [&](const flotilla_dds_Roster& s,
+                                                              const dds_sample_info_t& info) {
       if (!info.valid_data) return;
       const bus::Sender* from = roster_s_.Of(info.publication_handle);
-      if (!FromWorld(roster_s_, info) || !from || from->id.run_id != s.run_id) {
+      if (!FromWorld(roster_s_, info) || !from || from->id.run_id != s.run_id || agent::RosterProblem(0, s)) {
         ++out.rejected;
         return;
       }
-      dds_guid_t g{};
-      std::memcpy(g.v, s.participant, sizeof g.v);
-      roster_[{s.run_id, static_cast<int>(s.host)}] = g;
+      for (uint32_t k = 0; k < s.participants._length / 16; ++k) {
+        dds_guid_t g{};
+        std::memcpy(g.v, s.participants._buffer + 16 * k, sizeof g.v);
+        roster_[{s.run_id, static_cast<int>(s.first_host + k)}] = g;
+      }
     });
   }
 

@@ -105,11 +105,28 @@ class Impl final : public Monitor {
         next_frame = t + period;
       }
     }
+    HearTheEnd();
     EndWithTheRun();
     CloseRecording();
   }
 
  private:
+  // A recording monitor stopped (the launcher stops it once the robots are
+  // gone): the world's last status may still be on its way on a busy
+  // machine, and without it the recording would not end with the run. Heard
+  // for a bounded while; a world that died says nothing more.
+  void HearTheEnd() {
+    constexpr int64_t kHearEndNs = 3'000'000'000;
+    if (!tracker_ || o_.source || !o_.record || tracker_->run_ended()) return;
+    const int64_t until = bus::MonotonicNs() + kHearEndNs;
+    BusBatch batch;
+    for (int64_t now = bus::MonotonicNs(); now < until && !tracker_->run_ended(); now = bus::MonotonicNs()) {
+      batch.Clear();
+      source_->Poll(std::min<int64_t>(until - now, 100'000'000), batch);
+      Apply(batch);
+    }
+  }
+
   // The monitor closes after a run that ended: every robot whose leaving it
   // has not heard yet (it is stopped soon after the robots) ends with the
   // run, so that the page's last scene and the recording's end, and every

@@ -16,12 +16,13 @@ bool Host::Discovered() {
       observers_warned_ = true;
     }
   }
-  // Each process's own readers (observers read every partition, and may
-  // have matched first).
-  for (int h = 0; h < hosts_; ++h) {
-    const std::string part = bus::HostPartition(h);
-    if (bus::MatchedReadersNaming(latch_w_[h].get(), part) < 1 ||
-        bus::MatchedReadersNaming(relay_w_[h].get(), part) < 1) {
+  // Each process's own readers, all of a partition's (observers read every
+  // partition, and may have matched first).
+  for (int m = 0; m < bus::Mailboxes(hosts_, c_.mailbox_group); ++m) {
+    const int first = m * c_.mailbox_group, members = std::min(c_.mailbox_group, hosts_ - first);
+    const std::string part = bus::HostPartition(first, c_.mailbox_group);
+    if (bus::MatchedReadersNaming(latch_w_[m].get(), part) < members ||
+        bus::MatchedReadersNaming(relay_w_[m].get(), part) < members) {
       return false;
     }
   }
@@ -45,9 +46,10 @@ bool Host::Discovered() {
 
 std::string Host::DiscoveryProgress() const {
   int latch = 0, relay = 0;
-  for (int h = 0; h < hosts_; ++h) {
-    latch += bus::MatchedReaders(latch_w_[h].get()) >= 1;
-    relay += bus::MatchedReaders(relay_w_[h].get()) >= 1;
+  for (size_t m = 0; m < latch_w_.size(); ++m) {
+    const std::string part = bus::HostPartition(static_cast<int>(m) * c_.mailbox_group, c_.mailbox_group);
+    latch += bus::MatchedReadersNaming(latch_w_[m].get(), part);
+    relay += bus::MatchedReadersNaming(relay_w_[m].get(), part);
   }
   auto writers = [](const bus::Entity& r) {
     dds_subscription_matched_status_t m{};
@@ -157,6 +159,16 @@ void Host::TakeRunInfo() {
   });
 }
 
+// A robot counts its hops from its process's start: one started again
+// counts from 0, and what its last process counted stays in the sums.
+void Host::CountHops(int robot, const flotilla_dds_RobotStatus& s) {
+  HopCount& c = hop_counts_[static_cast<size_t>(robot)];
+  const bool restarted = s.hops < c.hops || s.late_hops < c.late;
+  hops_ += restarted ? s.hops : s.hops - c.hops;
+  late_hops_ += restarted ? s.late_hops : s.late_hops - c.late;
+  c = {s.hops, s.late_hops};
+}
+
 void Host::TakeStatus() {
   bus::TakeAll<flotilla_dds_RobotStatus>(status_r_.get(), [&](const flotilla_dds_RobotStatus& s,
                                                               const dds_sample_info_t& info) {
@@ -180,6 +192,7 @@ void Host::TakeStatus() {
         seen_[robot] = 1;
         ++discovered_;
       }
+      CountHops(robot, s);
       if (running_ && !table_.alive(robot) && info.instance_state == DDS_IST_ALIVE) {
         // Its lease ran out (a starved process), but it lives.
         spdlog::warn("robot {} is back", robot);
@@ -224,11 +237,16 @@ bool Host::AllGivenUp(int host) const {
 }
 
 void Host::PublishRoster() {
-  for (int h = 0; h < hosts_; ++h) {
+  for (int first = 0; first < hosts_; first += bus::kRosterBlock) {
+    const int n = std::min(bus::kRosterBlock, hosts_ - first);
+    std::vector<uint8_t> guids(static_cast<size_t>(n) * 16);
+    for (int k = 0; k < n; ++k) std::memcpy(guids.data() + 16 * k, host_pp_[first + k]->v, 16);
     flotilla_dds_Roster r{};
     r.run_id = c_.run_id;
-    r.host = static_cast<uint32_t>(h);
-    std::memcpy(r.participant, host_pp_[h]->v, sizeof r.participant);
+    r.first_host = static_cast<uint32_t>(first);
+    r.participants._buffer = guids.data();
+    r.participants._length = r.participants._maximum = static_cast<uint32_t>(guids.size());
+    r.participants._release = false;
     if (const dds_return_t rc = dds_write(roster_w_.get(), &r); rc != DDS_RETCODE_OK) {
       spdlog::warn("cannot write the roster: {}", dds_strretcode(rc));
     }

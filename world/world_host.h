@@ -31,6 +31,7 @@ struct WorldConfig {
   uint32_t run_id = 0;
   int modules = 0;
   int robots_per_host = 1;
+  int mailbox_group = 1;  // processes sharing a partition (bus::MailboxGroup): one latch and relay writer each
   const synth::Ruleset* rules = nullptr;
   const synth::Target* target = nullptr;
   double real_time_factor = run_defaults::kRealTimeFactor;

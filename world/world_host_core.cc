@@ -26,11 +26,12 @@ Status Host::Init() {
     if (!e.ok()) return e.status();
     *w.e = std::move(e).value();
   }
-  for (int h = 0; h < hosts_; ++h) {
-    auto w = pp_.Writer(bus::Topic::kLatchState, {bus::HostPartition(h)});
+  for (int m = 0; m < bus::Mailboxes(hosts_, c_.mailbox_group); ++m) {
+    const std::string part = bus::HostPartition(m * c_.mailbox_group, c_.mailbox_group);
+    auto w = pp_.Writer(bus::Topic::kLatchState, {part});
     if (!w.ok()) return w.status();
     latch_w_.push_back(std::move(w).value());
-    auto l = pp_.Writer(bus::Topic::kLink, {bus::HostPartition(h)});
+    auto l = pp_.Writer(bus::Topic::kLink, {part});
     if (!l.ok()) return l.status();
     relay_w_.push_back(std::move(l).value());
   }
@@ -111,7 +112,7 @@ std::optional<WorldEnd> Host::Discover(const std::atomic<bool>& stop) {
       spdlog::info("discovery after {:.0f} s: {}", ToS(wall - start), DiscoveryProgress());
       last_progress = wall;
     }
-    if (wall - last_clock > 10 * kClockPeriodNs) {
+    if (wall - last_clock > kClockRefreshNs) {
       PublishClock(0, 0);
       last_clock = wall;
     }
@@ -158,7 +159,7 @@ WorldEnd Host::RunClock(const std::atomic<bool>& stop) {
     // environment stands at its start, so that a paused status tells the
     // time the run stands still at.
     const bool announce = clock_changed_ && (sim_ >= clock_.anchor_sim_ns || behind);
-    if (wall - last_clock >= kClockPeriodNs || announce) {
+    if (wall - last_clock >= kClockRefreshNs || announce) {
       PublishClock(state, 0);
       last_clock = wall;
     }
@@ -224,7 +225,7 @@ void Host::Sample(double& next_sample) {
 
 void Host::Serve(int64_t& last_clock, int64_t& last_status, int64_t& last_pose) {
   const int64_t wall = bus::MonotonicNs();
-  if (wall - last_clock >= 10 * kClockPeriodNs) {
+  if (wall - last_clock >= kClockRefreshNs) {
     clock_ = {wall, sim_, 0};  // where the rounds stand; robots take time from the grants
     PublishClock(paused_ ? bus::kPaused : bus::kRunning, 0);
     last_clock = wall;

@@ -30,7 +30,13 @@
 
 namespace flotilla::world::host {
 
-constexpr int64_t kClockPeriodNs = 10'000'000;    // clock samples, wall
+// The clock is written at once when it changes (a start, a pause, a new
+// factor) and again this often (wall) whatever: a robot on the world's host
+// computes time from the segment exactly, one elsewhere extrapolates from
+// the newest sample, whose error is its latency times the factor however
+// often it comes; so a second, not 100 times a second, which woke every idle
+// robot process (and its receive thread, and the world's) for nothing.
+constexpr int64_t kClockRefreshNs = 1'000'000'000;
 constexpr int64_t kStatusPeriodNs = 200'000'000;  // world status, wall
 constexpr int64_t kMaxCatchUpNs = 20'000'000;     // environment steps between serving the bus, wall
 constexpr int64_t kMaxWaitNs = 10'000'000;
@@ -43,7 +49,7 @@ class Host final : public WorldHost {
   Host(const WorldConfig& c, bus::Participant pp, std::unique_ptr<Environment> env)
       : c_(c), pp_(std::move(pp)), env_(std::move(env)), table_(*c.target, c.modules),
         recorder_(*c.rules, c.modules, true), hosts_((c.modules + c.robots_per_host - 1) / c.robots_per_host),
-        seen_(c.modules, 0), limits_(*c.rules, c.modules), self_(pp_.guid()), host_pp_(hosts_),
+        seen_(c.modules, 0), hop_counts_(static_cast<size_t>(c.modules)), limits_(*c.rules, c.modules), self_(pp_.guid()), host_pp_(hosts_),
         event_seq_(hosts_) {
     if (c.control_key) control_.emplace(*c.control_key);
   }
@@ -194,6 +200,7 @@ class Host final : public WorldHost {
   void PublishRunInfo();
 
   void PublishClock(uint8_t state, uint8_t reason);
+  void CountHops(int robot, const flotilla_dds_RobotStatus& s);
 
   void PublishWorldStatus(uint8_t state, uint8_t reason);
 
@@ -214,8 +221,14 @@ class Host final : public WorldHost {
   bus::Entity clock_w_, info_w_, loss_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
   bus::Entity relay_r_, info_r_, roster_w_;
   std::atomic<uint64_t> relayed_{0};  // counted by the relay listener
-  std::vector<bus::Entity> latch_w_, relay_w_;  // by host
+  std::vector<bus::Entity> latch_w_, relay_w_;  // by partition (host / c_.mailbox_group)
   std::vector<char> seen_;
+  // The link's hops as each robot's newest status counts them, and their sums.
+  struct HopCount {
+    uint32_t hops = 0, late = 0;
+  };
+  std::vector<HopCount> hop_counts_;
+  uint64_t hops_ = 0, late_hops_ = 0;
   int discovered_ = 0;
   uint64_t loss_seq_ = 0;
   bool running_ = false, stop_requested_ = false, paused_ = false, clock_changed_ = false;

@@ -53,7 +53,7 @@ void Host::SendLatch(int robot, int slot, int peer, int peer_slot, uint64_t id, 
   s.state = state;
   s.sim_time_ns = sim_;
   const int host = robot / c_.robots_per_host;
-  const dds_return_t rc = dds_write(latch_w_[host].get(), &s);
+  const dds_return_t rc = dds_write(latch_w_[host / c_.mailbox_group].get(), &s);
   if (rc == DDS_RETCODE_OK && c_.virtual_time) {
     ++vt_.latches_to[static_cast<size_t>(host)];
     ++vt_.latches_written;

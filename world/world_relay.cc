@@ -8,7 +8,8 @@ void Host::OnRelayData(dds_entity_t reader, void* arg) {
                                                      const dds_sample_info_t& info) {
     if (!info.valid_data || !h->RelayAllowed(m, info)) return;
     h->relayed_.fetch_add(1, std::memory_order_relaxed);
-    const dds_return_t rc = dds_write(h->relay_w_[m.dst / h->c_.robots_per_host].get(), &m);
+    const int host = static_cast<int>(m.dst) / h->c_.robots_per_host;
+    const dds_return_t rc = dds_write(h->relay_w_[host / h->c_.mailbox_group].get(), &m);
     if (rc != DDS_RETCODE_OK) spdlog::warn("cannot relay a link message: {}", dds_strretcode(rc));
   });
 }

@@ -38,6 +38,8 @@ void Host::PublishWorldStatus(uint8_t state, uint8_t reason) {
   s.timeout_releases = r_.timeout_releases;
   s.stale_firings = recorder_.stale_firings();
   s.label_resets = recorder_.resets();
+  s.hops = hops_;
+  s.late_hops = late_hops_;
   s.halves = recorder_.halves();
   dds_write(wstatus_w_.get(), &s);
 }

@@ -21,6 +21,11 @@ flotilla_warnings(flotilla_cli)
 # The four programs sit side by side in bin/, with the DDS configuration,
 # so that `flotilla run` finds the others next to itself.
 add_executable(flotilla main.cc)
+# What the robot and world processes take from the libraries, each file
+# compiled alone: a unity unit would bring its neighbours along (the
+# dashboard's civetweb, Bullet, the recorder's zstd) into every robot
+# process, to be loaded and relocated at each of its starts.
+set_source_files_properties(process_main.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 add_executable(flotilla-agent agent_main.cc)
 add_executable(flotilla-world world_main.cc)
 add_executable(flotilla-monitor monitor_main.cc)

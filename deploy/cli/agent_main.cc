@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   c.host = args.host;
   c.robots_per_host = static_cast<int>(p.robots_per_process());
   c.direct_links = p.discovery() != "hub";
+  c.mailbox_group = bus::MailboxGroup(plan->hosts(), p.discovery() == "hub");
   c.modules = static_cast<int>(p.modules());
   c.rules = &plan->ruleset.ruleset;
   c.controller = plan->controller;
@@ -53,6 +54,7 @@ int main(int argc, char** argv) {
   c.virtual_time = p.virtual_time();
   c.observers = static_cast<int>(p.observers());
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
+  c.late_hop_s = p.late_hop_s() > 0 ? p.late_hop_s() : run_defaults::kLateHopS;
   auto security = PlannedSecurity(p, {SecureRole::kAgent, args.host});
   if (!security.ok()) {
     std::cerr << "flotilla-agent: " << security.status().message() << "\n";

@@ -31,6 +31,10 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--time-limit", o.time_limit_s, "Stop after this many simulated seconds");
   cmd->add_option("--pose-rate", o.pose_rate_hz,
                   "Spatial worlds: poses written per wall second (default " + HelpNumber(SwarmOptions{}.pose_rate_hz) + ")");
+  cmd->add_option("--late-hop-ms", o.late_hop_ms,
+                  "Real time: a link message later (wall) than its delay by more than this is late; more than 1 % "
+                  "late and the run says its delays are not honest (default " +
+                      HelpNumber(SwarmOptions{}.late_hop_s * 1e3) + ")");
   cmd->add_option("--discovery-timeout", o.discovery_timeout_s,
                   "Wall seconds the world waits for every robot before the clock starts (default " +
                       HelpNumber(SwarmOptions{}.discovery_timeout_s) + ")");
@@ -47,8 +51,12 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds (exit 1: the run's condition not met)")
       ->check(AtLeast(0));
   cmd->add_option("--runs", o.runs,
-                  "A study: this many runs, one after another, each its own processes and run folder under --out "
+                  "A study: this many runs, each its own processes and run folder under --out "
                   "(seeds seed, seed+1, ...); study.csv and study.json sum them up");
+  cmd->add_option("--jobs", a.jobs,
+                  "A study: runs side by side, each its own DDS domain and run folder (default: one a core, as the "
+                  "host's limits allow; 1 with --dashboard, --hosts or a fixed --domain)")
+      ->check(AtLeast(1));
   cmd->add_option("--sweep", a.sweep,
                   "A study at each value: KEY=V1,V2,... with KEY one of " + SweepKeys() +
                       " (as flotilla sim --sweep; --runs at each)");

@@ -39,6 +39,7 @@ StatusOr<world::WorldConfig> ConfigOf(const LoadedPlan& plan) {
   c.run_id = p.run_id();
   c.modules = static_cast<int>(p.modules());
   c.robots_per_host = static_cast<int>(p.robots_per_process());
+  c.mailbox_group = bus::MailboxGroup(plan.hosts(), p.discovery() == "hub");
   c.rules = &plan.ruleset.ruleset;
   c.target = &plan.ruleset.target;
   c.real_time_factor = p.real_time_factor();

@@ -83,6 +83,7 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   p.set_world(s.tank ? "tank" : "well-mixed");
   p.set_discovery(s.swarm.hub ? "hub" : "all");
   p.set_pose_rate_hz(s.swarm.pose_rate_hz);
+  p.set_late_hop_s(s.swarm.late_hop_s);
   p.set_security(s.swarm.security);
   p.set_virtual_time(s.swarm.virtual_time);
   p.set_restart(s.swarm.restart);
@@ -143,6 +144,7 @@ StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map
                          Value{"discovery_timeout_s", p.discovery_timeout_s(), true},
                          Value{"liveliness_lease_s", p.liveliness_lease_s(), true},
                          Value{"pose_rate_hz", p.pose_rate_hz(), true},
+                         Value{"late_hop_s", p.late_hop_s(), true},
                          Value{"link", p.link().rate_hz(), true},
                          Value{"stop", p.stop().time_limit_s(), true}}) {
     if (!std::isfinite(x.v) || x.v < 0 || (!x.zero_ok && x.v == 0) || x.v > 1e12) {

@@ -356,6 +356,11 @@ class SetupLoader {
     if (!(so.pose_rate_hz > 0 && so.pose_rate_hz <= 100)) {
       return Bad(ov_.pose_rate_hz ? "--pose-rate" : map_.At("swarm"), "the pose rate lies in (0, 100] per second");
     }
+    so.late_hop_s = ov_.late_hop_ms.value_or(sw.late_hop_ms() != 0 ? sw.late_hop_ms() : run_defaults::kLateHopS * 1e3) / 1e3;
+    if (!(so.late_hop_s > 0 && so.late_hop_s <= 3600)) {
+      return Bad(ov_.late_hop_ms ? "--late-hop-ms" : map_.At("swarm"),
+                 "swarm.late_hop_ms must be > 0 and at most 3600000 (an hour)");
+    }
     so.security = ov_.secure.value_or(sw.security());
     if (!sw.time().empty() && sw.time() != "real" && sw.time() != "virtual") {
       return Bad(map_.At("swarm"), "unknown swarm.time \"" + sw.time() + "\" (real or virtual)");

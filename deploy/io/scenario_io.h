@@ -34,6 +34,7 @@ struct SwarmOptions {
   int target_yield = 0;           // the stop condition; 0: the most the living robots allow
   double time_limit_s = 0;        // simulated; 0: none
   double pose_rate_hz = run_defaults::kPoseRateHz;  // spatial worlds
+  double late_hop_s = run_defaults::kLateHopS;      // wall: a hop this much late beyond its delay is late
   bool security = false;          // DDS Security (deploy/launch/run_security.h)
   bool virtual_time = false;      // swarm.time "virtual": time granted round by round
   bool restart = false;           // swarm.restart "fresh": a dead agent process started again
@@ -84,7 +85,7 @@ struct SimOverrides {
   std::optional<std::string> link_delay;
   std::optional<std::string> protocol;  // plain | locked
   // The process swarm.
-  std::optional<double> real_time_factor, time_limit_s, pose_rate_hz, discovery_timeout_s;
+  std::optional<double> real_time_factor, time_limit_s, pose_rate_hz, discovery_timeout_s, late_hop_ms;
   std::optional<int> robots_per_process, target_yield;
   std::optional<uint32_t> domain_id;
   std::optional<std::string> discovery;  // all | hub | auto

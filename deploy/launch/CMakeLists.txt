@@ -18,6 +18,7 @@ add_library(flotilla_launch STATIC
   run_observer.cc
   run_once.cc
   run_security.cc
+  spawn_pacing.cc
   start.cc
   stop.cc
   watch.cc
@@ -27,3 +28,5 @@ target_include_directories(flotilla_launch PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_launch PUBLIC flotilla_report flotilla_io flotilla_monitor_app flotilla_world_dds
   flotilla_agent_dds flotilla_bus spdlog::spdlog nlohmann_json::nlohmann_json)
 flotilla_warnings(flotilla_launch)
+# Compiled alone: the robot and world processes link them (deploy/cli/CMakeLists.txt).
+set_source_files_properties(interrupt.cc run_security.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -1,4 +1,5 @@
 #include "deploy/launch/host_command.h"
+#include "deploy/launch/spawn_pacing.h"
 
 #include <google/protobuf/text_format.h>
 #include <poll.h>
@@ -41,8 +42,6 @@ CLI::App* AddHostCommand(CLI::App& app, HostArgs& a) {
 
 namespace {
 
-constexpr int kSpawnWave = 10;      // agent processes started together, as on one machine
-constexpr int kSpawnPauseMs = 300;  // between waves
 
 // Writes all of `text` unless the launcher is gone; then says so once.
 class Reply {
@@ -188,7 +187,7 @@ Status StartAgents(const pb::HostLaunch& launch, const fs::path& dir, ProcessGro
   }
   for (uint32_t i = 0; i < launch.processes(); ++i) {
     if (stop.load()) return Status::Cancelled("stopped while starting the agents");
-    if (i > 0 && i % kSpawnWave == 0) std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
+    launch::PaceSpawn(static_cast<int>(i));
     if (Status st = StartAgent(launch, dir, static_cast<int>(launch.first_process() + i), group, reply); !st.ok()) {
       return st;
     }

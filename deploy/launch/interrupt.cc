@@ -1,28 +1,28 @@
 #include "deploy/launch/interrupt.h"
 
-#include <signal.h>
+#include <pthread.h>
 
 #include <ctime>
 
 namespace flotilla::deploy {
 
-namespace {
-sigset_t Signals() {
+sigset_t StopSignals() {
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
   return set;
 }
-}  // namespace
 
 InterruptWatcher::InterruptWatcher() {
-  const sigset_t set = Signals();
+  const sigset_t set = StopSignals();
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   thread_ = std::thread([this, set] {
-    const timespec tick{0, 100'000'000};
+    // Woken by a signal, or by the destructor's own (so an idle process
+    // does not wake ten times a second to look at done_).
+    const timespec tick{5, 0};
     while (!done_.load()) {
-      if (sigtimedwait(&set, nullptr, &tick) > 0) interrupted_.store(true);
+      if (sigtimedwait(&set, nullptr, &tick) > 0 && !done_.load()) interrupted_.store(true);
     }
   });
 }
@@ -32,6 +32,7 @@ InterruptWatcher::InterruptWatcher() {
 // not turn a finished run into one killed by SIGTERM.
 InterruptWatcher::~InterruptWatcher() {
   done_.store(true);
+  pthread_kill(thread_.native_handle(), SIGTERM);  // blocked here: only the watcher takes it
   thread_.join();
 }
 

@@ -4,10 +4,15 @@
 // blocked after it ends, so that the process ends with its own exit code.
 #pragma once
 
+#include <signal.h>
+
 #include <atomic>
 #include <thread>
 
 namespace flotilla::deploy {
+
+// The signals that stop a run: SIGINT and SIGTERM.
+sigset_t StopSignals();
 
 class InterruptWatcher {
  public:

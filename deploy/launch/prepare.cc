@@ -125,7 +125,8 @@ Status PlaceOnHosts(const RunArgs& a, Launch& l) {
 // launcher's own for its observer.
 Status WriteSecurity(Launch& l) {
   const fs::path dir = l.run_dir / "security";
-  if (Status st = WriteRunSecurity(dir.string(), {l.domain, l.run_id, l.hosts}); !st.ok()) return st;
+  const int group = bus::MailboxGroup(l.hosts, l.setup->swarm.hub);
+  if (Status st = WriteRunSecurity(dir.string(), {l.domain, l.run_id, l.hosts, group}); !st.ok()) return st;
   auto mine = SecurityFilesOf(dir.string(), {SecureRole::kLauncher, 0});
   if (!mine.ok()) return mine.status();
   l.security = *mine;

@@ -29,6 +29,7 @@ struct RunArgs {
   std::string sweep;         // a study: KEY=V1,V2,... (deploy/study/run_study.h)
   bool compare_agents = false;  // a study: the agent level's figures beside each value's
   bool resume = false;       // a study: keep the runs an earlier one left in out_dir under the same plan
+  int jobs = 0;              // a study: runs at once (0: one a core, as the host allows; deploy/study/side_by_side.h)
   std::string hosts_path;    // over several hosts (deploy/io/hosts_io.h); empty: this one, on loopback
 };
 

@@ -125,6 +125,7 @@ RunFacts FactsOf(const RunArgs& a, const Launch& l, const ProcessGroup& group, c
   facts.recording = l.recording;
   facts.smallest_delay_s = SmallestDelay(s.agent.link.delay);
   facts.mean_delay_s = s.agent.link.delay.Mean();
+  facts.late_hop_s = s.swarm.late_hop_s;
   facts.processes = ProcessEnds(l, group);
   facts.machines = HostsJson(l);
   return facts;

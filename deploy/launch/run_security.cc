@@ -166,7 +166,7 @@ struct Access {
 };
 
 // The bus as each process uses it (idl/README.md): nothing more.
-std::vector<Access> AccessOf(const SecureProcess& p) {
+std::vector<Access> AccessOf(const SecureProcess& p, int mailbox_group) {
   using bus::Topic;
   const std::string world = bus::kWorldPartition, hosts = "h*";
   switch (p.role) {
@@ -178,7 +178,7 @@ std::vector<Access> AccessOf(const SecureProcess& p) {
               {false, {Topic::kRobotStatus, Topic::kRunControl, Topic::kRunInfo}, {}},
               {false, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink, Topic::kTimeReport}, {world}}};
     case SecureRole::kAgent: {
-      const std::string mine = bus::HostPartition(p.index);
+      const std::string mine = bus::HostPartition(p.index, mailbox_group);
       return {{true, {Topic::kRobotStatus}, {}},
               {true, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink, Topic::kTimeReport}, {world}},
               {true, {Topic::kLink}, {hosts}},
@@ -198,9 +198,9 @@ std::vector<Access> AccessOf(const SecureProcess& p) {
   return {};
 }
 
-std::string Permissions(const SecureProcess& p, const std::string& subject, uint32_t domain) {
+std::string Permissions(const SecureProcess& p, const std::string& subject, const RunSecuritySpec& spec) {
   std::string rules;
-  for (const Access& a : AccessOf(p)) {
+  for (const Access& a : AccessOf(p, spec.mailbox_group)) {
     const char* tag = a.publish ? "publish" : "subscribe";
     rules += std::string("        <") + tag + ">\n          <topics>";
     for (bus::Topic t : a.topics) rules += std::string("<topic>") + bus::TopicName(t) + "</topic>";
@@ -223,7 +223,7 @@ std::string Permissions(const SecureProcess& p, const std::string& subject, uint
       <validity><not_before>2000-01-01T00:00:00</not_before><not_after>2100-01-01T00:00:00</not_after></validity>
       <allow_rule>
         <domains><id>)" +
-         std::to_string(domain) + "</id></domains>\n" + rules + R"(      </allow_rule>
+         std::to_string(spec.domain) + "</id></domains>\n" + rules + R"(      </allow_rule>
       <default>DENY</default>
     </grant>
   </permissions>
@@ -246,7 +246,7 @@ Status WriteProcess(const fs::path& dir, const SecureProcess& p, const RunSecuri
   if (!cert.ok()) return cert.status();
   auto key = KeyPem(id->key.get());
   if (!key.ok()) return key.status();
-  auto perms = Signed(Permissions(p, SubjectRfc2253(id->cert.get()), spec.domain), ca);
+  auto perms = Signed(Permissions(p, SubjectRfc2253(id->cert.get()), spec), ca);
   if (!perms.ok()) return perms.status();
   if (Status s = WriteFileAtomically((dir / (name + ".key.pem")).string(), *key, FileAccess::kOwnerOnly); !s.ok()) {
     return s;

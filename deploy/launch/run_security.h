@@ -37,6 +37,7 @@ struct RunSecuritySpec {
   uint32_t domain = 0;
   uint32_t run_id = 0;
   int agent_processes = 0;
+  int mailbox_group = 1;  // agent processes a partition (bus::MailboxGroup): each agent's grant names its own
 };
 
 // Writes `dir` (created 0700; it must not exist): ca.pem, governance.p7s,

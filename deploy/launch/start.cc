@@ -34,15 +34,13 @@
 #include "deploy/io/run_plan.h"
 #include "deploy/report/delay_honesty.h"
 #include "deploy/launch/run_security.h"
+#include "deploy/launch/spawn_pacing.h"
 #include "deploy/report/run_summary.h"
 #include "deploy/launch/launch.h"
 
 namespace flotilla::deploy::launch {
 
 namespace {
-
-constexpr int kSpawnWave = 10;      // agent processes started together
-constexpr int kSpawnPauseMs = 300;  // between waves
 
 bool PortFree(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
@@ -260,9 +258,7 @@ Status StartProcesses(const RunArgs& a, Launch& l, ProcessGroup& group, const st
   l.agents_from = static_cast<int>(group.children().size());
   for (int h = l.local_first; h < l.local_first + l.local_processes; ++h) {
     if (interrupted.load()) return Status::Cancelled("interrupted while starting the agents");
-    if (h > l.local_first && (h - l.local_first) % kSpawnWave == 0) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(kSpawnPauseMs));
-    }
+    PaceSpawn(h - l.local_first);
     std::vector<std::string> argv = {l.agent_bin.string(), "--plan",      l.plan_path.string(), "--host",
                                      std::to_string(h),    "--log-level", a.log_level};
     argv.insert(argv.end(), l.agent_dds.begin(), l.agent_dds.end());

@@ -185,6 +185,7 @@ class Watcher {
   // report's to tell (a world that refused to start stops without running).
   void Progress(const std::optional<flotilla_dds_WorldStatus>& st) {
     if (st && st->state >= bus::kRunning) clock_ran_ = true;
+    if (st) WarnIfLate(*st);  // the last status too: a short run
     if (!st || st->state == bus::kStopped) return;
     const std::string t = Secs(static_cast<double>(st->sim_time_ns) * 1e-9);
     if (tty_) {
@@ -204,6 +205,20 @@ class Watcher {
     out_ << "  t " << t << "  yield " << YieldText(*st, l_) << "  robots alive " << st->robots_alive << "/"
          << st->robots_expected << "  links " << st->links << "\n"
          << std::flush;
+  }
+
+  // A machine that falls behind delivers link messages late (wall) whatever
+  // the factor: said once, while the run goes on, so that the user does not
+  // wait for a result about the machine (the report says it again).
+  void WarnIfLate(const flotilla_dds_WorldStatus& st) {
+    constexpr uint64_t kEnoughHops = 100;  // fewer say little
+    if (late_warned_ || l_.setup->swarm.virtual_time || st.hops < kEnoughHops) return;
+    const double share = static_cast<double>(st.late_hops) / static_cast<double>(st.hops);
+    if (share <= run_defaults::kLateShare) return;
+    late_warned_ = true;
+    err_ << (tty_ ? "\n" : "") << "flotilla run: " << LateHopsText(share, l_.setup->swarm.late_hop_s) << " so far ("
+         << st.late_hops << " of " << st.hops
+         << "): the machine falls behind the swarm; fewer processes, or a lower --rtf, keep them honest\n";
   }
 
   // Ctrl-C or the wall limit stops the world; one that does not stop within
@@ -245,7 +260,7 @@ class Watcher {
   const bool tty_;
   const Clock::time_point started_ = Clock::now();
   Watched w_;
-  bool stop_sent_ = false, clock_ran_ = false, monitor_said_ = false;
+  bool stop_sent_ = false, clock_ran_ = false, monitor_said_ = false, late_warned_ = false;
   std::optional<std::pair<std::string, Clock::time_point>> first_early_;
   std::optional<Clock::time_point> stop_at_;
   std::tuple<uint32_t, uint32_t, uint32_t> last_line_{UINT32_MAX, 0, 0};

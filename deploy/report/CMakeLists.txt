@@ -17,3 +17,5 @@ target_include_directories(flotilla_report PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_report PUBLIC flotilla_io flotilla_monitor flotilla_world flotilla_synth
   nlohmann_json::nlohmann_json)
 flotilla_warnings(flotilla_report)
+# Compiled alone: the robot and world processes link them (deploy/cli/CMakeLists.txt).
+set_source_files_properties(swarm_json.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

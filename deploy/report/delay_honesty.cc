@@ -41,4 +41,11 @@ std::optional<std::string> DelayWarning(double factor, double smallest_s, double
   return std::string(buf);
 }
 
+std::string LateHopsText(double share, double bound_s) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "delays not honest: %.3g %% of hops more than %.3g ms late", 100 * share,
+                bound_s * 1e3);
+  return std::string(buf);
+}
+
 }  // namespace flotilla::deploy

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "agent/link_model.h"
+#include "idl/run_defaults.h"
 
 namespace flotilla::deploy {
 
@@ -35,5 +36,12 @@ double HonestFactor(double smallest_s, double wall_error_s);
 // (simulated) against delays whose smallest is `smallest_s`; `measured`
 // says whether the error was measured or estimated.
 std::optional<std::string> DelayWarning(double factor, double smallest_s, double sim_error_p99_s, bool measured);
+
+// Whatever the factor, a machine that falls behind (too many processes for
+// its cores) delivers messages late in wall time: "delays not honest: 3 % of
+// hops more than 50 ms late", for a share of hops later than `bound_s`
+// (wall) beyond their delay. Honest while the share is at most
+// run_defaults::kLateShare.
+std::string LateHopsText(double share, double bound_s);
 
 }  // namespace flotilla::deploy

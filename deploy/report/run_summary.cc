@@ -123,7 +123,7 @@ namespace {
 // messages, controller counters and latch events, samples refused.
 struct AgentTotals {
   std::vector<double> hop, err_s, bus_hop;
-  uint64_t sent = 0, delivered = 0, dropped = 0, early = 0, handoffs = 0, relayed = 0;
+  uint64_t sent = 0, delivered = 0, dropped = 0, early = 0, handoffs = 0, relayed = 0, measured = 0, late = 0;
   std::map<std::string, uint64_t> controller, latches, refused;
 
   void Add(const nlohmann::json& aj) {
@@ -137,6 +137,8 @@ struct AgentTotals {
     delivered += m.value("delivered", uint64_t{0});
     dropped += m.value("dropped", uint64_t{0});
     relayed += m.value("relayed", uint64_t{0});
+    measured += m.value("measured", uint64_t{0});
+    late += m.value("late", uint64_t{0});
     if (aj.contains("controller") && aj["controller"].is_object()) {
       for (const auto& [k, n] : aj["controller"].items()) {
         if (n.is_number_unsigned()) controller[k] += n.get<uint64_t>();
@@ -183,6 +185,13 @@ nlohmann::json LinkOf(const RunFacts& f, AgentTotals& t) {  // the samples reord
     link["delay_error_sim_s"] = {{"p50", world::Quantile(t.err_s, 0.5)}, {"p99", world::Quantile(t.err_s, 0.99)}};
   }
   link["delay_sim_s"] = {{"smallest", f.smallest_delay_s}, {"mean", f.mean_delay_s}};
+  // Late hops: the bus and the machine adding more than the bound to a
+  // delay, in wall time (a factor aside: the machine fell behind).
+  if (!f.virtual_time && t.measured > 0) {
+    const double share = static_cast<double>(t.late) / static_cast<double>(t.measured);
+    link["late_hops"] = {{"bound_wall_s", f.late_hop_s}, {"late", t.late}, {"measured", t.measured},
+                         {"share", share}, {"honest", share <= run_defaults::kLateShare}};
+  }
   if (f.virtual_time) {
     // Every message arrives at the time its sender chose, by construction.
     link["delay_error_sim_s"] = {{"p50", 0.0}, {"p99", 0.0}};
@@ -310,6 +319,10 @@ void ReportBus(const nlohmann::json& sum, std::ostream& out) {
         << Secs(link["delay_sim_s"]["mean"].get<double>()) << ")\n";
   }
   if (link.contains("delay_warning")) out << "  warning: " << link["delay_warning"].get<std::string>() << "\n";
+  if (link.contains("late_hops") && !link["late_hops"].value("honest", true)) {
+    out << "  warning: " << LateHopsText(link["late_hops"].value("share", 0.0), link["late_hops"].value("bound_wall_s", 0.0))
+        << " (the machine fell behind: fewer processes, or a lower factor)\n";
+  }
   if (sum.contains("agents") && sum["agents"]["controller"].is_object() && !sum["agents"]["controller"].empty()) {
     const nlohmann::json& c = sum["agents"]["controller"];
     out << "  transactions (every robot): offers " << c.value("offers", 0) << ", halves committed "

@@ -39,6 +39,7 @@ struct RunFacts {
   std::filesystem::path recording;  // empty: not recorded
   double smallest_delay_s = 0;      // of the link (deploy/report/delay_honesty.h); 0: none emulated
   double mean_delay_s = 0;
+  double late_hop_s = 0;            // wall: a hop later than this beyond its delay is late
   std::vector<ProcessEnd> processes;
   nlohmann::json machines;  // a run over several hosts: each host's name, address and processes
 };

@@ -68,7 +68,9 @@ nlohmann::json HostStatsJson(const agent::HostStats& s, int host, int first_robo
                    {"dropped", s.messages_dropped},
                    {"relayed", s.relayed},
                    {"early", s.early},
-                   {"handoffs", s.handoffs}};
+                   {"handoffs", s.handoffs},
+                   {"measured", s.hop_samples_seen},
+                   {"late", s.late_hops}};
   j["contacts"] = s.contacts;
   j["releases"] = s.releases;
   j["halves"] = s.halves;

@@ -1,8 +1,9 @@
-# Studies: runs of processes one after another over a sweep's values (each
-# one RunOnce of the launcher), the sweep keys `sim` and `run` share, a
+# Studies: runs of processes over a sweep's values, one after another or side
+# by side in child processes (each one RunOnce of the launcher), the sweep keys `sim` and `run` share, a
 # study's figures, and the agent level beside them.
 add_library(flotilla_study STATIC
   run_study.cc
+  side_by_side.cc
   study_agents.cc
   study_figures.cc
   sweep.cc

@@ -18,6 +18,7 @@
 #include "deploy/io/run_plan.h"
 #include "deploy/launch/run_once.h"
 #include "deploy/study/study_agents.h"
+#include "deploy/study/side_by_side.h"
 #include "deploy/study/study_figures.h"
 #include "deploy/study/sweep.h"
 #include "deploy/io/textproto.h"
@@ -46,7 +47,26 @@ struct Plan {
   int runs = 1;
   fs::path dir;
   std::string ruleset, key;
+  int jobs = 1;             // runs at once (--jobs; default DefaultJobs)
+  std::string jobs_why;     // what set that number
 };
+
+// --jobs: runs side by side need a folder and a domain each, and no
+// terminal of their own.
+StatusOr<JobsChoice> ChooseJobs(const RunArgs& a, const SimSetup& s, int total_runs) {
+  const char* alone = a.dashboard              ? "--dashboard (one page, one run)"
+                      : !a.hosts_path.empty()  ? "--hosts (one swarm over the hosts)"
+                      : s.swarm.domain_id != 0 ? "a fixed DDS domain (--domain, swarm.domain_id)"
+                                               : nullptr;
+  if (a.jobs > 1 && alone) {
+    return Status::InvalidArgument(std::string("--jobs ") + std::to_string(a.jobs) + ": runs side by side cannot share " +
+                                   alone + "; give --jobs 1, or leave it out");
+  }
+  if (alone) return JobsChoice{1, std::string("one at a time with ") + alone};
+  if (a.jobs >= 1) return JobsChoice{a.jobs, "--jobs"};
+  const int processes = (s.agent.modules + s.swarm.robots_per_process - 1) / s.swarm.robots_per_process + 2;
+  return DefaultJobs(total_runs, processes);
+}
 
 StatusOr<Plan> PlanStudy(const RunArgs& a, const SimSetup& s) {
   Plan p;
@@ -63,6 +83,10 @@ StatusOr<Plan> PlanStudy(const RunArgs& a, const SimSetup& s) {
     return Status::FailedPrecondition(p.dir.string() + " already holds a study: give another --out, or --resume to "
                                                        "keep its runs and run the rest");
   }
+  auto jobs = ChooseJobs(a, s, p.runs * static_cast<int>(p.sweep.values.size()));
+  if (!jobs.ok()) return jobs.status();
+  p.jobs = std::min(jobs->jobs, p.runs);
+  p.jobs_why = jobs->why;
   std::error_code ec;
   fs::create_directories(p.dir, ec);
   if (ec) return Status::Unavailable("cannot create " + p.dir.string() + ": " + ec.message());
@@ -135,65 +159,130 @@ StatusOr<Kept> KeptRun(const RunArgs& r, const fs::path& dir) {
   return k;
 }
 
-// The process swarms of one value, one after another.
+// The process swarms of one value: one after another in this process, or
+// side by side in child processes (--jobs, deploy/study/side_by_side.h).
 struct ValueRuns {
   std::vector<RunFigures> figures;
   int code = kExitDone;  // the first run's that did not reach its target
   bool interrupted = false;
 };
 
-StatusOr<ValueRuns> RunProcesses(const RunArgs& a, const SimSetup& s, const Plan& p, size_t vi, std::ostream& out,
-                                 std::ostream& err) {
-  ValueRuns v;
-  for (int j = 0; j < p.runs && !v.interrupted; ++j) {
-    RunArgs r = a;
-    r.sweep.clear();
+// One run of a value as the study plans it: its command line, its folder,
+// what an earlier study left of it (--resume).
+struct PlannedRun {
+  RunArgs args;
+  fs::path dir;
+  std::optional<RunFigures> kept;
+  std::string which;  // "  value = 0.5, run 2/10"
+};
+
+StatusOr<std::vector<PlannedRun>> PlanRuns(const RunArgs& a, const SimSetup& s, const Plan& p, size_t vi) {
+  std::vector<PlannedRun> runs;
+  for (int j = 0; j < p.runs; ++j) {
+    PlannedRun run;
+    run.args = a;
+    run.args.sweep.clear();
     auto o = OverridesAt(a, s, p, vi, j);
     if (!o.ok()) return o.status();
-    r.overrides = *o;
-    const fs::path dir = p.sweep.key.empty()
-                             ? p.dir / ("run-" + std::to_string(j))
-                             : p.dir / ("value-" + std::to_string(vi)) / ("run-" + std::to_string(j));
-    r.out_dir = dir.string();
-    r.format = "text";
-    std::optional<RunFigures> kept;
+    run.args.overrides = *o;
+    run.dir = p.sweep.key.empty() ? p.dir / ("run-" + std::to_string(j))
+                                  : p.dir / ("value-" + std::to_string(vi)) / ("run-" + std::to_string(j));
+    run.args.out_dir = run.dir.string();
+    run.args.format = "text";
     if (a.resume) {
-      auto k = KeptRun(r, dir);
+      auto k = KeptRun(run.args, run.dir);
       if (!k.ok()) return k.status();
-      kept = std::move(k->figures);
+      run.kept = std::move(k->figures);
     }
-    const std::string which =
-        "  " + (p.sweep.key.empty() ? std::string() : ValueText(p, vi) + ", ") + "run " + std::to_string(j + 1) + "/" +
-        std::to_string(p.runs);
+    run.which = "  " + (p.sweep.key.empty() ? std::string() : ValueText(p, vi) + ", ") + "run " +
+                std::to_string(j + 1) + "/" + std::to_string(p.runs);
+    runs.push_back(std::move(run));
+  }
+  return runs;
+}
+
+void PrintRun(const PlannedRun& run, int code, const RunFigures& f, std::ostream& out) {
+  out << run.which << ": exit " << code << ", yield " << Fixed(f.final_yield, 0) << ", "
+      << (f.target_yield_time_s >= 0 ? "target at " + Fixed(f.target_yield_time_s, 0) + " s"
+                                     : std::string("target not reached"))
+      << " (" << Fixed(f.wall_s, 0) << " s wall" << (run.kept ? ", kept from the earlier study" : "") << ")\n"
+      << std::flush;
+}
+
+StatusOr<ValueRuns> RunInTurn(std::vector<PlannedRun>& runs, std::ostream& out, std::ostream& err) {
+  ValueRuns v;
+  for (PlannedRun& run : runs) {
     RunOutcome rc;
-    if (kept) {
-      rc.code = kept->exit_code;
-      v.figures.push_back(std::move(*kept));
+    if (run.kept) {
+      rc.code = run.kept->exit_code;
+      v.figures.push_back(*run.kept);
     } else {
-      auto setup = LoadRunSetup(r);
+      auto setup = LoadRunSetup(run.args);
       if (!setup.ok()) return setup.status();
       std::ostringstream report;
-      rc = RunOnce(r, *setup, report, err);
-      if (fs::exists(dir)) (void)WriteFileAtomically((dir / "report.txt").string(), report.str());
+      rc = RunOnce(run.args, *setup, report, err);
+      if (fs::exists(run.dir)) (void)WriteFileAtomically((run.dir / "report.txt").string(), report.str());
       if (rc.code == kExitInterrupted) {
         // Cut short: no part of the study (--resume runs it again).
-        out << which << ": interrupted, not counted\n" << std::flush;
+        out << run.which << ": interrupted, not counted\n" << std::flush;
         v.interrupted = true;
         break;
       }
-      v.figures.push_back(FiguresOfRunDir(dir, rc.code));
+      v.figures.push_back(FiguresOfRunDir(run.dir, rc.code));
     }
-    const RunFigures& f = v.figures.back();
-    out << which << ": exit " << rc.code << ", yield " << Fixed(f.final_yield, 0) << ", "
-        << (f.target_yield_time_s >= 0 ? "target at " + Fixed(f.target_yield_time_s, 0) + " s"
-                                       : std::string("target not reached"))
-        << " (" << Fixed(f.wall_s, 0) << " s wall" << (kept ? ", kept from the earlier study" : "") << ")\n"
-        << std::flush;
+    PrintRun(run, rc.code, v.figures.back(), out);
     // Ctrl-C while a kept-open dashboard closed: the run counts, the study stops.
     if (rc.interrupted) v.interrupted = true;
     if (rc.code != kExitDone && v.code == kExitDone) v.code = rc.code;
+    if (v.interrupted) break;
   }
   return v;
+}
+
+// The runs not kept, `jobs` at a time; the figures in the runs' order
+// whatever order they end in, up to the first one cut short.
+StatusOr<ValueRuns> RunJobs(std::vector<PlannedRun>& runs, int jobs, std::ostream& out) {
+  std::vector<StudyTask> tasks;
+  std::vector<size_t> of_task;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (runs[i].kept) {
+      PrintRun(runs[i], runs[i].kept->exit_code, *runs[i].kept, out);
+      continue;
+    }
+    auto setup = LoadRunSetup(runs[i].args);
+    if (!setup.ok()) return setup.status();
+    tasks.push_back({runs[i].args, std::move(setup).value(), runs[i].dir});
+    of_task.push_back(i);
+  }
+  std::vector<std::optional<TaskEnd>> ends(runs.size());
+  ValueRuns v;
+  v.interrupted = RunSideBySide(tasks, jobs, [&](size_t t, const TaskEnd& e) {
+    const PlannedRun& run = runs[of_task[t]];
+    ends[of_task[t]] = e;
+    if (e.code == kExitInterrupted) {
+      out << run.which << ": interrupted, not counted\n" << std::flush;
+    } else {
+      PrintRun(run, e.code, FiguresOfRunDir(run.dir, e.code), out);
+    }
+  });
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const int code = runs[i].kept ? runs[i].kept->exit_code : ends[i] ? ends[i]->code : kExitInterrupted;
+    if (code == kExitInterrupted) {
+      v.interrupted = true;
+      break;
+    }
+    v.figures.push_back(runs[i].kept ? *runs[i].kept : FiguresOfRunDir(runs[i].dir, code));
+    if (code != kExitDone && v.code == kExitDone) v.code = code;
+  }
+  return v;
+}
+
+StatusOr<ValueRuns> RunProcesses(const RunArgs& a, const SimSetup& s, const Plan& p, size_t vi, std::ostream& out,
+                                 std::ostream& err) {
+  auto runs = PlanRuns(a, s, p, vi);
+  if (!runs.ok()) return runs.status();
+  if (p.jobs <= 1) return RunInTurn(*runs, out, err);
+  return RunJobs(*runs, p.jobs, out);
 }
 
 // --compare-agents: the same value's setup, resolved as its process runs
@@ -354,7 +443,8 @@ int RunStudy(const RunArgs& a, const SimSetup& s, std::ostream& stdout_, std::os
   out << "flotilla run: a study of " << p.runs << " run" << (p.runs == 1 ? "" : "s")
       << (p.sweep.key.empty() ? std::string()
                               : " at each of " + std::to_string(p.sweep.values.size()) + " values of " + p.sweep.key)
-      << ", one after another, in " << p.dir.string() << (a.compare_agents ? ", beside the agent level" : "") << "\n"
+      << (p.jobs <= 1 ? ", one after another" : ", " + std::to_string(p.jobs) + " side by side") << " ("
+      << p.jobs_why << "), in " << p.dir.string() << (a.compare_agents ? ", beside the agent level" : "") << "\n"
       << std::flush;
 
   Outputs w;

@@ -1,6 +1,6 @@
 // `flotilla run --runs N [--sweep KEY=V1,V2,...]`: a study of process
-// swarms. Each run has its own processes and run folder, one after another,
-// under one study folder (`--out`, default runs/<name>-study-<time>):
+// swarms. Each run has its own processes and run folder, one after another
+// or side by side (--jobs, deploy/study/side_by_side.h), under one study folder (`--out`, default runs/<name>-study-<time>):
 // value-K/run-J (run-J without a sweep), run J seeded with the scenario's
 // seed + J. The study's summary takes the shapes of `flotilla sim --sweep`:
 // study.csv (a row per value), study.svg (final yield and time to the

@@ -11,11 +11,24 @@ add_executable(agent_bench agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE flotilla_world)
 flotilla_warnings(agent_bench)
 
+# Runs of the process swarm with their CPU, memory and ddsperf beside them.
+add_library(flotilla_bench_swarm STATIC swarm_runs.cc)
+target_include_directories(flotilla_bench_swarm PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(flotilla_bench_swarm PUBLIC flotilla_deploy)
+target_compile_definitions(flotilla_bench_swarm PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>" FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(flotilla_bench_swarm flotilla flotilla-agent flotilla-world)
+flotilla_warnings(flotilla_bench_swarm)
+
 add_executable(swarm_bench swarm_bench.cc)
-target_link_libraries(swarm_bench PRIVATE flotilla_deploy)
-target_compile_definitions(swarm_bench PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>" FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(swarm_bench flotilla flotilla-agent flotilla-world)
+target_link_libraries(swarm_bench PRIVATE flotilla_bench_swarm)
+target_compile_definitions(swarm_bench PRIVATE FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 flotilla_warnings(swarm_bench)
+
+# The cost of robot processes on one host, size by size (and its SVG).
+add_executable(scale_bench scale_bench.cc)
+target_link_libraries(scale_bench PRIVATE flotilla_bench_swarm flotilla_monitor)
+target_compile_definitions(scale_bench PRIVATE FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+flotilla_warnings(scale_bench)
 
 add_executable(compare_bench compare_bench.cc)
 target_include_directories(compare_bench PRIVATE ${PROJECT_SOURCE_DIR})

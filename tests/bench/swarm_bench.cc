@@ -15,175 +15,22 @@
 //
 //   build/default/tests/bench/swarm_bench [--quick | --security | --delay | --virtual [RUNS]]   (--quick:
 //   skips 100 and 1,000; --security, --delay: section 4, 2 alone; --virtual: section 6 alone, RUNS seeds)
-#include <signal.h>
-#include <unistd.h>
-
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <regex>
-#include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
-#include "deploy/launch/process_group.h"
-#include "world/yield_stats.h"
+#include "tests/bench/swarm_runs.h"
 
 namespace {
 
-namespace fs = std::filesystem;
-using flotilla::deploy::ProcessGroup;
-
-const std::string kBin = FLOTILLA_BIN;
 const std::string kSrc = FLOTILLA_SOURCE_DIR;
-
-struct CpuSample {
-  unsigned long long busy = 0, total = 0;
-};
-CpuSample ReadCpu() {
-  std::ifstream in("/proc/stat");
-  std::string cpu;
-  unsigned long long v[10] = {};
-  in >> cpu;
-  for (auto& x : v) in >> x;
-  CpuSample s;
-  for (int i = 0; i < 10; ++i) s.total += v[i];
-  s.busy = s.total - v[3] - v[4];  // minus idle and iowait
-  return s;
-}
-
-// Sum of Rss and Pss (MiB) over the pids of a run folder's processes.txt.
-std::pair<double, double> Memory(const fs::path& dir) {
-  std::ifstream in(dir / "processes.txt");
-  std::string name;
-  int pid;
-  double rss = 0, pss = 0;
-  while (in >> name >> pid) {
-    std::ifstream sm("/proc/" + std::to_string(pid) + "/smaps_rollup");
-    std::string key;
-    double kb;
-    std::string unit;
-    while (sm >> key) {
-      if (key == "Rss:" && sm >> kb >> unit) rss += kb / 1024;
-      else if (key == "Pss:" && sm >> kb >> unit) pss += kb / 1024;
-    }
-  }
-  return {rss, pss};
-}
-
-nlohmann::json ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) return {};
-  try {
-    return nlohmann::json::parse(in);
-  } catch (...) {
-    return {};
-  }
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// ddsperf ping/pong on `domain` for `seconds` (flat out, or at `rate`
-// such as "27Hz"), started now; Finish() waits for it and gives its one-way
-// latency (it prints RTT/2): the median over its seconds of p50 and p99, us.
-class Ddsperf {
- public:
-  Ddsperf(int domain, int seconds, const std::string& rate = "")
-      : dir_(fs::temp_directory_path() /
-             ("flotilla-bench-ddsperf-" + std::to_string(getpid()) + "-" + std::to_string(domain))),
-        seconds_(seconds) {
-    fs::create_directories(dir_);
-    (void)g_.Spawn("pong", {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds + 2), "pong"},
-                   (dir_ / "pong.log").string());
-    std::vector<std::string> ping = {"/usr/bin/ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds),
-                                     "ping"};
-    if (!rate.empty()) ping.push_back(rate);
-    ping.push_back("waitset");
-    (void)g_.Spawn("ping", ping, (dir_ / "ping.log").string());
-  }
-  std::pair<double, double> Finish() {
-    g_.WaitAll(seconds_ + 5);
-    const std::string text = Slurp(dir_ / "ping.log");
-    std::vector<double> p50, p99;
-    const std::regex line(R"(50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
-    for (std::sregex_iterator it(text.begin(), text.end(), line), end; it != end; ++it) {
-      p50.push_back(std::stod((*it)[1]));
-      p99.push_back(std::stod((*it)[2]));
-    }
-    fs::remove_all(dir_);
-    if (p50.size() > 1) {  // the first second includes discovery
-      p50.erase(p50.begin());
-      p99.erase(p99.begin());
-    }
-    if (p50.empty()) return {-1, -1};
-    return {flotilla::world::Quantile(p50, 0.5), flotilla::world::Quantile(p99, 0.5)};
-  }
-
- private:
-  fs::path dir_;
-  int seconds_;
-  ProcessGroup g_;
-};
-
-struct SwarmRun {
-  nlohmann::json summary;
-  std::string history;   // history.pb's bytes
-  double cpu_busy = -1;  // fraction of all cores while running
-  double rss_mib = 0, pss_mib = 0;
-};
-
-// A run of `scenario` with `args`, stopped after `wall_s`; CPU and memory are
-// sampled over the middle of the running phase.
-SwarmRun Swarm(const std::string& tag, const std::vector<std::string>& args, double wall_s,
-               const std::function<void()>& on_clock = {}) {
-  const fs::path dir = fs::temp_directory_path() / ("flotilla-bench-" + tag + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  std::vector<std::string> argv = {kBin, "run", kSrc + "/deploy/scenarios/swarm_chain.textproto", "--out", dir.string(),
-                                   "--wall-limit", std::to_string(wall_s)};
-  argv.insert(argv.end(), args.begin(), args.end());
-  ProcessGroup g;
-  SwarmRun r;
-  if (!g.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok()) return r;
-  // Until the clock runs, then a window of CPU and a memory sample.
-  const auto start = std::chrono::steady_clock::now();
-  while (Slurp(dir / "world.log").find("clock starts") == std::string::npos &&
-         std::chrono::steady_clock::now() - start < std::chrono::duration<double>(wall_s)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  if (on_clock) on_clock();
-  std::this_thread::sleep_for(std::chrono::seconds(1));
-  const CpuSample a = ReadCpu();
-  std::this_thread::sleep_for(std::chrono::seconds(3));
-  const CpuSample b = ReadCpu();
-  if (b.total > a.total) r.cpu_busy = static_cast<double>(b.busy - a.busy) / static_cast<double>(b.total - a.total);
-  std::tie(r.rss_mib, r.pss_mib) = Memory(dir);
-  g.WaitAll(wall_s + 60);
-  r.summary = ReadJson(dir / "summary.json");
-  r.history = Slurp(dir / "history.pb");
-  fs::remove_all(dir);
-  return r;
-}
-
-double Num(const nlohmann::json& j, std::initializer_list<const char*> path) {
-  const nlohmann::json* p = &j;
-  for (const char* k : path) {
-    if (!p->is_object() || !p->contains(k)) return -1;
-    p = &(*p)[k];
-  }
-  return p->is_number() ? p->get<double>() : -1;
-}
+using flotilla::bench::Ddsperf;
+using flotilla::bench::Num;
+using flotilla::bench::Swarm;
+using flotilla::bench::SwarmRun;
 
 }  // namespace
 

@@ -216,10 +216,12 @@ test('a page kept open through the run\'s end shows how it ended, and so does it
     assert.match(start0.badge, /^replay paused$/, `a paused replay says so: ${start0.badge}`);
     const endAt = start0.run.replay.end;
     await rpage.evaluate((t) => window.flotilla.send({ op: 'seek', t }), endAt);
+    let seen;
     const r = await until('the replay at the end', async () => {
-      const v = await ending(rpage);
+      const v = seen = await ending(rpage);
       return v.run?.replay?.t >= endAt - 1e-6 && v.ended === 8 && v.badge.includes('at the end') ? v : null;
-    }, 30000);
+    }, 30000, () => `end ${endAt}, the page: t ${seen?.run?.replay?.t}, ${seen?.ended} ended, badge "${seen?.badge}"` +
+      `\n${run.output}`);
     assert.equal(r.run.yield, 2);
     assert.equal(r.assemblies, 2);
     assert.equal(r.lost, 0);

@@ -107,6 +107,8 @@ TEST(MirrorTest, ABusSampleComesBackFromItsMirror) {
   s.committed = 9;
   s.aborted = 2;
   s.bus_hop_us = 250;
+  s.hops = 31;
+  s.late_hops = 2;
   for (int k = 0; k < kMaxConnectors; ++k) s.peer[k] = kNoRobot;
   s.peer[0] = 8;
   s.peer_slot[0] = 3;

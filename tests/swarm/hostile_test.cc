@@ -290,11 +290,13 @@ class Rogue {
     w.robots_expected = kRobots;
     Write(wstatus_, &w);
 
+    const dds_guid_t self = guid();
     flotilla_dds_Roster r{};
     r.run_id = run_id;
-    r.host = any(kRobots);
-    const dds_guid_t self = guid();
-    std::memcpy(r.participant, self.v, sizeof r.participant);
+    r.first_host = 0;
+    r.participants._buffer = const_cast<uint8_t*>(self.v);
+    r.participants._length = r.participants._maximum = sizeof self.v;
+    r.participants._release = false;
     Write(roster_, &r);
   }
 

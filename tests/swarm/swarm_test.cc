@@ -109,6 +109,7 @@ TEST(SwarmTest, HubDiscoveryRelaysEveryLinkAndAssembles) {
   EXPECT_GT(w["relayed"].get<int>(), 100);
   const nlohmann::json s = ReadJson(dir / "summary.json");
   EXPECT_EQ(s["discovery"], "hub");
+  EXPECT_EQ(s["link"]["late_hops"]["honest"], true) << s["link"].dump();
   // Every message an agent sent took the relay (none went robot to robot).
   for (int h = 0; h < 24; ++h) {
     const nlohmann::json a = ReadJson(dir / ("agent-" + std::to_string(h) + ".json"));
@@ -499,6 +500,66 @@ TEST(SwarmTest, VirtualTimeRunsAreAFunctionOfTheirSeed) {
   ASSERT_EQ(h.size(), 3u);
   EXPECT_EQ(h[0], h[1]) << "one seed, two histories";
   EXPECT_NE(h[0], h[2]) << "two seeds, one history";
+}
+
+// A run whose link messages come later than its bound says so while it
+// runs and in its report: a bound no bus keeps (1 us of wall time beyond
+// the delay) makes every hop late. Six wall seconds (300 s at 50x), so
+// that the robots' counts reach the world's status while it runs.
+TEST(SwarmTest, ARunWhoseHopsAreLateSaysSoWhileItRuns) {
+  const fs::path dir = FreshDir("late");
+  const Outcome o = Shell(kBin + " run " + kSrc + "/tests/swarm/chain4_8.textproto --out " + dir.string() +
+                          " --domain 59 --rtf 50 --time-limit 300 --no-record --late-hop-ms 0.001");
+  ASSERT_TRUE(o.code == 0 || o.code == 1) << o.output;
+  EXPECT_NE(o.output.find("flotilla run: delays not honest: 100 % of hops more than 0.001 ms late so far"),
+            std::string::npos)
+      << o.output;
+  EXPECT_NE(o.output.find("warning: delays not honest: 100 % of hops more than 0.001 ms late"), std::string::npos)
+      << o.output;
+  const nlohmann::json s = ReadJson(dir / "summary.json");
+  const nlohmann::json& late = s["link"]["late_hops"];
+  EXPECT_EQ(late["honest"], false) << late.dump();
+  EXPECT_EQ(late["late"], late["measured"]) << late.dump();
+  EXPECT_GT(late["measured"].get<int>(), 100) << late.dump();
+  EXPECT_DOUBLE_EQ(late["bound_wall_s"].get<double>(), 1e-6);
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
+// A study side by side (--jobs 2, each run on a leased domain) is the
+// study one at a time: in virtual time every run is a function of its seed,
+// so each run's history is the same byte for byte, and so are the tables.
+// A --jobs above 1 that runs cannot share (a fixed domain) is refused.
+TEST(SwarmTest, AStudySideBySideIsTheStudyOneAtATime) {
+  const fs::path dir = FreshDir("jobs");
+  const std::string study = kBin + " run " + kSrc + "/tests/swarm/chain4_8.textproto --virtual-time --runs 3 " +
+                            "--link-delay const:1 --target-yield 1 --no-record --out ";
+  const Outcome refused = Shell(study + (dir / "refused").string() + " --jobs 2 --domain 59");
+  EXPECT_EQ(refused.code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("--jobs 2: runs side by side cannot share a fixed DDS domain"), std::string::npos)
+      << refused.output;
+  const Outcome apart = Shell(study + (dir / "apart").string() + " --jobs 2");
+  ASSERT_EQ(apart.code, 0) << apart.output;
+  EXPECT_NE(apart.output.find("2 side by side (--jobs)"), std::string::npos) << apart.output;
+  const Outcome alone = Shell(study + (dir / "alone").string() + " --jobs 1");
+  ASSERT_EQ(alone.code, 0) << alone.output;
+  EXPECT_NE(alone.output.find("one after another (--jobs)"), std::string::npos) << alone.output;
+  for (int j = 0; j < 3; ++j) {
+    const std::string run = "run-" + std::to_string(j);
+    const std::string h = ReadText(dir / "apart" / run / "history.pb");
+    EXPECT_FALSE(h.empty()) << run;
+    EXPECT_EQ(h, ReadText(dir / "alone" / run / "history.pb")) << run << ": another history side by side";
+    EXPECT_TRUE(fs::exists(dir / "apart" / run / "report.txt")) << run;
+    ExpectNoneLeft(dir / "apart" / run);
+  }
+  // The tables but for the wall seconds.
+  const nlohmann::json a = ReadJson(dir / "apart" / "study.json"), b = ReadJson(dir / "alone" / "study.json");
+  ASSERT_EQ(a["values"].size(), 1u);
+  for (const char* k : {"runs", "reached_target_fraction", "final_yield_mean", "target_yield_time_mean_s",
+                        "wrong_structures_per_run", "aborted_per_run"}) {
+    EXPECT_EQ(a["values"][0]["summary"][k], b["values"][0]["summary"][k]) << k;
+  }
+  Done(dir);
 }
 
 // 24 processes on the cross (four connectors used, two update cascades).
