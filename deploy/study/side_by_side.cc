@@ -39,14 +39,8 @@ int CoresHere() {
 }
 
 TaskEnd EndOf(int status) {
-  TaskEnd e;
-  if (WIFEXITED(status)) {
-    e.code = WEXITSTATUS(status);
-  } else {
-    e.code = kExitSwarmFailed;  // killed: its run did not end as a run ends
-  }
-  e.interrupted = e.code == kExitInterrupted;
-  return e;
+  // Killed: its run did not end as a run ends.
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : kExitSwarmFailed};
 }
 
 }  // namespace

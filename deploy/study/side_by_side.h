@@ -22,11 +22,10 @@ struct StudyTask {
   std::filesystem::path dir;   // = args.out_dir
 };
 
-// How a child ended: the run's exit code (a child killed by a signal: the
-// swarm failed), and whether a stop came while it ran.
+// How a child ended: the run's exit code (kExitInterrupted: a stop came
+// while it ran; a child killed by a signal: the swarm failed).
 struct TaskEnd {
   int code = 0;
-  bool interrupted = false;
 };
 
 // The jobs a study runs at once by default: one a core, no more than the
