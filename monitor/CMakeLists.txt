@@ -7,6 +7,7 @@ add_library(flotilla_monitor STATIC
   frames.cc
   histogram.cc
   line_plot.cc
+  loss_hold.cc
   mcap_reader.cc
   mcap_writer.cc
   observations.cc

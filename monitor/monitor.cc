@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -12,6 +13,7 @@
 #include "idl/bus.h"
 #include "idl/host_clock.h"
 #include "monitor/bus_observer.h"
+#include "monitor/loss_hold.h"
 #include "monitor/observations.h"
 #include "monitor/scene.h"
 #include "monitor/scene_update.h"
@@ -22,6 +24,11 @@ namespace flotilla::monitor {
 namespace {
 
 constexpr int64_t kKeepAliveNs = 1'000'000'000;  // a scene at least this often, even if nothing changed
+
+int64_t UnixNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
 
 // Foxglove channel ids, stable across runs.
 enum class FoxgloveTopic : uint32_t { kRobotStatus = 1, kRuleEvent, kWorldStatus, kClock, kLatchState, kPose, kScene };
@@ -93,11 +100,13 @@ class Impl final : public Monitor {
     while (!stop.load()) {
       const int64_t now = bus::MonotonicNs();
       batch.Clear();
-      source_->Poll(std::max<int64_t>(0, std::min<int64_t>(next_frame - now, period)), batch);
+      const int64_t wake = std::min({next_frame, now + period, holds_.next_due_ns()});
+      source_->Poll(std::max<int64_t>(0, wake - now), batch);
       const bool poses = !batch.poses.empty();
       Apply(batch);
       RunCommands();
       const int64_t t = bus::MonotonicNs();
+      ReleaseLosses(t, false);
       // New poses go out at once (pose-to-paint latency), others at the
       // frame rate; never two scenes closer than half a frame.
       if (t >= next_frame || (poses && t - last_made_ >= period / 2)) {
@@ -106,6 +115,7 @@ class Impl final : public Monitor {
       }
     }
     HearTheEnd();
+    ReleaseLosses(bus::MonotonicNs(), true);
     EndWithTheRun();
     CloseRecording();
   }
@@ -135,8 +145,7 @@ class Impl final : public Monitor {
     if (!tracker_ || !tracker_->run_ended() || o_.source) return;
     BusBatch last;
     last.wall_ns = bus::MonotonicNs();
-    last.unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                       std::chrono::system_clock::now().time_since_epoch()).count();
+    last.unix_ns = UnixNs();
     const int64_t now_ns = std::llround(tracker_->now() * 1e9);
     for (const auto& [id, st] : last_status_) {
       const RobotView& v = tracker_->robots()[id];  // ids in last_status_ are the run's
@@ -149,6 +158,18 @@ class Impl final : public Monitor {
     if (last.statuses.empty()) return;
     Apply(last);
     Publish(last.wall_ns);
+  }
+
+  // Leavings whose grace is over (all of them with `all`, or once the end
+  // was heard) told: a loss during the run, the robot's end after it.
+  void ReleaseLosses(int64_t now, bool all) {
+    if (holds_.empty() || !tracker_) return;
+    BusBatch b;
+    b.wall_ns = now;
+    b.unix_ns = UnixNs();
+    b.statuses = holds_.Release(now, all || tracker_->run_ended());
+    if (b.statuses.empty()) return;
+    Apply(b, /*hold_losses=*/false);
   }
 
   void CloseRecording() {
@@ -187,6 +208,7 @@ class Impl final : public Monitor {
     poses_ = {};
     last_.reset();
     last_status_.clear();
+    holds_.Clear();  // the old run's
     state_.joined_at_s = -1;
     spdlog::info("run {} ({}): {} robots, {}", desc_->run_id, desc_->name, desc_->modules,
                  desc_->spatial ? "tank" : "well-mixed");
@@ -237,7 +259,7 @@ class Impl final : public Monitor {
     }
   }
 
-  void Apply(BusBatch& b) {
+  void Apply(BusBatch& b, bool hold_losses = true) {
     stats_.rejected += b.rejected;
     state_.rejected += b.rejected;
     if (b.info && (!desc_ || b.info->run_id != desc_->run_id) && b.info->run_id != ignored_run_) {
@@ -267,6 +289,10 @@ class Impl final : public Monitor {
     }
     for (const pb::WorldStatus& w : b.worlds) {
       if (w.run_id() == desc_->run_id || desc_->run_id == 0) tracker_->OnWorldStatus(ToObs(w));
+    }
+    // A live run's leavings wait for the end that may follow them (LossHold).
+    if (hold_losses && !o_.source && !tracker_->run_ended()) {
+      holds_.Take(b.statuses, b.wall_ns, std::llround(tracker_->now() * 1e9));
     }
     for (pb::RobotStatus& s : b.statuses) {
       StampLoss(s);
@@ -308,7 +334,7 @@ class Impl final : public Monitor {
   }
 
   // A robot's process gone has no time of its own: it gets the latest
-  // heard. Once the run has ended it is the run's end, not a loss: the
+  // heard (when its leaving was, if it was held). Once the run has ended it is the run's end, not a loss: the
   // robot's last state stands, marked as ended, so that the page, the
   // recording and every replay of it end as the run did.
   void StampLoss(pb::RobotStatus& s) {
@@ -318,7 +344,7 @@ class Impl final : public Monitor {
       last_status_[id] = s;
       return;
     }
-    s.set_sim_time_ns(std::llround(tracker_->now() * 1e9));
+    if (s.sim_time_ns() == 0) s.set_sim_time_ns(std::llround(tracker_->now() * 1e9));
     if (!tracker_->run_ended()) return;
     auto it = last_status_.find(id);
     if (it == last_status_.end()) return;  // never heard: nothing of it stands
@@ -386,6 +412,7 @@ class Impl final : public Monitor {
   MonitorState state_;
   PoseState poses_;
   std::unordered_map<uint32_t, pb::RobotStatus> last_status_;  // each robot's, for its end
+  LossHold holds_;
   uint64_t run_version_ = 0, seq_ = 0;
   uint32_t ignored_run_ = 0;
   int64_t last_made_ = 0;

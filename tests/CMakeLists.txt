@@ -70,7 +70,7 @@ flotilla_test(world_statistical_tests
 
 flotilla_test(monitor_tests
   SOURCES monitor/tracker_test.cc monitor/frames_test.cc monitor/web_server_test.cc monitor/mcap_test.cc
-          monitor/replay_test.cc monitor/recording_history_test.cc monitor/line_plot_test.cc
+          monitor/replay_test.cc monitor/recording_history_test.cc monitor/line_plot_test.cc monitor/loss_hold_test.cc
   LIBS flotilla_monitor_app flotilla_synth)
 
 flotilla_test(agent_tests

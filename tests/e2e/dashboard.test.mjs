@@ -244,8 +244,14 @@ test('a page kept open through the run\'s end shows how it ended, and so does it
 test('a monitor started after the run began catches up, and its end changes nothing', { timeout: 300000 }, async () => {
   const dir = mkdtempSync('/tmp/flotilla-e2e-late-');
   const runDir = join(dir, 'run');
+  // The chain of six at 50x builds its first chain in about 6 s of wall
+  // time (300 simulated seconds on average, 90 % within 560) and all four in
+  // about 3 minutes (10 % within 33 s): the monitor joins a run with
+  // structures that is still running. A contact may wait 300 simulated
+  // seconds for both robots (6 s of wall time), so that a machine with
+  // another core busy aborts no link for its delays alone.
   const run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', runDir,
-    '--domain', '53', '--rtf', '200', '--wall-limit', '30']);
+    '--domain', '53', '--rtf', '50', '--latch-timeout', '300', '--wall-limit', '45']);
   const ctx = await browser();
   try {
     await until('links in the run', () => {
@@ -269,7 +275,7 @@ test('a monitor started after the run began catches up, and its end changes noth
     await mon.ended;
     const end = await run.ended;
     assert.ok(end.code === 0 || end.code === 1, `the run ends as it would have (exit ${end.code}):\n${run.output}`);
-    // At 200x a hop's wall milliseconds are simulated tenths of seconds, and
+    // At 50x a hop's wall milliseconds are simulated twentieths of seconds, and
     // a monitor joining mid-run adds discovery traffic: the halves of a
     // transaction may lie further apart than check's default 10 s.
     const check = start(['check', '--max-disagreement', '120', join(runDir, 'history.pb')]);
