@@ -74,6 +74,8 @@ uint16_t Recorder::Channel(const std::string& topic, const google::protobuf::Des
 
 Status Recorder::Put(const std::string& topic, uint64_t log_ns, uint64_t publish_ns, const google::protobuf::Message& m) {
   const uint16_t ch = Channel(topic, m.GetDescriptor());
+  if (topic != topics::kSnapshot) log_ns = std::max(log_ns, after_snapshot_ns_);
+  max_log_ns_ = std::max(max_log_ns_, log_ns);
   ++counts_[topic];
   return writer_->Write(ch, sequence_[ch]++, log_ns, publish_ns, m.SerializeAsString());
 }
@@ -134,13 +136,17 @@ Status Recorder::Scene(const pb::PoseBlock& p, uint64_t publish_ns, const Tracke
 }
 
 Status Recorder::Snapshot(int64_t sim_ns, uint64_t publish_ns, const Tracker* t) {
+  // At or after everything logged before it, so that a seek from it reads
+  // exactly what came after.
+  const uint64_t at = std::max(NonNegative(sim_ns), max_log_ns_);
+  after_snapshot_ns_ = at + 1;
   pb::Snapshot s;
-  s.set_sim_time_ns(sim_ns);
+  s.set_sim_time_ns(static_cast<int64_t>(at));
   if (t) t->Save(s.mutable_tracker());
   for (const auto& [id, r] : robots_) *s.add_robot() = r;
   *s.mutable_world() = world_;
   for (const auto& [first, p] : poses_) *s.add_pose() = p;
-  return Put(topics::kSnapshot, NonNegative(sim_ns), publish_ns, s);
+  return Put(topics::kSnapshot, at, publish_ns, s);
 }
 
 Status Recorder::Close() {

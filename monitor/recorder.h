@@ -79,6 +79,12 @@ class Recorder {
   std::map<uint32_t, pb::PoseBlock> poses_;
   pb::WorldStatus world_;
   int64_t last_sim_ns_ = 0;
+  // Log times: the largest written, and the least a message recorded after
+  // the last snapshot may take. A replay that seeks starts from a snapshot
+  // and reads what was logged after its time: what reached the monitor late
+  // (a leaving stamped when it was heard, a status overtaken) is logged
+  // just after the snapshot it missed, never before it.
+  uint64_t max_log_ns_ = 0, after_snapshot_ns_ = 0;
   int64_t last_flush_ns_ = 0, last_snapshot_ns_ = 0;
 };
 

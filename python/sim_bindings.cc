@@ -39,6 +39,7 @@ SimRequest ReadOptions(const py::dict& options) {
       {"runs", [&](const py::handle& v) { o.runs = v.cast<int>(); }},
       {"steps", [&](const py::handle& v) { o.steps = v.cast<uint64_t>(); }},
       {"mode", [&](const py::handle& v) { o.mode = v.cast<std::string>(); }},
+      {"sampler", [&](const py::handle& v) { o.sampler = v.cast<std::string>(); }},
       {"p_rev", [&](const py::handle& v) { o.p_rev = v.cast<double>(); }},
       {"seed", [&](const py::handle& v) { o.seed = v.cast<uint64_t>(); }},
       {"threads", [&](const py::handle& v) { o.threads = v.cast<int>(); }},
@@ -71,7 +72,7 @@ SimRequest ReadOptions(const py::dict& options) {
       it->second(value);
     } catch (const py::cast_error&) {
       throw py::type_error("simulate(): " + k + " must be a " +
-                           (k == "mode" || k == "level" || k == "world" || k == "protocol" ? "str" : "number") +
+                           (k == "mode" || k == "sampler" || k == "level" || k == "world" || k == "protocol" ? "str" : "number") +
                            ", not " + py::str(py::type::of(value)).cast<std::string>());
     }
   }

@@ -16,6 +16,8 @@ add_library(flotilla_world STATIC
   tank.cc
   tank_model.cc
   ensemble.cc
+  micro_events.cc
+  micro_options.cc
   microscopic.cc
   swarm_state.cc
   world_report.cc

@@ -3,35 +3,29 @@
 #include <span>
 
 #include "agent/rng.h"
+#include "world/micro_advance.h"
+#include "world/micro_events.h"
 
 namespace flotilla::world {
 
-std::string_view NameOf(MicroMode m) {
-  switch (m) {
-    case MicroMode::kPair: return "pair";
-    case MicroMode::kPwEdge: return "pw-edge";
-    case MicroMode::kPwSweep: return "pw-sweep";
-  }
-  return "?";
-}
-
-std::optional<MicroMode> ParseMicroMode(std::string_view name) {
-  for (MicroMode m : {MicroMode::kPair, MicroMode::kPwEdge, MicroMode::kPwSweep}) {
-    if (NameOf(m) == name) return m;
-  }
-  return std::nullopt;
-}
-
 namespace {
 
+// The step-by-step sampler: every encounter drawn and tried.
 class Model {
  public:
   Model(const synth::Ruleset& rules, const synth::Target& target, const MicroOptions& o, uint64_t seed,
         uint64_t run)
       : rules_(rules), o_(o), state_(rules, target, o.modules, !o.reverse_updates_with_p_rev), rng_(seed, run) {}
 
-  SwarmState& state() { return state_; }
+  const SwarmState& state() const { return state_; }
 
+  StatusOr<MicroAdvance> Advance(uint64_t /*budget*/) {
+    auto changed = Step();
+    if (!changed.ok()) return changed.status();
+    return MicroAdvance{1, *changed};
+  }
+
+ private:
   // One encounter; returns whether anything changed.
   StatusOr<bool> Step() {
     switch (o_.mode) {
@@ -74,7 +68,6 @@ class Model {
     return false;
   }
 
- private:
   // A uniform pair of modules in different components (PW(G)), if any.
   StatusOr<bool> LinkAcross() {
     if (state_.component_count() < 2) return false;
@@ -126,12 +119,12 @@ class Model {
   Rng rng_;
 };
 
-}  // namespace
-
-RunResult RunMicroscopic(const synth::Ruleset& rules, const synth::Target& target, const MicroOptions& o,
-                         uint64_t seed, uint64_t run_index, const std::atomic<bool>* stop) {
+// A run with either sampler: yields sampled, the first target and the
+// maximum yield noted, at the steps where they happen (the yield changes
+// only at an encounter that changed something, the last of an advance).
+template <class Sampler>
+RunResult Run(Sampler& model, const synth::Target& target, const MicroOptions& o, const std::atomic<bool>* stop) {
   RunResult r;
-  Model model(rules, target, o, seed, run_index);
   const int max_yield = o.modules / target.size();
   const uint64_t every = o.sample_every == 0 ? o.steps : o.sample_every;
   auto observe = [&](uint64_t step) {
@@ -144,25 +137,42 @@ RunResult RunMicroscopic(const synth::Ruleset& rules, const synth::Target& targe
   };
   r.yield.push_back(static_cast<uint16_t>(model.state().yield()));
   observe(0);
-  for (uint64_t step = 1; step <= o.steps; ++step) {
-    if (stop && (step & 1023) == 0 && stop->load(std::memory_order_relaxed)) {
+  uint64_t next_sample = every;
+  for (uint64_t step = 0, turn = 0; step < o.steps; ++turn) {
+    if (stop && (turn & 1023) == 1023 && stop->load(std::memory_order_relaxed)) {
       r.interrupted = true;
       break;
     }
-    auto changed = model.Step();
-    if (!changed.ok()) {
-      r.status = changed.status();
+    const uint16_t before = static_cast<uint16_t>(model.state().yield());
+    auto advance = model.Advance(o.steps - step);
+    if (!advance.ok()) {
+      r.status = advance.status();
       break;
     }
-    if (!*changed) ++r.null_steps;
+    step += advance->steps;
+    for (; next_sample <= step; next_sample += every) {
+      r.yield.push_back(next_sample < step ? before : static_cast<uint16_t>(model.state().yield()));
+    }
+    r.null_steps += advance->steps - (advance->changed ? 1 : 0);
     r.steps = step;
     observe(step);
-    if (step % every == 0) r.yield.push_back(static_cast<uint16_t>(model.state().yield()));
     if (o.stop_at_yield > 0 && model.state().yield() >= o.stop_at_yield) break;
   }
   r.counters = model.state().counters();
   r.final_yield = model.state().yield();
   return r;
+}
+
+}  // namespace
+
+RunResult RunMicroscopic(const synth::Ruleset& rules, const synth::Target& target, const MicroOptions& o,
+                         uint64_t seed, uint64_t run_index, const std::atomic<bool>* stop) {
+  if (o.sampler == MicroSampler::kEvents) {
+    MicroEventSampler model(rules, target, o, seed, run_index);
+    return Run(model, target, o, stop);
+  }
+  Model model(rules, target, o, seed, run_index);
+  return Run(model, target, o, stop);
 }
 
 }  // namespace flotilla::world

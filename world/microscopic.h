@@ -5,36 +5,15 @@
 
 #include <atomic>
 #include <cstdint>
-#include <string_view>
-#include <optional>
 #include <vector>
 
 #include "synth/ruleset.h"
 #include "synth/status.h"
 #include "synth/target.h"
+#include "world/micro_options.h"
 #include "world/swarm_state.h"
 
 namespace flotilla::world {
-
-enum class MicroMode {
-  kPair,     // a uniform pair: link attempt across components, unlink attempt if bonded
-  kPwEdge,   // a pair across components, then one uniform bond's unlink attempt
-  kPwSweep,  // a pair across components, then every unlinkable bond with p_rev
-};
-std::string_view NameOf(MicroMode m);
-std::optional<MicroMode> ParseMicroMode(std::string_view name);
-
-struct MicroOptions {
-  int modules = 24;
-  MicroMode mode = MicroMode::kPair;
-  double p_rev = 0.01;            // probability of an unlink rule without its own p
-  uint64_t steps = 100000;        // encounters per run
-  uint64_t sample_every = 500;    // steps between yield samples (step 0 included)
-  int stop_at_yield = 0;          // end a run once its yield reaches this (0: run all steps)
-  // Spec 1.6's alternative: reverse updates are not instant but fire, like
-  // unlinks, when their bond is drawn, with p_rev.
-  bool reverse_updates_with_p_rev = false;
-};
 
 struct RunResult {
   Status status;                       // not OK: the ruleset misbehaved (closure error)

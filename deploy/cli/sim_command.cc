@@ -187,7 +187,7 @@ void PrintText(const SimSetup& s, const std::vector<SimEnsemble>& results, std::
         << s.agent.link.loss << ", " << s.micro.steps << " encounters, seed " << s.ensemble.seed << "\n";
   } else {
     out << "target " << s.target.name() << ": " << s.micro.modules << " modules, " << world::NameOf(s.micro.mode)
-        << " mode, p_rev " << s.micro.p_rev << ", " << s.micro.steps << " steps, seed " << s.ensemble.seed << "\n";
+        << " mode" << (s.micro.sampler == world::MicroSampler::kEvents ? " (rejection-free sampler)" : "") << ", p_rev " << s.micro.p_rev << ", " << s.micro.steps << " steps, seed " << s.ensemble.seed << "\n";
   }
   for (const SimEnsemble& r : results) {
     const world::EnsembleSummary& m = r.summary;
@@ -237,6 +237,9 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--steps", o.steps, "Encounters per run (default 100000)");
   cmd->add_option("--sample-every", o.sample_every, "Steps between yield samples (default steps/200)");
   cmd->add_option("--mode", o.mode, "Encounter model: pair (default), pw-edge, pw-sweep");
+  cmd->add_option("--sampler", o.sampler,
+                  "Microscopic encounters: steps (each drawn and tried, default) or events (rejection-free: only "
+                  "those that can fire a rule; the same law, other draws for a seed)");
   cmd->add_option("--p-rev", o.p_rev, "Probability of an unlink rule (default 0.01)");
   cmd->add_flag("--reverse-p-rev", o.reverse_p_rev,
                 "Micro: reverse updates fire like unlinks, with p_rev, instead of instantly (can strand pieces; docs/deviations.md)");

@@ -195,6 +195,14 @@ class SetupLoader {
           break;
       }
     }
+    if (ov_.sampler) {
+      auto sampler = world::ParseMicroSampler(*ov_.sampler);
+      if (!sampler) return Bad("--sampler", "unknown sampler \"" + *ov_.sampler + "\" (steps, events)");
+      setup.micro.sampler = *sampler;
+    } else {
+      setup.micro.sampler = m.sampler() == pb::Microscopic::EVENTS ? world::MicroSampler::kEvents
+                                                                   : world::MicroSampler::kSteps;
+    }
     return Status::Ok();
   }
 

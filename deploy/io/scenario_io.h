@@ -73,6 +73,7 @@ struct SimOverrides {
   std::optional<int> modules, runs, threads;
   std::optional<uint64_t> steps, sample_every, seed;
   std::optional<std::string> mode;
+  std::optional<std::string> sampler;  // steps | events
   std::optional<double> p_rev;
   bool reverse_p_rev = false;
   // The agent level.

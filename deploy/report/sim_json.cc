@@ -13,6 +13,7 @@ nlohmann::json SimDocumentJson(const SimSetup& s, bool interrupted) {
           {"target", s.target.name()},
           {"modules", s.micro.modules},
           {"mode", world::NameOf(s.micro.mode)},
+          {"sampler", world::NameOf(s.micro.sampler)},
           {"p_rev", s.micro.p_rev},
           {"steps", s.micro.steps},
           {"seed", s.ensemble.seed},

@@ -193,7 +193,7 @@ def simulate(ruleset=None, modules=None, runs=None, steps=None, mode=None, p_rev
              sample_every=None, reverse_p_rev=False, stop_at_yield=None, progress=None, *, level=None, world=None,
              duration=None, flow=None, encounter_rate=None, link_delay=None, loss=None, duplication=None,
              reordering=None, link_rate=None, retry=None, latch_timeout=None, unlink_rate=None, protocol=None,
-             history=False, scenario=None):
+             history=False, scenario=None, sampler=None):
     """Runs an ensemble of ``runs`` runs: the microscopic model (the paper's well-mixed encounters),
     or with ``level="agents"`` one controller per robot exchanging labels over emulated links.
 
@@ -201,6 +201,8 @@ def simulate(ruleset=None, modules=None, runs=None, steps=None, mode=None, p_rev
     100,000 steps, "pair" mode, p_rev 0.01, seed 1, every core); run i draws from the random stream
     (seed, i), so a seed gives the numbers ``flotilla sim`` gives, whatever ``threads``.
     ``mode``: "pair", "pw-edge" or "pw-sweep". ``stop_at_yield``: end a run once its yield reaches it.
+    ``sampler``: "steps" (every encounter drawn and tried, the default) or "events" (rejection-free:
+    only the encounters that can fire a rule; the same law, other draws for a seed).
 
     The agent level: ``world`` "well-mixed" (default) or "tank" (the Bullet tank: ``duration``
     simulated seconds a run, ``flow`` a flow-field CSV); ``encounter_rate`` (whole swarm, per second);
@@ -225,7 +227,7 @@ def simulate(ruleset=None, modules=None, runs=None, steps=None, mode=None, p_rev
                    world=world, duration=duration, flow=None if flow is None else str(flow),
                    encounter_rate=encounter_rate, link_delay=link_delay, loss=loss, duplication=duplication,
                    reordering=reordering, link_rate=link_rate, retry=retry, latch_timeout=latch_timeout,
-                   unlink_rate=unlink_rate, protocol=protocol, history=history)
+                   unlink_rate=unlink_rate, protocol=protocol, history=history, sampler=sampler)
     raw = _flotilla._simulate(None if ruleset is None else ruleset._native, "" if scenario is None else str(scenario),
                               {k: v for k, v in options.items() if v is not None}, _progress(progress))
     return Simulation(raw)

@@ -128,6 +128,18 @@ def test_threads_do_not_change_the_numbers():
     assert not np.array_equal(one.yields, other.yields)
 
 
+def test_the_rejection_free_sampler_is_asked_for_by_name_and_said():
+    r = flotilla.synthesize(CHAIN)
+    sim = flotilla.simulate(r, runs=20, steps=10**9, seed=4, sampler="events", progress=False)
+    assert sim.summary["sampler"] == "events"
+    assert sim.summary["rulesets"][0]["reached_max_fraction"] == 1.0  # a billion encounters, only the events run
+    again = flotilla.simulate(r, runs=20, steps=10**9, seed=4, sampler="events", progress=False)
+    assert np.array_equal(sim.max_yield_step, again.max_yield_step)
+    assert flotilla.simulate(r, runs=2, steps=1000, progress=False).summary["sampler"] == "steps"
+    with pytest.raises(flotilla.Error, match="sampler"):
+        flotilla.simulate(r, sampler="sideways")
+
+
 def test_progress_is_reported_to_a_callable():
     seen = []
     flotilla.simulate(flotilla.synthesize(CHAIN), runs=4, steps=2000, progress=lambda d, t: seen.append((d, t)))
