@@ -45,7 +45,7 @@ flotilla_test(idl_tests
 flotilla_test(deploy_tests
   SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc deploy/run_cli_test.cc deploy/flow_cli_test.cc
           deploy/monitor_cli_test.cc deploy/run_security_test.cc deploy/delay_honesty_test.cc deploy/hosts_io_test.cc
-          deploy/host_session_test.cc deploy/received_files_test.cc
+          deploy/host_session_test.cc deploy/received_files_test.cc deploy/run_pace_test.cc
   LIBS flotilla_deploy)
 target_compile_definitions(deploy_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(deploy_tests flotilla flotilla-agent)

@@ -16,6 +16,7 @@ add_library(flotilla_launch STATIC
   received_files.cc
   remote_host.cc
   run_observer.cc
+  run_pace.cc
   run_once.cc
   run_security.cc
   spawn_pacing.cc

@@ -30,6 +30,7 @@
 #include "deploy/launch/version.h"
 #include "deploy/launch/world_process.h"
 #include "deploy/launch/run_observer.h"
+#include "deploy/launch/run_pace.h"
 #include "idl/control_auth.h"
 #include "deploy/io/run_plan.h"
 #include "deploy/report/delay_honesty.h"
@@ -67,7 +68,8 @@ class Watcher {
   Watcher(const RunArgs& a, Launch& l, ProcessGroup& group, RunObserver& observer, const std::atomic<bool>& interrupted,
           std::ostream& out, std::ostream& err)
       : a_(a), l_(l), group_(group), observer_(observer), interrupted_(interrupted), out_(out), err_(err),
-        tty_(isatty(STDOUT_FILENO) != 0 && a.format == "text") {}
+        tty_(isatty(STDOUT_FILENO) != 0 && a.format == "text"),
+        pace_(PaceLimits{l.setup->swarm.time_limit_s, a.wall_limit_s}) {}
 
   Watched Run() {
     for (;;) {
@@ -180,30 +182,39 @@ class Watcher {
   }
 
   // A line on a terminal, redrawn; in a log, one when the yield, its target
-  // or the living robots change, and at least once a minute, so that a run
-  // slow to finish still shows it runs. A stopped world's status is the
-  // report's to tell (a world that refused to start stops without running).
+  // or the living robots change, and every few seconds between, so that a
+  // run slow to finish shows how it goes: its pace (simulated seconds and
+  // encounters per wall second) and when it should end. A stopped world's
+  // status is the report's to tell (a world that refused to start stops
+  // without running).
   void Progress(const std::optional<flotilla_dds_WorldStatus>& st) {
+    constexpr double kLineEveryS = 10;
     if (st && st->state >= bus::kRunning) clock_ran_ = true;
     if (st) WarnIfLate(*st);  // the last status too: a short run
     if (!st || st->state == bus::kStopped) return;
-    const std::string t = Secs(static_cast<double>(st->sim_time_ns) * 1e-9);
+    const double sim_s = static_cast<double>(st->sim_time_ns) * 1e-9;
+    if (st->state == bus::kRunning) pace_.Note(Wall(), sim_s, st->encounters, st->yield, st->max_yield);
+    if (st->state == bus::kPaused) pace_.Forget();
+    const std::string t = Secs(sim_s);
+    const std::string pace = st->state == bus::kRunning ? pace_.Text() : "";
     if (tty_) {
       out_ << "\r  t " << t << "  yield " << YieldText(*st, l_) << "  robots "
            << (st->state == 0 ? st->robots_discovered : st->robots_alive) << "/" << st->robots_expected
            << (st->state == 0 ? " discovered" : " alive") << "  links " << st->links << "  wall "
-           << static_cast<int>(Wall()) << " s" << (st->state == bus::kPaused ? "  (paused)" : "") << "   "
+           << static_cast<int>(Wall()) << " s" << (st->state == bus::kPaused ? "  (paused)" : pace) << "   "
            << std::flush;
       return;
     }
     const auto line = std::make_tuple(st->yield, st->max_yield, st->robots_alive);
-    if (a_.format != "text" || st->state == bus::kWaiting || (line == last_line_ && Wall() - last_line_wall_ < 60)) {
+    if (a_.format != "text" || st->state == bus::kWaiting ||
+        (line == last_line_ && Wall() - last_line_wall_ < kLineEveryS)) {
       return;
     }
     last_line_ = line;
     last_line_wall_ = Wall();
     out_ << "  t " << t << "  yield " << YieldText(*st, l_) << "  robots alive " << st->robots_alive << "/"
-         << st->robots_expected << "  links " << st->links << "\n"
+         << st->robots_expected << "  links " << st->links << (st->state == bus::kPaused ? "  (paused)" : pace)
+         << "\n"
          << std::flush;
   }
 
@@ -211,10 +222,15 @@ class Watcher {
   // the factor: said once, while the run goes on, so that the user does not
   // wait for a result about the machine (the report says it again).
   void WarnIfLate(const flotilla_dds_WorldStatus& st) {
-    constexpr uint64_t kEnoughHops = 100;  // fewer say little
-    if (late_warned_ || l_.setup->swarm.virtual_time || st.hops < kEnoughHops) return;
+    // The first hops of a run come as the last processes are discovered,
+    // and a few of them late say nothing of the run: a share over the
+    // run's bound is said once a thousand hops are in, a share ten times
+    // over it once a hundred are.
+    constexpr uint64_t kFewHops = 100, kEnoughHops = 1000;
+    if (late_warned_ || l_.setup->swarm.virtual_time || st.hops < kFewHops) return;
     const double share = static_cast<double>(st.late_hops) / static_cast<double>(st.hops);
-    if (share <= run_defaults::kLateShare) return;
+    const double bound = st.hops >= kEnoughHops ? run_defaults::kLateShare : 10 * run_defaults::kLateShare;
+    if (share <= bound) return;
     late_warned_ = true;
     err_ << (tty_ ? "\n" : "") << "flotilla run: " << LateHopsText(share, l_.setup->swarm.late_hop_s) << " so far ("
          << st.late_hops << " of " << st.hops
@@ -265,6 +281,7 @@ class Watcher {
   std::optional<Clock::time_point> stop_at_;
   std::tuple<uint32_t, uint32_t, uint32_t> last_line_{UINT32_MAX, 0, 0};
   double last_line_wall_ = 0;
+  RunPace pace_;
 };
 
 }  // namespace
