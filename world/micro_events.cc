@@ -101,8 +101,8 @@ StatusOr<bool> MicroEventSampler::Pair(uint64_t& skip, uint64_t budget) {
   if (unlink_sum_ == 0 || (link_w > 0 && rng_.Uniform() * (link + unlink) < link)) return FireLink();
   // A bonded pair is drawn either way round, with the same chance.
   const Assemblies::BondRef b = state_.bonds()[static_cast<size_t>(DrawBond())];
-  if (rng_.Below(2) == 0) return FireUnlink(b.m, b.s);
-  return FireUnlink(state_.partner(b.m, b.s), state_.partner_slot(b.m, b.s));
+  if (rng_.Below(2) == 0) return Unlink(b.m, b.s, true);
+  return Unlink(state_.partner(b.m, b.s), state_.partner_slot(b.m, b.s), true);
 }
 
 // A pair across components, then one uniform bond's unlink attempt.
@@ -122,12 +122,12 @@ StatusOr<bool> MicroEventSampler::PwEdge(uint64_t& skip, uint64_t budget) {
     if (!l.ok() || state_.bonds().empty()) return l;
     const auto& all = state_.bonds();
     const Assemblies::BondRef b = all[rng_.Below(static_cast<uint32_t>(all.size()))];
-    auto u = TryUnlink(b.m, b.s);
+    auto u = Unlink(b.m, b.s, false);
     if (!u.ok()) return u;
     return *l || *u;
   }
   const Assemblies::BondRef b = state_.bonds()[static_cast<size_t>(DrawBond())];
-  return FireUnlink(b.m, b.s);
+  return Unlink(b.m, b.s, true);
 }
 
 // A pair across components, then every bond's unlink attempt in turn.
@@ -169,7 +169,7 @@ StatusOr<bool> MicroEventSampler::PwSweep(uint64_t& skip, uint64_t budget) {
       v -= t;
       survive *= 1 - static_cast<double>(c) / kOne;
     }
-    auto u = FireUnlink(snapshot[first].m, snapshot[first].s);
+    auto u = Unlink(snapshot[first].m, snapshot[first].s, true);
     if (!u.ok()) return u;
     changed = *u;
     from = first + 1;
@@ -179,7 +179,7 @@ StatusOr<bool> MicroEventSampler::PwSweep(uint64_t& skip, uint64_t budget) {
   const std::vector<Assemblies::BondRef> rest = from == 0 ? state_.bonds() : snapshot;
   for (size_t k = from; k < rest.size(); ++k) {
     if (state_.partner(rest[k].m, rest[k].s) < 0) continue;
-    auto u = TryUnlink(rest[k].m, rest[k].s);
+    auto u = Unlink(rest[k].m, rest[k].s, false);
     if (!u.ok()) return u;
     changed |= *u;
   }
@@ -339,29 +339,19 @@ uint64_t MicroEventSampler::CandidateOf(int x, int cx) const {
   return top;
 }
 
-// The unlink attempt on the bond at (x, cx) known to fire at its largest
-// chance: a rule picked as the step-by-step sampler picks it, kept at its own.
-StatusOr<bool> MicroEventSampler::FireUnlink(int x, int cx) {
+// An unlink attempt on the bond at (x, cx), its rule picked as the
+// step-by-step sampler picks it. Drawn as firing (at the bond's largest
+// chance), the rule is kept at its own chance over the largest; tried as
+// the rest of an encounter whose first part fired, at its own chance.
+StatusOr<bool> MicroEventSampler::Unlink(int x, int cx, bool drawn) {
   std::span<const synth::Match> updates;
   const std::span<const synth::Match> unlinks = Reverse(x, cx, updates);
   const size_t total = unlinks.size() + updates.size();
   if (total == 0) return false;
   const size_t pick = rng_.Below(static_cast<uint32_t>(total));
   const synth::Match m = pick < unlinks.size() ? unlinks[pick] : updates[pick - unlinks.size()];
-  if (!Keep(Chance(rules_.rule(m.rule).p.value_or(o_.p_rev)), CandidateOf(x, cx))) return false;
-  return Apply(x, cx, m, pick < unlinks.size());
-}
-
-// The step-by-step sampler's own unlink attempt (the rest of an encounter
-// whose first part fired).
-StatusOr<bool> MicroEventSampler::TryUnlink(int x, int cx) {
-  std::span<const synth::Match> updates;
-  const std::span<const synth::Match> unlinks = Reverse(x, cx, updates);
-  const size_t total = unlinks.size() + updates.size();
-  if (total == 0) return false;
-  const size_t pick = rng_.Below(static_cast<uint32_t>(total));
-  const synth::Match m = pick < unlinks.size() ? unlinks[pick] : updates[pick - unlinks.size()];
-  if (!rng_.Bernoulli(rules_.rule(m.rule).p.value_or(o_.p_rev))) return false;
+  const double p = rules_.rule(m.rule).p.value_or(o_.p_rev);
+  if (drawn ? !Keep(Chance(p), CandidateOf(x, cx)) : !rng_.Bernoulli(p)) return false;
   return Apply(x, cx, m, pick < unlinks.size());
 }
 

@@ -60,12 +60,11 @@ class MicroEventSampler {
   int DrawConnector(int side);
   bool DrawAnyLinkPair(int& x, int& cx, int& y, int& cy);
 
-  // Unlinks: a bond by its largest chance; fired, or tried as in a step.
+  // Unlinks: a bond by its largest chance, fired; or tried as in an encounter.
   int DrawBond();
   std::span<const synth::Match> Reverse(int x, int cx, std::span<const synth::Match>& updates) const;
   uint64_t CandidateOf(int x, int cx) const;  // the largest chance of the bond at (x, cx), in 2^-53
-  StatusOr<bool> FireUnlink(int x, int cx);
-  StatusOr<bool> TryUnlink(int x, int cx);
+  StatusOr<bool> Unlink(int x, int cx, bool drawn);  // drawn: at the bond's largest chance
   StatusOr<bool> Apply(int x, int cx, synth::Match m, bool unlink);
 
   bool Keep(uint64_t chance, uint64_t top);  // true with chance / top
