@@ -244,19 +244,19 @@ test('a page kept open through the run\'s end shows how it ended, and so does it
 test('a monitor started after the run began catches up, and its end changes nothing', { timeout: 300000 }, async () => {
   const dir = mkdtempSync('/tmp/flotilla-e2e-late-');
   const runDir = join(dir, 'run');
-  // The chain of six at 50x builds its first chain in about 6 s of wall
-  // time (300 simulated seconds on average, 90 % within 560) and all four in
-  // about 3 minutes (10 % within 33 s): the monitor joins a run with
-  // structures that is still running. A contact may wait 300 simulated
-  // seconds for both robots (6 s of wall time), so that a machine with
-  // another core busy aborts no link for its delays alone.
+  // The monitor joins a run that has sub-assemblies and goes on well after:
+  // the chain of six at 20x links at its first contacts (a progress line
+  // every 10 s of wall time, 200 simulated seconds, says so), and none of
+  // 1,000 runs at the agent level had its four chains within 500 s (25 s of
+  // wall time here). A first chain is not asked for: 1.5 % of those runs had
+  // none by 2,200 s (trapped in pieces that only an unlink frees).
   const run = start(['run', join(here, '../../deploy/scenarios/swarm_chain.textproto'), '--out', runDir,
-    '--domain', '53', '--rtf', '50', '--latch-timeout', '300', '--wall-limit', '45']);
+    '--domain', '53', '--rtf', '20', '--wall-limit', '45']);
   const ctx = await browser();
   try {
     await until('links in the run', () => {
-      if (run.exitCode !== null) throw new Error(`the run ended before a structure was built:\n${run.output}`);
-      return /yield [1-9]/.test(run.output);
+      if (run.exitCode !== null) throw new Error(`the run ended before it linked:\n${run.output}`);
+      return /links [1-9]/.test(run.output);
     }, 120000, () => run.output);
     const mon = start([runDir, '--listen', '127.0.0.1:0'], 'flotilla-monitor');
     const url = await until('the monitor URL', () => urlIn(mon), 30000);
@@ -265,8 +265,9 @@ test('a monitor started after the run began catches up, and its end changes noth
     // From the robots' latest statuses alone: every robot, every bond.
     const s = await until('the monitor to catch up', async () => {
       const v = await state(page);
-      return v.seen === 24 && v.run?.state === 'running' && v.run.yield >= 1 && v.run.yield === v.run.world_yield ? v : null;
-    }, 30000);
+      return v.seen === 24 && v.run?.state === 'running' && v.assemblies >= 1 && v.run.yield === v.run.world_yield
+        ? v : null;
+    }, 30000, () => run.output);
     assert.ok(s.assemblies >= 1, 'sub-assemblies rebuilt');
     assert.ok(s.run.monitor.joined_at > 0, 'it joined a run already going');
     await page.screenshot({ path: join(out, 'dashboard-late-join.png') });
@@ -275,7 +276,7 @@ test('a monitor started after the run began catches up, and its end changes noth
     await mon.ended;
     const end = await run.ended;
     assert.ok(end.code === 0 || end.code === 1, `the run ends as it would have (exit ${end.code}):\n${run.output}`);
-    // At 50x a hop's wall milliseconds are simulated twentieths of seconds, and
+    // At 20x a hop's wall milliseconds are simulated fiftieths of seconds, and
     // a monitor joining mid-run adds discovery traffic: the halves of a
     // transaction may lie further apart than check's default 10 s.
     const check = start(['check', '--max-disagreement', '120', join(runDir, 'history.pb')]);
