@@ -3,10 +3,25 @@
 // (std::uniform_int_distribution is implementation-defined).
 #pragma once
 
+#include <sys/random.h>
+
 #include <cmath>
 #include <cstdint>
 
 namespace flotilla {
+
+// 32 bits of the kernel's entropy (getrandom), for what must not repeat
+// across processes (run ids, access tokens); never for a simulation, which
+// draws from its seed. Not std::random_device: libstdc++'s takes the CPU's
+// RDRAND where there is one, and on this kind of virtual machine that
+// repeated values (7 collisions in 4,096 draws of 32 bits, where 0.002 are
+// expected).
+inline uint32_t SystemRandom32() {
+  uint32_t v = 0;
+  while (getrandom(&v, sizeof v, 0) != static_cast<ssize_t>(sizeof v)) {
+  }
+  return v;
+}
 
 // SplitMix64: turns (seed, stream) into well-spread generator state.
 inline uint64_t SplitMix64(uint64_t& x) {

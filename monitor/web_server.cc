@@ -9,12 +9,12 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <random>
 #include <sstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "agent/rng.h"
 #include "monitor/foxglove_endpoint.h"
 #include "monitor/frames.h"
 #include "monitor/web_assets.h"
@@ -22,11 +22,10 @@
 namespace flotilla::monitor {
 
 std::string NewToken() {
-  std::random_device rd;  // the system's entropy (getrandom)
   std::string t;
   static const char* kHex = "0123456789abcdef";
   for (int i = 0; i < 4; ++i) {
-    uint32_t v = rd();
+    uint32_t v = SystemRandom32();
     for (int k = 0; k < 8; ++k) {
       t += kHex[v & 15];
       v >>= 4;

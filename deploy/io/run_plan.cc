@@ -1,8 +1,8 @@
 #include "deploy/io/run_plan.h"
 
 #include <cmath>
-#include <random>
 
+#include "agent/rng.h"
 #include "deploy/io/textproto.h"
 #include "idl/bus.h"
 #include "synth/synthesis.h"
@@ -10,9 +10,8 @@
 namespace flotilla::deploy {
 
 uint32_t NewRunId() {
-  std::random_device entropy;  // the system's (getrandom)
   uint32_t id = 0;
-  while (id == 0) id = static_cast<uint32_t>(entropy());
+  while (id == 0) id = SystemRandom32();
   return id;
 }
 
