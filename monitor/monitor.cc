@@ -334,9 +334,10 @@ class Impl final : public Monitor {
   }
 
   // A robot's process gone has no time of its own: it gets the latest
-  // heard (when its leaving was, if it was held). Once the run has ended it is the run's end, not a loss: the
-  // robot's last state stands, marked as ended, so that the page, the
-  // recording and every replay of it end as the run did.
+  // heard (when its leaving was heard, if it was held). Once the run has
+  // ended it is the run's end, not a loss: the robot's last state stands,
+  // marked as ended, so that the page, the recording and every replay of it
+  // end as the run did.
   void StampLoss(pb::RobotStatus& s) {
     const uint32_t id = s.robot_id();
     if (id >= static_cast<uint32_t>(desc_->modules)) return;
