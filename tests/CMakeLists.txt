@@ -59,7 +59,7 @@ endif()
 add_subdirectory(fuzz)
 
 flotilla_test(world_tests
-  SOURCES world/microscopic_test.cc world/micro_events_test.cc world/agent_world_test.cc world/latch_table_test.cc world/tank_test.cc world/history_test.cc
+  SOURCES world/microscopic_test.cc world/micro_events_test.cc world/agent_world_test.cc world/latch_table_test.cc world/tank_test.cc world/history_test.cc world/worker_pool_test.cc
   LIBS flotilla_world)
 
 # The agent level against the microscopic model as distributions (KS).

@@ -14,6 +14,8 @@ add_library(flotilla_world STATIC
   hydrodynamics.cc
   connectors.cc
   tank.cc
+  parallel_bullet.cc
+  worker_pool.cc
   tank_model.cc
   ensemble.cc
   micro_events.cc

@@ -41,7 +41,7 @@ class World {
       : target_(target), o_(o), rng_(seed, run), table_(target, o.modules), recorder_(rules, o.modules, o.record_history) {
     const Rng env_rng(seed ^ kEnvironmentSeed, run);
     if (o.world == WorldKind::kTank) {
-      tank_ = std::make_unique<Tank>(o.tank.model, o.tank.flow, o.modules, env_rng);
+      tank_ = std::make_unique<Tank>(o.tank.model, o.tank.flow, o.modules, env_rng, 0, o.tank.threads);
       env_ = tank_.get();
     } else {
       well_mixed_ = std::make_unique<WellMixed>(o.encounter_rate_hz, env_rng);

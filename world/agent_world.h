@@ -27,6 +27,7 @@ enum class WorldKind { kWellMixed, kTank };
 struct TankSetup {
   TankModel model;
   std::shared_ptr<const FlowField> flow;
+  int threads = 1;  // within one run's tank (world/tank.h); results do not depend on it
 };
 
 struct AgentOptions {

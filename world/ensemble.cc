@@ -1,5 +1,6 @@
 #include "world/ensemble.h"
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -14,10 +15,21 @@ Ensemble RunEnsemble(const synth::Ruleset& rules, const synth::Target& target, c
       [&](uint64_t i) { return RunMicroscopic(rules, target, micro, o.seed, i, stop); }, o, stop, progress);
 }
 
+namespace {
+
+int Cores(const EnsembleOptions& o) {
+  return std::max(1, o.threads > 0 ? o.threads : static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+}  // namespace
+
+int RunsAtOnce(const EnsembleOptions& o) { return std::max(1, std::min(o.runs, Cores(o))); }
+
+int ThreadsPerRun(const EnsembleOptions& o) { return std::max(1, Cores(o) / RunsAtOnce(o)); }
+
 Ensemble RunEnsemble(const RunFunction& run, const EnsembleOptions& o, const std::atomic<bool>* stop,
                      const Progress& progress) {
-  const int threads = std::max(1, std::min(o.runs, o.threads > 0 ? o.threads
-                                                                 : static_cast<int>(std::thread::hardware_concurrency())));
+  const int threads = RunsAtOnce(o);
   std::vector<std::optional<RunResult>> slots(o.runs);
   std::atomic<int> next{0}, done{0};
   std::mutex mu;

@@ -33,6 +33,12 @@ Ensemble RunEnsemble(const synth::Ruleset& rules, const synth::Target& target, c
 // The same for any kind of run: `run(i)` must be a pure function of i (and
 // may watch `stop`).
 using RunFunction = std::function<RunResult(uint64_t run_index)>;
+
+// The threads RunEnsemble runs side by side (one run each), and the threads
+// each of those runs may use within itself (a tank's step), so that a few
+// large runs still use every core.
+int RunsAtOnce(const EnsembleOptions& options);
+int ThreadsPerRun(const EnsembleOptions& options);
 Ensemble RunEnsemble(const RunFunction& run, const EnsembleOptions& options, const std::atomic<bool>* stop = nullptr,
                      const Progress& progress = {});
 

@@ -14,22 +14,6 @@ FlowField FlowField::Still(double half_extent_m, int cells) {
   return FlowField(half_extent_m, cells, std::vector<Vec2>(static_cast<size_t>(cells) * cells));
 }
 
-Vec2 FlowField::At(double x, double y) const {
-  if (n_ < 2) return v_.empty() ? Vec2{} : v_[0];
-  // Continuous cell coordinates: centre of cell i at i.
-  const double gx = std::clamp((x + half_) * inv_cell_ - 0.5, 0.0, n_ - 1.0);
-  const double gy = std::clamp((y + half_) * inv_cell_ - 0.5, 0.0, n_ - 1.0);
-  const int i = std::min(static_cast<int>(gx), n_ - 2);
-  const int j = std::min(static_cast<int>(gy), n_ - 2);
-  const double fx = gx - i, fy = gy - j;
-  const Vec2& a = cell(i, j);
-  const Vec2& b = cell(i + 1, j);
-  const Vec2& c = cell(i, j + 1);
-  const Vec2& d = cell(i + 1, j + 1);
-  const double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
-  return {w00 * a.x + w10 * b.x + w01 * c.x + w11 * d.x, w00 * a.y + w10 * b.y + w01 * c.y + w11 * d.y};
-}
-
 double FlowField::MeanSpeed(double radius) const {
   double sum = 0;
   int count = 0;

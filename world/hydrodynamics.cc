@@ -4,6 +4,23 @@
 
 namespace flotilla::world {
 
+namespace {
+
+// Face k's outward normal in the body frame, (cos, sin) of k quarter turns,
+// computed once as the loop below computed it each time.
+struct FaceNormals {
+  double x[4], y[4];
+  FaceNormals() {
+    for (int face = 0; face < 4; ++face) {
+      const double a = face * M_PI / 2;
+      x[face] = std::cos(a);
+      y[face] = std::sin(a);
+    }
+  }
+};
+
+}  // namespace
+
 PlanarWrench FaceDrag(const TankModel& m, const FlowField& flow, const PlanarState& s, unsigned wetted) {
   PlanarWrench out;
   const int n = m.sections_per_face;
@@ -11,12 +28,12 @@ PlanarWrench FaceDrag(const TankModel& m, const FlowField& flow, const PlanarSta
   const double section = m.side_m / n;
   // 1/2 rho C A for one section.
   const double k = 0.5 * m.water_density_kgm3 * m.drag_coefficient * section * m.depth_m;
+  static const FaceNormals faces;
   const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
   for (int face = 0; face < 4; ++face) {
     if (!(wetted & (1u << face))) continue;
     // Outward normal and tangent of this face, in the world frame.
-    const double a = face * M_PI / 2;
-    const double lx = std::cos(a), ly = std::sin(a);
+    const double lx = faces.x[face], ly = faces.y[face];
     const Vec2 normal{c * lx - sn * ly, sn * lx + c * ly};
     const Vec2 tangent{-normal.y, normal.x};
     for (int i = 0; i < n; ++i) {

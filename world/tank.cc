@@ -8,6 +8,8 @@
 
 #include "world/connectors.h"
 #include "world/hydrodynamics.h"
+#include "world/parallel_bullet.h"
+#include "world/worker_pool.h"
 
 namespace flotilla::world {
 
@@ -18,6 +20,7 @@ namespace {
 // below that. Inside Bullet a length unit is therefore a centimetre.
 constexpr double kL = 100;  // Bullet units per metre
 constexpr double kMarginM = 0.0025;
+constexpr double kBroadphasePrediction = 0.5;
 
 btVector3 ToBt(double x, double y) { return btVector3(static_cast<btScalar>(x * kL), static_cast<btScalar>(y * kL), 0); }
 
@@ -30,13 +33,14 @@ double YawOf(const btTransform& t) {
 }  // namespace
 
 struct Tank::Bullet {
+  explicit Bullet(int threads) : pool(threads) {}
+  WorkerPool pool;
   btDefaultCollisionConfiguration config;
-  btCollisionDispatcher dispatcher{&config};
+  ParallelDispatcher dispatcher{&config, pool};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  ParallelWorld world{&dispatcher, &broadphase, &solver, &config, pool};
   std::unique_ptr<btBoxShape> module_shape, wall_shape;
-  std::vector<std::unique_ptr<btDefaultMotionState>> motion;
   std::vector<std::unique_ptr<btRigidBody>> bodies, walls;
   std::unordered_map<uint64_t, std::unique_ptr<btFixedConstraint>> latches;  // by latch id
 
@@ -47,8 +51,9 @@ struct Tank::Bullet {
   }
 };
 
-Tank::Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int modules, Rng rng, double start_s)
-    : m_(model), n_(modules), flow_(std::move(flow)), rng_(rng), t_(start_s), bt_(std::make_unique<Bullet>()),
+Tank::Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int modules, Rng rng, double start_s,
+           int threads)
+    : m_(model), n_(modules), flow_(std::move(flow)), rng_(rng), t_(start_s), bt_(std::make_unique<Bullet>(threads)),
       noise_(modules), latch_at_(static_cast<size_t>(modules) * 4, 0), off_until_(static_cast<size_t>(modules) * 4, -1) {
   Bullet& b = *bt_;
   // Box against box by GJK, which honours the margins below, instead of
@@ -57,6 +62,13 @@ Tank::Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int mo
                                            b.config.getCollisionAlgorithmCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE,
                                                                                     CONVEX_HULL_SHAPE_PROXYTYPE));
   b.world.setGravity(btVector3(0, 0, 0));
+  // A module moves a few millimetres a step, past the broadphase's 0.5 mm
+  // of slack around its box, so that every body would leave Bullet's tree
+  // and go back in every step (a fifth of a 1,000-module step). Slack of
+  // half a box ahead in the direction of motion keeps it in place for
+  // several steps; the boxes then overlap a few more pairs, whose contacts
+  // the narrowphase finds empty: the same contacts, other rounding.
+  b.broadphase.m_prediction = static_cast<btScalar>(kBroadphasePrediction);
   b.world.getSolverInfo().m_numIterations = m_.solver_iterations;
   const double half = m_.side_m / 2 * kL;
   b.module_shape = std::make_unique<btBoxShape>(btVector3(static_cast<btScalar>(half), static_cast<btScalar>(half),
@@ -87,7 +99,12 @@ Tank::Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int mo
     b.walls.push_back(std::make_unique<btRigidBody>(info));
     b.world.addRigidBody(b.walls.back().get());
   }
-  // The modules, placed at random where they do not touch.
+  AddModules(modules);
+}
+
+// The modules, placed at random where they do not touch.
+void Tank::AddModules(int modules) {
+  Bullet& b = *bt_;
   const btScalar mass = static_cast<btScalar>(m_.mass_kg);
   const btScalar inertia = static_cast<btScalar>(m_.Inertia() * kL * kL);
   const double reach = m_.tank_radius_m - m_.side_m;
@@ -111,9 +128,10 @@ Tank::Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int mo
     t.setIdentity();
     t.setOrigin(ToBt(p.x, p.y));
     t.setRotation(btQuaternion(btVector3(0, 0, 1), static_cast<btScalar>(2 * M_PI * rng_.Uniform())));
-    b.motion.push_back(std::make_unique<btDefaultMotionState>(t));
-    btRigidBody::btRigidBodyConstructionInfo info(mass, b.motion.back().get(), b.module_shape.get(),
-                                                  btVector3(inertia, inertia, inertia));
+    // No motion state: poses are read from the bodies themselves, and
+    // Bullet then has no interpolated copy to keep up every step.
+    btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, b.module_shape.get(), btVector3(inertia, inertia, inertia));
+    info.m_startWorldTransform = t;
     info.m_restitution = static_cast<btScalar>(m_.restitution);
     info.m_friction = static_cast<btScalar>(m_.friction);
     info.m_linearDamping = 0;
@@ -154,6 +172,8 @@ double Tank::OffPlane(int i) const {
   return std::max({std::abs(t.getOrigin().z() / kL), std::abs(static_cast<double>(pitch)), std::abs(static_cast<double>(roll))});
 }
 
+void Tank::TEST_SetBroadphasePrediction(double p) { bt_->broadphase.m_prediction = static_cast<btScalar>(p); }
+
 bool Tank::latched(int robot, int slot) const { return latch_at_[Port(robot, slot)] != 0; }
 
 void Tank::Place(int i, Pose p, Vec2 v, double w) {
@@ -163,7 +183,6 @@ void Tank::Place(int i, Pose p, Vec2 v, double w) {
   t.setRotation(btQuaternion(btVector3(0, 0, 1), static_cast<btScalar>(p.yaw_rad)));
   btRigidBody& b = *bt_->bodies[i];
   b.setCenterOfMassTransform(t);
-  b.getMotionState()->setWorldTransform(t);
   b.setLinearVelocity(ToBt(v.x, v.y));
   b.setAngularVelocity(btVector3(0, 0, static_cast<btScalar>(w)));
   b.clearForces();
@@ -188,21 +207,27 @@ void Tank::ApplyForces() {
     for (Vec2& f : noise_) f = {m_.noise_sigma_n * rng_.Gaussian(), m_.noise_sigma_n * rng_.Gaussian()};
     next_noise_ = t_ + m_.NoisePeriod() - 1e-9;
   }
-  for (int i = 0; i < n_; ++i) {
-    btRigidBody& b = *bt_->bodies[i];
-    const btTransform& t = b.getCenterOfMassTransform();
-    PlanarState s;
-    s.p = {t.getOrigin().x() / kL, t.getOrigin().y() / kL};
-    s.yaw = YawOf(t);
-    s.v = {b.getLinearVelocity().x() / kL, b.getLinearVelocity().y() / kL};
-    s.w = b.getAngularVelocity().z();
-    unsigned wetted = 0;
-    for (int k = 0; k < 4; ++k) wetted |= latch_at_[Port(i, k + 1)] ? 0u : 1u << k;
-    const PlanarWrench d = FaceDrag(m_, *flow_, s, wetted);
-    // Newtons to kg cm / s^2, N m to kg cm^2 / s^2.
-    b.applyCentralForce(ToBt(d.f.x + noise_[i].x, d.f.y + noise_[i].y));
-    b.applyTorque(btVector3(0, 0, static_cast<btScalar>(d.torque * kL * kL)));
-  }
+  // Each body's drag depends on that body alone: over the pool.
+  constexpr int kMinBodies = 64;
+  bt_->pool.For(n_, kMinBodies, [this](int, int begin, int end) {
+    for (int i = begin; i < end; ++i) PushBody(i);
+  });
+}
+
+void Tank::PushBody(int i) {
+  btRigidBody& b = *bt_->bodies[i];
+  const btTransform& t = b.getCenterOfMassTransform();
+  PlanarState s;
+  s.p = {t.getOrigin().x() / kL, t.getOrigin().y() / kL};
+  s.yaw = YawOf(t);
+  s.v = {b.getLinearVelocity().x() / kL, b.getLinearVelocity().y() / kL};
+  s.w = b.getAngularVelocity().z();
+  unsigned wetted = 0;
+  for (int k = 0; k < 4; ++k) wetted |= latch_at_[Port(i, k + 1)] ? 0u : 1u << k;
+  const PlanarWrench d = FaceDrag(m_, *flow_, s, wetted);
+  // Newtons to kg cm / s^2, N m to kg cm^2 / s^2.
+  b.applyCentralForce(ToBt(d.f.x + noise_[i].x, d.f.y + noise_[i].y));
+  b.applyTorque(btVector3(0, 0, static_cast<btScalar>(d.torque * kL * kL)));
 }
 
 void Tank::CheckBodies() {

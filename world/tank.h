@@ -8,8 +8,9 @@
 // time. Bodies move in the plane only (x, y, yaw).
 //
 // A step, in order: (1) drag and noise on every body, (2) Bullet collides and
-// integrates, (3) numerical trouble is caught and counted, (4) connectors face
-// to face are found and proposed. Owns its Bullet world: not copyable.
+// integrates (world/parallel_bullet.h), (3) numerical trouble is caught and
+// counted, (4) connectors face to face are found and proposed. Owns its
+// Bullet world and its threads: not copyable.
 #pragma once
 
 #include <memory>
@@ -33,8 +34,11 @@ class Tank : public Environment {
   };
 
   // `modules` bodies placed at random (from `rng`) in the tank, apart and at
-  // rest; the first step ends at `start_s` + step.
-  Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int modules, Rng rng, double start_s = 0);
+  // rest; the first step ends at `start_s` + step. A step's per-body work
+  // (the drag, Bullet's narrowphase and integration) is shared out over
+  // `threads` threads; the tank moves the same, bit for bit, on any number.
+  Tank(const TankModel& model, std::shared_ptr<const FlowField> flow, int modules, Rng rng, double start_s = 0,
+       int threads = 1);
   ~Tank() override;
   Tank(const Tank&) = delete;
   Tank& operator=(const Tank&) = delete;
@@ -64,11 +68,16 @@ class Tank : public Environment {
   // (bodies then only collide).
   void TEST_Place(int i, Pose p, Vec2 v = {}, double w = 0) { Place(i, p, v, w); }
   void TEST_SetLatching(bool on) { latching_ = on; }
+  // The broadphase's slack ahead of a moving box, in boxes (0: Bullet's
+  // default; the tank steps with 0.5).
+  void TEST_SetBroadphasePrediction(double p);
 
  private:
   struct Bullet;  // the Bullet world and its bodies (tank.cc)
+  void AddModules(int modules);
   void Place(int i, Pose p, Vec2 v = {}, double w = 0);
   void ApplyForces();
+  void PushBody(int i);  // its drag and noise
   void CheckBodies();
   void FindTouches(const LatchTable& latches, std::vector<Touch>& touches);
   size_t Port(int robot, int slot) const { return static_cast<size_t>(robot) * 4 + slot - 1; }

@@ -243,7 +243,9 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   cmd->add_option("--p-rev", o.p_rev, "Probability of an unlink rule (default 0.01)");
   cmd->add_flag("--reverse-p-rev", o.reverse_p_rev,
                 "Micro: reverse updates fire like unlinks, with p_rev, instead of instantly (can strand pieces; docs/deviations.md)");
-  cmd->add_option("--threads", o.threads, "Worker threads (default: every core)");
+  cmd->add_option("--threads", o.threads,
+                  "Worker threads (default: every core): runs side by side; with fewer runs than threads, a tank "
+                  "run's step uses the rest (the numbers for a seed do not change)");
   cmd->add_option("--level", o.level, "micro (the well-mixed model, default) or agents (robot controllers, virtual time)");
   cmd->add_option("--world", o.world, "Agents: where robots meet: well-mixed (default) or tank (the Bullet tank)");
   cmd->add_option("--duration", o.duration_s, "Tank: simulated seconds per run (default 3600)");

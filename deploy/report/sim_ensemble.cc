@@ -39,6 +39,8 @@ world::Ensemble RunAgentEnsemble(const SimSetup& s, const NamedRuleset& r, const
   std::vector<char> done(extras.size(), 0);
   world::AgentOptions ao = s.agent;
   ao.record_history = o.keep_history;
+  // Fewer runs than cores: the spare cores go into each run's tank.
+  ao.tank.threads = world::ThreadsPerRun(s.ensemble);
   world::Ensemble e = world::RunEnsemble(
       [&](uint64_t i) {
         world::AgentOptions mine = ao;

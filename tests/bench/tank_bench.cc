@@ -1,23 +1,27 @@
-// The tank's speed: simulated seconds per wall second on one core for 24,
-// 200 and 1,000 modules, beside a bare Bullet loop of the same bodies (same
-// shapes, margins, wall and step, a random push instead of the water) run
-// in the same process; then where a tank step's time goes. Prints figures;
-// asserts nothing.
+// The tank's speed: simulated seconds per wall second for 24, 200, 1,000
+// and 10,000 modules on one thread and on every core, each beside a bare
+// Bullet loop of the same bodies (same shapes, margins, wall and step, a
+// random push instead of the water) on as many threads, run in the same
+// process; then where a tank step's time goes. Prints figures; asserts
+// nothing.
 //
 //   build/default/tests/bench/tank_bench [--quick]
 #include <btBulletDynamicsCommon.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "synth/random_tree.h"
 #include "synth/synthesis.h"
 #include "world/agent_world.h"
 #include "world/hydrodynamics.h"
+#include "world/parallel_bullet.h"
 #include "world/tank.h"
 
 namespace {
@@ -28,15 +32,17 @@ using namespace flotilla::world;
 
 // Bullet alone: the tank's bodies, wall and settings (centimetre units,
 // GJK box-box, 2.5 mm margins), each body pushed by a force that wanders.
-double BareBullet(const TankModel& m, const std::vector<Pose>& at, double seconds) {
+double BareBullet(const TankModel& m, const std::vector<Pose>& at, double seconds, int threads) {
+  WorkerPool pool(threads);
   btDefaultCollisionConfiguration config;
-  btCollisionDispatcher dispatcher(&config);
+  ParallelDispatcher dispatcher(&config, pool);
   dispatcher.registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE,
                                          config.getCollisionAlgorithmCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE,
                                                                                 CONVEX_HULL_SHAPE_PROXYTYPE));
   btDbvtBroadphase broadphase;
+  broadphase.m_prediction = 0.5f;  // the tank's slack ahead of a moving box
   btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);
+  ParallelWorld world(&dispatcher, &broadphase, &solver, &config, pool);
   world.setGravity(btVector3(0, 0, 0));
   const float L = 100;
   btBoxShape box(btVector3(static_cast<float>(m.side_m / 2 * L), static_cast<float>(m.side_m / 2 * L),
@@ -47,7 +53,6 @@ double BareBullet(const TankModel& m, const std::vector<Pose>& at, double second
   btBoxShape wall(btVector3(1, static_cast<float>(seg / 2), static_cast<float>(m.depth_m * L)));
   wall.setMargin(0.25f);
   std::vector<std::unique_ptr<btRigidBody>> walls, bodies;
-  std::vector<std::unique_ptr<btDefaultMotionState>> motion;
   for (int k = 0; k < m.wall_segments; ++k) {
     const double a = 2 * M_PI * k / m.wall_segments;
     btTransform t;
@@ -65,9 +70,9 @@ double BareBullet(const TankModel& m, const std::vector<Pose>& at, double second
     t.setIdentity();
     t.setOrigin(btVector3(static_cast<float>(p.x_m * L), static_cast<float>(p.y_m * L), 0));
     t.setRotation(btQuaternion(btVector3(0, 0, 1), static_cast<float>(p.yaw_rad)));
-    motion.push_back(std::make_unique<btDefaultMotionState>(t));
-    btRigidBody::btRigidBodyConstructionInfo info(static_cast<float>(m.mass_kg), motion.back().get(), &box,
+    btRigidBody::btRigidBodyConstructionInfo info(static_cast<float>(m.mass_kg), nullptr, &box,
                                                   btVector3(inertia, inertia, inertia));
+    info.m_startWorldTransform = t;
     info.m_linearDamping = 0.6f;
     bodies.push_back(std::make_unique<btRigidBody>(info));
     bodies.back()->setLinearFactor(btVector3(1, 1, 0));
@@ -118,38 +123,52 @@ int main(int argc, char** argv) {
   };
   const double step_s = TankModel{}.step_s;
 
-  std::printf("1. real-time factor on one core (simulated s per wall s), step %.4f s; the tank grows with\n"
-              "   the swarm from the paper's 0.6 m radius for 24 (same density)\n", step_s);
-  std::printf("   %6s %10s %12s %12s %8s\n", "bodies", "tank", "bare Bullet", "agent level", "tank/bare");
-  for (int n : {24, 200, 1000}) {
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  std::printf("1. real-time factor (simulated s per wall s), step %.4f s, on 1 thread and on %d; the tank\n"
+              "   grows with the swarm from the paper's 0.6 m radius for 24 (same density); the agent level\n"
+              "   (controllers, latches, links) on 1 thread\n", step_s, cores);
+  std::printf("   %6s %9s %9s %11s %11s %9s %10s %10s\n", "bodies", "tank 1", "bare 1", "tank all", "bare all",
+              "agents", "tank/bare", "all/1");
+  for (int n : {24, 200, 1000, 10000}) {
     const TankModel m = tank_for(n);
     const auto flow = flow_for(m);
-    const double seconds = quick ? (n > 200 ? 5 : 30) : (n > 200 ? 20 : 120);
+    const double seconds = n >= 10000 ? (quick ? 2 : 8) : n > 200 ? (quick ? 5 : 20) : (quick ? 30 : 120);
     // The tank alone, latching as it would (a latch table, no controllers).
-    Tank tank(m, flow, n, Rng(1));
+    auto tank_rtf = [&](int threads, std::vector<Pose>* start) {
+      Tank tank(m, flow, n, Rng(1), 0, threads);
+      if (start) {
+        for (int i = 0; i < n; ++i) start->push_back(tank.pose(i));
+      }
+      LatchTable table(chain, n);
+      std::vector<Touch> touches;
+      const int steps = static_cast<int>(seconds / m.step_s);
+      const auto t0 = Clock::now();
+      for (int s = 0; s < steps; ++s) {
+        touches.clear();
+        tank.Step(table, touches);
+      }
+      return steps * m.step_s / Since(t0);
+    };
     std::vector<Pose> start;
-    for (int i = 0; i < n; ++i) start.push_back(tank.pose(i));
-    LatchTable table(chain, n);
-    std::vector<Touch> touches;
-    const int steps = static_cast<int>(seconds / m.step_s);
-    auto t0 = Clock::now();
-    for (int s = 0; s < steps; ++s) {
-      touches.clear();
-      tank.Step(table, touches);
+    const double tank1 = tank_rtf(1, &start), bare1 = BareBullet(m, start, seconds, 1);
+    const double tank_all = tank_rtf(cores, nullptr), bare_all = BareBullet(m, start, seconds, cores);
+    // The whole agent level in the tank, where it is quick enough to time.
+    double agent_rtf = 0;
+    if (n <= 1000) {
+      AgentOptions a;
+      a.modules = n;
+      a.world = WorldKind::kTank;
+      a.tank = {m, flow};
+      a.steps = static_cast<uint64_t>(seconds / m.step_s);
+      a.sample_every = a.steps;
+      const auto t0 = Clock::now();
+      const AgentRunResult r = RunAgents(rs, chain, a, 1, 0);
+      agent_rtf = r.end_time_s / Since(t0);
     }
-    const double tank_rtf = steps * m.step_s / Since(t0);
-    const double bare_rtf = BareBullet(m, start, seconds);
-    // The whole agent level in the tank: controllers, latches, links.
-    AgentOptions a;
-    a.modules = n;
-    a.world = WorldKind::kTank;
-    a.tank = {m, flow};
-    a.steps = static_cast<uint64_t>(seconds / m.step_s);
-    a.sample_every = a.steps;
-    t0 = Clock::now();
-    const AgentRunResult r = RunAgents(rs, chain, a, 1, 0);
-    const double agent_rtf = r.end_time_s / Since(t0);
-    std::printf("   %6d %9.0fx %11.0fx %11.0fx %8.2f\n", n, tank_rtf, bare_rtf, agent_rtf, tank_rtf / bare_rtf);
+    char agents[32] = "-";
+    if (agent_rtf > 0) std::snprintf(agents, sizeof agents, "%.1fx", agent_rtf);
+    std::printf("   %6d %8.1fx %8.1fx %10.1fx %10.1fx %9s %10.2f %10.2f\n", n, tank1, bare1, tank_all, bare_all, agents,
+                tank1 / bare1, tank_all / tank1);
   }
 
   std::printf("2. where a tank step's time goes (1,000 modules; shares of one step)\n");

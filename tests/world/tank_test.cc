@@ -13,6 +13,7 @@
 #include "world/globe_track.h"
 #include "world/history.h"
 #include "world/hydrodynamics.h"
+#include "world/yield_stats.h"
 
 namespace flotilla::world {
 namespace {
@@ -43,6 +44,16 @@ TankModel Quiet() {
 
 double Dist(const Tank& t, int a, int b) {
   return std::hypot(t.pose(a).x_m - t.pose(b).x_m, t.pose(a).y_m - t.pose(b).y_m);
+}
+
+// One step, every latch it proposes opened where the table allows (no
+// controllers: latches stay).
+void StepOpeningLatches(Tank& tank, LatchTable& table, std::vector<Touch>& touches) {
+  touches.clear();
+  tank.Step(table, touches);
+  for (const Touch& t : touches) {
+    if (table.CanOpen(t.a, t.sa, t.b, t.sb)) tank.OnOpened(*table.Find(table.Open(t.a, t.sa, t.b, t.sb)));
+  }
 }
 
 TEST(FlowFieldTest, BilinearBetweenCellCentres) {
@@ -271,17 +282,92 @@ TEST(TankTest, TheSameSeedGivesTheSameTrajectory) {
     std::vector<Touch> touches;
     std::vector<double> out;
     for (int s = 0; s < 1200; ++s) {
-      touches.clear();
-      tank.Step(table, touches);
-      for (const Touch& t : touches) {
-        if (table.CanOpen(t.a, t.sa, t.b, t.sb)) tank.OnOpened(*table.Find(table.Open(t.a, t.sa, t.b, t.sb)));
-      }
+      StepOpeningLatches(tank, table, touches);
     }
     for (int i = 0; i < 24; ++i) out.insert(out.end(), {tank.pose(i).x_m, tank.pose(i).y_m, tank.pose(i).yaw_rad});
     return out;
   };
   EXPECT_EQ(run(7), run(7));
   EXPECT_NE(run(7), run(8));
+}
+
+// A step's per-body work shared out over threads changes nothing: the same
+// seed gives the same poses and latches, bit for bit, on 1, 2 or 3 threads,
+// in a tank crowded enough that the threads share out pairs and bodies.
+TEST(TankTest, ThreadsDoNotChangeATrajectory) {
+  TankModel m;
+  m.tank_radius_m = 0.6 * std::sqrt(400 / 24.0);
+  m.wall_segments = 290;
+  const auto flow = std::make_shared<const FlowField>(SyntheticFlow(PumpModel{}, m.tank_radius_m));
+  const synth::Target chain = synth::testing::Named("chain6");
+  auto run = [&](int threads) {
+    Tank tank(m, flow, 400, Rng(11), 0, threads);
+    LatchTable table(chain, 400);
+    std::vector<Touch> touches;
+    for (int s = 0; s < 600; ++s) {
+      StepOpeningLatches(tank, table, touches);
+    }
+    std::vector<double> out;
+    for (int i = 0; i < tank.modules(); ++i) {
+      out.insert(out.end(), {tank.pose(i).x_m, tank.pose(i).y_m, tank.pose(i).yaw_rad, tank.velocity(i).x, tank.spin(i)});
+    }
+    out.push_back(static_cast<double>(tank.stats().touches));
+    return out;
+  };
+  const std::vector<double> one = run(1);
+  EXPECT_GT(one.back(), 10) << "the test wants latches made";
+  EXPECT_EQ(run(2), one);
+  EXPECT_EQ(run(3), one);
+}
+
+// The broadphase's slack ahead of a moving box decides only which pairs the
+// narrowphase looks at, so it must not change the physics: modules' speeds
+// and places in the tank, with latching, agree by KS between the slack the
+// tank steps with and Bullet's default (the tank before it had any), over
+// runs of several seeds. The runs diverge (the solver meets contacts in
+// another order), so agreement is in law, not in trajectories.
+TEST(TankTest, TheBroadphaseSlackLeavesThePhysicsAsItWas) {
+  const TankModel m;
+  const auto flow = std::make_shared<const FlowField>(SyntheticFlow(PumpModel{}, m.tank_radius_m));
+  const synth::Target chain = synth::testing::Named("chain6");
+  struct Samples {
+    std::vector<double> speed, radius;
+    uint64_t touches = 0;
+    double closest = 1;  // m, centre to centre, at the closest
+  };
+  auto run = [&](double prediction) {
+    Samples out;
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+      Tank tank(m, flow, 24, Rng(seed));
+      tank.TEST_SetBroadphasePrediction(prediction);
+      LatchTable table(chain, 24);
+      std::vector<Touch> touches;
+      for (int s = 1; s <= static_cast<int>(240 / m.step_s); ++s) {
+        StepOpeningLatches(tank, table, touches);
+        for (int i = 0; i < 24 && s % 6 == 0; ++i) {  // ten times a second: an impact lasts longer
+          for (int j = i + 1; j < 24; ++j) out.closest = std::min(out.closest, Dist(tank, i, j));
+        }
+        if (s % 300 != 0 || tank.time() < 20) continue;  // every 5 s after the first 20
+        for (int i = 0; i < 24; ++i) {
+          out.speed.push_back(std::hypot(tank.velocity(i).x, tank.velocity(i).y));
+          out.radius.push_back(std::hypot(tank.pose(i).x_m, tank.pose(i).y_m));
+        }
+      }
+      out.touches += tank.stats().touches;
+    }
+    return out;
+  };
+  const Samples before = run(0), now = run(0.5);
+  ASSERT_EQ(before.speed.size(), now.speed.size());
+  EXPECT_GT(KolmogorovSmirnov(before.speed, now.speed).p_value, 1e-3);
+  EXPECT_GT(KolmogorovSmirnov(before.radius, now.radius).p_value, 1e-3);
+  EXPECT_GT(before.touches, 20u);
+  EXPECT_NEAR(static_cast<double>(now.touches), static_cast<double>(before.touches), 0.5 * before.touches);
+  // A pair the broadphase missed would let two modules pass through each
+  // other. Impacts sink a module a few millimetres into another (29.9 mm
+  // between centres at the closest, for a 35 mm side), never through it.
+  EXPECT_GT(now.closest, 0.75 * m.side_m);
+  EXPECT_GT(before.closest, 0.75 * m.side_m);
 }
 
 // The agent level in the tank: robots meet where the water brings them, and
@@ -307,6 +393,16 @@ TEST(TankTest, TheAgentLevelAssemblesInTheTankAndItsHistoryChecks) {
   const AgentRunResult again = RunAgents(s->ruleset, t, a, 1, 0);
   EXPECT_EQ(again.run.yield, r.run.yield);
   EXPECT_EQ(again.run.counters.links, r.run.counters.links);
+  // The tank's step on two threads: the same run, event for event.
+  a.tank.threads = 2;
+  const AgentRunResult two = RunAgents(s->ruleset, t, a, 1, 0);
+  EXPECT_EQ(two.run.yield, r.run.yield);
+  EXPECT_EQ(two.sample_time_s, r.sample_time_s);
+  ASSERT_EQ(two.history.applications.size(), r.history.applications.size());
+  for (size_t i = 0; i < r.history.applications.size(); ++i) {
+    EXPECT_EQ(two.history.applications[i].t_c, r.history.applications[i].t_c) << "application " << i;
+    EXPECT_EQ(two.history.applications[i].robot_c, r.history.applications[i].robot_c) << "application " << i;
+  }
 }
 
 }  // namespace
