@@ -145,6 +145,45 @@ void ParallelWorld::predictUnconstraintMotion(btScalar step) {
   });
 }
 
+// btCollisionWorld::updateSingleAabb, in two halves: each box (with the
+// contact threshold, and swept to the predicted pose as Bullet does for
+// rigid bodies) over the pool, then the broadphase told in object order.
+void ParallelWorld::updateAabbs() {
+  const int n = m_collisionObjects.size();
+  boxes_.resize(static_cast<size_t>(n));
+  const btVector3 threshold(gContactBreakingThreshold, gContactBreakingThreshold, gContactBreakingThreshold);
+  const bool swept = getDispatchInfo().m_useContinuous;
+  pool_.For(n, kMinBodies, [&](int, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const btCollisionObject* o = m_collisionObjects[i];
+      Box& b = boxes_[static_cast<size_t>(i)];
+      b.moved = m_forceUpdateAllAabbs || o->isActive();
+      if (!b.moved) continue;
+      o->getCollisionShape()->getAabb(o->getWorldTransform(), b.lo, b.hi);
+      b.lo -= threshold;
+      b.hi += threshold;
+      if (swept && o->getInternalType() == btCollisionObject::CO_RIGID_BODY && !o->isStaticOrKinematicObject()) {
+        btVector3 lo, hi;
+        o->getCollisionShape()->getAabb(o->getInterpolationWorldTransform(), lo, hi);
+        b.lo.setMin(lo - threshold);
+        b.hi.setMax(hi + threshold);
+      }
+    }
+  });
+  for (int i = 0; i < n; ++i) {
+    const Box& b = boxes_[static_cast<size_t>(i)];
+    if (!b.moved) continue;
+    btCollisionObject* o = m_collisionObjects[i];
+    // A moving box this large is numerical trouble: taken out of the
+    // simulation, as Bullet's own loop does.
+    if (o->isStaticObject() || (b.hi - b.lo).length2() < btScalar(1e12)) {
+      m_broadphasePairCache->setAabb(o->getBroadphaseHandle(), b.lo, b.hi, m_dispatcher1);
+    } else {
+      o->setActivationState(DISABLE_SIMULATION);
+    }
+  }
+}
+
 bool ParallelWorld::AnyContinuous() const {
   if (!getDispatchInfo().m_useContinuous) return false;
   for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {

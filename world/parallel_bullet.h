@@ -50,14 +50,17 @@ class ParallelDispatcher : public btCollisionDispatcher {
   std::vector<std::vector<btPersistentManifold*>> made_, released_;
 };
 
-// The dynamics world: the prediction of motion, the predictive contacts and
-// the integration over the pool (per body, as Bullet's Mt world does), the
-// rest as its base. Continuous collision (a body with a CCD motion
+// The dynamics world: the prediction of motion, the predictive contacts,
+// the bounding boxes (the broadphase is then told of them in order) and the
+// integration over the pool (per body, as Bullet's Mt world does), the rest
+// as its base. Continuous collision (a body with a CCD motion
 // threshold) touches shared state: then those loops run serially.
 class ParallelWorld : public btDiscreteDynamicsWorld {
  public:
   ParallelWorld(ParallelDispatcher* dispatcher, btBroadphaseInterface* broadphase, btConstraintSolver* solver,
                 btCollisionConfiguration* config, WorkerPool& pool);
+
+  void updateAabbs() override;
 
  protected:
   void predictUnconstraintMotion(btScalar step) override;
@@ -67,7 +70,12 @@ class ParallelWorld : public btDiscreteDynamicsWorld {
  private:
   bool AnyContinuous() const;
 
+  struct Box {
+    btVector3 lo, hi;
+    bool moved = false;  // active (or every box forced): the broadphase is told
+  };
   WorkerPool& pool_;
+  std::vector<Box> boxes_;  // by collision object, this step's
 };
 
 }  // namespace flotilla::world

@@ -21,6 +21,8 @@ namespace {
 constexpr double kL = 100;  // Bullet units per metre
 constexpr double kMarginM = 0.0025;
 constexpr double kBroadphasePrediction = 0.5;
+// The fewest bodies worth a thread's wake-up in a per-body loop.
+constexpr int kBodiesPerRange = 64;
 
 btVector3 ToBt(double x, double y) { return btVector3(static_cast<btScalar>(x * kL), static_cast<btScalar>(y * kL), 0); }
 
@@ -140,6 +142,9 @@ void Tank::AddModules(int modules) {
     body->setLinearFactor(btVector3(1, 1, 0));
     body->setAngularFactor(btVector3(0, 0, 1));
     body->setActivationState(DISABLE_DEACTIVATION);
+    // A module turns about z alone: its gyroscopic torque, w x I w, is zero.
+    // Bullet would solve for it anyway, body by body, in the serial solver.
+    body->setFlags(body->getFlags() & ~BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY);
     b.world.addRigidBody(body.get());
     b.bodies.push_back(std::move(body));
   }
@@ -172,7 +177,10 @@ double Tank::OffPlane(int i) const {
   return std::max({std::abs(t.getOrigin().z() / kL), std::abs(static_cast<double>(pitch)), std::abs(static_cast<double>(roll))});
 }
 
-void Tank::TEST_SetBroadphasePrediction(double p) { bt_->broadphase.m_prediction = static_cast<btScalar>(p); }
+void Tank::TEST_UseBulletDefaults() {
+  bt_->broadphase.m_prediction = 0;
+  for (auto& b : bt_->bodies) b->setFlags(b->getFlags() | BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY);
+}
 
 bool Tank::latched(int robot, int slot) const { return latch_at_[Port(robot, slot)] != 0; }
 
@@ -208,8 +216,7 @@ void Tank::ApplyForces() {
     next_noise_ = t_ + m_.NoisePeriod() - 1e-9;
   }
   // Each body's drag depends on that body alone: over the pool.
-  constexpr int kMinBodies = 64;
-  bt_->pool.For(n_, kMinBodies, [this](int, int begin, int end) {
+  bt_->pool.For(n_, kBodiesPerRange, [this](int, int begin, int end) {
     for (int i = begin; i < end; ++i) PushBody(i);
   });
 }
@@ -231,30 +238,40 @@ void Tank::PushBody(int i) {
 }
 
 void Tank::CheckBodies() {
+  // Each body on its own, over the pool; the counts by range, then summed.
+  std::vector<Stats> found(static_cast<size_t>(bt_->pool.Ranges(n_, kBodiesPerRange)));
+  bt_->pool.For(n_, kBodiesPerRange, [&](int range, int begin, int end) {
+    for (int i = begin; i < end; ++i) CheckBody(i, found[static_cast<size_t>(range)]);
+  });
+  for (const Stats& f : found) {
+    stats_.numerical_resets += f.numerical_resets;
+    stats_.wall_escapes += f.wall_escapes;
+  }
+}
+
+void Tank::CheckBody(int i, Stats& found) {
   // A centre beyond the wall's inner face has gone through it.
   const double R = m_.tank_radius_m;
   const double inside = m_.tank_radius_m - m_.side_m;
-  for (int i = 0; i < n_; ++i) {
-    btRigidBody& b = *bt_->bodies[i];
-    btTransform t = b.getCenterOfMassTransform();
-    const btVector3 o = t.getOrigin();
-    const bool bad = !std::isfinite(o.x()) || !std::isfinite(o.y()) || !std::isfinite(b.getLinearVelocity().x()) ||
-                     !std::isfinite(b.getLinearVelocity().y()) || !std::isfinite(b.getAngularVelocity().z()) ||
-                     !std::isfinite(t.getRotation().z());
-    if (bad) {
-      // Put it back at the centre of the tank, at rest; the count says so.
-      ++stats_.numerical_resets;
-      Place(i, {0, 0, 0});
-      continue;
-    }
-    const double r = std::hypot(o.x(), o.y()) / kL;
-    if (r > R) {
-      ++stats_.wall_escapes;
-      const double k = inside / r;
-      t.setOrigin(btVector3(o.x() * static_cast<btScalar>(k), o.y() * static_cast<btScalar>(k), 0));
-      b.setCenterOfMassTransform(t);
-      b.setLinearVelocity(btVector3(0, 0, 0));
-    }
+  btRigidBody& b = *bt_->bodies[i];
+  btTransform t = b.getCenterOfMassTransform();
+  const btVector3 o = t.getOrigin();
+  const bool bad = !std::isfinite(o.x()) || !std::isfinite(o.y()) || !std::isfinite(b.getLinearVelocity().x()) ||
+                   !std::isfinite(b.getLinearVelocity().y()) || !std::isfinite(b.getAngularVelocity().z()) ||
+                   !std::isfinite(t.getRotation().z());
+  if (bad) {
+    // Put it back at the centre of the tank, at rest; the count says so.
+    ++found.numerical_resets;
+    Place(i, {0, 0, 0});
+    return;
+  }
+  const double r = std::hypot(o.x(), o.y()) / kL;
+  if (r > R) {
+    ++found.wall_escapes;
+    const double k = inside / r;
+    t.setOrigin(btVector3(o.x() * static_cast<btScalar>(k), o.y() * static_cast<btScalar>(k), 0));
+    b.setCenterOfMassTransform(t);
+    b.setLinearVelocity(btVector3(0, 0, 0));
   }
 }
 
@@ -267,13 +284,16 @@ void Tank::FindTouches(const LatchTable& latches, std::vector<Touch>& touches) {
   const int cells = static_cast<int>(std::ceil(2 * m_.tank_radius_m / cell)) + 2;
   grid_head_.assign(static_cast<size_t>(cells) * cells, -1);
   grid_next_.assign(n_, -1);
-  std::vector<Pose> poses(n_);
+  std::vector<Pose>& poses = poses_;
+  poses.resize(static_cast<size_t>(n_));
+  bt_->pool.For(n_, kBodiesPerRange, [&](int, int begin, int end) {
+    for (int i = begin; i < end; ++i) poses[i] = pose(i);
+  });
   auto cell_of = [&](const Pose& p, int& cx, int& cy) {
     cx = std::clamp(static_cast<int>((p.x_m + m_.tank_radius_m) / cell) + 1, 0, cells - 1);
     cy = std::clamp(static_cast<int>((p.y_m + m_.tank_radius_m) / cell) + 1, 0, cells - 1);
   };
   for (int i = n_ - 1; i >= 0; --i) {
-    poses[i] = pose(i);
     int cx, cy;
     cell_of(poses[i], cx, cy);
     int& head = grid_head_[static_cast<size_t>(cy) * cells + cx];

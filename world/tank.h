@@ -68,9 +68,10 @@ class Tank : public Environment {
   // (bodies then only collide).
   void TEST_Place(int i, Pose p, Vec2 v = {}, double w = 0) { Place(i, p, v, w); }
   void TEST_SetLatching(bool on) { latching_ = on; }
-  // The broadphase's slack ahead of a moving box, in boxes (0: Bullet's
-  // default; the tank steps with 0.5).
-  void TEST_SetBroadphasePrediction(double p);
+  // Step as Bullet's defaults would, without the tank's two shortcuts (no
+  // slack ahead of a moving box in the broadphase, the gyroscopic torque
+  // solved for): the tank as it was, to compare with.
+  void TEST_UseBulletDefaults();
 
  private:
   struct Bullet;  // the Bullet world and its bodies (tank.cc)
@@ -79,6 +80,7 @@ class Tank : public Environment {
   void ApplyForces();
   void PushBody(int i);  // its drag and noise
   void CheckBodies();
+  void CheckBody(int i, Stats& found);  // counts what it put right in `found`
   void FindTouches(const LatchTable& latches, std::vector<Touch>& touches);
   size_t Port(int robot, int slot) const { return static_cast<size_t>(robot) * 4 + slot - 1; }
 
@@ -93,6 +95,7 @@ class Tank : public Environment {
   std::vector<uint64_t> latch_at_;             // by port: the latch id holding it, 0 for none
   std::vector<double> off_until_;              // by port: refractory until then
   std::vector<int> grid_head_, grid_next_;     // the spatial hash of FindTouches
+  std::vector<Pose> poses_;                    // FindTouches' poses of this step
   bool latching_ = true;
   Stats stats_;
 };

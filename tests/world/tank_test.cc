@@ -320,13 +320,14 @@ TEST(TankTest, ThreadsDoNotChangeATrajectory) {
   EXPECT_EQ(run(3), one);
 }
 
-// The broadphase's slack ahead of a moving box decides only which pairs the
-// narrowphase looks at, so it must not change the physics: modules' speeds
-// and places in the tank, with latching, agree by KS between the slack the
-// tank steps with and Bullet's default (the tank before it had any), over
-// runs of several seeds. The runs diverge (the solver meets contacts in
-// another order), so agreement is in law, not in trajectories.
-TEST(TankTest, TheBroadphaseSlackLeavesThePhysicsAsItWas) {
+// The tank's two shortcuts past Bullet's defaults (slack ahead of a moving
+// box in the broadphase, which decides only which pairs the narrowphase
+// looks at; no gyroscopic solve for bodies that turn about z alone) must not
+// change the physics: modules' speeds and places in the tank, with latching,
+// agree by KS with the tank on Bullet's defaults (as it was before), over
+// runs of several seeds. The runs diverge (other rounding), so agreement is
+// in law, not in trajectories.
+TEST(TankTest, TheTanksShortcutsLeaveThePhysicsAsItWas) {
   const TankModel m;
   const auto flow = std::make_shared<const FlowField>(SyntheticFlow(PumpModel{}, m.tank_radius_m));
   const synth::Target chain = synth::testing::Named("chain6");
@@ -335,11 +336,11 @@ TEST(TankTest, TheBroadphaseSlackLeavesThePhysicsAsItWas) {
     uint64_t touches = 0;
     double closest = 1;  // m, centre to centre, at the closest
   };
-  auto run = [&](double prediction) {
+  auto run = [&](bool bullet_defaults) {
     Samples out;
     for (uint64_t seed = 1; seed <= 4; ++seed) {
       Tank tank(m, flow, 24, Rng(seed));
-      tank.TEST_SetBroadphasePrediction(prediction);
+      if (bullet_defaults) tank.TEST_UseBulletDefaults();
       LatchTable table(chain, 24);
       std::vector<Touch> touches;
       for (int s = 1; s <= static_cast<int>(240 / m.step_s); ++s) {
@@ -357,15 +358,15 @@ TEST(TankTest, TheBroadphaseSlackLeavesThePhysicsAsItWas) {
     }
     return out;
   };
-  const Samples before = run(0), now = run(0.5);
+  const Samples before = run(true), now = run(false);
   ASSERT_EQ(before.speed.size(), now.speed.size());
   EXPECT_GT(KolmogorovSmirnov(before.speed, now.speed).p_value, 1e-3);
   EXPECT_GT(KolmogorovSmirnov(before.radius, now.radius).p_value, 1e-3);
   EXPECT_GT(before.touches, 20u);
   EXPECT_NEAR(static_cast<double>(now.touches), static_cast<double>(before.touches), 0.5 * before.touches);
   // A pair the broadphase missed would let two modules pass through each
-  // other. Impacts sink a module a few millimetres into another (29.9 mm
-  // between centres at the closest, for a 35 mm side), never through it.
+  // other. Impacts sink a module a few millimetres into another (about
+  // 30 mm between centres at the closest, for a 35 mm side), never through.
   EXPECT_GT(now.closest, 0.75 * m.side_m);
   EXPECT_GT(before.closest, 0.75 * m.side_m);
 }
