@@ -39,8 +39,8 @@ flotilla_test(synth_tests
   LIBS flotilla_synth)
 
 flotilla_test(idl_tests
-  SOURCES idl/proto_roundtrip_test.cc idl/dds_roundtrip_test.cc idl/mirror_test.cc
-  LIBS flotilla_proto flotilla_idl flotilla_mirror CycloneDDS::ddsc)
+  SOURCES idl/proto_roundtrip_test.cc idl/dds_roundtrip_test.cc idl/mirror_test.cc idl/instance_end_test.cc
+  LIBS flotilla_proto flotilla_idl flotilla_bus flotilla_mirror CycloneDDS::ddsc)
 
 flotilla_test(deploy_tests
   SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc deploy/run_cli_test.cc deploy/flow_cli_test.cc

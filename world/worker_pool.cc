@@ -44,9 +44,20 @@ T AwaitChange(const std::atomic<T>& a, T old) {
 
 }  // namespace
 
+namespace {
+
+constexpr uint64_t Word(uint32_t loop, int ranges, int next) {
+  return (static_cast<uint64_t>(loop) << 32) | (static_cast<uint64_t>(ranges) << 16) | static_cast<uint64_t>(next);
+}
+constexpr uint32_t LoopOf(uint64_t w) { return static_cast<uint32_t>(w >> 32); }
+constexpr int RangesOf(uint64_t w) { return static_cast<int>((w >> 16) & 0xffff); }
+constexpr int NextOf(uint64_t w) { return static_cast<int>(w & 0xffff); }
+
+}  // namespace
+
 WorkerPool::WorkerPool(int threads) : threads_(std::max(1, threads)) {
   workers_.reserve(static_cast<size_t>(threads_ - 1));
-  for (int w = 0; w + 1 < threads_; ++w) workers_.emplace_back([this, w] { Work(w); });
+  for (int w = 0; w + 1 < threads_; ++w) workers_.emplace_back([this] { Work(); });
 }
 
 WorkerPool::~WorkerPool() {
@@ -57,14 +68,22 @@ WorkerPool::~WorkerPool() {
 }
 
 int WorkerPool::Ranges(int n, int min_range) const {
+  if (threads_ == 1) return 1;
   const int by_size = n / std::max(1, min_range);
-  return std::clamp(by_size, 1, threads_);
+  return std::clamp(by_size, 1, threads_ * kRangesPerThread);
 }
 
-void WorkerPool::RunRange(int r) const {
-  const auto begin = static_cast<int>(static_cast<int64_t>(n_) * r / ranges_);
-  const auto end = static_cast<int>(static_cast<int64_t>(n_) * (r + 1) / ranges_);
-  if (begin < end) fn_(body_, r, begin, end);
+void WorkerPool::TakeRanges(uint32_t loop) {
+  uint64_t w = next_.load(std::memory_order_acquire);
+  while (LoopOf(w) == loop && NextOf(w) < RangesOf(w)) {
+    if (!next_.compare_exchange_weak(w, w + 1, std::memory_order_acq_rel, std::memory_order_acquire)) continue;
+    const int r = NextOf(w), ranges = RangesOf(w);
+    const auto begin = static_cast<int>(static_cast<int64_t>(n_) * r / ranges);
+    const auto end = static_cast<int>(static_cast<int64_t>(n_) * (r + 1) / ranges);
+    if (begin < end) fn_(body_, r, begin, end);
+    if (done_.fetch_add(1, std::memory_order_acq_rel) + 1 == ranges) done_.notify_one();
+    w = next_.load(std::memory_order_acquire);
+  }
 }
 
 void WorkerPool::Run(int n, int ranges, Fn fn, const void* body) {
@@ -75,27 +94,23 @@ void WorkerPool::Run(int n, int ranges, Fn fn, const void* body) {
   fn_ = fn;
   body_ = body;
   n_ = n;
-  ranges_ = ranges;
-  // Every worker answers every loop, taking part or not, so that none still
-  // reads this loop's fields when the next one writes them.
-  const int workers = static_cast<int>(workers_.size());
-  pending_.store(workers, std::memory_order_relaxed);
+  done_.store(0, std::memory_order_relaxed);
+  const uint32_t loop = LoopOf(next_.load(std::memory_order_relaxed)) + 1;
+  next_.store(Word(loop, ranges, 0), std::memory_order_release);
   generation_.fetch_add(1, std::memory_order_release);
   generation_.notify_all();
-  RunRange(0);
-  for (int left = pending_.load(std::memory_order_acquire); left != 0;
-       left = pending_.load(std::memory_order_acquire)) {
-    AwaitChange(pending_, left);
+  TakeRanges(loop);
+  for (int d = done_.load(std::memory_order_acquire); d != ranges; d = done_.load(std::memory_order_acquire)) {
+    AwaitChange(done_, d);
   }
 }
 
-void WorkerPool::Work(int worker) {
+void WorkerPool::Work() {
   uint32_t seen = 0;
   for (;;) {
     seen = AwaitChange(generation_, seen);
     if (stop_.load(std::memory_order_relaxed)) return;
-    if (worker + 1 < ranges_) RunRange(worker + 1);
-    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();
+    TakeRanges(LoopOf(next_.load(std::memory_order_acquire)));
   }
 }
 

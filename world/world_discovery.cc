@@ -177,55 +177,94 @@ void Host::TakeStatus() {
       return;
     }
     const int robot = static_cast<int>(s.robot_id);
-    if (info.valid_data && !BindStatus(s, info)) return;
-    if (!info.valid_data && info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED) {
-      // A dispose names its writer: only the robot's own process may.
-      const bus::Sender* from = status_s_.Of(info.publication_handle);
-      const std::optional<dds_guid_t>& bound = host_pp_[HostOf(s.robot_id)];
-      if (from && (!bound || !bus::SameParticipant(from->participant, *bound))) {
-        rejected_.Count("robot status", "disposed by a process that does not host the robot");
-        return;
-      }
-    }
     if (info.valid_data) {
-      if (!seen_[robot]) {
-        seen_[robot] = 1;
-        ++discovered_;
-      }
-      CountHops(robot, s);
-      if (running_ && !table_.alive(robot) && info.instance_state == DDS_IST_ALIVE) {
-        // Its lease ran out (a starved process), but it lives.
-        spdlog::warn("robot {} is back", robot);
-        table_.Revive(robot);
-        r_.revived.push_back(robot);
-      }
-      return;
+      if (!BindStatus(s, info)) return;
+      OnStatus(robot, s, info);
+      // Cyclone adds no sample for an instance's end while its newest
+      // sample is unread: then that sample carries the end.
+      if (info.instance_state == DDS_IST_ALIVE) return;
     }
-    // Before the clock runs a robot cannot hold a latch; one that is gone
-    // (its process died or stopped) is unseen again, so that the clock
-    // never starts without it: the discovery waits for its return.
-    if (!running_ && info.instance_state != DDS_IST_ALIVE && seen_[robot]) {
-      spdlog::warn("robot {} was lost before the start", robot);
-      seen_[robot] = 0;
-      --discovered_;
-      return;
-    }
-    if (running_ && info.instance_state != DDS_IST_ALIVE && seen_[robot] && table_.alive(robot)) {
-      // Liveliness lost (the process died) or the robot left.
-      spdlog::warn("robot {} is gone: its latches are released", robot);
-      r_.dead.push_back(robot);
-      const int64_t now = Now(bus::MonotonicNs());
-      recorder_.OnDeath(ToS(now), robot);
-      RobotEvent(robot, bus::kGivenUpEvent, now);
-      for (const LatchTable::Latch& L : table_.Kill(robot)) {
-        ++r_.released_on_death;
-        env_->OnReleased(L);
-        if (L.bonded) BondLost(L.a, L.sa, L.b, L.sb);
-        SendLatch(L.a, L.sa, L.b, L.sb, L.id, 3);
-        SendLatch(L.b, L.sb, L.a, L.sa, L.id, 3);
-      }
-    }
+    if (info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED && !DisposedByItsProcess(robot, info)) return;
+    OnGone(robot);
   });
+  RecheckDisposed();
+}
+
+void Host::OnStatus(int robot, const flotilla_dds_RobotStatus& s, const dds_sample_info_t& info) {
+  if (!seen_[robot]) {
+    seen_[robot] = 1;
+    ++discovered_;
+  }
+  CountHops(robot, s);
+  if (info.instance_state != DDS_IST_ALIVE) return;
+  disposed_while_live_.erase(robot);
+  if (running_ && !table_.alive(robot)) {
+    // Its lease ran out (a starved process), but it lives.
+    spdlog::warn("robot {} is back", robot);
+    table_.Revive(robot);
+    r_.revived.push_back(robot);
+  }
+}
+
+// A dispose names its writer only in a sample of its own. One that came
+// with the robot's last data names the robot's writer: the robot ended if
+// that writer is gone (checked again until it is, or the robot writes).
+bool Host::DisposedByItsProcess(int robot, const dds_sample_info_t& info) {
+  const bus::Sender* from = status_s_.Of(info.publication_handle);
+  const std::optional<dds_guid_t>& bound = host_pp_[HostOf(robot)];
+  if (from && (!bound || !bus::SameParticipant(from->participant, *bound))) {
+    rejected_.Count("robot status", "disposed by a process that does not host the robot");
+    return false;
+  }
+  if (!info.valid_data || !from || !StillMatched(info.publication_handle)) return true;
+  disposed_while_live_[robot] = info.publication_handle;
+  return false;
+}
+
+bool Host::StillMatched(dds_instance_handle_t publication) const {
+  dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(status_r_.get(), publication);
+  if (!e) return false;
+  dds_builtintopic_free_endpoint(e);
+  return true;
+}
+
+void Host::RecheckDisposed() {
+  for (auto it = disposed_while_live_.begin(); it != disposed_while_live_.end();) {
+    if (StillMatched(it->second)) {
+      ++it;
+      continue;
+    }
+    const int robot = it->first;
+    it = disposed_while_live_.erase(it);
+    OnGone(robot);
+  }
+}
+
+// Its process died or stopped, or the robot left.
+void Host::OnGone(int robot) {
+  if (!seen_[robot]) return;
+  // Before the clock runs a robot cannot hold a latch; one that is gone is
+  // unseen again, so that the clock never starts without it: the discovery
+  // waits for its return.
+  if (!running_) {
+    spdlog::warn("robot {} was lost before the start", robot);
+    seen_[robot] = 0;
+    --discovered_;
+    return;
+  }
+  if (!table_.alive(robot)) return;
+  spdlog::warn("robot {} is gone: its latches are released", robot);
+  r_.dead.push_back(robot);
+  const int64_t now = Now(bus::MonotonicNs());
+  recorder_.OnDeath(ToS(now), robot);
+  RobotEvent(robot, bus::kGivenUpEvent, now);
+  for (const LatchTable::Latch& L : table_.Kill(robot)) {
+    ++r_.released_on_death;
+    env_->OnReleased(L);
+    if (L.bonded) BondLost(L.a, L.sa, L.b, L.sb);
+    SendLatch(L.a, L.sa, L.b, L.sb, L.id, 3);
+    SendLatch(L.b, L.sb, L.a, L.sa, L.id, 3);
+  }
 }
 
 bool Host::AllGivenUp(int host) const {

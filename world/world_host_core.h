@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <queue>
 #include <set>
@@ -179,7 +180,13 @@ class Host final : public WorldHost {
 
   void ApplyEvent(const flotilla_dds_RuleEvent& e);
 
+  // Robots' statuses: seen, counted, back, or gone.
   void TakeStatus();
+  void OnStatus(int robot, const flotilla_dds_RobotStatus& s, const dds_sample_info_t& info);
+  bool DisposedByItsProcess(int robot, const dds_sample_info_t& info);
+  bool StillMatched(dds_instance_handle_t publication) const;
+  void RecheckDisposed();
+  void OnGone(int robot);
 
   void TakeControl();
 
@@ -223,6 +230,9 @@ class Host final : public WorldHost {
   std::atomic<uint64_t> relayed_{0};  // counted by the relay listener
   std::vector<bus::Entity> latch_w_, relay_w_;  // by partition (host / c_.mailbox_group)
   std::vector<char> seen_;
+  // Robots whose instance was disposed while their writer was matched:
+  // by another process, or the robot's own not yet unmatched.
+  std::map<int, dds_instance_handle_t> disposed_while_live_;
   // The link's hops as each robot's newest status counts them, and their sums.
   struct HopCount {
     uint32_t hops = 0, late = 0;

@@ -1,11 +1,13 @@
 // The worker pool: every index of a loop is run once, in ranges that are
 // consecutive and in order, whatever the threads; loops follow each other
-// without mixing.
+// without mixing, also with more threads than the machine has cores (a
+// worker not scheduled holds up no loop it took no range of).
 #include "world/worker_pool.h"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <thread>
 #include <vector>
 
 namespace flotilla::world {
@@ -33,12 +35,13 @@ TEST(WorkerPoolTest, EveryIndexRunsOnceInConsecutiveRanges) {
   }
 }
 
-TEST(WorkerPoolTest, RangesAreNoShorterThanAskedAndNoMoreThanTheThreads) {
+TEST(WorkerPoolTest, RangesAreNoShorterThanAskedAndAFewAThread) {
   WorkerPool pool(4);
+  constexpr int kMost = 4 * WorkerPool::kRangesPerThread;
   EXPECT_EQ(pool.Ranges(0, 10), 1);
   EXPECT_EQ(pool.Ranges(25, 10), 2);
-  EXPECT_EQ(pool.Ranges(1000, 10), 4);
-  EXPECT_EQ(pool.Ranges(1000, 0), 4);
+  EXPECT_EQ(pool.Ranges(1000, 10), kMost);
+  EXPECT_EQ(pool.Ranges(1000, 0), kMost);
   EXPECT_EQ(WorkerPool(1).Ranges(1000, 1), 1);
   EXPECT_EQ(WorkerPool(0).threads(), 1);
 }
@@ -54,6 +57,17 @@ TEST(WorkerPoolTest, LoopsFollowEachOtherInOrder) {
     });
   }
   for (int x : v) EXPECT_EQ(x, 2000);
+}
+
+TEST(WorkerPoolTest, MoreThreadsThanCoresStillRunEveryLoopWhole) {
+  WorkerPool pool(static_cast<int>(std::thread::hardware_concurrency()) * 3 + 1);
+  std::vector<int> v(1000, 0);
+  for (int loop = 0; loop < 500; ++loop) {
+    pool.For(static_cast<int>(v.size()), 1, [&](int, int begin, int end) {
+      for (int i = begin; i < end; ++i) v[static_cast<size_t>(i)] = v[static_cast<size_t>(i)] + 1;
+    });
+  }
+  for (int x : v) EXPECT_EQ(x, 500);
 }
 
 }  // namespace
