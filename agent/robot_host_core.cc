@@ -38,7 +38,7 @@ Status Host::Init() {
     return Status::Unavailable("cannot wait on the bus");
   }
   if (c_.virtual_time) {
-    auto g = pp_.Reader(bus::Topic::kTimeGrant, none);
+    auto g = pp_.Reader(bus::Topic::kTimeGrant, mine);
     if (!g.ok()) return g.status();
     grant_r_ = std::move(g).value();
     auto w = pp_.Writer(bus::Topic::kTimeReport, world);

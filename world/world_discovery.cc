@@ -37,7 +37,9 @@ bool Host::Discovered() {
     dds_subscription_matched_status_t m{};
     dds_get_subscription_matched_status(report_r_.get(), &m);
     if (static_cast<int>(m.current_count) < hosts_) return false;
-    if (bus::MatchedReadersOfWritersTo(grant_w_.get(), status_r_.get()) < hosts_) return false;
+    int granted = 0;
+    for (const bus::Entity& w : grant_w_) granted += bus::MatchedReadersOfWritersTo(w.get(), status_r_.get());
+    if (granted < hosts_) return false;
   }
   // Clock readers of robots' processes (those that write robot status),
   // not of observers.

@@ -36,9 +36,13 @@ Status Host::Init() {
     relay_w_.push_back(std::move(l).value());
   }
   if (c_.virtual_time) {
-    auto g = pp_.Writer(bus::Topic::kTimeGrant, none);
-    if (!g.ok()) return g.status();
-    grant_w_ = std::move(g).value();
+    // A grant goes to the partitions of the processes it concerns: the
+    // others do not wake for it.
+    for (int m = 0; m < bus::Mailboxes(hosts_, c_.mailbox_group); ++m) {
+      auto g = pp_.Writer(bus::Topic::kTimeGrant, {bus::HostPartition(m * c_.mailbox_group, c_.mailbox_group)});
+      if (!g.ok()) return g.status();
+      grant_w_.push_back(std::move(g).value());
+    }
     auto r = pp_.Reader(bus::Topic::kTimeReport, world);
     if (!r.ok()) return r.status();
     report_r_ = std::move(r).value();

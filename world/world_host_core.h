@@ -90,6 +90,7 @@ class Host final : public WorldHost {
 
   // Every living process has reported this round, and its requests and
   // events of it are in.
+  void CountRound();
   bool RoundDone() const;
 
   void TakeReports();
@@ -282,11 +283,13 @@ class Host final : public WorldHost {
     std::vector<HostRound> hosts;
     std::vector<uint64_t> links_to, latches_to;     // what each process must have received
     uint64_t latches_written = 0;
+    uint64_t delivered = 0;  // link messages and latch states granted, in all
     std::vector<uint64_t> requests_in, events_in;   // what each process's arrived
     std::vector<flotilla_dds_LatchRequest> requests;  // this round's, to apply at its end
     std::vector<flotilla_dds_RuleEvent> events;
   } vt_;
-  bus::Entity grant_w_, report_r_;
+  std::vector<bus::Entity> grant_w_;  // by partition (host / c_.mailbox_group)
+  bus::Entity report_r_;
   bus::Senders report_s_;
 };
 

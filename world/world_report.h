@@ -26,6 +26,15 @@ enum class WorldEnd : uint8_t {
 };
 const char* WorldEndName(WorldEnd e);
 
+// Virtual time's rounds: how many there were, how many processes took part
+// and how many events (rule events, latch requests, link messages and latch
+// states delivered) each carried, and the wall time from grant to the last
+// report.
+struct RoundCost {
+  uint64_t rounds = 0, processes = 0, events = 0;
+  double wall_s = 0;
+};
+
 struct WorldReport {
   WorldEnd end = WorldEnd::kFailed;
   double discovery_wall_s = -1;  // until every robot was seen
@@ -46,6 +55,7 @@ struct WorldReport {
   uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died
   uint64_t events_redelivered = 0;  // rule events heard again (durable history after a new match), dropped
   std::vector<int> undiscovered; // robots never seen (if the discovery timed out)
+  RoundCost rounds;              // virtual time only
   std::string conflict;          // kConflict: what was found on the domain
   // Samples refused ("topic: why" -> count): out of range, from a sender
   // that does not host the robot, replayed, unsigned run controls...

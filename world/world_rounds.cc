@@ -50,6 +50,7 @@ WorldReport Host::RunVirtual(const std::atomic<bool>& stop) {
     if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
     if (more) continue;  // the world's own events go on first
     // The round.
+    const int64_t granted = bus::MonotonicNs();
     Grant();
     while (!RoundDone()) {
       dds_waitset_wait(ws_.get(), nullptr, 0, kMaxWaitNs);
@@ -61,6 +62,7 @@ WorldReport Host::RunVirtual(const std::atomic<bool>& stop) {
       Serve(last_clock, last_status, last_pose);
       if (stop.load() || stop_requested_) return Finish(WorldEnd::kStopped);
     }
+    r_.rounds.wall_s += ToS(bus::MonotonicNs() - granted);
     const uint64_t before = vt_.latches_written;
     ApplyRound();
     Track();
@@ -83,6 +85,7 @@ void Host::Grant() {
   for (const VirtualTime::HostRound& h : vt_.hosts) {
     for (size_t k = 0; k < h.links_to.size(); ++k) vt_.links_to[k] += h.links_to[k];
   }
+  CountRound();
   flotilla_dds_TimeGrant g{};
   g.run_id = c_.run_id;
   g.round = vt_.round;
@@ -93,17 +96,37 @@ void Host::Grant() {
   g.latches_to._length = g.latches_to._maximum = static_cast<uint32_t>(vt_.latches_to.size());
   // A process with nothing new to receive and nothing due by then sits the
   // round out (it decides so from the grant as the world does here): most
-  // rounds concern the two robots of one contact.
+  // rounds concern the two robots of one contact. The grant goes only to
+  // the partitions of the processes it concerns.
+  std::vector<char> to(grant_w_.size(), 0);
   for (size_t h = 0; h < vt_.hosts.size(); ++h) {
     VirtualTime::HostRound& x = vt_.hosts[h];
     x.involved = vt_.links_to[h] != x.granted_links || vt_.latches_to[h] != x.granted_latches || x.next_ns <= sim_;
     if (!x.involved) continue;
+    if (Living(static_cast<int>(h))) {
+      ++r_.rounds.processes;
+      to[h / static_cast<size_t>(c_.mailbox_group)] = 1;
+    }
     x.granted_links = vt_.links_to[h];
     x.granted_latches = vt_.latches_to[h];
   }
-  if (const dds_return_t rc = dds_write(grant_w_.get(), &g); rc != DDS_RETCODE_OK) {
-    spdlog::warn("cannot write a time grant: {}", dds_strretcode(rc));
+  for (size_t m = 0; m < grant_w_.size(); ++m) {
+    if (!to[m]) continue;
+    if (const dds_return_t rc = dds_write(grant_w_[m].get(), &g); rc != DDS_RETCODE_OK) {
+      spdlog::warn("cannot write a time grant: {}", dds_strretcode(rc));
+    }
   }
+}
+
+// What this round delivers: the link messages and latch states sent since
+// the last grant, and the processes it wakes (counted below, by `involved`).
+void Host::CountRound() {
+  uint64_t delivered = 0;
+  for (uint64_t n : vt_.links_to) delivered += n;
+  for (uint64_t n : vt_.latches_to) delivered += n;
+  ++r_.rounds.rounds;
+  r_.rounds.events += delivered - vt_.delivered;
+  vt_.delivered = delivered;
 }
 
 bool Host::RoundDone() const {
@@ -154,6 +177,7 @@ void Host::ApplyRound() {
   auto by_host = [&](const auto& a, const auto& b) { return HostOf(a.robot) < HostOf(b.robot); };
   std::stable_sort(vt_.events.begin(), vt_.events.end(), by_host);
   std::stable_sort(vt_.requests.begin(), vt_.requests.end(), by_host);
+  r_.rounds.events += vt_.events.size() + vt_.requests.size();
   for (const flotilla_dds_RuleEvent& e : vt_.events) ApplyEvent(e);
   for (const flotilla_dds_LatchRequest& q : vt_.requests) ApplyRequest(q);
   vt_.events.clear();

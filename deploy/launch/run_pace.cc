@@ -7,6 +7,18 @@
 
 namespace flotilla::deploy::launch {
 
+namespace {
+
+// Three significant digits, but a whole number from 1,000 on ("3012", not
+// "3.01e+03").
+std::string Rate(double v) {
+  char out[32];
+  std::snprintf(out, sizeof out, v >= 1000 ? "%.0f" : "%.3g", v);
+  return out;
+}
+
+}  // namespace
+
 void RunPace::Note(double wall_s, double sim_s, uint64_t encounters, uint32_t yield, uint32_t target) {
   if (!seen_.empty() && sim_s < seen_.back().sim_s) seen_.clear();  // a new run's clock
   seen_.push_back({wall_s, sim_s, encounters});
@@ -22,8 +34,7 @@ std::string RunPace::Text() const {
   const double wall = b.wall_s - a.wall_s;
   const double sim_rate = (b.sim_s - a.sim_s) / wall;
   const double enc_rate = static_cast<double>(b.encounters - std::min(a.encounters, b.encounters)) / wall;
-  char pace[96];
-  std::snprintf(pace, sizeof pace, "  %.3g s/s  %.3g encounters/s", sim_rate, enc_rate);
+  const std::string pace = "  " + Rate(sim_rate) + " s/s  " + Rate(enc_rate) + " encounters/s";
   // The earliest end the limits give.
   double eta = std::numeric_limits<double>::infinity();
   const char* why = "";
@@ -40,7 +51,7 @@ std::string RunPace::Text() const {
     consider(sim_needed / sim_rate, "target yield, at its pace so far");
   }
   if (!std::isfinite(eta)) return pace;
-  return std::string(pace) + "  ends in about " + HumanDuration(eta) + " (" + why + ")";
+  return pace + "  ends in about " + HumanDuration(eta) + " (" + why + ")";
 }
 
 std::string HumanDuration(double s) {

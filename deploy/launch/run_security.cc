@@ -171,10 +171,9 @@ std::vector<Access> AccessOf(const SecureProcess& p, int mailbox_group) {
   const std::string world = bus::kWorldPartition, hosts = "h*";
   switch (p.role) {
     case SecureRole::kWorld:
-      return {{true, {Topic::kClock, Topic::kRunInfo, Topic::kWorldStatus, Topic::kPose, Topic::kRoster,
-                      Topic::kTimeGrant}, {}},
+      return {{true, {Topic::kClock, Topic::kRunInfo, Topic::kWorldStatus, Topic::kPose, Topic::kRoster}, {}},
               {true, {Topic::kRuleEvent}, {world}},
-              {true, {Topic::kLatchState, Topic::kLink}, {hosts}},
+              {true, {Topic::kLatchState, Topic::kLink, Topic::kTimeGrant}, {hosts}},
               {false, {Topic::kRobotStatus, Topic::kRunControl, Topic::kRunInfo}, {}},
               {false, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink, Topic::kTimeReport}, {world}}};
     case SecureRole::kAgent: {
@@ -182,8 +181,8 @@ std::vector<Access> AccessOf(const SecureProcess& p, int mailbox_group) {
       return {{true, {Topic::kRobotStatus}, {}},
               {true, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink, Topic::kTimeReport}, {world}},
               {true, {Topic::kLink}, {hosts}},
-              {false, {Topic::kClock, Topic::kRoster, Topic::kTimeGrant}, {}},
-              {false, {Topic::kLatchState, Topic::kLink}, {mine}}};
+              {false, {Topic::kClock, Topic::kRoster}, {}},
+              {false, {Topic::kLatchState, Topic::kLink, Topic::kTimeGrant}, {mine}}};
     }
     case SecureRole::kMonitor:
       return {{true, {Topic::kRunControl}, {}},

@@ -247,6 +247,15 @@ nlohmann::json Summarize(const RunFacts& f) {
 
 namespace {
 
+// Virtual time's cost: what a round carried and what it took.
+void ReportRounds(const nlohmann::json& vt, double wall, std::ostream& out) {
+  const double in_rounds = vt.value("wall_in_rounds_s", 0.0);
+  out << fmt::format("  virtual time: {} rounds, {:.1f} processes and {:.1f} events a round, {:.0f} us of wall time "
+                     "a round ({:.0f} % of the run's)\n",
+                     vt.value("rounds", 0), vt.value("processes_per_round", 0.0), vt.value("events_per_round", 0.0),
+                     vt.value("wall_us_per_round", 0.0), 100 * in_rounds / std::max(1e-9, wall));
+}
+
 // The world's account: the yield, the counts, the faults, the robots lost
 // and back, the processes started again, a lowered target.
 void ReportWorld(const nlohmann::json& wj, double wall, std::ostream& out) {
@@ -259,6 +268,7 @@ void ReportWorld(const nlohmann::json& wj, double wall, std::ostream& out) {
       << "  faults: wrong structures " << wj["faults"]["wrong_structures"] << ", bonds lost "
       << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
       << wj["faults"]["timeout_releases"] << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
+  if (wj.contains("virtual_time")) ReportRounds(wj["virtual_time"], wall, out);
   // A robot given up for dead (perhaps more than once) is lost if it did
   // not come back as often; otherwise it is back.
   std::map<int, int> away;

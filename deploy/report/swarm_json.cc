@@ -50,6 +50,14 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["restarted_processes"] = r.restarts;
   j["undiscovered_robots"] = r.undiscovered;
   if (!r.conflict.empty()) j["conflict"] = r.conflict;
+  if (r.rounds.rounds > 0) {
+    const double n = static_cast<double>(r.rounds.rounds);
+    j["virtual_time"] = {{"rounds", r.rounds.rounds},
+                         {"processes_per_round", static_cast<double>(r.rounds.processes) / n},
+                         {"events_per_round", static_cast<double>(r.rounds.events) / n},
+                         {"wall_us_per_round", r.rounds.wall_s / n * 1e6},
+                         {"wall_in_rounds_s", r.rounds.wall_s}};
+  }
   j["rejected"] = r.rejected;
   nlohmann::json samples = nlohmann::json::array();
   for (size_t i = 0; i < r.sample_time_s.size(); ++i) samples.push_back({r.sample_time_s[i], r.sample_yield[i]});

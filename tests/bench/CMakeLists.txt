@@ -21,7 +21,7 @@ flotilla_warnings(flotilla_bench_swarm)
 
 add_executable(swarm_bench swarm_bench.cc)
 target_link_libraries(swarm_bench PRIVATE flotilla_bench_swarm)
-target_compile_definitions(swarm_bench PRIVATE FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(swarm_bench PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>" FLOTILLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 flotilla_warnings(swarm_bench)
 
 # The cost of robot processes on one host, size by size (and its SVG).

@@ -11,7 +11,8 @@
 //   5. the scaling mode: 1,000 robots in 10 processes of 100;
 //   6. virtual time beside real time: the chain over a 1 s, lossy link, 24
 //      processes, the same seeds: simulated seconds per wall second, the
-//      delay error, and whether two virtual-time runs of a seed agree.
+//      delay error, whether two virtual-time runs of a seed agree, what a
+//      round costs, and the agent level in process beside them.
 //
 //   build/default/tests/bench/swarm_bench [--quick | --security | --delay | --virtual [RUNS]]   (--quick:
 //   skips 100 and 1,000; --security, --delay: section 4, 2 alone; --virtual: section 6 alone, RUNS seeds)
@@ -54,8 +55,28 @@ void DelayError(bool quick) {
   }
 }
 
+// The agent level in process on one thread: the same scenario and link,
+// `runs` runs of 3000 encounters (at the scenario's one a second, about
+// 3000 s simulated each); simulated seconds per wall second.
+double AgentLevelRate(int runs) {
+  const std::string cmd = std::string(FLOTILLA_BIN) + " sim " + kSrc +
+                          "/deploy/scenarios/swarm_chain.textproto --level agents --runs " + std::to_string(runs) +
+                          " --steps 3000 --seed 1 --link-delay const:1 --loss 0.2 --threads 1 --format json";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  if (pclose(p) != 0) return -1;
+  const nlohmann::json j = nlohmann::json::parse(out, nullptr, false);
+  if (j.is_discarded() || !j.contains("rulesets") || j["rulesets"].empty()) return -1;
+  const double wall = j["rulesets"][0].value("seconds", 0.0);
+  return wall > 0 ? runs * 3000.0 / wall : -1;
+}
+
 // Section 6: each seed run in real time at 100x and twice in virtual time,
-// to the same simulated time limit.
+// to the same simulated time limit; what the virtual-time rounds cost; the
+// agent level in process beside them.
 void VirtualBesideReal(int seeds) {
   std::printf("6. virtual time beside real time: the chain, 24 processes, link const:1 s, 20 %% loss, "
               "to 3000 s simulated, %d seeds\n", seeds);
@@ -78,6 +99,14 @@ void VirtualBesideReal(int seeds) {
     std::printf("   seed %d: real time at 100x %6.1f simulated s a wall s (delay error p99 %.3f s of 1 s); virtual "
                 "time %6.1f (%.2fx), its two runs %s\n",
                 seed, rr, err, vr, vr / std::max(1e-9, rr), same ? "identical" : "DIFFERENT");
+    std::printf("      its rounds: %.0f, %.1f processes and %.1f events a round, %.0f us of wall time a round (%.0f %% "
+                "of the run's)\n",
+                Num(v1.summary, {"world", "virtual_time", "rounds"}),
+                Num(v1.summary, {"world", "virtual_time", "processes_per_round"}),
+                Num(v1.summary, {"world", "virtual_time", "events_per_round"}),
+                Num(v1.summary, {"world", "virtual_time", "wall_us_per_round"}),
+                100 * Num(v1.summary, {"world", "virtual_time", "wall_in_rounds_s"}) /
+                    std::max(1e-9, Num(v1.summary, {"world", "wall_s"})));
     real_rate += rr;
     virtual_rate += vr;
     real_err += err;
@@ -88,6 +117,10 @@ void VirtualBesideReal(int seeds) {
   std::printf("   mean: real time %.1f, virtual time %.1f simulated s a wall s (%.2fx real time at 100x); delay error "
               "p99 %.3f s in real time, 0 in virtual time; %d of %d seeds gave identical virtual-time histories\n",
               real_rate / n, virtual_rate / n, virtual_rate / std::max(1e-9, real_rate), real_err / n, alike, n);
+  const double agents = AgentLevelRate(20);
+  std::printf("   the agent level in process, 1 thread, 20 runs: %.0f simulated s a wall s; virtual time is %.0fx "
+              "slower\n",
+              agents, agents / std::max(1e-9, virtual_rate / n));
 }
 
 int main(int argc, char** argv) {

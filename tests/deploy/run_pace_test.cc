@@ -47,6 +47,15 @@ TEST(RunPaceTest, ThePaceIsTheLastSecondsAndAPauseStartsItAgain) {
   EXPECT_EQ(p.Text(), "  5 s/s  0 encounters/s");
 }
 
+TEST(RunPaceTest, FastRatesAreWholeNumbersNotExponents) {
+  RunPace p(PaceLimits{});
+  p.Note(0, 0, 0, 0, 0);
+  p.Note(2, 6024, 6100, 0, 0);
+  EXPECT_EQ(p.Text(), "  3012 s/s  3050 encounters/s");
+  p.Note(4, 6026, 6100, 0, 0);
+  EXPECT_EQ(p.Text(), "  1506 s/s  1525 encounters/s");
+}
+
 TEST(RunPaceTest, DurationsReadAsAPersonReadsThem) {
   EXPECT_EQ(HumanDuration(35.4), "35 s");
   EXPECT_EQ(HumanDuration(-2), "0 s");
