@@ -14,7 +14,7 @@
 # (Figure 3 b, e: about 15 minutes on 2 cores), propagation (propagation
 # delay at the agent level, plain and locked: about 15 minutes),
 # delay-study (the propagation-delay study with processes in virtual time,
-# 80 runs of 24 processes beside the agent level: about an hour), scale (50
+# 80 runs of 24 processes beside the agent level: about half an hour), scale (50
 # to 250 robot processes on one host: about 12 minutes). Default: all but
 # tank, propagation, delay-study and scale.
 # DIR: where flotilla is (default build/default/bin).
