@@ -287,6 +287,13 @@ int MatchedReadersNaming(dds_entity_t writer, const std::string& partition) {
   return count;
 }
 
+bool StillMatched(dds_entity_t reader, dds_instance_handle_t publication) {
+  dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader, publication);
+  if (!e) return false;
+  dds_builtintopic_free_endpoint(e);
+  return true;
+}
+
 int MatchedReadersOfWritersTo(dds_entity_t writer, dds_entity_t reader) {
   // The participants of the writers the reader has matched.
   std::vector<dds_guid_t> writers;

@@ -203,5 +203,8 @@ int MatchedReadersNaming(dds_entity_t writer, const std::string& partition);
 // (e.g. a clock reader in a process that publishes robot status: a robot's
 // process, not an observer).
 int MatchedReadersOfWritersTo(dds_entity_t writer, dds_entity_t reader);
+// Whether the reader still has the publication matched: a writer whose
+// process has gone is unmatched (tests/idl/instance_end_test.cc).
+bool StillMatched(dds_entity_t reader, dds_instance_handle_t publication);
 
 }  // namespace flotilla::bus

@@ -215,9 +215,7 @@ class Observer final : public BusObserver {
           ++out.rejected;
           return;
         }
-        pb::RobotStatus& r = out.statuses.emplace_back();
-        r.set_robot_id(s.robot_id);
-        r.set_lost(true);
+        Lost(out, s.robot_id);
         return;
       }
       if (!FromRobotsHost(status_s_, info, s.robot_id)) {
@@ -232,7 +230,21 @@ class Observer final : public BusObserver {
       peers->erase(std::remove_if(peers->begin(), peers->end(), [](const pb::Peer& p) { return p.robot() >= kMaxId; }),
                    peers->end());
       out.rejected += static_cast<uint64_t>(before - r.peer_size());
+      // Cyclone tells an end that comes while the newest sample is unread
+      // on that sample (as the world reads it, world_discovery.cc): lost
+      // once the robot's writer is gone.
+      if (info.instance_state == DDS_IST_NOT_ALIVE_NO_WRITERS ||
+          (info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED &&
+           !bus::StillMatched(status_r_.get(), info.publication_handle))) {
+        Lost(out, s.robot_id);
+      }
     });
+  }
+
+  static void Lost(BusBatch& out, uint32_t robot) {
+    pb::RobotStatus& r = out.statuses.emplace_back();
+    r.set_robot_id(robot);
+    r.set_lost(true);
   }
 
   void TakeEvents(BusBatch& out) {

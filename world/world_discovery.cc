@@ -218,21 +218,14 @@ bool Host::DisposedByItsProcess(int robot, const dds_sample_info_t& info) {
     rejected_.Count("robot status", "disposed by a process that does not host the robot");
     return false;
   }
-  if (!info.valid_data || !from || !StillMatched(info.publication_handle)) return true;
+  if (!info.valid_data || !from || !bus::StillMatched(status_r_.get(), info.publication_handle)) return true;
   disposed_while_live_[robot] = info.publication_handle;
   return false;
 }
 
-bool Host::StillMatched(dds_instance_handle_t publication) const {
-  dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(status_r_.get(), publication);
-  if (!e) return false;
-  dds_builtintopic_free_endpoint(e);
-  return true;
-}
-
 void Host::RecheckDisposed() {
   for (auto it = disposed_while_live_.begin(); it != disposed_while_live_.end();) {
-    if (StillMatched(it->second)) {
+    if (bus::StillMatched(status_r_.get(), it->second)) {
       ++it;
       continue;
     }

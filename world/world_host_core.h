@@ -185,7 +185,6 @@ class Host final : public WorldHost {
   void TakeStatus();
   void OnStatus(int robot, const flotilla_dds_RobotStatus& s, const dds_sample_info_t& info);
   bool DisposedByItsProcess(int robot, const dds_sample_info_t& info);
-  bool StillMatched(dds_instance_handle_t publication) const;
   void RecheckDisposed();
   void OnGone(int robot);
 
