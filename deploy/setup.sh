@@ -20,6 +20,7 @@ packages=(
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
   python3-matplotlib python3-pandas  # the Python examples (examples/) and data frames
   openssh-client openssh-server iproute2  # swarms over several hosts (flotilla run --hosts) and their namespace test
+  slurm-wlm munge              # studies as Slurm job arrays (flotilla run --slurm) and their test's own cluster
 )
 
 missing=()

@@ -45,7 +45,7 @@ flotilla_test(idl_tests
 flotilla_test(deploy_tests
   SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc deploy/run_cli_test.cc deploy/flow_cli_test.cc
           deploy/monitor_cli_test.cc deploy/run_security_test.cc deploy/delay_honesty_test.cc deploy/hosts_io_test.cc
-          deploy/host_session_test.cc deploy/received_files_test.cc deploy/run_pace_test.cc
+          deploy/host_session_test.cc deploy/received_files_test.cc deploy/run_pace_test.cc deploy/slurm_array_test.cc
   LIBS flotilla_deploy)
 target_compile_definitions(deploy_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(deploy_tests flotilla flotilla-agent)
@@ -114,6 +114,20 @@ flotilla_test(hosts_tests
   PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
 target_compile_definitions(hosts_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(hosts_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
+
+# Studies as Slurm job arrays on a cluster of the test's own (munge,
+# slurmctld and slurmd started by the test; root only, skipped elsewhere).
+flotilla_test(slurm_tests
+  SOURCES swarm/slurm_test.cc
+  LIBS flotilla_deploy
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
+target_compile_definitions(slurm_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(slurm_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
+if(FLOTILLA_PYTHON)
+  # flotilla.Study reads the array's study as any other.
+  target_compile_definitions(slurm_tests PRIVATE FLOTILLA_PYTHON_RUN="PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=${PROJECT_BINARY_DIR}/python ${FLOTILLA_PYTHON_EXECUTABLE}")
+  add_dependencies(slurm_tests flotilla_python)
+endif()
 
 # Processes against the in-process agent level (statistical; 30 swarm runs).
 flotilla_test(swarm_compare_tests

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   CheckArgs check_args;
   CLI::App* check = AddCheckCommand(app, check_args);
   RunArgs run_args;
+  run_args.command_line.assign(argv + 1, argv + argc);
   CLI::App* run = AddRunCommand(app, run_args);
   FlowArgs flow_args;
   CLI::App* flow = AddFlowCommand(app, flow_args);

@@ -9,9 +9,45 @@
 #include "deploy/launch/run_once.h"
 #include "deploy/report/delay_honesty.h"
 #include "deploy/study/run_study.h"
+#include "deploy/study/slurm_array.h"
 #include "deploy/study/sweep.h"
 
 namespace flotilla::deploy {
+
+namespace {
+
+// A study's flags: its runs, sweep and jobs, and where it runs.
+void AddStudyFlags(CLI::App& cmd, RunArgs& a) {
+  cmd.add_option("--runs", a.overrides.runs,
+                  "A study: this many runs, each its own processes and run folder under --out "
+                  "(seeds seed, seed+1, ...); study.csv and study.json sum them up");
+  cmd.add_option("--jobs", a.jobs,
+                  "A study: runs side by side, each its own DDS domain and run folder (default: one a core, as the "
+                  "host's limits allow; 1 with --dashboard, --hosts or a fixed --domain)")
+      ->check(AtLeast(1));
+  cmd.add_option("--sweep", a.sweep,
+                  "A study at each value: KEY=V1,V2,... with KEY one of " + SweepKeys() +
+                      " (as flotilla sim --sweep; --runs at each)");
+  cmd.add_flag("--compare-agents", a.compare_agents,
+               "A study: run the in-process agent level on each value too, seeded as the process runs, its figures "
+               "beside theirs (study.csv rows of level \"agents\")");
+  cmd.add_flag("--resume", a.resume,
+                "A study: keep the runs an earlier study left in --out that ended under the plan this one gives "
+                "them (an interrupted study, or more runs or values), and run only the rest");
+  cmd.add_flag("--slurm", a.slurm,
+                "A study as a Slurm job array, one run a task: written to <out>/slurm/study.sbatch, submitted with "
+                "sbatch, waited for, and gathered as a study run here would be (--jobs caps the tasks at once; "
+                "Ctrl-C leaves the array running, and --resume gathers it later). The study folder and flotilla "
+                "must be on a file system every node shares");
+  cmd.add_option("--sbatch", a.sbatch_options,
+                  "With --slurm: an sbatch option for the array, one a flag (--sbatch=--partition=short "
+                  "--sbatch=--time=30), written into the script after flotilla's own");
+  cmd.add_option("--slurm-task", a.slurm_task, "Task N of a study's Slurm job array (its script passes it)")
+      ->check(AtLeast(0))
+      ->group("");
+}
+
+}  // namespace
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   CLI::App* cmd = app.add_subcommand("run", "Run a scenario as a swarm of processes over Cyclone DDS");
@@ -50,22 +86,7 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
                          "only the run's processes join its domain, payloads encrypted (swarm.security)");
   cmd->add_option("--wall-limit", a.wall_limit_s, "Stop after this many wall seconds (exit 1: the run's condition not met)")
       ->check(AtLeast(0));
-  cmd->add_option("--runs", o.runs,
-                  "A study: this many runs, each its own processes and run folder under --out "
-                  "(seeds seed, seed+1, ...); study.csv and study.json sum them up");
-  cmd->add_option("--jobs", a.jobs,
-                  "A study: runs side by side, each its own DDS domain and run folder (default: one a core, as the "
-                  "host's limits allow; 1 with --dashboard, --hosts or a fixed --domain)")
-      ->check(AtLeast(1));
-  cmd->add_option("--sweep", a.sweep,
-                  "A study at each value: KEY=V1,V2,... with KEY one of " + SweepKeys() +
-                      " (as flotilla sim --sweep; --runs at each)");
-  cmd->add_flag("--compare-agents", a.compare_agents,
-               "A study: run the in-process agent level on each value too, seeded as the process runs, its figures "
-               "beside theirs (study.csv rows of level \"agents\")");
-  cmd->add_flag("--resume", a.resume,
-                "A study: keep the runs an earlier study left in --out that ended under the plan this one gives "
-                "them (an interrupted study, or more runs or values), and run only the rest");
+  AddStudyFlags(*cmd, a);
   cmd->add_flag("--dashboard{" + std::to_string(kDefaultDashboardPort) + "}", a.dashboard_flag,
                 "Start the live dashboard with the run and print its URL (--dashboard=PORT; default " +
                     std::to_string(kDefaultDashboardPort) + ", or any free port if that one is taken; 0: any free port)")
@@ -75,7 +96,8 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->add_flag("--record-links", a.record_links, "Record every link message too (many)");
   cmd->add_option("--hosts", a.hosts_path,
                   "Run over several hosts (a hosts file, deploy/hosts/*.textproto): the world and the monitor on their hosts (world_host, monitor_host), "
-                  "the agents placed on the hosts and started over ssh, every file collected into the run folder");
+                  "the agents placed on the hosts and started over ssh, every file collected into the run folder; or slurm: "
+                  "the nodes of the Slurm allocation this runs in, the others started by srun");
   cmd->add_option("--dds-config", a.dds_config, "Cyclone DDS configuration (default: cyclonedds.xml beside flotilla)");
   cmd->add_option("--process-log-level", a.log_level, "Log level of the world and agent processes")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
@@ -84,6 +106,10 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   cmd->callback([cmd, &a] {
     a.dashboard = cmd->count("--dashboard") > 0;
     if (a.require_token && !a.dashboard) throw CLI::ValidationError("--require-token", "is for --dashboard");
+    if (!a.sbatch_options.empty() && !a.slurm) throw CLI::ValidationError("--sbatch", "is for --slurm");
+    for (const std::string& option : a.sbatch_options) {
+      if (Status st = CheckSbatchOption(option); !st.ok()) throw CLI::ValidationError(st.message());
+    }
     if (a.dashboard) a.dashboard_port = std::stoi(a.dashboard_flag);  // a whole number in range (Within)
   });
   return cmd;
@@ -105,6 +131,10 @@ int RunRun(const RunArgs& a, std::ostream& out, std::ostream& err) {
     err << "flotilla run: warning: " << *w << "\n";
   }
   if (IsStudy(a, *setup)) return RunStudy(a, *setup, out, err);
+  if (a.slurm) {
+    err << "flotilla run: --slurm runs a study (--runs N, --sweep KEY=...); a single run needs no job array\n";
+    return kExitBadInput;
+  }
   return RunOnce(a, *setup, out, err).code;
 }
 

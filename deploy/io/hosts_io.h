@@ -19,12 +19,20 @@ struct SshReach {
   std::vector<std::string> options;  // KEY=VALUE, each given as -o
 };
 
+// A node of the Slurm allocation the launcher runs in (--hosts slurm),
+// reached by a job step of one task there.
+struct SrunReach {
+  std::string node;  // its Slurm name; empty: not a Slurm node (ssh)
+  std::string srun;  // the srun program (absolute)
+};
+
 struct HostSpec {
   std::string name;
   std::string address;          // dotted IPv4, on the swarm's network
   std::string interface;        // empty: the one with `address`
-  bool local = false;           // the launcher's own machine; else `ssh`
+  bool local = false;           // the launcher's own machine; else `srun` when given, else `ssh`
   SshReach ssh;
+  SrunReach srun;
   std::string install_dir;      // absolute; empty: the launcher's bin/
   int robots = 0;               // 0: a share of what the others leave
 };

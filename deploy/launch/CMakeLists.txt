@@ -3,6 +3,7 @@
 # configurations and security, the run's observer, remote hosts over ssh
 # and their supervisor (flotilla host), files coming back.
 add_library(flotilla_launch STATIC
+  capture.cc
   dds_config.cc
   domain_lease.cc
   host_command.cc
@@ -19,6 +20,7 @@ add_library(flotilla_launch STATIC
   run_pace.cc
   run_once.cc
   run_security.cc
+  slurm_hosts.cc
   spawn_pacing.cc
   start.cc
   stop.cc

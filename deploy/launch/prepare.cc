@@ -26,6 +26,7 @@
 #include "deploy/launch/host_limits.h"
 #include "deploy/io/hosts_io.h"
 #include "deploy/launch/remote_host.h"
+#include "deploy/launch/slurm_hosts.h"
 #include "deploy/launch/restart_schedule.h"
 #include "deploy/launch/version.h"
 #include "deploy/launch/world_process.h"
@@ -95,7 +96,7 @@ Status PlaceOnHosts(const RunArgs& a, Launch& l) {
   l.local_processes = l.hosts;
   l.restarts = RestartSchedule(s.swarm.restart, s.swarm.liveliness_lease_s);
   if (a.hosts_path.empty()) return Status::Ok();
-  auto machines = LoadHosts(a.hosts_path);
+  auto machines = a.hosts_path == kSlurmHosts ? HostsOfAllocation() : LoadHosts(a.hosts_path);
   if (!machines.ok()) return machines.status();
   // The launcher's own observer binds the local host's address; the world
   // and the monitor may run on any host.

@@ -18,6 +18,7 @@
 
 #include "deploy/io/atomic_file.h"
 #include "deploy/launch/program_dir.h"
+#include "deploy/launch/slurm_hosts.h"
 #include "deploy/launch/version.h"
 
 namespace flotilla::deploy {
@@ -35,6 +36,10 @@ std::vector<std::string> SshArgv(const HostSpec& h, const std::vector<std::strin
   argv.push_back("--");
   argv.insert(argv.end(), command.begin(), command.end());
   return argv;
+}
+
+std::vector<std::string> ReachArgv(const HostSpec& h, const std::vector<std::string>& command) {
+  return h.srun.node.empty() ? SshArgv(h, command) : SrunArgv(h.srun, command);
 }
 
 std::string RemoteFlotilla(const HostSpec& h) {
@@ -63,8 +68,9 @@ void SetNonBlocking(int fd) { fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK
 
 // One host's answer to `flotilla --version`, judged.
 Status JudgeVersion(const HostSpec& h, const ProcessGroup::Child& c, const std::string& out, const std::string& err) {
-  const std::string where = "host " + h.name + " (" + (h.ssh.user.empty() ? "" : h.ssh.user + "@") + h.ssh.host +
-                            ":" + std::to_string(h.ssh.port) + ")";
+  const std::string where = !h.srun.node.empty() ? "host " + h.name + " (Slurm node, by srun)"
+                            : "host " + h.name + " (" + (h.ssh.user.empty() ? "" : h.ssh.user + "@") + h.ssh.host +
+                                  ":" + std::to_string(h.ssh.port) + ")";
   const std::string said = LastLine(err);
   if (!c.exited) return Status::Unavailable(where + " did not answer in time");
   if (c.exit_code == 255 || c.signal != 0) {
@@ -111,7 +117,7 @@ Status CheckHostsReady(const std::vector<HostSpec>& hosts, double timeout_s) {
     if (fd < 0) return Status::Unavailable(std::string("cannot make a temporary file: ") + std::strerror(errno));
     close(fd);
     Asked q{&h, -1, {}, "", tmpl};
-    auto c = group.SpawnPiped("ssh-" + h.name, SshArgv(h, {RemoteFlotilla(h), "--version"}), q.err_path, q.pipes);
+    auto c = group.SpawnPiped("ssh-" + h.name, ReachArgv(h, {RemoteFlotilla(h), "--version"}), q.err_path, q.pipes);
     if (!c.ok()) {
       unlink(tmpl);
       cleanup();
@@ -215,7 +221,11 @@ RemoteHost::~RemoteHost() {
 StatusOr<RemoteHost> RemoteHost::Start(ProcessGroup& group, const HostSpec& host, const pb::HostLaunch& launch,
                                        const fs::path& run_dir, const std::string& forward) {
   ProcessGroup::Pipes pipes;
-  std::vector<std::string> argv = SshArgv(host, {RemoteFlotilla(host), "--log-level", "info", "host"});
+  std::vector<std::string> argv = ReachArgv(host, {RemoteFlotilla(host), "--log-level", "info", "host"});
+  if (!forward.empty() && !host.srun.node.empty()) {
+    return Status::InvalidArgument("host " + host.name + ": a Slurm node's dashboard cannot be forwarded (srun has no "
+                                   "-L); the monitor runs on the launcher's node");
+  }
   if (!forward.empty()) {
     // Before the destination: a forward that cannot be made fails the session.
     argv.insert(argv.begin() + 1, {"-L", forward, "-o", "ExitOnForwardFailure=yes"});

@@ -1,4 +1,4 @@
-// The launcher's side of a host reached over ssh (deploy/io/hosts_io.h):
+// The launcher's side of a host reached over ssh or srun (deploy/io/hosts_io.h):
 // the check before anything starts (is it there, with flotilla, of this
 // version), and the session with its supervisor (`flotilla host`,
 // deploy/launch/host_stream.h) while the run lasts.
@@ -20,6 +20,10 @@ namespace flotilla::deploy {
 // ssh's command line that runs `command` (plain words) on `host`: never a
 // password prompt (BatchMode), no terminal, the hosts file's options.
 std::vector<std::string> SshArgv(const HostSpec& host, const std::vector<std::string>& command);
+// The command line that runs `command` on a remote host: srun's for a node
+// of the launcher's Slurm allocation (deploy/launch/slurm_hosts.h), ssh's
+// otherwise.
+std::vector<std::string> ReachArgv(const HostSpec& host, const std::vector<std::string>& command);
 // The flotilla program on a host: its install_dir's, or the launcher's own.
 std::string RemoteFlotilla(const HostSpec& host);
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "deploy/io/scenario_io.h"
 
@@ -31,6 +32,10 @@ struct RunArgs {
   bool resume = false;       // a study: keep the runs an earlier one left in out_dir under the same plan
   int jobs = 0;              // a study: runs at once (0: one a core, as the host allows; deploy/study/side_by_side.h)
   std::string hosts_path;    // over several hosts (deploy/io/hosts_io.h); empty: this one, on loopback
+  bool slurm = false;        // a study as a Slurm job array (deploy/study/slurm_study.h)
+  std::vector<std::string> sbatch_options;  // its extra #SBATCH lines (--sbatch)
+  int slurm_task = -1;       // run task N of a study's job array (its script gives --slurm-task)
+  std::vector<std::string> command_line;  // flotilla's arguments as given: a job array's task repeats them
 };
 
 }  // namespace flotilla::deploy

@@ -227,7 +227,8 @@ class Study:
     """A study folder of ``flotilla run --runs N [--sweep KEY=...]``.
 
     summary: study.json; key: the swept key (None without a sweep);
-    values: the swept values ([nan] without a sweep); table(): study.csv, one row a (level, value);
+    values: the swept values ([nan] without a sweep); missing: the folders of a Slurm job array's runs
+    that did not end (left out of the table); table(): study.csv, one row a (level, value);
     per_run(): one row a run of either level; run(v, i): run i of value v as a Run.
     """
 
@@ -245,6 +246,8 @@ class Study:
         # A study of --runs alone has one setting and no value: NaN stands for it.
         self.values = [_field(v, "value", f"{where}: values[{i}]", (int, float)) if self.key else float("nan")
                        for i, v in enumerate(self._values)]
+        # A Slurm job array's runs that did not end (their folders): not in the table.
+        self.missing = list((self.summary.get("slurm") or {}).get("missing_runs") or [])
 
     def table(self, as_frame=False):
         """study.csv: per level and value, runs, reached fraction, times to the target, faults per run."""
@@ -264,7 +267,10 @@ class Study:
                     at = f"{where}: values[{k}]{'.agents' if level == 'agents' else ''}.runs[{i}]"
                     t = _field(r, "target_yield_time_s", at, (int, float))
                     faults = _field(r, "faults", at, dict)
-                    rows.append((level, self.values[k], i, t >= 0, _field(r, "final_yield", at, (int, float)),
+                    # The run's own index: its folder's (a job array may leave out runs).
+                    folder = r.get("folder") if isinstance(r, dict) else None
+                    index = int(folder.rsplit("-", 1)[1]) if isinstance(folder, str) and "-" in folder else i
+                    rows.append((level, self.values[k], index, t >= 0, _field(r, "final_yield", at, (int, float)),
                                  t if t >= 0 else np.nan, _field(r, "aborted", at, (int, float)),
                                  *[_field(faults, f, f"{at}.faults", int) for f in FAULTS],
                                  _field(r, "wall_s", at, (int, float))))

@@ -92,6 +92,39 @@ TEST(RunCliTest, NonsenseIsRefusedBeforeAnythingStarts) {
   EXPECT_FALSE(std::filesystem::exists(never));
 }
 
+// A study as a Slurm job array: what it cannot do is refused before any
+// folder is made.
+TEST(RunCliTest, ASlurmStudyIsRefusedWhatItCannotDo) {
+  const std::string never = TempDir() + "/never_submitted";
+  const std::string chain = Source("deploy/scenarios/swarm_chain.textproto") + " --virtual-time";
+  Result r = Flotilla("run " + chain + " --slurm --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--slurm runs a study (--runs N, --sweep KEY=...)"), std::string::npos) << r.err;
+  r = Flotilla("run " + chain + " --runs 2 --sbatch=--time=5 --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("is for --slurm"), std::string::npos) << r.err;
+  r = Flotilla("run " + chain + " --runs 2 --slurm --sbatch=partition=short --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("expected one sbatch option, such as --sbatch=--partition=short"), std::string::npos) << r.err;
+  r = Flotilla("run " + chain + " --runs 2 --slurm --domain 59 --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--slurm: the runs of a job array cannot share a fixed DDS domain"), std::string::npos)
+      << r.err;
+  // No Slurm here (its commands not on PATH).
+  const std::string cmd = "PATH=/nonexistent " + std::string(FLOTILLA_BIN) + " run " + chain +
+                          " --runs 2 --slurm --out " + never + " 2>" + TempDir() + "/err";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const std::string err = Slurp(TempDir() + "/err");
+  EXPECT_NE(err.find("--slurm: no sbatch on PATH"), std::string::npos) << err;
+  EXPECT_NE(err.find("run the study from a Slurm cluster's login node"), std::string::npos) << err;
+  // One swarm over an allocation's nodes, outside any allocation.
+  r = Flotilla("run " + chain + " --hosts slurm --out " + never);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--hosts slurm: not inside a Slurm allocation"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(never));
+}
+
 // A hand-edited ruleset: two rules with one left side are refused at their
 // line; one that a small swarm finds deadlocking is said before the run.
 TEST(RunCliTest, ARulesetFromAFileIsCheckedBeforeItRuns) {

@@ -47,6 +47,7 @@ class NetnsLab {
   const std::string& error() const { return error_; }
   const fs::path& dir() const { return dir_; }
 
+  int hosts() const { return hosts_; }
   std::string ns(int i) const { return prefix_ + static_cast<char>('a' + i); }
   std::string address(int i) const { return "10.213." + octet_ + "." + std::to_string(i + 1); }
   // An address on the lab's network that no host has.
