@@ -11,7 +11,12 @@
 //      observer, on a): discovery and the hop against 2's, as ratios;
 //   4. the scaling mode: 3,000 robots in 30 processes of 100, 10 a host.
 //
+//   5. (--thousand) 1,000 robot processes over four hosts, 250 a host, the
+//      chain at 20x real time: discovery, the yield, the hops, the
+//      timeouts, and what each host's processes cost.
+//
 //   build/default/tests/bench/hosts_bench [--quick]   (--quick: 48 processes, 600 robots)
+//   build/default/tests/bench/hosts_bench --thousand [--per-host N]
 #include <cstdio>
 #include <regex>
 #include <string>
@@ -77,8 +82,41 @@ nlohmann::json Swarm(const NetnsLab& lab, const std::string& name, const std::ve
     std::printf("   %s: no summary (exit %d)\n%s\n", name.c_str(), o.code, o.output.c_str());
     return sum;
   }
+  if (o.code != 0 && o.code != 1) std::printf("   %s: exit %d\n%s\n", name.c_str(), o.code, o.output.c_str());
   fs::remove_all(dir);
   return sum;
+}
+
+// 5: four hosts of `per_host` robot processes each, the launcher and the
+// world on host a, 20x real time; the encounter rate grows with the swarm
+// (each robot meets others as often as in the 24-robot demo).
+int Thousand(int per_host) {
+  NetnsLab lab(4);
+  if (!lab.ok()) {
+    std::printf("hosts_bench: no lab: %s\n", lab.error().c_str());
+    return 2;
+  }
+  const int processes = 4 * per_host;
+  std::printf("ddsperf one-way latency between hosts b and c: %.1f us flat out, %.1f us at 10 Hz\n",
+              DdsperfOneWayUs(lab, 9), DdsperfOneWayUs(lab, 9, "10Hz"));
+  std::printf("%d robot processes over 4 hosts (%d a host), the chain, 20x real time, target yield 2\n", processes,
+              per_host);
+  const std::string rate = std::to_string(processes / 24.0);
+  const nlohmann::json s =
+      Swarm(lab, "thousand",
+            {"--modules", std::to_string(processes), "--rtf", "20", "--encounter-rate", rate, "--target-yield", "2",
+             "--time-limit", "20000", "--wall-limit", "900", "--discovery-timeout", "600", "--domain", "9"});
+  if (s.is_null()) return 1;
+  std::printf("   exit %.0f; discovered in %.1f s; yield %.0f in %.0f s simulated (%.1f s wall after discovery)\n",
+              Num(s, {"exit_code"}), Num(s, {"world", "discovery_wall_s"}), Num(s, {"world", "final_yield"}),
+              Num(s, {"world", "sim_s"}), Num(s, {"world", "wall_s"}));
+  std::printf("   link messages: %.0f sent, %.0f delivered, %.0f dropped (contact gone); latches released by timeout "
+              "%.0f\n",
+              Num(s, {"link", "messages", "sent"}), Num(s, {"link", "messages", "delivered"}),
+              Num(s, {"link", "messages", "dropped"}), Num(s, {"world", "faults", "timeout_releases"}));
+  std::printf("   a link message's hop beyond its delay (wall): p50 %.0f us, p99 %.0f us\n",
+              Num(s, {"link", "hop_excess_wall_s", "p50"}) * 1e6, Num(s, {"link", "hop_excess_wall_s", "p99"}) * 1e6);
+  return 0;
 }
 
 }  // namespace
@@ -88,6 +126,9 @@ int main(int argc, char** argv) {
   if (auto why = NetnsLab::Unavailable()) {
     std::printf("hosts_bench: %s\n", why->c_str());
     return 2;
+  }
+  if (argc > 1 && std::string(argv[1]) == "--thousand") {
+    return Thousand(argc > 3 && std::string(argv[2]) == "--per-host" ? std::stoi(argv[3]) : 250);
   }
   NetnsLab lab(3);
   if (!lab.ok()) {

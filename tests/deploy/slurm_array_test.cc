@@ -73,7 +73,9 @@ TEST(SlurmArrayTest, AnEditedTaskListIsReadWithItsPlaceNamed) {
                                       ":3: expected \"TASK VALUE RUN FOLDER\", got \"1 zero 0 run-1\""),
             std::string::npos)
       << t.status().message();
-  EXPECT_FALSE(flotilla::deploy::ReadArrayTask(Fresh("none"), 0).ok());
+  const fs::path none = Fresh("none");
+  EXPECT_FALSE(flotilla::deploy::ReadArrayTask(none, 0).ok());
+  fs::remove_all(none);
   fs::remove_all(dir);
 }
 
