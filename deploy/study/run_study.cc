@@ -337,7 +337,8 @@ int RunStudy(const RunArgs& a, const SimSetup& s, std::ostream& stdout_, std::os
     auto runs = a.slurm ? GatherArray(a, s, p, vi, w.missing, out) : RunProcesses(a, s, p, vi, out, err);
     if (!runs.ok()) return fail(runs.status());
     interrupted = runs->interrupted;
-    if (runs->figures.empty() && a.slurm) continue;  // none of its runs ended
+    if (a.slurm && code == kExitDone) code = runs->code;  // a value none of whose runs ended counts too
+    if (runs->figures.empty() && a.slurm) continue;
     if (runs->figures.empty()) break;  // interrupted before any of its runs ended
     if (code == kExitDone) code = runs->code;
     std::optional<std::vector<RunFigures>> agents;
@@ -352,8 +353,11 @@ int RunStudy(const RunArgs& a, const SimSetup& s, std::ostream& stdout_, std::os
   nlohmann::json j;
   if (Status st = WriteStudy(a, s, p, interrupted, w, j); !st.ok()) return fail(st);
   if (a.format == "json") stdout_ << j.dump(2) << "\n";
-  out << "flotilla run: study " << (interrupted ? "interrupted" : "done") << "; " << (p.dir / "study.csv").string()
-      << ", study.svg, study.json\n";
+  const std::string missing = w.missing.empty() ? std::string()
+                              : " (" + std::to_string(w.missing.size()) + " run" + (w.missing.size() == 1 ? "" : "s") +
+                                    " did not end: --resume runs them)";
+  out << "flotilla run: study " << (interrupted ? "interrupted" : missing.empty() ? "done" : "incomplete") << missing
+      << "; " << (p.dir / "study.csv").string() << ", study.svg, study.json\n";
   return interrupted ? kExitInterrupted : code;
 }
 

@@ -2,8 +2,8 @@
 // as its one node, tests/swarm/slurm_cluster.h): a study run through the
 // array is the study run here, history for history, with its script and
 // task list as the user reads them; an array left running when its
-// command is stopped is gathered by --resume, and what did not end (its
-// tasks cancelled) runs again. One swarm over the nodes of an allocation
+// command is stopped is waited for and gathered by --resume, what did not
+// end (its tasks cancelled) is named, and runs again. One swarm over the nodes of an allocation
 // (`--hosts slurm`), a node in each host of a namespace lab.
 #include <gtest/gtest.h>
 
@@ -105,34 +105,56 @@ TEST_F(SlurmTest, AnArrayLeftRunningIsGatheredAndWhatDidNotEndRunsAgain) {
   const fs::path dir = FreshDir("slurm-resume");
   const Outcome here = Shell(kStudy + " --jobs 1 --out " + (dir / "here").string());
   ASSERT_EQ(here.code, 0) << here.output;
-  // Submitted, then the command stopped (Ctrl-C): the array goes on.
+  const fs::path array = dir / "array", job = array / "slurm" / "job.txt";
+  // Tasks that may not start for an hour: the array is there, pending,
+  // for as long as the test needs.
+  const std::string later = kStudy + " --slurm --sbatch=--begin=now+3600 --out " + array.string();
   flotilla::deploy::ProcessGroup g;
   fs::create_directories(dir);
-  const fs::path log = dir / "submit.log";
-  ASSERT_TRUE(g.Spawn("flotilla run", {"/bin/sh", "-c", "exec " + kStudy + " --slurm --out " + (dir / "array").string()},
-                      log.string())
-                  .ok());
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (ReadText(log).find("; waiting for it") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  auto wait_for = [](const fs::path& log, const std::string& text) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (ReadText(log).find(text) == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return ReadText(log).find(text) != std::string::npos;
+  };
+  auto job_id = [&] { return ReadText(job).substr(0, ReadText(job).find('\n')); };
+  // Submitted, then the command stopped (Ctrl-C): the array goes on.
+  const fs::path first_log = dir / "first.log", second_log = dir / "second.log";
+  ASSERT_TRUE(g.Spawn("first", {"/bin/sh", "-c", "exec " + later}, first_log.string()).ok());
+  ASSERT_TRUE(wait_for(first_log, "; waiting for it")) << ReadText(first_log);
+  const std::string first = job_id();
   g.Signal(0, SIGINT);
-  ASSERT_TRUE(g.WaitAll(30)) << ReadText(log);
-  EXPECT_EQ(g.children()[0].exit_code, 3) << ReadText(log);
-  EXPECT_NE(ReadText(log).find("goes on without this command"), std::string::npos) << ReadText(log);
-  const std::string job = ReadText(dir / "array" / "slurm" / "job.txt");
-  ASSERT_FALSE(job.empty());
-  // Submitting it again into the same folder would run it twice: refused.
-  const Outcome twice = Shell(kStudy + " --slurm --out " + (dir / "array").string());
-  if (twice.output.find("still runs") != std::string::npos) {
-    EXPECT_EQ(twice.code, 2) << twice.output;
-  }
-  // Its tasks cancelled, as a cluster's failure would end them: --resume
-  // runs again every run that did not end, and the study is whole.
-  Shell("scancel " + job);
-  const Outcome resumed = Shell(kStudy + " --slurm --resume --out " + (dir / "array").string());
+  ASSERT_TRUE(g.WaitAll(30)) << ReadText(first_log);
+  EXPECT_EQ(g.children()[0].exit_code, 3) << ReadText(first_log);
+  EXPECT_TRUE(wait_for(first_log, "job " + first + " goes on without this command")) << ReadText(first_log);
+  // Submitting it again without --resume would run it twice: refused.
+  const Outcome twice = Shell(kStudy + " --slurm --out " + array.string());
+  EXPECT_EQ(twice.code, 2) << twice.output;
+  EXPECT_NE(twice.output.find("its job " + first + " still runs; --resume waits for it"), std::string::npos)
+      << twice.output;
+  // --resume waits for it; cancelled, its runs go into a new array, and
+  // that one cancelled too, the command gathers what there is, names the
+  // runs that did not end, and exits 4.
+  ASSERT_TRUE(g.Spawn("second", {"/bin/sh", "-c", "exec " + later + " --resume"}, second_log.string()).ok());
+  ASSERT_TRUE(wait_for(second_log, "the study's job " + first + " still runs; waiting for it")) << ReadText(second_log);
+  Shell("scancel " + first);
+  ASSERT_TRUE(wait_for(second_log, "an array of 4 tasks")) << ReadText(second_log);
+  const std::string second = job_id();
+  EXPECT_NE(second, first);
+  Shell("scancel " + second);
+  ASSERT_TRUE(g.WaitAll(60)) << ReadText(second_log);
+  const std::string told = ReadText(second_log);
+  EXPECT_EQ(g.children()[1].exit_code, 4) << told;
+  EXPECT_NE(told.find("run 2/2: did not end (its folder value-1/run-1"), std::string::npos) << told;
+  EXPECT_NE(told.find("study incomplete (4 runs did not end: --resume runs them)"), std::string::npos) << told;
+  EXPECT_EQ(ReadJson(array / "study.json")["slurm"]["missing_runs"].size(), 4u);
+  // As after a cluster's failure: --resume runs again every run that did
+  // not end, and the study is whole.
+  const Outcome resumed = Shell(kStudy + " --slurm --resume --out " + array.string());
   ASSERT_EQ(resumed.code, 0) << resumed.output;
-  ExpectSameStudy(dir / "array", dir / "here");
+  EXPECT_NE(resumed.output.find("an array of 4 tasks"), std::string::npos) << resumed.output;
+  ExpectSameStudy(array, dir / "here");
   Done(dir);
 }
 
