@@ -1,5 +1,6 @@
 #include "deploy/study/slurm_array.h"
 
+#include <cctype>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -21,6 +22,21 @@ const std::set<std::string>& SubmitterOnlyFlags() {
   return k;
 }
 
+// A value on an #SBATCH line: sbatch splits the line at blanks, and takes a
+// value in double quotes whole.
+std::string SbatchValue(const std::string& v) {
+  return v.find_first_of(" \t") == std::string::npos ? v : "\"" + v + "\"";
+}
+
+// A job's name of plain characters (Slurm shows it in squeue's columns).
+std::string PlainName(const std::string& name) {
+  std::string n = name;
+  for (char& c : n) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '-';
+  }
+  return n;
+}
+
 std::string Script(const ArrayJob& job) {
   std::ostringstream s;
   s << "#!/bin/bash\n"
@@ -30,11 +46,11 @@ std::string Script(const ArrayJob& job) {
     << "# Edit it freely and submit it again with sbatch; the same `flotilla run ... --slurm --resume`\n"
     << "# gathers the study's table once the array has ended, and runs again what did not end.\n"
     << "# The study folder and flotilla must be on a file system every node shares.\n"
-    << "#SBATCH --job-name=" << job.name << "\n"
+    << "#SBATCH --job-name=" << PlainName(job.name) << "\n"
     << "#SBATCH --array=0-" << job.tasks.size() - 1 << (job.at_once > 0 ? "%" + std::to_string(job.at_once) : "")
     << "\n"
-    << "#SBATCH --output=" << (ArrayDir(job.study_dir) / "task-%a.out").string() << "\n"
-    << "#SBATCH --chdir=" << job.work_dir.string() << "\n"
+    << "#SBATCH --output=" << SbatchValue((ArrayDir(job.study_dir) / "task-%a.out").string()) << "\n"
+    << "#SBATCH --chdir=" << SbatchValue(job.work_dir.string()) << "\n"
     << "#SBATCH --cpus-per-task=" << job.cpus_per_task << "\n";
   for (const std::string& o : job.sbatch_options) s << "#SBATCH " << o << "\n";
   s << "\nexec";
@@ -59,6 +75,12 @@ fs::path ArrayTaskList(const fs::path& study_dir) { return ArrayDir(study_dir) /
 
 Status WriteArray(const ArrayJob& job) {
   if (job.tasks.empty()) return Status::InvalidArgument("a job array of no task");
+  for (const fs::path& p : {job.study_dir, job.work_dir}) {
+    if (p.string().find_first_of("\"\n\r") != std::string::npos) {
+      return Status::InvalidArgument(p.string() + ": a folder an sbatch script cannot name (a double quote or a line "
+                                                  "break in it); give --out, or run from, another");
+    }
+  }
   std::error_code ec;
   fs::create_directories(ArrayDir(job.study_dir), ec);
   if (ec) return Status::Unavailable("cannot create " + ArrayDir(job.study_dir).string() + ": " + ec.message());

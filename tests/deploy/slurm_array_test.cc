@@ -63,6 +63,30 @@ TEST(SlurmArrayTest, TheScriptAndTheTaskListSayWhatEachTaskRuns) {
   fs::remove_all(dir);
 }
 
+// sbatch splits an #SBATCH line at blanks: a folder with one is quoted, a
+// job's name made plain, and a folder no script can name refused.
+TEST(SlurmArrayTest, FoldersWithBlanksAreQuotedForSbatch) {
+  const fs::path dir = Fresh("blank") / "my study";
+  ArrayJob job;
+  job.study_dir = dir;
+  job.name = "flotilla-my study";
+  job.tasks = {{0, 0, 0, "run-0"}};
+  job.command = {"/bin/flotilla", "run", "s.textproto"};
+  job.work_dir = "/home/me/lab notes";
+  ASSERT_TRUE(flotilla::deploy::WriteArray(job).ok());
+  const std::string script = Read(flotilla::deploy::ArrayScript(dir));
+  for (const std::string& line : std::vector<std::string>{
+           "#SBATCH --job-name=flotilla-my-study", "#SBATCH --chdir=\"/home/me/lab notes\"",
+           "#SBATCH --output=\"" + (dir / "slurm" / "task-%a.out").string() + "\""}) {
+    EXPECT_NE(script.find("\n" + line + "\n"), std::string::npos) << line << "\n" << script;
+  }
+  job.work_dir = "/home/me/\"quoted\"";
+  const auto refused = flotilla::deploy::WriteArray(job);
+  EXPECT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("a folder an sbatch script cannot name"), std::string::npos) << refused.message();
+  fs::remove_all(dir.parent_path());
+}
+
 TEST(SlurmArrayTest, AnEditedTaskListIsReadWithItsPlaceNamed) {
   const fs::path dir = Fresh("bad");
   fs::create_directories(dir / "slurm");
