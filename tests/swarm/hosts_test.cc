@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <map>
+#include <regex>
 #include <set>
 
 #include "flotilla.pb.h"
@@ -69,11 +70,18 @@ class HostsTest : public ::testing::Test {
     return g.Spawn("flotilla run", argv, (dir / "launcher.log").string()).ok();
   }
 
-  void ExpectEveryHostEmpty() {
+  // No process in any host, and no folder of this run (`dir`'s run id:
+  // flotilla-HOST-RUNID-*) on b or c; any run's without a run folder.
+  // (Another run's, killed on this machine before, is not this test's.)
+  void ExpectEveryHostEmpty(const fs::path& dir = {}) {
     for (int i = 0; i < 3; ++i) EXPECT_TRUE(lab_->Processes(i).empty()) << "processes left in " << lab_->ns(i);
+    std::string run;
+    std::smatch m;
+    const std::string plan = dir.empty() ? std::string() : ReadText(dir / "plan.textproto");
+    if (std::regex_search(plan, m, std::regex("run_id: ([0-9]+)"))) run = m[1].str() + "-";
     for (const auto& e : fs::directory_iterator(fs::temp_directory_path())) {
-      for (const char* host : {"flotilla-b-", "flotilla-c-"}) {
-        EXPECT_NE(e.path().filename().string().rfind(host, 0), 0u) << e.path() << " is left on a host";
+      for (const std::string host : {"flotilla-b-", "flotilla-c-"}) {
+        EXPECT_NE(e.path().filename().string().rfind(host + run, 0), 0u) << e.path() << " is left on a host";
       }
     }
   }
@@ -193,7 +201,7 @@ TEST_F(HostsTest, ASwarmOverThreeHostsWithItsWorldAndMonitorOnOthersAssemblesAnd
   // The recording made on host c reads back whole, its history rebuilt.
   const Outcome recorded = Shell(kBin + " check --max-disagreement 120 " + (dir / "recording.mcap").string());
   EXPECT_EQ(recorded.code, 0) << recorded.output;
-  ExpectEveryHostEmpty();
+  ExpectEveryHostEmpty(dir);
   Done(dir);
   if (!::testing::Test::HasFailure()) fs::remove_all(late_dir);
 }
@@ -241,7 +249,7 @@ TEST_F(HostsTest, AWorldKilledOnItsHostMidRunTakesEveryHostsAgentsWithIt) {
       << ReadText(dir / "launcher.log");
   EXPECT_TRUE(fs::exists(dir / "world.log"));  // sent back by its host
   EXPECT_TRUE(fs::exists(dir / "security" / "ca.pem"));
-  ExpectEveryHostEmpty();
+  ExpectEveryHostEmpty(dir);
   Done(dir);
 }
 
@@ -274,7 +282,7 @@ TEST_F(HostsTest, AHostCutOffPastTheLeaseIsGivenUpAndRejoinsWhenHealed) {
   }
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
-  ExpectEveryHostEmpty();
+  ExpectEveryHostEmpty(dir);
   Done(dir);
 }
 
@@ -321,7 +329,7 @@ TEST_F(HostsTest, AHostCutOffPastTheParticipantLeaseComesBackAsFreshRobots) {
   }
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
-  ExpectEveryHostEmpty();
+  ExpectEveryHostEmpty(dir);
   Done(dir);
 }
 
