@@ -113,18 +113,18 @@ Status CheckDelay(const DelaySpec& d) {
   return bad("not a kind of delay");
 }
 
-std::vector<double> LinkDirection::Send(double now, Rng& rng) {
+std::vector<double> LinkDirection::Send(double now, const LinkOptions& o, Rng& rng) {
   std::vector<double> out;
   double depart = now;
-  if (o_->rate_hz > 0) {  // queue behind the messages already waiting to go
+  if (o.rate_hz > 0) {  // queue behind the messages already waiting to go
     depart = std::max(now, next_free_);
-    next_free_ = depart + 1.0 / o_->rate_hz;
+    next_free_ = depart + 1.0 / o.rate_hz;
   }
-  if (rng.Bernoulli(o_->loss)) return out;
-  const int copies = rng.Bernoulli(o_->duplication) ? 2 : 1;
+  if (rng.Bernoulli(o.loss)) return out;
+  const int copies = rng.Bernoulli(o.duplication) ? 2 : 1;
   for (int i = 0; i < copies; ++i) {
-    double t = depart + o_->delay.Draw(rng);
-    if (rng.Bernoulli(o_->reordering)) t += o_->delay.Draw(rng) + 1e-9;  // overtaken by later messages
+    double t = depart + o.delay.Draw(rng);
+    if (rng.Bernoulli(o.reordering)) t += o.delay.Draw(rng) + 1e-9;  // overtaken by later messages
     out.push_back(t);
   }
   return out;

@@ -43,15 +43,14 @@ struct LinkOptions {
   double rate_hz = 0;       // messages per second per connector and direction; 0: no limit
 };
 
-// One direction of one latched connector pair.
+// One direction of one latched connector pair: its rate limit's queue.
 class LinkDirection {
  public:
-  explicit LinkDirection(const LinkOptions* options) : o_(options) {}
-  // The arrival times (none, one or two) of a message sent at `now`.
-  std::vector<double> Send(double now, Rng& rng);
+  // The arrival times (none, one or two) of a message sent at `now` over a
+  // link of options `o` (the link in force then: agent/intervention.h).
+  std::vector<double> Send(double now, const LinkOptions& o, Rng& rng);
 
  private:
-  const LinkOptions* o_;
   double next_free_ = 0;  // the rate limit's queue
 };
 

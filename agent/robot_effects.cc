@@ -57,7 +57,8 @@ void Host::SendOverTheLink(Robot& robot, const Effects::Send& s, int64_t now) {
   ++stats_.messages_sent;
   const uint32_t id = robot.c.id();
   const int peer_host = static_cast<int>(p.peer) / c_.robots_per_host;
-  for (double t : p.dir.Send(ToS(now), robot.rng)) {
+  const LinkOptions& link = link_schedule_.At(ToS(now), id, p.peer);
+  for (double t : p.dir.Send(ToS(now), link, robot.rng)) {
     flotilla_dds_LinkMessage m{};
     m.dst = p.peer;
     m.dst_slot = static_cast<uint8_t>(p.peer_slot);

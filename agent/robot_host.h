@@ -16,6 +16,7 @@
 
 #include "agent/controller.h"
 #include "agent/host_stats.h"
+#include "agent/intervention.h"
 #include "agent/link_model.h"
 #include "idl/bus.h"
 #include "idl/run_defaults.h"
@@ -53,6 +54,12 @@ struct HostConfig {
   // or after observer_wait_s (wall), as the world waits for them.
   int observers = 0;
   double observer_wait_s = 10;
+  // The run's schedule (agent/intervention.h): the link each hop takes, and
+  // when this process is killed (it kills itself then, as a fault).
+  std::vector<Intervention> interventions;
+  // Started again (swarm.restart "fresh"): a kill already past when its
+  // clock runs is the one that killed it before, not its own.
+  bool restarted = false;
 };
 
 class RobotHost {

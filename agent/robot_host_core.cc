@@ -85,6 +85,7 @@ HostEnd Host::Run(const std::atomic<bool>& stop) {
       break;
     }
     TakeRoster();
+    if (!c_.virtual_time && running_ && Now() >= kill_ns_) Die(Now());
     if (c_.virtual_time) {
       if (!TakeGrants()) {
         end = HostEnd::kWorldGone;
@@ -143,8 +144,8 @@ void Host::Wait() {
   {
     HostLock lock(*this);
     timeout = announced_ ? kIdleWaitNs : kPollNs;
-    if (running_ && !c_.virtual_time && NextDue() != INT64_MAX) {
-      timeout = std::min(timeout, clock_.WallUntil(NextDue(), WallNs()));
+    if (running_ && !c_.virtual_time && std::min(NextDue(), kill_ns_) != INT64_MAX) {
+      timeout = std::min(timeout, clock_.WallUntil(std::min(NextDue(), kill_ns_), WallNs()));
     }
   }
   if (timeout > 0) dds_waitset_wait(ws_.get(), nullptr, 0, timeout);
@@ -170,6 +171,8 @@ bool Host::TakeClock() {
     }
     if (on && !running_) {
       running_ = true;
+      // Started again: the kills to come are its own, not the one before.
+      if (c_.restarted) kill_ns_ = KillNs(ToS(clock_.Now(WallNs())));
       stats_.discovered_after_s = ToS(WallNs() - start_ns_);
       spdlog::info("clock running after {:.2f} s", stats_.discovered_after_s);
     }

@@ -71,6 +71,8 @@ class Host final : public RobotHost {
     first_ = c.host * c.robots_per_host;
     count_ = std::min(c.robots_per_host, c.modules - first_);
     here_ = HostedRobots{first_, count_, c.host, c.robots_per_host};
+    link_schedule_ = LinkSchedule(c.link, c.interventions);
+    if (!c.restarted) kill_ns_ = KillNs(-1);
     robots_.reserve(count_);
     for (int i = 0; i < count_; ++i) {
       const uint32_t id = static_cast<uint32_t>(first_ + i);
@@ -168,7 +170,7 @@ class Host final : public RobotHost {
     uint64_t contact = 0;  // the current latch here, 0 for none
     uint32_t peer = 0;
     int peer_slot = 0;
-    LinkDirection dir{nullptr};
+    LinkDirection dir;
     uint64_t seen = 0;     // the newest contact id this port has heard of
   };
   struct Robot {
@@ -210,6 +212,12 @@ class Host final : public RobotHost {
   };
 
   int64_t Now() { return c_.virtual_time ? vt_now_ : clock_.Now(WallNs()); }
+  // The schedule's kill of this process: the earliest kill of one of its
+  // robots after `after_s` (simulated), INT64_MAX for none.
+  int64_t KillNs(double after_s) const;
+  // Killed by the schedule at simulated time `now`: this process dies at
+  // once, as a fault (SIGKILL: no goodbye on the bus).
+  [[noreturn]] void Die(int64_t now);
 
   void OnLatchState(const flotilla_dds_LatchState& s);
 
@@ -325,6 +333,8 @@ class Host final : public RobotHost {
   bus::Senders grant_s_;
   uint64_t vt_round_ = 0;
   int64_t vt_now_ = 0;
+  LinkSchedule link_schedule_;
+  int64_t kill_ns_ = INT64_MAX;  // the schedule kills this process then (simulated)
   std::vector<uint64_t> links_to_;
   uint64_t requests_out_ = 0, events_out_ = 0;
   int64_t round_sent_ns_ = INT64_MAX;

@@ -29,6 +29,9 @@ bool Host::TakeGrants() {
   });
   for (const Grant& g : got) {
     running_ = true;
+    // The schedule kills this process at this time: before it handles
+    // anything due then, as the world gave its robots up first.
+    if (g.time_ns >= kill_ns_) Die(g.time_ns);
     // Nothing new to receive and nothing due by then: this process sits
     // the round out, as the world decides from the same grant.
     if (g.links == granted_links_ && g.latches == granted_latches_ && NextDue() > g.time_ns) continue;

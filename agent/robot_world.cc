@@ -92,7 +92,7 @@ void Host::OnLatchState(const flotilla_dds_LatchState& s) {
     p.contact = s.contact;
     p.peer = s.peer;
     p.peer_slot = s.peer_slot;
-    p.dir = LinkDirection(&c_.link);
+    p.dir = LinkDirection();
     ++stats_.contacts;
     Handle(r, [&](Controller& c, Effects& out) { c.OnContact(s.slot, s.peer, s.peer_slot, out); });
     // Messages that outran the world's notice of this contact.

@@ -23,11 +23,12 @@ const dds_topic_descriptor_t* Descriptor(Topic t) {
     case Topic::kRoster: return &flotilla_dds_Roster_desc;
     case Topic::kTimeGrant: return &flotilla_dds_TimeGrant_desc;
     case Topic::kTimeReport: return &flotilla_dds_TimeReport_desc;
+    case Topic::kIntervention: return &flotilla_dds_InterventionEvent_desc;
   }
   return nullptr;
 }
 
-constexpr int kTopics = 13;
+constexpr int kTopics = 14;
 
 }  // namespace
 
@@ -46,6 +47,7 @@ const char* TopicName(Topic t) {
     case Topic::kRoster: return "flotilla_roster";
     case Topic::kTimeGrant: return "flotilla_time_grant";
     case Topic::kTimeReport: return "flotilla_time_report";
+    case Topic::kIntervention: return "flotilla_intervention";
   }
   return "";
 }
@@ -144,6 +146,12 @@ dds_qos_t* Participant::Qos(Topic t, bool writer, const std::vector<std::string>
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
       dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+    case Topic::kIntervention:
+      // Every one, to a monitor that joins late too: a run has a handful.
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, block);
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
       break;
     case Topic::kLatchState:
     case Topic::kLatchRequest:

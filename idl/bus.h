@@ -31,6 +31,7 @@ enum class Topic {
   kRoster,
   kTimeGrant,
   kTimeReport,
+  kIntervention,
 };
 const char* TopicName(Topic t);
 

@@ -10,6 +10,7 @@ void BusBatch::Clear() {
   clocks.clear();
   latches.clear();
   links.clear();
+  interventions.clear();
   info.reset();
   rejected = 0;
   event_unix_ns.clear();

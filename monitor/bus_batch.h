@@ -29,6 +29,7 @@ struct BusBatch {
   std::vector<pb::Clock> clocks;
   std::vector<pb::LatchState> latches;
   std::vector<pb::LinkMessage> links;
+  std::vector<pb::AppliedIntervention> interventions;  // as the world carried them out
   std::optional<RunInfoObs> info;
   uint64_t rejected = 0;     // samples that failed validation (dropped)
   // A replay: when each rule event was heard in the recorded run (the

@@ -19,6 +19,7 @@ namespace flotilla::monitor {
 namespace {
 
 constexpr uint32_t kMaxId = 1u << 24;  // robot ids a run can have (deploy/io/run_plan.h)
+constexpr uint32_t kMaxInterventionBytes = 1u << 20;  // a delay's samples, at most about 100,000
 
 class Observer final : public BusObserver {
  public:
@@ -38,6 +39,7 @@ class Observer final : public BusObserver {
                           Want{&wstatus_r_, bus::Topic::kWorldStatus, &none, true},
                           Want{&clock_r_, bus::Topic::kClock, &none, true},
                           Want{&info_r_, bus::Topic::kRunInfo, &none, true},
+                          Want{&intervention_r_, bus::Topic::kIntervention, &none, true},
                           Want{&latch_r_, bus::Topic::kLatchState, &hosts, o_.latches},
                           Want{&link_r_, bus::Topic::kLink, &hosts, o_.links}}) {
       if (!w.on) continue;
@@ -54,11 +56,13 @@ class Observer final : public BusObserver {
     roster_r_ = std::move(ro).value();
     for (auto [r, s] : {std::pair{&status_r_, &status_s_}, {&event_r_, &event_s_}, {&pose_r_, &pose_s_},
                         {&wstatus_r_, &wstatus_s_}, {&clock_r_, &clock_s_}, {&latch_r_, &latch_s_},
-                        {&link_r_, &link_s_}, {&roster_r_, &roster_s_}, {&info_r_, &info_s_}}) {
+                        {&link_r_, &link_s_}, {&roster_r_, &roster_s_}, {&info_r_, &info_s_},
+                        {&intervention_r_, &intervention_s_}}) {
       if (*r) *s = bus::Senders(r->get());
     }
     ws_ = bus::Entity(dds_create_waitset(pp_.get()));
-    for (const bus::Entity* r : {&status_r_, &event_r_, &pose_r_, &wstatus_r_, &clock_r_, &info_r_, &latch_r_, &link_r_}) {
+    for (const bus::Entity* r :
+         {&status_r_, &event_r_, &pose_r_, &wstatus_r_, &clock_r_, &info_r_, &intervention_r_, &latch_r_, &link_r_}) {
       if (!*r) continue;
       const dds_entity_t rc = dds_create_readcondition(r->get(), DDS_ANY_STATE);
       if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
@@ -75,6 +79,7 @@ class Observer final : public BusObserver {
                       std::chrono::system_clock::now().time_since_epoch()).count();
     TakeRoster(out);
     TakeInfo(out);
+    TakeInterventions(out);
     TakeWorld(out);
     TakeStatus(out);
     TakeEvents(out);
@@ -325,14 +330,36 @@ class Observer final : public BusObserver {
     if (n > 0) dds_return_loan(info_r_.get(), samples, n);
   }
 
+  // The world's interventions: its own, an Intervention of a size a run
+  // writes that parses and does something.
+  void TakeInterventions(BusBatch& out) {
+    bus::TakeLoaned<flotilla_dds_InterventionEvent>(
+        intervention_r_.get(), [&](const flotilla_dds_InterventionEvent& e, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          pb::AppliedIntervention a;
+          if (!FromWorld(intervention_s_, info) || e.intervention._length > kMaxInterventionBytes ||
+              !a.ParseFromArray(e.intervention._buffer, static_cast<int>(e.intervention._length)) ||
+              a.index() != e.index || a.description().size() > 4096 ||
+              a.intervention().action_case() == pb::Intervention::ACTION_NOT_SET) {
+            ++out.rejected;
+            return;
+          }
+          a.set_t(static_cast<double>(e.sim_time_ns) * 1e-9);
+          a.set_index(e.index);
+          out.interventions.push_back(std::move(a));
+        });
+  }
+
   bus::Participant pp_;
   BusObserverOptions o_;
   bool ready_sent_ = false;
   bus::Entity roster_r_;
-  bus::Senders status_s_, event_s_, pose_s_, wstatus_s_, clock_s_, latch_s_, link_s_, roster_s_, info_s_;
+  bus::Senders status_s_, event_s_, pose_s_, wstatus_s_, clock_s_, latch_s_, link_s_, roster_s_, info_s_,
+      intervention_s_;
   std::map<uint32_t, dds_guid_t> worlds_;               // by run id
   std::map<std::pair<uint32_t, int>, dds_guid_t> roster_;  // (run id, process) -> participant
-  bus::Entity status_r_, event_r_, pose_r_, wstatus_r_, clock_r_, info_r_, latch_r_, link_r_, control_w_, ws_;
+  bus::Entity status_r_, event_r_, pose_r_, wstatus_r_, clock_r_, info_r_, intervention_r_, latch_r_, link_r_,
+      control_w_, ws_;
 };
 
 }  // namespace

@@ -31,7 +31,16 @@ int64_t UnixNs() {
 }
 
 // Foxglove channel ids, stable across runs.
-enum class FoxgloveTopic : uint32_t { kRobotStatus = 1, kRuleEvent, kWorldStatus, kClock, kLatchState, kPose, kScene };
+enum class FoxgloveTopic : uint32_t {
+  kRobotStatus = 1,
+  kRuleEvent,
+  kWorldStatus,
+  kClock,
+  kLatchState,
+  kPose,
+  kScene,
+  kIntervention,
+};
 
 // A live run's bus as a source: the dashboard's controls become run
 // controls for the world.
@@ -213,11 +222,12 @@ class Impl final : public Monitor {
     spdlog::info("run {} ({}): {} robots, {}", desc_->run_id, desc_->name, desc_->modules,
                  desc_->spatial ? "tank" : "well-mixed");
     StartRecording();
-    if (web_) web_->FoxgloveAdvertise(FoxgloveChannels(desc_->spatial));
+    if (web_) web_->FoxgloveAdvertise(FoxgloveChannels(*desc_));
   }
 
   // The channels Foxglove clients may subscribe to: a recording's topics.
-  static std::vector<FoxgloveChannel> FoxgloveChannels(bool spatial) {
+  // (A channel is offered only if the run can send on it.)
+  static std::vector<FoxgloveChannel> FoxgloveChannels(const RunDescription& run) {
     struct Ch {
       FoxgloveTopic id;
       const char* topic;
@@ -228,7 +238,10 @@ class Impl final : public Monitor {
                            {FoxgloveTopic::kWorldStatus, topics::kWorldStatus, pb::WorldStatus::descriptor()},
                            {FoxgloveTopic::kClock, topics::kClock, pb::Clock::descriptor()},
                            {FoxgloveTopic::kLatchState, topics::kLatchState, pb::LatchState::descriptor()}};
-    if (spatial) {
+    if (run.interventions > 0) {
+      all.push_back({FoxgloveTopic::kIntervention, topics::kIntervention, pb::AppliedIntervention::descriptor()});
+    }
+    if (run.spatial) {
       all.push_back({FoxgloveTopic::kPose, topics::kPose, pb::PoseBlock::descriptor()});
       all.push_back({FoxgloveTopic::kScene, topics::kScene, foxglove::SceneUpdate::descriptor()});
     }
@@ -251,6 +264,9 @@ class Impl final : public Monitor {
     for (const pb::RobotStatus& s : b.statuses) put(FoxgloveTopic::kRobotStatus, s.sim_time_ns(), s);
     for (const pb::RuleEvent& e : b.events) put(FoxgloveTopic::kRuleEvent, e.sim_time_ns(), e);
     for (const pb::LatchState& l : b.latches) put(FoxgloveTopic::kLatchState, l.sim_time_ns(), l);
+    for (const pb::AppliedIntervention& x : b.interventions) {
+      put(FoxgloveTopic::kIntervention, std::llround(x.t() * 1e9), x);
+    }
     for (const pb::PoseBlock& p : b.poses) {
       put(FoxgloveTopic::kPose, p.sim_time_ns(), p);
       if (desc_ && desc_->spatial) {
@@ -307,6 +323,7 @@ class Impl final : public Monitor {
     for (size_t i = 0; i < b.events.size(); ++i) {
       tracker_->OnRuleEvent(ToObs(b.events[i], own_walls ? static_cast<double>(b.event_unix_ns[i]) * 1e-9 : wall_s));
     }
+    for (const pb::AppliedIntervention& x : b.interventions) tracker_->OnIntervention(x.t(), x.description());
     for (const pb::PoseBlock& p : b.poses) {
       auto span = [](const google::protobuf::RepeatedField<double>& f) {
         return std::span<const double>(f.data(), static_cast<size_t>(f.size()));

@@ -113,6 +113,9 @@ Status Recorder::Record(const BusBatch& b, const Tracker* t) {
   for (const pb::LinkMessage& l : b.links) {
     if (st.ok()) st = put(topics::kLink, l.deliver_ns() - l.delay_ns(), l);
   }
+  for (const pb::AppliedIntervention& x : b.interventions) {
+    if (st.ok()) st = put(topics::kIntervention, static_cast<int64_t>(std::llround(x.t() * 1e9)), x);
+  }
   for (const pb::PoseBlock& p : b.poses) {
     if (st.ok()) st = put(topics::kPose, p.sim_time_ns(), p);
     if (st.ok() && run_.spatial) st = Scene(p, pub, t);

@@ -32,6 +32,7 @@ inline constexpr const char* kWorldStatus = "/flotilla/world_status";
 inline constexpr const char* kClock = "/flotilla/clock";
 inline constexpr const char* kLatchState = "/flotilla/latch_state";
 inline constexpr const char* kLink = "/flotilla/link";
+inline constexpr const char* kIntervention = "/flotilla/intervention";  // pb::AppliedIntervention
 inline constexpr const char* kSnapshot = "/flotilla/snapshot";
 inline constexpr const char* kScene = "/tank/scene";
 }  // namespace topics

@@ -5,7 +5,9 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
+#include "agent/intervention.h"
 #include "flotilla.pb.h"
 #include "monitor/mcap_reader.h"
 #include "synth/ruleset.h"
@@ -16,7 +18,10 @@ namespace flotilla::monitor {
 
 // The run's plan, from the recording's first channel (/flotilla/run).
 StatusOr<pb::RunPlan> PlanOfRecording(const McapReader& r);
+// `schedule` is the plan's (resolved, in its order): the recording's
+// interventions (/flotilla/intervention) name theirs by its place there.
 StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::Ruleset& rules,
-                                              const synth::Target& target, int modules);
+                                              const synth::Target& target, int modules,
+                                              const std::vector<agent::Intervention>& schedule = {});
 
 }  // namespace flotilla::monitor

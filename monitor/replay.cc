@@ -40,12 +40,13 @@ StatusOr<std::unique_ptr<Replay>> Replay::Open(std::unique_ptr<McapReader> reade
   if (r->state_channels_.empty()) return Status::InvalidArgument(m.integrity().what.empty() ? "it holds no run" : m.integrity().what);
   // Handed out too (to Foxglove clients and a replay published on a
   // domain), though the tracker does not need them.
-  for (const char* t : {topics::kClock, topics::kLatchState}) {
+  for (const char* t : {topics::kClock, topics::kLatchState, topics::kIntervention}) {
     if (auto ch = m.ChannelByTopic(t)) r->state_channels_.insert(*ch);
   }
   r->snapshot_ch_ = m.ChannelByTopic(topics::kSnapshot).value_or(0);
   r->event_ch_ = m.ChannelByTopic(topics::kRuleEvent).value_or(0);
   r->world_ch_ = m.ChannelByTopic(topics::kWorldStatus).value_or(0);
+  r->intervention_ch_ = m.ChannelByTopic(topics::kIntervention).value_or(0);
   r->start_ = 0;
   r->end_ = m.statistics().message_end_time;
   r->pos_ = r->start_;
@@ -78,6 +79,8 @@ Status Replay::ReadSpan(uint64_t from, uint64_t to, BusBatch& out) const {
       if (!Parse(m, out.clocks.emplace_back())) out.clocks.pop_back(), ++out.rejected;
     } else if (topic == topics::kLatchState) {
       if (!Parse(m, out.latches.emplace_back())) out.latches.pop_back(), ++out.rejected;
+    } else if (topic == topics::kIntervention) {
+      if (!Parse(m, out.interventions.emplace_back())) out.interventions.pop_back(), ++out.rejected;
     }
     return true;
   }, &state_channels_);
@@ -208,8 +211,10 @@ bool Replay::SeekToNextFault() {
   std::set<uint16_t> channels;
   if (event_ch_) channels.insert(event_ch_);
   if (world_ch_) channels.insert(world_ch_);
+  if (intervention_ch_) channels.insert(intervention_ch_);
   pb::WorldStatus before = last_world_;
   const auto t = FindForward(pos_, channels, [&](const mcap::Message& m) {
+    if (m.channel_id == intervention_ch_) return true;  // listed with the faults
     if (m.channel_id == event_ch_) {
       pb::RuleEvent e;
       return Parse(m, e) && e.kind() >= 3;  // a label reset, a bond lost, a robot given up or started again

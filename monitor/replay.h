@@ -58,7 +58,7 @@ class Replay final : public Source {
   std::unique_ptr<McapReader> reader_;
   ReplayOptions o_;
   std::set<uint16_t> state_channels_;
-  uint16_t snapshot_ch_ = 0, event_ch_ = 0, world_ch_ = 0;
+  uint16_t snapshot_ch_ = 0, event_ch_ = 0, world_ch_ = 0, intervention_ch_ = 0;
   uint64_t start_ = 0, end_ = 0;  // log time, ns
   uint64_t pos_ = 0;              // everything before it has been handed out
   bool playing_ = true;

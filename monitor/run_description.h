@@ -31,6 +31,7 @@ struct RunDescription {
   synth::Ruleset ruleset;
   synth::Target target;
   bool spatial = false;       // the tank: robots have poses
+  int interventions = 0;      // the plan's schedule (docs/interventions.md)
   double tank_radius_m = 0;
   double module_side_m = 0;
   FlowGrid flow;              // empty for the well-mixed world

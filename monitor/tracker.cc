@@ -15,6 +15,7 @@ const char* FaultName(FaultKind k) {
     case FaultKind::kRobotLost: return "robot_lost";
     case FaultKind::kRobotBack: return "robot_back";
     case FaultKind::kBondLost: return "bond_lost";
+    case FaultKind::kIntervention: return "intervention";
   }
   return "fault";
 }
@@ -299,6 +300,12 @@ void Tracker::OnPoses(int first, std::span<const double> x, std::span<const doub
   }
 }
 
+void Tracker::OnIntervention(double t, const std::string& description) {
+  Touch(t);
+  AddFault(t, FaultKind::kIntervention, {}, description);
+  ++version_;
+}
+
 void Tracker::OnWorldStatus(const WorldObs& w) {
   if (world_seen_ && w.run_id == world_.run_id) {
     // One entry for each rise of the world's count (it reports at 5 Hz; bond
@@ -378,7 +385,7 @@ void Tracker::Restore(const pb::TrackerState& in) {
     Fault o;
     o.index = f.index();
     o.t = f.t();
-    o.kind = f.kind() <= static_cast<uint32_t>(FaultKind::kBondLost) ? static_cast<FaultKind>(f.kind())
+    o.kind = f.kind() <= static_cast<uint32_t>(FaultKind::kIntervention) ? static_cast<FaultKind>(f.kind())
                                                                       : FaultKind::kWrongStructure;
     for (uint32_t r : f.robots()) o.robots.push_back(static_cast<int>(r));
     o.detail = f.detail();

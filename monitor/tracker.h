@@ -92,7 +92,17 @@ struct RobotView {
   double x = 0, y = 0, yaw = 0;  // metres, radians
 };
 
-enum class FaultKind : uint8_t { kWrongStructure, kStaleFiring, kLabelReset, kRobotLost, kRobotBack, kBondLost };
+// What happened to a run: its faults, and the interventions of its schedule
+// (listed with them, in time order, for the timeline and "next" in a replay).
+enum class FaultKind : uint8_t {
+  kWrongStructure,
+  kStaleFiring,
+  kLabelReset,
+  kRobotLost,
+  kRobotBack,
+  kBondLost,
+  kIntervention,
+};
 const char* FaultName(FaultKind k);
 
 struct Fault {
@@ -128,6 +138,8 @@ class Tracker {
   void OnRuleEvent(const RuleObs& e);
   void OnPoses(int first, std::span<const double> x, std::span<const double> y, std::span<const double> yaw);
   void OnWorldStatus(const WorldObs& w);
+  // The world carried out an intervention (docs/interventions.md).
+  void OnIntervention(double t, const std::string& description);
   // Ends the cascades whose updates are done; the monitor calls it after
   // each batch of events (a cascade's end needs its bond and labels seen).
   void Settle();

@@ -46,6 +46,7 @@ flotilla_test(deploy_tests
   SOURCES deploy/target_io_test.cc deploy/ruleset_io_test.cc deploy/cli_test.cc deploy/sim_cli_test.cc deploy/run_cli_test.cc deploy/flow_cli_test.cc
           deploy/monitor_cli_test.cc deploy/run_security_test.cc deploy/delay_honesty_test.cc deploy/hosts_io_test.cc
           deploy/host_session_test.cc deploy/received_files_test.cc deploy/run_pace_test.cc deploy/slurm_array_test.cc
+          deploy/schedule_io_test.cc
   LIBS flotilla_deploy)
 target_compile_definitions(deploy_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(deploy_tests flotilla flotilla-agent)
@@ -75,7 +76,7 @@ flotilla_test(monitor_tests
 
 flotilla_test(agent_tests
   SOURCES agent/link_model_test.cc agent/controller_test.cc agent/sim_clock_test.cc agent/sample_limits_test.cc
-          agent/locked_protocol_test.cc
+          agent/locked_protocol_test.cc agent/intervention_test.cc
   LIBS flotilla_agent flotilla_synth)
 
 # The swarm of processes end to end. Each test starts 25 processes; they run
@@ -105,6 +106,14 @@ flotilla_test(fault_tests
   PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
 target_compile_definitions(fault_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
 add_dependencies(fault_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
+
+# Interventions on a running swarm: a schedule in virtual and in real time.
+flotilla_test(intervention_tests
+  SOURCES swarm/intervention_test.cc
+  LIBS flotilla_deploy flotilla_bus
+  PROPERTIES RESOURCE_LOCK swarm LABELS swarm TIMEOUT 600 COST 1000)
+target_compile_definitions(intervention_tests PRIVATE FLOTILLA_BIN="$<TARGET_FILE:flotilla>")
+add_dependencies(intervention_tests flotilla flotilla-agent flotilla-world flotilla-monitor)
 
 # One swarm over three hosts: network namespaces with an sshd each (root
 # only; skipped, and said, elsewhere).

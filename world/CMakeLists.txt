@@ -34,6 +34,6 @@ target_link_libraries(flotilla_world PUBLIC flotilla_agent flotilla_synth Thread
 flotilla_warnings(flotilla_world)
 
 # The flotilla-world DDS adapter.
-add_library(flotilla_world_dds STATIC world_host_core.cc world_controls.cc world_discovery.cc world_latches.cc world_relay.cc world_reporting.cc world_rounds.cc)
+add_library(flotilla_world_dds STATIC world_host_core.cc world_controls.cc world_discovery.cc world_latches.cc world_relay.cc world_reporting.cc world_rounds.cc world_interventions.cc)
 target_link_libraries(flotilla_world_dds PUBLIC flotilla_world flotilla_sample_checks flotilla_bus spdlog::spdlog)
 flotilla_warnings(flotilla_world_dds)

@@ -38,7 +38,12 @@ Event Make(Event::Type type, double t, int robot = -1, int slot = 0, uint64_t id
 class World {
  public:
   World(const synth::Ruleset& rules, const synth::Target& target, const AgentOptions& o, uint64_t seed, uint64_t run)
-      : target_(target), o_(o), rng_(seed, run), table_(target, o.modules), recorder_(rules, o.modules, o.record_history) {
+      : target_(target),
+        o_(o),
+        link_schedule_(o.link, o.interventions),
+        rng_(seed, run),
+        table_(target, o.modules),
+        recorder_(rules, o.modules, o.record_history) {
     const Rng env_rng(seed ^ kEnvironmentSeed, run);
     if (o.world == WorldKind::kTank) {
       tank_ = std::make_unique<Tank>(o.tank.model, o.tank.flow, o.modules, env_rng, 0, o.tank.threads);
@@ -240,7 +245,7 @@ class World {
   void OpenContact(const Touch& t) {
     const uint64_t id = table_.Open(t.a, t.sa, t.b, t.sb);
     env_->OnOpened(*table_.Find(id));
-    links_.emplace(id, Link{agent::LinkDirection(&o_.link), agent::LinkDirection(&o_.link)});
+    links_.emplace(id, Link{});
     Push(Make(Event::kLatchDeadline, now_ + o_.latch_timeout_s, t.a, t.sa, id));
     Handle(t.a, [&](agent::Controller& c, agent::Effects& out) { c.OnContact(t.sa, static_cast<uint32_t>(t.b), t.sb, out); });
     // The first robot may have refused it (the locked protocol): then the
@@ -285,7 +290,9 @@ class World {
       const bool from_a = L->a == robot && L->sa == s.slot;
       ++messages_;
       Link& link = links_.at(L->id);
-      for (double t : (from_a ? link.ab : link.ba).Send(now_, rng_)) {
+      const int peer = from_a ? L->b : L->a;
+      const agent::LinkOptions& o = link_schedule_.At(now_, static_cast<uint32_t>(robot), static_cast<uint32_t>(peer));
+      for (double t : (from_a ? link.ab : link.ba).Send(now_, o, rng_)) {
         Push(Make(Event::kDeliver, t, from_a ? L->b : L->a, from_a ? L->sb : L->sa, L->id, s.msg));
       }
     }
@@ -311,6 +318,7 @@ class World {
   const synth::Target& target_;
   const AgentOptions& o_;
   agent::ControllerOptions robot_options_;
+  const agent::LinkSchedule link_schedule_;
   Rng rng_;  // the links
   std::unique_ptr<WellMixed> well_mixed_;
   std::unique_ptr<Tank> tank_;

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "agent/controller.h"
+#include "agent/intervention.h"
 #include "agent/link_model.h"
 #include "synth/ruleset.h"
 #include "synth/target.h"
@@ -42,6 +43,9 @@ struct AgentOptions {
   // rate, encounter_rate / (n (n - 1) / 2), so that the two levels agree.
   std::optional<double> unlink_rate_hz;
   agent::LinkOptions link;
+  // The link's changes over time (agent/intervention.h); kills are the
+  // process swarm's only (flotilla run).
+  std::vector<agent::Intervention> interventions;
   agent::ControllerOptions controller;
   bool record_history = false;
   int stop_at_yield = 0;            // end a run once its yield reaches this (0: never)

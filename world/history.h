@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "agent/intervention.h"
 #include "synth/ruleset.h"
 #include "synth/target.h"
 
@@ -45,12 +46,21 @@ struct RobotDeath {
   int robot = -1;
 };
 
+// An intervention as it happened: when, which of the run's schedule
+// (its place there), and what (a kill's robots are deaths too).
+struct AppliedIntervention {
+  double t = 0;
+  int index = 0;
+  agent::Intervention what;
+};
+
 struct History {
   int modules = 0;
   std::vector<Application> applications;  // in order of t_c
   std::vector<BondLoss> losses;           // in order of t
   std::vector<LabelReset> resets;         // in order of t
   std::vector<RobotDeath> deaths;         // in order of t
+  std::vector<AppliedIntervention> interventions;  // in order of t
   double end_time_s = 0;                  // when the run ended (0: unknown)
 };
 

@@ -70,6 +70,10 @@ void RunRecorder::OnDeath(double t, int robot) {
   if (record_) deaths_.push_back({t, robot});
 }
 
+void RunRecorder::OnIntervention(double t, int index, const agent::Intervention& what) {
+  if (record_) interventions_.push_back({t, index, what});
+}
+
 History RunRecorder::TakeHistory() {
   // A participant half whose coordinator half never came stands alone, as
   // the history's format has it: in the coordinator's place, peer missing.
@@ -92,6 +96,7 @@ History RunRecorder::TakeHistory() {
                    [](const LabelReset& x, const LabelReset& y) { return x.t < y.t; });
   h.resets = std::move(resets_list_);
   h.deaths = std::move(deaths_);
+  h.interventions = std::move(interventions_);
   txn_index_.clear();
   return h;
 }

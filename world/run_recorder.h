@@ -29,6 +29,8 @@ class RunRecorder {
   void OnReset(double t, int robot);
   // `robot` was given up for dead at simulated time t.
   void OnDeath(double t, int robot);
+  // Intervention `index` of the run's schedule happened at simulated time t.
+  void OnIntervention(double t, int index, const agent::Intervention& what);
 
   synth::Label label(int robot) const { return labels_[robot]; }
   uint64_t stale_firings() const { return stale_firings_; }
@@ -51,6 +53,7 @@ class RunRecorder {
   std::vector<BondLoss> losses_;
   std::vector<LabelReset> resets_list_;
   std::vector<RobotDeath> deaths_;
+  std::vector<AppliedIntervention> interventions_;
   std::unordered_map<uint64_t, size_t> txn_index_;
   uint64_t stale_firings_ = 0, bonds_lost_ = 0, resets_ = 0, halves_ = 0;
 };

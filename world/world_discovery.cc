@@ -113,6 +113,7 @@ bool Host::BindStatus(const flotilla_dds_RobotStatus& s, const dds_sample_info_t
     const int first = host * c_.robots_per_host, last = std::min(c_.modules, first + c_.robots_per_host);
     const int64_t now = Now(bus::MonotonicNs());
     for (int r = first; r < last; ++r) {
+      killed_[r] = 0;
       recorder_.OnReset(ToS(now), r);
       RobotEvent(r, bus::kRestartedEvent, now);
     }
@@ -200,7 +201,7 @@ void Host::OnStatus(int robot, const flotilla_dds_RobotStatus& s, const dds_samp
   CountHops(robot, s);
   if (info.instance_state != DDS_IST_ALIVE) return;
   disposed_while_live_.erase(robot);
-  if (running_ && !table_.alive(robot)) {
+  if (running_ && !table_.alive(robot) && !killed_[robot]) {
     // Its lease ran out (a starved process), but it lives.
     spdlog::warn("robot {} is back", robot);
     table_.Revive(robot);
@@ -249,8 +250,11 @@ void Host::OnGone(int robot) {
   }
   if (!table_.alive(robot)) return;
   spdlog::warn("robot {} is gone: its latches are released", robot);
+  GiveUp(robot, Now(bus::MonotonicNs()));
+}
+
+void Host::GiveUp(int robot, int64_t now) {
   r_.dead.push_back(robot);
-  const int64_t now = Now(bus::MonotonicNs());
   recorder_.OnDeath(ToS(now), robot);
   RobotEvent(robot, bus::kGivenUpEvent, now);
   for (const LatchTable::Latch& L : table_.Kill(robot)) {

@@ -61,6 +61,14 @@ struct WorldConfig {
   // participant claiming that process is taken as its restart (the robots
   // come back fresh); otherwise a process keeps its first participant.
   bool restart = false;
+  // The run's schedule (agent/intervention.h), in time order: the world
+  // records each at its time and kills what it kills; the agents change
+  // their links themselves, from the same plan.
+  std::vector<agent::Intervention> interventions;
+  // Each of them as observers read it (opaque here: a serialized
+  // AppliedIntervention without its time, as run_info is a plan), written
+  // on flotilla_intervention when it happens.
+  std::vector<std::string> intervention_wire;
 };
 
 class WorldHost {

@@ -16,6 +16,7 @@ Status Host::Init() {
                         Want{&wstatus_w_, bus::Topic::kWorldStatus, true, &none},
                         Want{&pose_w_, bus::Topic::kPose, true, &none},
                         Want{&roster_w_, bus::Topic::kRoster, true, &none},
+                        Want{&intervention_w_, bus::Topic::kIntervention, true, &none},
                         Want{&status_r_, bus::Topic::kRobotStatus, false, &none},
                         Want{&control_r_, bus::Topic::kRunControl, false, &none},
                         Want{&request_r_, bus::Topic::kLatchRequest, false, &world},

@@ -50,7 +50,7 @@ class Host final : public WorldHost {
   Host(const WorldConfig& c, bus::Participant pp, std::unique_ptr<Environment> env)
       : c_(c), pp_(std::move(pp)), env_(std::move(env)), table_(*c.target, c.modules),
         recorder_(*c.rules, c.modules, true), hosts_((c.modules + c.robots_per_host - 1) / c.robots_per_host),
-        seen_(c.modules, 0), hop_counts_(static_cast<size_t>(c.modules)), limits_(*c.rules, c.modules), self_(pp_.guid()), host_pp_(hosts_),
+        seen_(c.modules, 0), killed_(c.modules, 0), hop_counts_(static_cast<size_t>(c.modules)), limits_(*c.rules, c.modules), self_(pp_.guid()), host_pp_(hosts_),
         event_seq_(hosts_) {
     if (c.control_key) control_.emplace(*c.control_key);
   }
@@ -111,8 +111,21 @@ class Host final : public WorldHost {
 
   // The environment's next event or the next latch deadline (simulated).
   int64_t NextWorldEvent() const {
-    return std::min(ToNs(env_->next_time()), deadlines_.empty() ? INT64_MAX : deadlines_.top().first);
+    return std::min({ToNs(env_->next_time()), deadlines_.empty() ? INT64_MAX : deadlines_.top().first,
+                     NextIntervention()});
   }
+  // The schedule's next intervention (simulated), INT64_MAX once all happened.
+  int64_t NextIntervention() const {
+    return next_intervention_ < c_.interventions.size() ? ToNs(c_.interventions[next_intervention_].at_s) : INT64_MAX;
+  }
+  // The next intervention, at its time (world_interventions.cc): recorded,
+  // and a kill's processes given up.
+  void Intervene();
+  // On flotilla_intervention, for observers: intervention `index`, now.
+  void PublishIntervention(int index);
+  // Every robot of the process that hosts `robot` given up, for good (no
+  // lease regained brings it back; a process started again does).
+  void KillProcessOf(int robot, int64_t now);
   // Steps the earlier of the two, at its time.
   void StepWorldEvent(std::vector<Touch>& touches);
   int64_t Now(int64_t wall) const { return c_.virtual_time ? sim_ : clock_.At(wall); }
@@ -187,6 +200,9 @@ class Host final : public WorldHost {
   bool DisposedByItsProcess(int robot, const dds_sample_info_t& info);
   void RecheckDisposed();
   void OnGone(int robot);
+  // A robot given up at simulated time `now`: its latches released, its
+  // peers told.
+  void GiveUp(int robot, int64_t now);
 
   void TakeControl();
 
@@ -226,10 +242,12 @@ class Host final : public WorldHost {
   std::vector<Pose> poses_;
   bool lag_warned_ = false;
   bus::Entity clock_w_, info_w_, loss_w_, wstatus_w_, pose_w_, status_r_, control_r_, request_r_, event_r_, ws_;
-  bus::Entity relay_r_, info_r_, roster_w_;
+  bus::Entity relay_r_, info_r_, roster_w_, intervention_w_;
   std::atomic<uint64_t> relayed_{0};  // counted by the relay listener
   std::vector<bus::Entity> latch_w_, relay_w_;  // by partition (host / c_.mailbox_group)
   std::vector<char> seen_;
+  std::vector<char> killed_;  // robots the schedule killed (back only in a process started again)
+  size_t next_intervention_ = 0;
   // Robots whose instance was disposed while their writer was matched:
   // by another process, or the robot's own not yet unmatched.
   std::map<int, dds_instance_handle_t> disposed_while_live_;
@@ -277,6 +295,9 @@ class Host final : public WorldHost {
       // whether it takes part in this one.
       uint64_t granted_links = UINT64_MAX, granted_latches = UINT64_MAX;
       bool involved = false;
+      // Killed by the schedule since the last grant: it takes the next one
+      // (and dies at it, as its plan says) though the world waits no more.
+      bool doomed = false;
     };
     uint64_t round = 0;
     std::vector<HostRound> hosts;

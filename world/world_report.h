@@ -49,7 +49,8 @@ struct WorldReport {
   uint64_t relayed = 0;          // link messages forwarded for robots whose direct writer was not matched yet
   uint64_t wrong_structures = 0, bonds_lost = 0, timeout_releases = 0, stale_firings = 0, halves = 0;
   uint64_t label_resets = 0;  // robots back to the initial label after losing a bond without a rule
-  std::vector<int> dead;         // robots whose liveliness was lost, in order
+  std::vector<int> dead;         // robots whose liveliness was lost, or killed, in order
+  std::vector<int> killed;       // of them, robots the schedule killed, in order
   std::vector<int> revived;      // robots given up for dead whose liveliness returned
   int restarts = 0;              // processes taken back as started again (swarm.restart "fresh")
   uint64_t released_on_death = 0;  // latches (contacts and bonds) released because a robot died

@@ -78,7 +78,9 @@ WorldReport Host::Finish(WorldEnd end) {
   r_.final_yield = table_.assemblies().yield();
   r_.max_yield = table_.alive_count() / c_.target->size();
   r_.target_yield = TargetYield();
-  r_.target_lowered = c_.target_yield == 0 && r_.target_yield < c_.modules / c_.target->size();
+  // Robots the schedule killed were meant to go: only losses lower the target.
+  const int planned = c_.modules - static_cast<int>(r_.killed.size());
+  r_.target_lowered = c_.target_yield == 0 && r_.target_yield < planned / c_.target->size();
   r_.contacts = table_.contacts();
   r_.links = table_.links();
   r_.unlinks = table_.unlinks();

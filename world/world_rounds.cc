@@ -102,6 +102,10 @@ void Host::Grant() {
   for (size_t h = 0; h < vt_.hosts.size(); ++h) {
     VirtualTime::HostRound& x = vt_.hosts[h];
     x.involved = vt_.links_to[h] != x.granted_links || vt_.latches_to[h] != x.granted_latches || x.next_ns <= sim_;
+    if (x.doomed) {  // it dies at this grant, as its plan says; no one waits for it
+      to[h / static_cast<size_t>(c_.mailbox_group)] = 1;
+      x.doomed = false;
+    }
     if (!x.involved) continue;
     if (Living(static_cast<int>(h))) {
       ++r_.rounds.processes;
@@ -203,6 +207,15 @@ int64_t Host::ProcessesNext() const {
 void Host::StepWorldEvent(std::vector<Touch>& touches) {
   const int64_t te = ToNs(env_->next_time());
   const int64_t td = deadlines_.empty() ? INT64_MAX : deadlines_.top().first;
+  const int64_t ti = NextIntervention();
+  // An intervention first at its time: what happens then happens to the
+  // swarm as it changed.
+  if (ti <= te && ti <= td) {
+    sim_ = ti;
+    Intervene();
+    Track();
+    return;
+  }
   sim_ = std::min(te, td);
   if (te <= td) {
     touches.clear();

@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
   c.observers = static_cast<int>(p.observers());
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
   c.late_hop_s = p.late_hop_s() > 0 ? p.late_hop_s() : run_defaults::kLateHopS;
+  c.interventions = plan->interventions;
+  c.restarted = args.restarted;
   auto security = PlannedSecurity(p, {SecureRole::kAgent, args.host});
   if (!security.ok()) {
     std::cerr << "flotilla-agent: " << security.status().message() << "\n";

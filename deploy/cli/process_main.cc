@@ -16,6 +16,11 @@ void AddProcessOptions(CLI::App& app, ProcessArgs& a, bool agent) {
       ->capture_default_str();
   app.add_option("--dds-config", a.dds_config, "Cyclone DDS configuration file (default: CYCLONEDDS_URI as set)");
   if (agent) app.add_option("--host", a.host, "Which block of robots this process hosts (0-based)")->capture_default_str();
+  if (agent) {
+    app.add_flag("--restarted", a.restarted,
+                 "Started again after its process died (swarm.restart \"fresh\"): a kill of the schedule already past "
+                 "is the one before");
+  }
   if (!agent) app.add_option("--world", a.world, "well-mixed or tank (default: the plan's)");
 }
 

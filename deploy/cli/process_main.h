@@ -13,6 +13,7 @@ struct ProcessArgs {
   std::string log_level = "info";
   std::string dds_config;  // a Cyclone DDS configuration file; empty: CYCLONEDDS_URI as set
   int host = 0;            // flotilla-agent: which block of robots
+  bool restarted = false;  // flotilla-agent: started again (swarm.restart "fresh")
   std::string world;       // flotilla-world: overrides the plan's world
 };
 

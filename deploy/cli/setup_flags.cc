@@ -44,6 +44,9 @@ void AddLinkFlags(CLI::App& cmd, SimOverrides& o, const std::string& scope) {
                       ")"));
   cmd.add_option("--protocol", o.protocol,
                  help("Plain (default) or locked (links wait for quiescent sub-assemblies: no stale-label firings)"));
+  cmd.add_option("--schedule", o.schedule_path,
+                 help("Interventions from this file (a Schedule textproto) instead of the scenario's: link changes "
+                      "and kills at simulated times (docs/interventions.md)"));
 }
 
 }  // namespace flotilla::deploy

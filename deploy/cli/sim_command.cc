@@ -262,6 +262,28 @@ CLI::App* AddSimCommand(CLI::App& app, SimArgs& a) {
   return cmd;
 }
 
+namespace {
+
+// In process, interventions change links at the agent level; killing a
+// robot's process is the process swarm's (flotilla run).
+Status CheckSimInterventions(const SimSetup& s) {
+  if (s.agent.interventions.empty()) return Status::Ok();
+  if (!s.agents) {
+    return Status::InvalidArgument(s.scenario_path + ": the scenario's interventions act on robots' links and "
+                                   "processes: the microscopic model has neither (--level agents, or flotilla run)");
+  }
+  for (const agent::Intervention& x : s.agent.interventions) {
+    if (x.kind == agent::Intervention::Kind::kKill) {
+      return Status::InvalidArgument(s.scenario_path + ": an intervention kills robots' processes (" + x.Describe() +
+                                     "): that is the process swarm's (flotilla run); in process only link changes "
+                                     "apply");
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
   auto fail = [&](const Status& s) {
     err << "flotilla sim: " << s.message() << "\n";
@@ -275,6 +297,7 @@ int RunSim(const SimArgs& a, std::ostream& out, std::ostream& err) {
     return fail(Status::InvalidArgument(std::string(!a.sweep.empty() ? "--sweep" : !a.history_path.empty() ? "--history" : "--record") +
                                         " needs the agent level (--level agents)"));
   }
+  if (Status st = CheckSimInterventions(s); !st.ok()) return fail(st);
   InterruptWatcher interrupt;
   if (!a.sweep.empty()) return RunSweep(a, s, interrupt, out, err);
 

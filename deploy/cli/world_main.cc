@@ -16,6 +16,7 @@
 #include "deploy/launch/interrupt.h"
 #include "deploy/cli/process_main.h"
 #include "deploy/io/run_plan.h"
+#include "deploy/io/schedule_io.h"
 #include "deploy/launch/run_security.h"
 #include "deploy/report/swarm_json.h"
 #include "deploy/io/tank_io.h"
@@ -52,6 +53,14 @@ StatusOr<world::WorldConfig> ConfigOf(const LoadedPlan& plan) {
   c.observers = static_cast<int>(p.observers());
   c.virtual_time = p.virtual_time();
   c.restart = p.restart();
+  c.interventions = plan.interventions;
+  for (size_t i = 0; i < plan.interventions.size(); ++i) {
+    pb::AppliedIntervention a;  // its time is the sample's
+    a.set_index(static_cast<uint32_t>(i));
+    *a.mutable_intervention() = InterventionToProto(plan.interventions[i]);
+    a.set_description(plan.interventions[i].Describe());
+    c.intervention_wire.push_back(a.SerializeAsString());
+  }
   // Observers that join without the run folder learn the run from this.
   p.SerializeToString(&c.run_info);
   // Run controls are signed with the key the launcher left in the run folder.

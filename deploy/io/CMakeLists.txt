@@ -11,6 +11,7 @@ add_library(flotilla_io STATIC
   ruleset_io.cc
   run_plan.cc
   scenario_io.cc
+  schedule_io.cc
   tank_io.cc
   target_io.cc
   textproto.cc

@@ -1,6 +1,7 @@
 #include "deploy/io/history_io.h"
 
 #include "deploy/io/atomic_file.h"
+#include "deploy/io/schedule_io.h"
 #include "deploy/io/textproto.h"
 
 namespace flotilla::deploy {
@@ -59,6 +60,13 @@ Status WriteHistoryFile(const std::string& path, const pb::Ruleset& ruleset, con
       pb::LabelReset* m = rh->add_reset();
       m->set_t(x.t);
       m->set_robot(static_cast<uint32_t>(x.robot));
+    }
+    for (const world::AppliedIntervention& x : r.history.interventions) {
+      pb::AppliedIntervention* m = rh->add_intervention();
+      m->set_t(x.t);
+      m->set_index(static_cast<uint32_t>(x.index));
+      *m->mutable_intervention() = InterventionToProto(x.what);
+      m->set_description(x.what.Describe());
     }
   }
   std::string bytes;
@@ -121,6 +129,12 @@ StatusOr<LoadedHistory> ParseHistoryFile(const std::string& path, const std::str
     }
     for (const pb::LabelReset& x : rh.reset()) r.history.resets.push_back({x.t(), static_cast<int>(x.robot())});
     for (const pb::LabelReset& x : rh.death()) r.history.deaths.push_back({x.t(), static_cast<int>(x.robot())});
+    for (const pb::AppliedIntervention& m : rh.intervention()) {
+      const std::string where = path + ": run " + std::to_string(rh.run()) + ", intervention " + std::to_string(m.index());
+      auto x = InterventionFromProto(m.intervention(), where, r.history.modules, {}, ScheduleForm::kResolved);
+      if (!x.ok()) return x.status();
+      r.history.interventions.push_back({m.t(), static_cast<int>(m.index()), std::move(x).value()});
+    }
     out.runs.push_back(std::move(r));
   }
   return out;

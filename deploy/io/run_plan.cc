@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "agent/rng.h"
+#include "deploy/io/schedule_io.h"
 #include "deploy/io/textproto.h"
 #include "idl/bus.h"
 #include "synth/synthesis.h"
@@ -14,43 +15,6 @@ uint32_t NewRunId() {
   while (id == 0) id = SystemRandom32();
   return id;
 }
-
-namespace {
-
-pb::DelayModel DelayToProto(const agent::DelaySpec& d) {
-  pb::DelayModel m;
-  switch (d.kind) {
-    case agent::DelaySpec::Kind::kConstant: m.set_kind(pb::DelayModel::CONSTANT); break;
-    case agent::DelaySpec::Kind::kUniform: m.set_kind(pb::DelayModel::UNIFORM); break;
-    case agent::DelaySpec::Kind::kNormal: m.set_kind(pb::DelayModel::NORMAL); break;
-    case agent::DelaySpec::Kind::kExponential: m.set_kind(pb::DelayModel::EXPONENTIAL); break;
-    case agent::DelaySpec::Kind::kSamples: m.set_kind(pb::DelayModel::SAMPLES); break;
-  }
-  m.set_a(d.a);
-  m.set_b(d.b);
-  for (double v : d.samples) m.add_samples(v);
-  return m;
-}
-
-// The plan's delay, checked as a delay the scenario gave would be.
-StatusOr<agent::DelaySpec> DelayFromProto(const pb::DelayModel& m) {
-  agent::DelaySpec d;
-  switch (m.kind()) {
-    case pb::DelayModel::CONSTANT: d.kind = agent::DelaySpec::Kind::kConstant; break;
-    case pb::DelayModel::UNIFORM: d.kind = agent::DelaySpec::Kind::kUniform; break;
-    case pb::DelayModel::NORMAL: d.kind = agent::DelaySpec::Kind::kNormal; break;
-    case pb::DelayModel::EXPONENTIAL: d.kind = agent::DelaySpec::Kind::kExponential; break;
-    case pb::DelayModel::SAMPLES: d.kind = agent::DelaySpec::Kind::kSamples; break;
-    default: return Status::InvalidArgument("kind " + std::to_string(m.kind()) + " is not a kind of delay");
-  }
-  d.a = m.a();
-  d.b = m.b();
-  d.samples.assign(m.samples().begin(), m.samples().end());
-  if (Status st = agent::CheckDelay(d); !st.ok()) return st;
-  return d;
-}
-
-}  // namespace
 
 pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, const std::string& run_dir) {
   pb::RunPlan p;
@@ -88,6 +52,7 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
   p.set_restart(s.swarm.restart);
   p.set_name(s.name);
   if (s.tank) *p.mutable_tank() = s.tank_config.resolved;
+  for (const agent::Intervention& x : s.agent.interventions) *p.add_intervention() = InterventionToProto(x);
   return p;
 }
 
@@ -172,6 +137,10 @@ StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map
   plan.controller.unlink_rate_hz = p.unlink_rate_hz();
   plan.controller.locked = p.locked();
   plan.controller.contact_timeout_s = p.latch_timeout_s() > 0 ? p.latch_timeout_s() : 30;
+  auto schedule = InterventionsFromProto(p.intervention(), map, static_cast<int>(p.modules()), plan.link,
+                                         ScheduleForm::kResolved);
+  if (!schedule.ok()) return schedule.status();
+  plan.interventions = std::move(schedule).value();
   return plan;
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "agent/controller.h"
+#include "agent/intervention.h"
 #include "agent/link_model.h"
 #include "deploy/io/ruleset_io.h"
 #include "deploy/io/scenario_io.h"
@@ -30,6 +31,7 @@ struct LoadedPlan {
   RulesetFile ruleset;  // with the target
   agent::ControllerOptions controller;
   agent::LinkOptions link;
+  std::vector<agent::Intervention> interventions;  // the schedule, in time order
   int hosts() const {
     const int k = static_cast<int>(proto.robots_per_process());
     return (static_cast<int>(proto.modules()) + k - 1) / k;

@@ -6,6 +6,7 @@
 
 #include "deploy/io/ruleset_check.h"
 #include "deploy/io/ruleset_io.h"
+#include "deploy/io/schedule_io.h"
 #include "deploy/io/target_io.h"
 #include "deploy/io/textproto.h"
 #include "synth/synthesis.h"
@@ -270,6 +271,34 @@ class SetupLoader {
     return Status::Ok();
   }
 
+  // The interventions: the scenario's, or a schedule file's; some of their
+  // times set by the command line (a sweep).
+  Status Interventions(SimSetup& setup) const {
+    pb::Schedule written;
+    std::optional<Parsed<pb::Schedule>> file;
+    if (!ov_.schedule_path.empty()) {
+      auto f = LoadTextproto<pb::Schedule>(ov_.schedule_path);
+      if (!f.ok()) return f.status();
+      file = std::move(f).value();
+      written = file->message;
+    } else {
+      *written.mutable_intervention() = sc_.intervention();
+    }
+    for (const auto& [index, at_s] : ov_.intervention_at_s) {
+      if (index < 0 || index >= written.intervention_size()) {
+        return Bad("intervention." + std::to_string(index) + ".at_s",
+                   "the schedule has " + std::to_string(written.intervention_size()) + " interventions (0-based)");
+      }
+      written.mutable_intervention(index)->set_at_s(at_s);
+    }
+    const SourceMap map = file ? file->map() : map_;
+    auto list = InterventionsFromProto(written.intervention(), map, setup.agent.modules, setup.agent.link,
+                                       ScheduleForm::kWritten);
+    if (!list.ok()) return list.status();
+    setup.agent.interventions = std::move(list).value();
+    return Status::Ok();
+  }
+
   // The world the agents meet in.
   Status World(SimSetup& setup) const {
     world::AgentOptions& ag = setup.agent;
@@ -430,6 +459,7 @@ StatusOr<SimSetup> LoadSimSetup(const std::string& scenario_path, const SimOverr
   if (Status st = load.Rulesets(setup); !st.ok()) return st;
   if (Status st = load.Ensemble(setup); !st.ok()) return st;
   if (Status st = load.Agents(setup); !st.ok()) return st;
+  if (Status st = load.Interventions(setup); !st.ok()) return st;
   if (Status st = load.World(setup); !st.ok()) return st;
   if (Status st = load.Swarm(setup); !st.ok()) return st;
   return setup;

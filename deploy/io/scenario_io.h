@@ -3,6 +3,7 @@
 // and ensemble options. Every bad value is reported with its position.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -93,6 +94,11 @@ struct SimOverrides {
   std::optional<bool> secure;            // DDS Security
   std::optional<bool> virtual_time;      // --virtual-time
   std::optional<std::string> restart;    // --restart never|fresh
+  // Interventions: a schedule file instead of the scenario's, and the
+  // times of some of them (by their place as written: a sweep's
+  // intervention.N.at_s).
+  std::string schedule_path;
+  std::map<int, double> intervention_at_s;
 };
 
 // Loads `scenario_path` (may be empty: flags only) and applies `overrides`.

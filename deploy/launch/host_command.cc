@@ -122,13 +122,15 @@ StatusOr<fs::path> MakeFolder(const HostArgs& a, pb::HostLaunch& launch) {
 }
 
 // Agent process `h` ("agent-H"), its log appended to (a restart's follows).
-Status StartAgent(const pb::HostLaunch& launch, const fs::path& dir, int h, ProcessGroup& group, Reply& reply) {
+Status StartAgent(const pb::HostLaunch& launch, const fs::path& dir, int h, ProcessGroup& group, Reply& reply,
+                  bool restarted = false) {
   const fs::path agent = ProgramDir() / "flotilla-agent";
   const std::string name = "agent-" + std::to_string(h);
-  const std::vector<std::string> argv = {agent.string(), "--plan", (dir / "plan.textproto").string(),
-                                         "--host", std::to_string(h), "--log-level",
-                                         launch.log_level().empty() ? "info" : launch.log_level(),
-                                         "--dds-config", (dir / "dds-agent.xml").string()};
+  std::vector<std::string> argv = {agent.string(), "--plan", (dir / "plan.textproto").string(),
+                                   "--host", std::to_string(h), "--log-level",
+                                   launch.log_level().empty() ? "info" : launch.log_level(),
+                                   "--dds-config", (dir / "dds-agent.xml").string()};
+  if (restarted) argv.push_back("--restarted");
   auto r = group.Spawn(name, argv, (dir / (name + ".log")).string());
   if (!r.ok()) return r.status();
   reply.Say(StartedLine(name, group.children()[*r].pid));
@@ -244,7 +246,7 @@ void Supervise(const pb::HostLaunch& launch, const fs::path& dir, int in_fd, Pro
       if (restarts.Ended(name, now)) spdlog::warn("{} ended early: started again in {:.0f} s", name, restarts.wait_s());
     }
     for (const std::string& name : restarts.Due(now)) {
-      if (Status st = StartAgent(launch, dir, std::stoi(name.substr(6)), group, reply); !st.ok()) {
+      if (Status st = StartAgent(launch, dir, std::stoi(name.substr(6)), group, reply, /*restarted=*/true); !st.ok()) {
         spdlog::error("{}", st.message());
       }
     }

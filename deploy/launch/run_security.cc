@@ -171,7 +171,7 @@ std::vector<Access> AccessOf(const SecureProcess& p, int mailbox_group) {
   const std::string world = bus::kWorldPartition, hosts = "h*";
   switch (p.role) {
     case SecureRole::kWorld:
-      return {{true, {Topic::kClock, Topic::kRunInfo, Topic::kWorldStatus, Topic::kPose, Topic::kRoster}, {}},
+      return {{true, {Topic::kClock, Topic::kRunInfo, Topic::kWorldStatus, Topic::kPose, Topic::kRoster, Topic::kIntervention}, {}},
               {true, {Topic::kRuleEvent}, {world}},
               {true, {Topic::kLatchState, Topic::kLink, Topic::kTimeGrant}, {hosts}},
               {false, {Topic::kRobotStatus, Topic::kRunControl, Topic::kRunInfo}, {}},
@@ -187,7 +187,8 @@ std::vector<Access> AccessOf(const SecureProcess& p, int mailbox_group) {
     case SecureRole::kMonitor:
       return {{true, {Topic::kRunControl}, {}},
               {false,
-               {Topic::kRobotStatus, Topic::kPose, Topic::kWorldStatus, Topic::kClock, Topic::kRunInfo, Topic::kRoster},
+               {Topic::kRobotStatus, Topic::kPose, Topic::kWorldStatus, Topic::kClock, Topic::kRunInfo, Topic::kRoster,
+                Topic::kIntervention},
                {}},
               {false, {Topic::kRuleEvent}, {world}},
               {false, {Topic::kLatchState, Topic::kLink}, {hosts}}};

@@ -16,6 +16,7 @@
 #include <thread>
 #include <tuple>
 
+#include "agent/intervention.h"
 #include "deploy/io/atomic_file.h"
 #include "deploy/launch/dds_config.h"
 #include "deploy/launch/domain_lease.h"
@@ -93,6 +94,23 @@ class Watcher {
   double Wall() const { return std::chrono::duration<double>(Clock::now() - started_).count(); }
   bool WorldEnded() const { return l_.world.Of(group_, l_.remotes).exited; }
 
+  // An agent the run's schedule kills dies by SIGKILL, by its own hand, at
+  // the kill's time: as planned, not early.
+  bool KilledBySchedule(const std::string& name, int signal) const {
+    if (signal != SIGKILL || name.rfind("agent-", 0) != 0) return false;
+    const int modules = static_cast<int>(l_.plan.modules());
+    const int per = static_cast<int>(std::max<uint32_t>(1, l_.plan.robots_per_process()));
+    const int h = std::atoi(name.c_str() + 6);
+    for (const pb::Intervention& x : l_.plan.intervention()) {
+      if (!x.kill()) continue;
+      auto robots = agent::RobotSet::Parse(x.robots(), modules);
+      for (int r = h * per; robots.ok() && r < std::min(modules, (h + 1) * per); ++r) {
+        if (robots->Has(static_cast<uint32_t>(r))) return true;
+      }
+    }
+    return false;
+  }
+
   void Early(const std::string& name) {
     w_.early.push_back(name);
     if (!clock_ran_ && !first_early_) first_early_ = {name, Clock::now()};
@@ -124,13 +142,18 @@ class Watcher {
       // An agent ends by itself only when the world's clock stops (exit 0).
       const bool world = !l_.world.remote() && i == l_.world.child();
       if (world || WorldEnded() || (c.signal == 0 && c.exit_code == kExitDone)) continue;
-      spdlog::warn("{} ended early ({})", c.name, EndText(c.signal, c.exit_code));
+      const bool planned = KilledBySchedule(c.name, c.signal);
+      if (planned) {
+        spdlog::info("{} killed, as the run's schedule says", c.name);
+      } else {
+        spdlog::warn("{} ended early ({})", c.name, EndText(c.signal, c.exit_code));
+      }
       // (Scheduled even before the observer has seen the clock run: a death
       // before the start fails the run first, a second after it.)
       if (l_.restarts.Ended(c.name, Clock::now())) {
         spdlog::warn("{} starts again in {:.0f} s, its robots fresh", c.name, l_.restarts.wait_s());
       }
-      Early(c.name);
+      if (!planned) Early(c.name);
     }
   }
 
@@ -139,7 +162,9 @@ class Watcher {
     bool started = false;
     for (const std::string& name : l_.restarts.Due(Clock::now())) {
       if (WorldEnded()) break;
-      auto r = group_.Spawn(name, l_.agent_argv.at(name), (l_.run_dir / (name + ".log")).string());
+      std::vector<std::string> argv = l_.agent_argv.at(name);
+      argv.push_back("--restarted");
+      auto r = group_.Spawn(name, argv, (l_.run_dir / (name + ".log")).string());
       if (!r.ok()) spdlog::error("{} cannot start again: {}", name, r.status().message());
       started = true;
     }
@@ -155,6 +180,10 @@ class Watcher {
       for (const HostEvent& e : r.Poll()) {
         if (r.IsRole(e.name)) continue;  // the world's end is the loop's; the monitor's is not a robot's
         if (WorldEnded() || (e.signal == 0 && e.exit_code == kExitDone)) continue;
+        if (KilledBySchedule(e.name, e.signal)) {
+          spdlog::info("{} on host {} killed, as the run's schedule says", e.name, r.name());
+          continue;
+        }
         spdlog::warn("{} on host {} ended early ({})", e.name, r.name(), EndText(e.signal, e.exit_code));
         Early(e.name);
       }

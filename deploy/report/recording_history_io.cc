@@ -22,7 +22,7 @@ StatusOr<LoadedHistory> LoadRecordingHistory(const monitor::McapReader& r, const
   auto loaded = CheckRunPlan(*plan, SourceMap(path + " (its run plan)", nullptr, nullptr));
   if (!loaded.ok()) return loaded.status();
   auto h = monitor::HistoryFromRecording(r, loaded->ruleset.ruleset, loaded->ruleset.target,
-                                         static_cast<int>(loaded->proto.modules()));
+                                         static_cast<int>(loaded->proto.modules()), loaded->interventions);
   if (!h.ok()) return h.status().WithPrefix(path);
   LoadedHistory out;
   out.ruleset = loaded->ruleset;

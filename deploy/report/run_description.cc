@@ -14,6 +14,7 @@ StatusOr<monitor::RunDescription> DescribeRun(const LoadedPlan& plan) {
   d.name = p.name();
   d.run_dir = p.run_dir();
   d.modules = static_cast<int>(p.modules());
+  d.interventions = p.intervention_size();
   d.robots_per_process = static_cast<int>(std::max<uint32_t>(1, p.robots_per_process()));
   d.ruleset = plan.ruleset.ruleset;
   d.target = plan.ruleset.target;

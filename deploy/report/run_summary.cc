@@ -66,7 +66,7 @@ nlohmann::json RecordingSummary(const RunFacts& f) {
                             : StatusOr<LoadedPlan>(plan.status());
     if (loaded.ok()) {
       auto h = monitor::HistoryFromRecording(**r, loaded->ruleset.ruleset, loaded->ruleset.target,
-                                             static_cast<int>(loaded->proto.modules()));
+                                             static_cast<int>(loaded->proto.modules()), loaded->interventions);
       if (h.ok() && WriteHistoryFile(history.string(), loaded->proto.ruleset(), {HistoryRun{0, *h}}).ok()) {
         j["history_from_recording"] = true;
       }
@@ -269,10 +269,16 @@ void ReportWorld(const nlohmann::json& wj, double wall, std::ostream& out) {
       << wj["faults"]["bonds_lost"] << ", label resets " << wj["faults"]["label_resets"] << ", timeout releases "
       << wj["faults"]["timeout_releases"] << ", stale firings " << wj["faults"]["stale_firings"] << "\n";
   if (wj.contains("virtual_time")) ReportRounds(wj["virtual_time"], wall, out);
+  for (const nlohmann::json& x : wj.value("interventions", nlohmann::json::array())) {
+    out << "  intervention at " << Secs(x.value("t", 0.0)) << ": " << x.value("what", std::string()) << "\n";
+  }
   // A robot given up for dead (perhaps more than once) is lost if it did
   // not come back as often; otherwise it is back.
   std::map<int, int> away;
   for (const nlohmann::json& r : wj["dead_robots"]) ++away[r.get<int>()];
+  const nlohmann::json killed = wj.value("killed_robots", nlohmann::json::array());
+  for (const nlohmann::json& r : killed) --away[r.get<int>()];
+  if (!killed.empty()) out << "  robots killed by the schedule: " << killed.dump() << "\n";
   std::set<int> returned;
   for (const nlohmann::json& r : wj["revived_robots"]) {
     --away[r.get<int>()];

@@ -44,11 +44,17 @@ nlohmann::json WorldReportJson(const world::WorldReport& r) {
   j["halves"] = r.halves;
   j["applications"] = r.history.applications.size();
   j["dead_robots"] = r.dead;
+  j["killed_robots"] = r.killed;
   j["released_on_death"] = r.released_on_death;
   j["events_redelivered"] = r.events_redelivered;
   j["revived_robots"] = r.revived;
   j["restarted_processes"] = r.restarts;
   j["undiscovered_robots"] = r.undiscovered;
+  nlohmann::json interventions = nlohmann::json::array();
+  for (const world::AppliedIntervention& x : r.history.interventions) {
+    interventions.push_back({{"t", x.t}, {"index", x.index}, {"what", x.what.Describe()}});
+  }
+  j["interventions"] = interventions;  // as they happened, in time order
   if (!r.conflict.empty()) j["conflict"] = r.conflict;
   if (r.rounds.rounds > 0) {
     const double n = static_cast<double>(r.rounds.rounds);

@@ -40,12 +40,27 @@ const SweepKey* KeyNamed(const std::string& name) {
   return nullptr;
 }
 
+// "intervention.N.at_s": the time of the schedule's intervention N (as
+// written, from 0); -1 for any other key.
+int InterventionIndex(const std::string& key) {
+  constexpr std::string_view kPrefix = "intervention.", kSuffix = ".at_s";
+  if (key.size() <= kPrefix.size() + kSuffix.size() || key.compare(0, kPrefix.size(), kPrefix) != 0 ||
+      key.compare(key.size() - kSuffix.size(), kSuffix.size(), kSuffix) != 0) {
+    return -1;
+  }
+  const char* first = key.data() + kPrefix.size();
+  const char* last = key.data() + key.size() - kSuffix.size();
+  int n = -1;
+  const auto [end, ec] = std::from_chars(first, last, n);
+  return ec == std::errc() && end == last && n < 1'000'000 ? n : -1;
+}
+
 }  // namespace
 
 std::string SweepKeys() {
   std::string out;
   for (const SweepKey& k : kKeys) out += std::string(out.empty() ? "" : ", ") + k.name;
-  return out;
+  return out + ", intervention.N.at_s";
 }
 
 StatusOr<Sweep> ParseSweep(const std::string& text) {
@@ -55,7 +70,7 @@ StatusOr<Sweep> ParseSweep(const std::string& text) {
   };
   if (eq == std::string::npos) return bad("expected KEY=V1,V2,...");
   Sweep sw{text.substr(0, eq), {}};
-  if (!KeyNamed(sw.key)) return bad("unknown key \"" + sw.key + "\" (" + SweepKeys() + ")");
+  if (!KeyNamed(sw.key) && InterventionIndex(sw.key) < 0) return bad("unknown key \"" + sw.key + "\" (" + SweepKeys() + ")");
   std::stringstream ss(text.substr(eq + 1));
   for (std::string v; std::getline(ss, v, ',');) {
     try {
@@ -72,6 +87,10 @@ StatusOr<Sweep> ParseSweep(const std::string& text) {
 }
 
 Status ApplySweep(const Sweep& sw, double v, SimOverrides& o) {
+  if (const int n = InterventionIndex(sw.key); n >= 0) {
+    o.intervention_at_s[n] = v;  // checked against the schedule as the scenario loads
+    return Status::Ok();
+  }
   const SweepKey* k = KeyNamed(sw.key);
   if (!k) return Status::InvalidArgument("--sweep: unknown key \"" + sw.key + "\" (" + SweepKeys() + ")");
   if (k->probability && v > 1) return Status::InvalidArgument("--sweep: a probability must lie in [0, 1]");

@@ -1,7 +1,8 @@
 // `--sweep KEY=V1,V2,...`: one agent-level parameter and the values a study
 // runs it at, for `flotilla sim` (in process) and `flotilla run` (swarms of
 // processes) alike. Keys: link.delay (a constant, seconds), link.loss,
-// link.duplication, link.reordering, link.rate, encounter_rate.
+// link.duplication, link.reordering, link.rate, encounter_rate, and
+// intervention.N.at_s (the time of the schedule's intervention N).
 #pragma once
 
 #include <string>

@@ -140,7 +140,8 @@ function header() {
 
 function side() {
   const s = app.state;
-  drawYield($('yield-plot'), s.yield, s.run?.t ?? 0, s.run?.max_yield ?? 0);
+  const marks = s.faults.filter((f) => f.kind === 'intervention').map((f) => f.t);
+  drawYield($('yield-plot'), s.yield, s.run?.t ?? 0, s.run?.max_yield ?? 0, marks);
   const which = $('prop-clock').value === 'wall' ? 'propagation_wall' : 'propagation_sim';
   const h = s.tables?.[which];
   drawHistogram($('prop-plot'), h);

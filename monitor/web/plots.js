@@ -22,7 +22,8 @@ export function seconds(s) {
   return `${(s * 1e6).toFixed(0)} µs`;
 }
 
-export function drawYield(canvas, points, now, max) {
+// marks: simulated times drawn as thin vertical lines (the interventions).
+export function drawYield(canvas, points, now, max, marks = []) {
   const { ctx, w, h } = fit(canvas);
   const L = 28, B = 16, T = 6, R = 6;
   ctx.clearRect(0, 0, w, h);
@@ -38,6 +39,11 @@ export function drawYield(canvas, points, now, max) {
   if (max > 0) {
     ctx.setLineDash([4, 3]); ctx.strokeStyle = '#f0b429';
     ctx.beginPath(); ctx.moveTo(L, Y(max)); ctx.lineTo(w - R, Y(max)); ctx.stroke(); ctx.setLineDash([]);
+  }
+  ctx.strokeStyle = '#b48ead'; ctx.lineWidth = 1;
+  for (const t of marks) {
+    if (t < t0 || t > t1) continue;
+    ctx.beginPath(); ctx.moveTo(X(t), T); ctx.lineTo(X(t), h - B); ctx.stroke();
   }
   ctx.strokeStyle = '#57ab5a'; ctx.lineWidth = 1.5;
   ctx.beginPath();

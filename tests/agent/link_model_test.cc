@@ -66,12 +66,12 @@ TEST(LinkDirectionTest, LossDuplicationAndReordering) {
   o.loss = 0.2;
   o.duplication = 0.2;
   o.reordering = 0.2;
-  LinkDirection link(&o);
+  LinkDirection link;
   Rng rng(5);
   int lost = 0, doubled = 0, late = 0;
   const int n = 100000;
   for (int i = 0; i < n; ++i) {
-    const auto t = link.Send(i, rng);
+    const auto t = link.Send(i, o, rng);
     lost += t.empty();
     doubled += t.size() == 2;
     for (double a : t) late += a > i + 0.15;
@@ -84,12 +84,12 @@ TEST(LinkDirectionTest, LossDuplicationAndReordering) {
 TEST(LinkDirectionTest, RateLimitQueues) {
   LinkOptions o;
   o.rate_hz = 10;  // one message per 0.1 s
-  LinkDirection link(&o);
+  LinkDirection link;
   Rng rng(1);
   std::vector<double> arrivals;
-  for (int i = 0; i < 5; ++i) arrivals.push_back(link.Send(0.0, rng).at(0));
+  for (int i = 0; i < 5; ++i) arrivals.push_back(link.Send(0.0, o, rng).at(0));
   for (int i = 0; i < 5; ++i) EXPECT_NEAR(arrivals[i], 0.1 * i, 1e-12);
-  EXPECT_DOUBLE_EQ(link.Send(10.0, rng).at(0), 10.0);  // the queue drained meanwhile
+  EXPECT_DOUBLE_EQ(link.Send(10.0, o, rng).at(0), 10.0);  // the queue drained meanwhile
 }
 
 }  // namespace

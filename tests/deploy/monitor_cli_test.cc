@@ -149,16 +149,16 @@ TEST(DdsConfigTest, HostConfigurationsBindTheirAddressAndPeerTheHubs) {
   // The loopback default is what a one-host run has always written.
   EXPECT_NE(HubConfig(HubRole::kWorld, 7).find("<NetworkInterface name=\"lo\"/>"), std::string::npos);
   const flotilla::deploy::HubNetwork loopback{"127.0.0.1", "127.0.0.1", "127.0.0.1"};
-  for (const std::string& cfg : {HubConfig(HubRole::kWorld, 22, 1, loopback), HubConfig(HubRole::kAgent, 22, 1, loopback)}) {
+  for (const std::string& cfg : {HubConfig(HubRole::kWorld, 1, 1, loopback), HubConfig(HubRole::kAgent, 1, 1, loopback)}) {
     const std::string path = Write("host.xml", cfg);
     setenv("CYCLONEDDS_URI", ("file://" + path).c_str(), 1);
-    auto pp = flotilla::bus::Participant::Create(22);
+    auto pp = flotilla::bus::Participant::Create(1);
     EXPECT_TRUE(pp.ok()) << pp.status().message() << "\n" << cfg;
   }
   // Cyclone reads the address: one no interface here has is refused.
-  const std::string elsewhere = Write("elsewhere.xml", HubConfig(HubRole::kWorld, 22, 1, {"192.0.2.77"}));
+  const std::string elsewhere = Write("elsewhere.xml", HubConfig(HubRole::kWorld, 1, 1, {"192.0.2.77"}));
   setenv("CYCLONEDDS_URI", ("file://" + elsewhere).c_str(), 1);
-  EXPECT_FALSE(flotilla::bus::Participant::Create(22).ok());
+  EXPECT_FALSE(flotilla::bus::Participant::Create(1).ok());
   unsetenv("CYCLONEDDS_URI");  // not left to the tests after this one in the same binary
 }
 

@@ -162,3 +162,51 @@ test('a recording replays with a timeline: seek, step, play', { timeout: 300000 
   assert.ok(statSync(cut).size > 0);
   rmSync(dir, { recursive: true, force: true });
 });
+
+// A run's interventions on its replay's page: listed with the faults as
+// they come, marked on the yield plot, and the jump to the next fault
+// stops at each (a virtual-time run of 8 processes with a delay step and a
+// kill; its swarm on domain 26 too, after the test above).
+test('a run\'s interventions are on its replay: listed, and next stops at each', { timeout: 300000 }, async () => {
+  const dir = mkdtempSync('/tmp/flotilla-e2e-interventions-');
+  const schedule = join(dir, 'schedule.textproto');
+  writeFileSync(schedule, 'intervention { at_s: 100 robots: "0-3" link { delay: "const:3" } }\n' +
+    'intervention { at_s: 150 robots: "5" kill: true }\n');
+  const ctx = await browser();
+  let replay;
+  try {
+    const run = start(['run', join(here, '../swarm/chain4_8.textproto'), '--out', join(dir, 'run'), '--domain', '26',
+      '--virtual-time', '--link-delay', 'const:0.5', '--retry', '5', '--latch-timeout', '300', '--schedule', schedule]);
+    const code = await run.ended;
+    assert.equal(code, 0, `the run ends (exit ${code}):\n${run.output}`);
+    replay = start(['replay', join(dir, 'run', 'recording.mcap'), '--listen', '127.0.0.1:0', '--paused']);
+    const page = await ctx.newPage();
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(e.message));
+    await page.goto(await until('the replay URL', () => urlIn(replay)));
+    await until('the replay at its start', async () => (await state(page)).robots === 8);
+    const listed = () => page.evaluate(() =>
+      Array.from(document.querySelectorAll('#faults li[data-kind="intervention"]')).map((li) => li.textContent));
+    assert.deepEqual(await listed(), [], 'nothing yet at 0 s');
+    await page.waitForSelector('#replay-fault', { state: 'visible', timeout: 5000 });
+    for (const [t, text] of [[100, 'link of robots 0-3: delay const:3'], [150, 'kill robots 5']]) {
+      await page.click('#replay-fault');
+      const s = await until(`the jump to ${t} s`, async () => {
+        const v = await state(page);
+        return v.replay && Math.abs(v.replay.t - t) < 1 ? v : null;
+      });
+      assert.equal(s.replay.playing, false);
+      const l = await until(`${text}, listed`, async () => {
+        const now = await listed();
+        return now.some((x) => x.includes(text)) ? now : null;
+      });
+      assert.ok(l.some((x) => x.startsWith(`t ${t}`)), `listed at its time: ${l}`);
+    }
+    assert.deepEqual(errors, []);
+    await page.screenshot({ path: join(out, 'replay-interventions.png') });
+  } finally {
+    await ctx.close();
+    if (replay) { replay.kill('SIGTERM'); await replay.ended; }
+  }
+  rmSync(dir, { recursive: true, force: true });
+});

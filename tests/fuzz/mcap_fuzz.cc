@@ -26,7 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto loaded = deploy::CheckRunPlan(*plan, deploy::SourceMap("fuzz.mcap (its run plan)", nullptr, nullptr));
   if (!loaded.ok()) return 0;
   auto h = monitor::HistoryFromRecording(reader, loaded->ruleset.ruleset, loaded->ruleset.target,
-                                         static_cast<int>(loaded->proto.modules()));
+                                         static_cast<int>(loaded->proto.modules()), loaded->interventions);
   if (h.ok()) world::CheckHistory(*h, loaded->ruleset.ruleset, 10.0);
   return 0;
 }

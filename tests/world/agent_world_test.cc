@@ -151,5 +151,36 @@ TEST(KsTest, DistinguishesAndAgrees) {
   EXPECT_NEAR(KolmogorovSmirnov(a, c).d, 0.4, 1e-12);
 }
 
+// The schedule's link changes in process: robots 0-5 lose every message
+// from the start, so none of them applies a rule while the others build;
+// their link restored at 3,000 s, they assemble too.
+TEST(AgentWorldTest, AScheduledLinkChangeActsOnTheRobotsItNamesFromItsTime) {
+  const synth::Target t = synth::testing::Named("chain4");
+  const synth::Ruleset rs = Rgs(t);
+  AgentOptions a;
+  a.modules = 12;
+  a.steps = 20000;
+  a.record_history = true;
+  agent::Intervention cut;
+  cut.kind = agent::Intervention::Kind::kLink;
+  cut.robots = *agent::RobotSet::Parse("0-5", a.modules);
+  cut.link.loss = 1;
+  agent::Intervention back = cut;
+  back.at_s = 3000;
+  back.kind = agent::Intervention::Kind::kRestoreLink;
+  a.interventions = {back, cut};
+  const AgentRunResult r = RunAgents(rs, t, a, 3, 0);
+  int cut_named = 0, cut_others = 0, after = 0;
+  for (const Application& x : r.history.applications) {
+    const bool named = x.robot_c <= 5 || (x.robot_p >= 0 && x.robot_p <= 5);
+    if (x.t_c < 3000) (named ? cut_named : cut_others) += 1;
+    else if (named) ++after;
+  }
+  EXPECT_EQ(cut_named, 0) << "a rule of a robot whose every message is lost";
+  EXPECT_GT(cut_others, 0) << "the robots not named go on";
+  EXPECT_GT(after, 0) << "restored, the named robots apply rules again";
+  EXPECT_TRUE(CheckHistory(r.history, rs, 400.0).ok());
+}
+
 }  // namespace
 }  // namespace flotilla::world
