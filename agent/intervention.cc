@@ -117,6 +117,12 @@ LinkSchedule::LinkSchedule(const LinkOptions& base, const std::vector<Interventi
   SortSchedule(changes_);
 }
 
+void LinkSchedule::Add(const Intervention& x) {
+  if (x.kind == Intervention::Kind::kKill) return;
+  changes_.push_back(x);
+  SortSchedule(changes_);  // stable: one later at the same time stays later
+}
+
 const LinkOptions& LinkSchedule::At(double t, uint32_t from, uint32_t to) const {
   // Schedules are short (a handful of changes): the latest that applies,
   // looked for from the end.

@@ -54,6 +54,9 @@ class LinkSchedule {
   LinkSchedule(const LinkOptions& base, const std::vector<Intervention>& schedule);
   const LinkOptions& At(double t, uint32_t from, uint32_t to) const;
   const LinkOptions& base() const { return base_; }
+  // One more change, at or after every one it has (a live intervention: its
+  // time is when the world carried it out); a kill is no change.
+  void Add(const Intervention& x);
 
  private:
   LinkOptions base_;

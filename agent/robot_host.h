@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -60,6 +61,10 @@ struct HostConfig {
   // Started again (swarm.restart "fresh"): a kill already past when its
   // clock runs is the one that killed it before, not its own.
   bool restarted = false;
+  // Reads a live intervention as the world wrote it on flotilla_intervention
+  // (an AppliedIntervention: the wire format is the adapter's caller's, so
+  // that this library needs no Protobuf); the world's own are checked too.
+  std::function<StatusOr<Intervention>(const uint8_t* data, size_t size)> parse_intervention;
 };
 
 class RobotHost {

@@ -19,7 +19,8 @@ Status Host::Init() {
                         Want{&status_w_, bus::Topic::kRobotStatus, true, &none},
                         Want{&request_w_, bus::Topic::kLatchRequest, true, &world},
                         Want{&event_w_, bus::Topic::kRuleEvent, true, &world},
-                        Want{&relay_w_, bus::Topic::kLink, true, &world}}) {
+                        Want{&relay_w_, bus::Topic::kLink, true, &world},
+                        Want{&intervention_r_, bus::Topic::kIntervention, false, &none}}) {
     auto e = w.writer ? pp_.Writer(w.t, *w.parts) : pp_.Reader(w.t, *w.parts);
     if (!e.ok()) return e.status();
     *w.e = std::move(e).value();
@@ -28,10 +29,19 @@ Status Host::Init() {
   latch_s_ = bus::Senders(latch_r_.get());
   link_s_ = bus::Senders(link_r_.get());
   roster_s_ = bus::Senders(roster_r_.get());
+  intervention_s_ = bus::Senders(intervention_r_.get());
   ws_ = bus::Entity(dds_create_waitset(pp_.get()));
   const dds_entity_t rc = dds_create_readcondition(clock_r_.get(), DDS_ANY_STATE);
   if (rc < 0 || dds_waitset_attach(ws_.get(), rc, 0) != DDS_RETCODE_OK) {
     return Status::Unavailable("cannot wait on the bus");
+  }
+  // Real time: a live intervention wakes this thread (in virtual time a
+  // round takes them, on its own waitset).
+  if (!c_.virtual_time) {
+    const dds_entity_t ic = dds_create_readcondition(intervention_r_.get(), DDS_ANY_STATE);
+    if (ic < 0 || dds_waitset_attach(ws_.get(), ic, 0) != DDS_RETCODE_OK) {
+      return Status::Unavailable("cannot wait on the bus");
+    }
   }
   wake_ = bus::Entity(dds_create_guardcondition(pp_.get()));
   if (!wake_ || dds_waitset_attach(ws_.get(), wake_.get(), 0) != DDS_RETCODE_OK) {
@@ -54,7 +64,8 @@ Status Host::Init() {
       const bus::Entity* reader;
       const bus::Entity* waitset;
     };
-    for (const Wait& on : {Wait{&grant_r_, &ws_}, Wait{&link_r_, &round_ws_}, Wait{&latch_r_, &round_ws_}}) {
+    for (const Wait& on : {Wait{&grant_r_, &ws_}, Wait{&link_r_, &round_ws_}, Wait{&latch_r_, &round_ws_},
+                           Wait{&intervention_r_, &round_ws_}}) {
       const dds_entity_t cond = dds_create_readcondition(on.reader->get(), DDS_ANY_STATE);
       if (cond < 0 || dds_waitset_attach(on.waitset->get(), cond, 0) != DDS_RETCODE_OK) {
         return Status::Unavailable("cannot wait on the bus");
@@ -85,6 +96,7 @@ HostEnd Host::Run(const std::atomic<bool>& stop) {
       break;
     }
     TakeRoster();
+    if (!c_.virtual_time) TakeInterventions();
     if (!c_.virtual_time && running_ && Now() >= kill_ns_) Die(Now());
     if (c_.virtual_time) {
       if (!TakeGrants()) {

@@ -16,6 +16,7 @@
 #include <optional>
 #include <thread>
 #include <queue>
+#include <set>
 #include <unordered_map>
 #include "agent/sample_checks.h"
 #include "agent/sample_limits.h"
@@ -218,6 +219,13 @@ class Host final : public RobotHost {
   // Killed by the schedule at simulated time `now`: this process dies at
   // once, as a fault (SIGKILL: no goodbye on the bus).
   [[noreturn]] void Die(int64_t now);
+  // Live interventions from the world (after the plan's schedule): a link
+  // change from its time on; a kill of this process at once (virtual time:
+  // at the grant of its time).
+  void TakeInterventions();
+  // Virtual time: until `want` live interventions are in (a round needs
+  // every one the world wrote before its grant).
+  bool WaitForInterventions(uint32_t want, int64_t deadline);
 
   void OnLatchState(const flotilla_dds_LatchState& s);
 
@@ -284,7 +292,7 @@ class Host final : public RobotHost {
   bus::Participant pp_;
   int hosts_ = 0, first_ = 0, count_ = 0;
   std::vector<Robot> robots_;
-  bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, relay_w_, ws_, wake_;
+  bus::Entity clock_r_, latch_r_, link_r_, status_w_, request_w_, event_w_, relay_w_, ws_, wake_, intervention_r_;
   // The main thread and the link listener share this host's state under mu_.
   std::mutex mu_;
   std::atomic<std::thread::id> owner_{};
@@ -322,7 +330,7 @@ class Host final : public RobotHost {
   std::unordered_map<int, dds_guid_t> roster_;
   std::unordered_map<int, SeqWindow> seq_in_;
   bus::Entity roster_r_;
-  bus::Senders clock_s_, latch_s_, link_s_, roster_s_;
+  bus::Senders clock_s_, latch_s_, link_s_, roster_s_, intervention_s_;
   HostStats stats_;
   Rng sample_rng_{0x5A3B1E5, 0};
   // Virtual time: the round granted last and its time; what this process
@@ -335,6 +343,8 @@ class Host final : public RobotHost {
   int64_t vt_now_ = 0;
   LinkSchedule link_schedule_;
   int64_t kill_ns_ = INT64_MAX;  // the schedule kills this process then (simulated)
+  std::set<uint32_t> live_seen_;  // live interventions taken (by index)
+  uint32_t live_in_ = 0;
   std::vector<uint64_t> links_to_;
   uint64_t requests_out_ = 0, events_out_ = 0;
   int64_t round_sent_ns_ = INT64_MAX;

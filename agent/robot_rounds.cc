@@ -7,6 +7,7 @@ bool Host::TakeGrants() {
     uint64_t round;
     int64_t time_ns;
     uint64_t links, latches;
+    uint32_t interventions;
   };
   std::vector<Grant> got;
   bus::TakeLoaned<flotilla_dds_TimeGrant>(grant_r_.get(), [&](const flotilla_dds_TimeGrant& g,
@@ -25,12 +26,16 @@ bool Host::TakeGrants() {
       rejected_.Count("time grant", "an old round");
       return;
     }
-    got.push_back({g.round, g.time_ns, g.links_to._buffer[c_.host], g.latches_to._buffer[c_.host]});
+    got.push_back({g.round, g.time_ns, g.links_to._buffer[c_.host], g.latches_to._buffer[c_.host], g.interventions});
   });
   for (const Grant& g : got) {
     running_ = true;
-    // The schedule kills this process at this time: before it handles
-    // anything due then, as the world gave its robots up first.
+    // The live interventions before this round first: one may kill this
+    // process, or change a link the round sends over.
+    if (!WaitForInterventions(g.interventions, WallNs() + kRoundWaitNs)) return false;
+    // The schedule (or a live intervention) kills this process at this
+    // time: before it handles anything due then, as the world gave its
+    // robots up first.
     if (g.time_ns >= kill_ns_) Die(g.time_ns);
     // Nothing new to receive and nothing due by then: this process sits
     // the round out, as the world decides from the same grant.

@@ -71,7 +71,8 @@ enum ClockState : uint8_t { kWaiting = 0, kRunning = 1, kStopped = 2, kPaused = 
 // RunControl.command.
 // kObserverReady: a monitor started with the run hears every process's
 // writers (the world waits for it before starting the clock).
-enum Command : uint8_t { kStop = 1, kPause = 2, kResume = 3, kSetFactor = 4, kObserverReady = 5 };
+// kIntervene: the intervention it carries, now (docs/interventions.md).
+enum Command : uint8_t { kStop = 1, kPause = 2, kResume = 3, kSetFactor = 4, kObserverReady = 5, kIntervene = 6 };
 inline constexpr double kMaxRealTimeFactor = 1e6;  // a factor a run may be set to, at most
 
 // Owns one DDS entity (deleted with its children).

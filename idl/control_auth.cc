@@ -23,7 +23,7 @@ void PutLe(std::string& out, T v) {
 }
 
 std::array<uint8_t, 32> Mac(const ControlKey& key, const dds_guid_t& sender, const flotilla_dds_RunControl& c) {
-  std::string m = "flotilla run control 1";
+  std::string m = "flotilla run control 2";
   Put(m, sender.v, sizeof sender.v);
   PutLe(m, c.run_id);
   PutLe(m, c.command);
@@ -32,6 +32,8 @@ std::array<uint8_t, 32> Mac(const ControlKey& key, const dds_guid_t& sender, con
   std::memcpy(&factor_bits, &c.real_time_factor, sizeof factor_bits);
   PutLe(m, factor_bits);
   PutLe(m, c.seq);
+  PutLe(m, static_cast<uint64_t>(c.intervention._length));
+  if (c.intervention._buffer) Put(m, c.intervention._buffer, c.intervention._length);
   std::array<uint8_t, 32> out{};
   unsigned int len = 0;
   HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()), reinterpret_cast<const unsigned char*>(m.data()),

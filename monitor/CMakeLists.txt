@@ -28,7 +28,7 @@ flotilla_warnings(flotilla_monitor)
 
 # The dashboard's page, embedded in the programs.
 set(FLOTILLA_WEB_FILES index.html style.css main.js frames.js colours.js tank_view.js assembly_view.js plots.js tables.js
-    controls.js)
+    controls.js intervene.js)
 set(FLOTILLA_WEB_DEPS)
 foreach(f IN LISTS FLOTILLA_WEB_FILES)
   list(APPEND FLOTILLA_WEB_DEPS ${CMAKE_CURRENT_SOURCE_DIR}/web/${f})

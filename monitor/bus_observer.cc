@@ -99,14 +99,14 @@ class Observer final : public BusObserver {
     dds_get_subscription_matched_status(event_r_.get(), &ev);
     const uint32_t hosts = static_cast<uint32_t>(o_.announce_ready_hosts);
     if (st.current_count < hosts || ev.current_count < hosts + 1) return;  // + the world's bond losses
-    if (Status s = Send(o_.run_id, bus::kObserverReady, 0); !s.ok()) {
+    if (Status s = Send(o_.run_id, bus::kObserverReady, 0, {}); !s.ok()) {
       spdlog::warn("{}", s.message());
       return;
     }
     ready_sent_ = true;
   }
 
-  Status Send(uint32_t run_id, uint8_t command, double real_time_factor) override {
+  Status Send(uint32_t run_id, uint8_t command, double real_time_factor, const std::string& intervention) override {
     if (!o_.control_key) {
       return Status::FailedPrecondition(
           "this monitor cannot control the run: it has no control key (give it the run folder, or --control-key)");
@@ -116,6 +116,9 @@ class Observer final : public BusObserver {
     c.command = command;
     c.reason = 3;  // stopped by request
     c.real_time_factor = real_time_factor;
+    c.intervention._buffer = reinterpret_cast<uint8_t*>(const_cast<char*>(intervention.data()));
+    c.intervention._length = c.intervention._maximum = static_cast<uint32_t>(intervention.size());
+    c.intervention._release = false;
     bus::SignControl(*o_.control_key, pp_.guid(), c);
     const dds_return_t rc = dds_write(control_w_.get(), &c);
     if (rc != DDS_RETCODE_OK) return Status::Unavailable(std::string("cannot send a run control: ") + dds_strretcode(rc));

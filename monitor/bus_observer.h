@@ -51,7 +51,9 @@ class BusObserver {
   virtual void Poll(int64_t timeout_ns, BusBatch& out) = 0;
   // A run control to the world of run `run_id` (FailedPrecondition without
   // the run's control key).
-  virtual Status Send(uint32_t run_id, uint8_t command, double real_time_factor) = 0;
+  // A signed run control; `intervention`: kIntervene's bytes.
+  virtual Status Send(uint32_t run_id, uint8_t command, double real_time_factor,
+                      const std::string& intervention = {}) = 0;
   // Robot status writers matched (robots' processes heard from).
   virtual int writers_matched() const = 0;
 };

@@ -65,6 +65,9 @@ class BusSource final : public Source {
     spdlog::info("run {}: {} {}", run_id, op, command == bus::kSetFactor ? std::to_string(factor) : "");
     if (Status st = bus_->Send(run_id, command, factor); !st.ok()) spdlog::warn("{}", st.message());
   }
+  Status Intervene(const std::string& intervention, uint32_t run_id) override {
+    return bus_->Send(run_id, bus::kIntervene, 0, intervention);
+  }
 
  private:
   std::unique_ptr<BusObserver> bus_;
@@ -405,6 +408,21 @@ class Impl final : public Monitor {
     if (commands_.size() < 64) commands_.push_back(json);
   }
 
+  // The page's intervention (robots, action, link values): resolved on the
+  // run's plan by the caller's `intervention_of`, signed and sent; what came
+  // of it told back (the world's own answer is on the list of interventions).
+  void Intervene(const nlohmann::json& c) {
+    if (!o_.intervention_of) {
+      state_.notice = "this monitor cannot make interventions";
+      return;
+    }
+    auto bytes = o_.intervention_of(c, desc_->plan);
+    Status st = bytes.ok() ? source_->Intervene(*bytes, desc_->run_id) : bytes.status();
+    state_.notice = st.ok() ? "sent: " + c.value("action", std::string()) + " " + c.value("robots", std::string())
+                            : st.message();
+    spdlog::info("run {}: intervention from the page: {}", desc_->run_id, state_.notice);
+  }
+
   void RunCommands() {
     std::deque<std::string> todo;
     {
@@ -414,6 +432,10 @@ class Impl final : public Monitor {
     for (const std::string& text : todo) {
       const nlohmann::json c = nlohmann::json::parse(text, nullptr, false);
       if (!c.is_object() || !desc_ || !o_.controls) continue;
+      if (c.value("op", "") == "intervene") {
+        Intervene(c);
+        continue;
+      }
       source_->Command(c, desc_->run_id);
     }
   }

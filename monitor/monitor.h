@@ -29,6 +29,10 @@ struct MonitorOptions {
   std::optional<RunDescription> run;
   // A serialized RunPlan to its description; errors make the run ignored.
   std::function<StatusOr<RunDescription>(const std::string& plan)> describe;
+  // A live intervention the page asks for ({"robots", "action": link |
+  // restore-link | kill, "delay", "loss", ...}) as the world reads it, on
+  // the run of `plan` (a serialized RunPlan). Unset: the page cannot make one.
+  std::function<StatusOr<std::string>(const nlohmann::json& request, const std::string& plan)> intervention_of;
   bool web = true;            // serve the dashboard
   WebOptions web_options;
   double frame_rate_hz = 30;  // scenes pushed to the browsers per second, at most

@@ -83,7 +83,11 @@ std::string RunJson(const Tracker& t, const MonitorState& m) {
         {"timeout_releases", w.timeout_releases},
         {"faults", t.fault_count()}}},
       {"monitor",
-       {{"bus", m.bus}, {"writers", m.writers_matched}, {"joined_at", m.joined_at_s}, {"rejected", m.rejected}}},
+       {{"bus", m.bus},
+        {"writers", m.writers_matched},
+        {"joined_at", m.joined_at_s},
+        {"rejected", m.rejected},
+        {"notice", m.notice}}},
   };
   if (m.timeline) {
     const TimelineState& r = *m.timeline;

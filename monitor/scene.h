@@ -35,6 +35,7 @@ struct MonitorState {
   double joined_at_s = -1;      // simulated time when this monitor first heard the run
   uint64_t rejected = 0;        // samples from the bus that failed validation
   std::optional<TimelineState> timeline;  // a replay's
+  std::string notice;           // what came of the page's last intervention ("" none)
 };
 
 struct Scene {

@@ -28,6 +28,12 @@ class Source {
   // A control from a dashboard client (JSON with "op"): for a live run a
   // run control for the world of `run_id`; for a replay, its timeline.
   virtual void Command(const nlohmann::json& c, uint32_t run_id) = 0;
+  // A live intervention's bytes for the world (a live run only); why not, if not sent.
+  virtual Status Intervene(const std::string& intervention, uint32_t run_id) {
+    (void)intervention;
+    (void)run_id;
+    return Status::FailedPrecondition("a replay takes no intervention");
+  }
   virtual int writers_matched() const { return 0; }
   virtual std::optional<TimelineState> timeline() const { return std::nullopt; }
 };

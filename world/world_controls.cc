@@ -3,8 +3,8 @@
 namespace flotilla::world::host {
 
 void Host::TakeControl() {
-  bus::TakeAll<flotilla_dds_RunControl>(control_r_.get(), [&](const flotilla_dds_RunControl& s,
-                                                              const dds_sample_info_t& info) {
+  bus::TakeLoaned<flotilla_dds_RunControl>(control_r_.get(), [&](const flotilla_dds_RunControl& s,
+                                                                 const dds_sample_info_t& info) {
     if (!info.valid_data) return;
     if (s.run_id != c_.run_id) {
       rejected_.Count("run control", "of another run");
@@ -37,6 +37,7 @@ void Host::OnCommand(const flotilla_dds_RunControl& s) {
   switch (s.command) {
     case bus::kStop: stop_requested_ = true; return;
     case bus::kObserverReady: return;
+    case bus::kIntervene: OnLiveIntervention(s); return;
     case bus::kPause:
       if (!running_ || paused_) return;
       paused_ = true;

@@ -9,6 +9,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -25,6 +26,13 @@
 #include "world/world_report.h"
 
 namespace flotilla::world {
+
+// A live intervention as the world takes it: what to do, and its bytes on
+// flotilla_intervention (opaque here).
+struct LiveIntervention {
+  agent::Intervention what;
+  std::string wire;
+};
 
 struct WorldConfig {
   uint32_t domain = 0;
@@ -69,6 +77,10 @@ struct WorldConfig {
   // AppliedIntervention without its time, as run_info is a plan), written
   // on flotilla_intervention when it happens.
   std::vector<std::string> intervention_wire;
+  // Reads a live intervention from a run control's bytes as intervention
+  // `index` (what to do, and what flotilla_intervention carries): the
+  // format is the caller's. Unset: live interventions are refused.
+  std::function<StatusOr<LiveIntervention>(const uint8_t* data, size_t size, int index)> parse_intervention;
 };
 
 class WorldHost {

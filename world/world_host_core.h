@@ -118,11 +118,16 @@ class Host final : public WorldHost {
   int64_t NextIntervention() const {
     return next_intervention_ < c_.interventions.size() ? ToNs(c_.interventions[next_intervention_].at_s) : INT64_MAX;
   }
-  // The next intervention, at its time (world_interventions.cc): recorded,
-  // and a kill's processes given up.
+  // The schedule's next intervention, at its time (world_interventions.cc).
   void Intervene();
-  // On flotilla_intervention, for observers: intervention `index`, now.
-  void PublishIntervention(int index);
+  // A live one in a run control: parsed, and carried out now (real time)
+  // or between rounds (virtual time, CarryLive).
+  void OnLiveIntervention(const flotilla_dds_RunControl& s);
+  void CarryLive();
+  // Intervention `index` now: recorded, published, a kill's processes given up.
+  void Carry(int index, const agent::Intervention& x, const std::string& wire);
+  // On flotilla_intervention, for observers and (live ones) the agents.
+  void PublishIntervention(int index, const std::string& wire);
   // Every robot of the process that hosts `robot` given up, for good (no
   // lease regained brings it back; a process started again does).
   void KillProcessOf(int robot, int64_t now);
@@ -248,6 +253,8 @@ class Host final : public WorldHost {
   std::vector<char> seen_;
   std::vector<char> killed_;  // robots the schedule killed (back only in a process started again)
   size_t next_intervention_ = 0;
+  std::vector<agent::Intervention> live_;       // carried out, after the schedule's
+  std::vector<LiveIntervention> pending_live_;  // taken, not yet carried out (virtual time)
   // Robots whose instance was disposed while their writer was matched:
   // by another process, or the robot's own not yet unmatched.
   std::map<int, dds_instance_handle_t> disposed_while_live_;
@@ -303,6 +310,7 @@ class Host final : public WorldHost {
     std::vector<HostRound> hosts;
     std::vector<uint64_t> links_to, latches_to;     // what each process must have received
     uint64_t latches_written = 0;
+    uint32_t live_written = 0;  // live interventions written (every process takes them before a round)
     uint64_t delivered = 0;  // link messages and latch states granted, in all
     std::vector<uint64_t> requests_in, events_in;   // what each process's arrived
     std::vector<flotilla_dds_LatchRequest> requests;  // this round's, to apply at its end

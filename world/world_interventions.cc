@@ -1,17 +1,58 @@
-// The run's schedule, as the world carries it out (docs/interventions.md):
-// each intervention at its simulated time, into the history and the report;
-// a kill gives up every robot of the processes it names, for good. The
-// agents change their own links from the same plan at the same times.
+// Interventions as the world carries them out (docs/interventions.md): the
+// schedule's, each at its simulated time, and live ones (signed run
+// controls) when they come, in virtual time between rounds. Each goes into
+// the history and the report and onto flotilla_intervention; a kill gives
+// up every robot of the processes it names, for good. The agents change
+// their links themselves: from the plan for the schedule, from the world's
+// sample for a live one.
 #include "world/world_host_core.h"
 
 namespace flotilla::world::host {
 
 void Host::Intervene() {
   const int index = static_cast<int>(next_intervention_++);
-  const agent::Intervention& x = c_.interventions[static_cast<size_t>(index)];
+  Carry(index, c_.interventions[static_cast<size_t>(index)],
+        static_cast<size_t>(index) < c_.intervention_wire.size() ? c_.intervention_wire[static_cast<size_t>(index)]
+                                                                 : std::string());
+}
+
+void Host::OnLiveIntervention(const flotilla_dds_RunControl& s) {
+  if (!c_.parse_intervention) {
+    rejected_.Count("run control", "this world takes no live intervention");
+    return;
+  }
+  if (!running_) {
+    rejected_.Count("run control", "an intervention before the clock runs");
+    return;
+  }
+  const int index = static_cast<int>(c_.interventions.size() + live_.size() + pending_live_.size());
+  auto x = c_.parse_intervention(s.intervention._buffer, s.intervention._length, index);
+  if (!x.ok()) {
+    spdlog::warn("a live intervention refused: {}", x.status().message());
+    rejected_.Count("run control", "an intervention that does not hold");
+    return;
+  }
+  pending_live_.push_back(std::move(x).value());
+  // Real time: now. Virtual time: between rounds (CarryLive), so that no
+  // round runs half under it.
+  if (!c_.virtual_time) CarryLive();
+}
+
+void Host::CarryLive() {
+  for (LiveIntervention& x : pending_live_) {
+    const int index = static_cast<int>(c_.interventions.size() + live_.size());
+    x.what.at_s = ToS(sim_);
+    live_.push_back(x.what);
+    Carry(index, x.what, x.wire);
+    ++vt_.live_written;
+  }
+  pending_live_.clear();
+}
+
+void Host::Carry(int index, const agent::Intervention& x, const std::string& wire) {
   spdlog::info("intervention {} at {:.3f} s: {}", index, ToS(sim_), x.Describe());
   recorder_.OnIntervention(ToS(sim_), index, x);
-  PublishIntervention(index);
+  PublishIntervention(index, wire);
   if (x.kind != agent::Intervention::Kind::kKill) return;
   for (int robot = 0; robot < c_.modules; robot += c_.robots_per_host) {
     // A process dies with all its robots: kill it if it hosts one named.
@@ -25,9 +66,8 @@ void Host::Intervene() {
   }
 }
 
-void Host::PublishIntervention(int index) {
-  if (static_cast<size_t>(index) >= c_.intervention_wire.size()) return;  // a world started without observers' copy
-  const std::string& wire = c_.intervention_wire[static_cast<size_t>(index)];
+void Host::PublishIntervention(int index, const std::string& wire) {
+  if (wire.empty()) return;  // a world started without the observers' copy
   flotilla_dds_InterventionEvent e{};
   e.run_id = c_.run_id;
   e.index = static_cast<uint32_t>(index);
@@ -46,7 +86,7 @@ void Host::KillProcessOf(int robot, int64_t now) {
   for (int r = first; r < last; ++r) {
     killed_[r] = 1;
     if (!table_.alive(r)) continue;
-    spdlog::warn("robot {} killed by the schedule: its latches are released", r);
+    spdlog::warn("robot {} killed by an intervention: its latches are released", r);
     r_.killed.push_back(r);
     GiveUp(r, now);
   }

@@ -49,6 +49,7 @@ WorldReport Host::RunVirtual(const std::atomic<bool>& stop) {
     const int target = TargetYield();
     if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
     if (more) continue;  // the world's own events go on first
+    CarryLive();  // live interventions at this round's time, before its grant (a kill's releases in it)
     // The round.
     const int64_t granted = bus::MonotonicNs();
     Grant();
@@ -90,6 +91,7 @@ void Host::Grant() {
   g.run_id = c_.run_id;
   g.round = vt_.round;
   g.time_ns = sim_;
+  g.interventions = vt_.live_written;
   g.links_to._buffer = vt_.links_to.data();
   g.links_to._length = g.links_to._maximum = static_cast<uint32_t>(vt_.links_to.size());
   g.latches_to._buffer = vt_.latches_to.data();

@@ -3,6 +3,7 @@
 add_library(flotilla_cli STATIC
   check_command.cc
   cli_checks.cc
+  ctl_command.cc
   flow_command.cc
   monitor_command.cc
   process_main.cc

@@ -14,8 +14,27 @@
 #include "deploy/launch/interrupt.h"
 #include "deploy/cli/process_main.h"
 #include "deploy/io/run_plan.h"
+#include "deploy/io/schedule_io.h"
 #include "deploy/launch/run_security.h"
 #include "deploy/report/swarm_json.h"
+
+namespace {
+
+// A live intervention as the world writes it (an AppliedIntervention,
+// resolved), on a swarm of `modules`.
+auto LiveInterventionReader(int modules) {
+  return [modules](const uint8_t* data, size_t size) -> flotilla::StatusOr<flotilla::agent::Intervention> {
+    using namespace flotilla;
+    pb::AppliedIntervention a;
+    if (size > deploy::kMaxInterventionBytes || !a.ParseFromArray(data, static_cast<int>(size))) {
+      return Status::InvalidArgument("not an AppliedIntervention");
+    }
+    return deploy::InterventionFromProto(a.intervention(), "live intervention " + std::to_string(a.index()), modules,
+                                         {}, deploy::ScheduleForm::kResolved);
+  };
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace flotilla;
@@ -56,6 +75,7 @@ int main(int argc, char** argv) {
   c.liveliness_lease_s = p.liveliness_lease_s() > 0 ? p.liveliness_lease_s() : 1;
   c.late_hop_s = p.late_hop_s() > 0 ? p.late_hop_s() : run_defaults::kLateHopS;
   c.interventions = plan->interventions;
+  c.parse_intervention = LiveInterventionReader(static_cast<int>(p.modules()));
   c.restarted = args.restarted;
   auto security = PlannedSecurity(p, {SecureRole::kAgent, args.host});
   if (!security.ok()) {

@@ -15,6 +15,7 @@
 #include "deploy/launch/host_command.h"
 #include "deploy/cli/monitor_command.h"
 #include "deploy/cli/replay_command.h"
+#include "deploy/cli/ctl_command.h"
 #include "deploy/cli/run_command.h"
 #include "deploy/cli/sim_command.h"
 #include "deploy/cli/synth_command.h"
@@ -45,6 +46,8 @@ int main(int argc, char** argv) {
   CLI::App* monitor = AddMonitorCommand(app, monitor_args);
   ReplayArgs replay_args;
   CLI::App* replay = AddReplayCommand(app, replay_args);
+  CtlArgs ctl_args;
+  CLI::App* ctl = AddCtlCommand(app, ctl_args);
   HostArgs host_args;
   CLI::App* host = AddHostCommand(app, host_args);
 
@@ -75,6 +78,7 @@ int main(int argc, char** argv) {
   if (*flow) return RunFlow(flow_args, std::cout, std::cerr);
   if (*monitor) return RunMonitorCommand(monitor_args, std::cout, std::cerr);
   if (*replay) return RunReplay(replay_args, std::cout, std::cerr);
+  if (*ctl) return RunCtl(ctl_args, std::cout, std::cerr);
   if (*host) return RunHost(host_args, STDIN_FILENO, STDOUT_FILENO, std::cerr);
   return kExitBadInput;
 }

@@ -12,6 +12,7 @@
 #include "deploy/launch/interrupt.h"
 #include "deploy/launch/program_dir.h"
 #include "deploy/launch/run_security.h"
+#include "deploy/io/run_plan.h"
 #include "deploy/io/tank_io.h"
 #include "deploy/report/run_description.h"
 #include "idl/control_auth.h"
@@ -109,10 +110,45 @@ Status ControlsOf(const MonitorArgs& a, monitor::MonitorOptions& o) {
   return Status::Ok();
 }
 
+// The page's intervention (monitor::MonitorOptions::intervention_of): its
+// fields, each of its type, as a written intervention, resolved on the run.
+StatusOr<std::string> PageIntervention(const nlohmann::json& c, const std::string& plan_bytes) {
+  auto plan = ParseRunPlan(plan_bytes, "the run's plan");
+  if (!plan.ok()) return plan.status();
+  auto text = [&](const char* k) { return c.contains(k) && c[k].is_string() ? c[k].get<std::string>() : std::string(); };
+  pb::Intervention x;
+  x.set_robots(text("robots"));
+  const std::string action = text("action");
+  if (action == "link") {
+    pb::LinkChange* l = x.mutable_link();
+    if (!text("delay").empty()) l->set_delay(text("delay"));
+    for (const char* k : {"loss", "duplication", "reordering", "rate_hz"}) {
+      if (!c.contains(k) || c[k].is_null()) continue;
+      if (!c[k].is_number()) return Status::InvalidArgument(std::string(k) + " must be a number");
+      const double v = c[k].get<double>();
+      if (std::string(k) == "loss") l->set_loss(v);
+      if (std::string(k) == "duplication") l->set_duplication(v);
+      if (std::string(k) == "reordering") l->set_reordering(v);
+      if (std::string(k) == "rate_hz") l->set_rate_hz(v);
+    }
+    if (l->delay().empty() && !l->has_loss() && !l->has_duplication() && !l->has_reordering() && !l->has_rate_hz()) {
+      return Status::InvalidArgument("link: say what changes (a delay, loss, duplication, reordering or rate)");
+    }
+  } else if (action == "restore-link") {
+    x.set_restore_link(true);
+  } else if (action == "kill") {
+    x.set_kill(true);
+  } else {
+    return Status::InvalidArgument("unknown action \"" + action + "\" (link, restore-link or kill)");
+  }
+  return LiveInterventionBytes(*plan, x, action);
+}
+
 // Everything else the monitor is asked to do (after its run).
 Status OptionsOf(const MonitorArgs& a, monitor::MonitorOptions& o) {
   if (a.no_web && a.record.empty()) return Status::InvalidArgument("--no-web with nothing to do: give --record FILE");
   o.describe = DescribeRunBytes;
+  o.intervention_of = PageIntervention;
   o.web = !a.no_web;
   o.web_options.listen = a.listen;
   o.web_options.require_token = a.require_token;

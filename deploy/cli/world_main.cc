@@ -61,6 +61,25 @@ StatusOr<world::WorldConfig> ConfigOf(const LoadedPlan& plan) {
     a.set_description(plan.interventions[i].Describe());
     c.intervention_wire.push_back(a.SerializeAsString());
   }
+  // A live intervention (a run control's): resolved as a plan's are, on
+  // this run's swarm and link.
+  const int modules = static_cast<int>(p.modules());
+  const agent::LinkOptions base = plan.link;
+  c.parse_intervention = [modules, base](const uint8_t* data, size_t size,
+                                         int index) -> StatusOr<world::LiveIntervention> {
+    pb::Intervention x;
+    if (size > kMaxInterventionBytes || !x.ParseFromArray(data, static_cast<int>(size))) {
+      return Status::InvalidArgument("not an Intervention");
+    }
+    auto what = InterventionFromProto(x, "live intervention " + std::to_string(index), modules, base,
+                                      ScheduleForm::kResolved);
+    if (!what.ok()) return what.status();
+    pb::AppliedIntervention a;
+    a.set_index(static_cast<uint32_t>(index));
+    *a.mutable_intervention() = InterventionToProto(*what);
+    a.set_description(what->Describe());
+    return world::LiveIntervention{std::move(what).value(), a.SerializeAsString()};
+  };
   // Observers that join without the run folder learn the run from this.
   p.SerializeToString(&c.run_info);
   // Run controls are signed with the key the launcher left in the run folder.

@@ -21,4 +21,4 @@ target_include_directories(flotilla_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(flotilla_io PUBLIC flotilla_world flotilla_agent flotilla_synth flotilla_proto flotilla_bus)
 flotilla_warnings(flotilla_io)
 # Compiled alone: the robot and world processes link them (deploy/cli/CMakeLists.txt).
-set_source_files_properties(atomic_file.cc run_plan.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+set_source_files_properties(atomic_file.cc run_plan.cc schedule_io.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -57,6 +57,14 @@ pb::RunPlan MakeRunPlan(const SimSetup& s, uint32_t run_id, uint32_t domain, con
 }
 
 
+StatusOr<std::string> LiveInterventionBytes(const LoadedPlan& plan, const pb::Intervention& written,
+                                            const std::string& where) {
+  auto x = InterventionFromProto(written, where, static_cast<int>(plan.proto.modules()), plan.link,
+                                 ScheduleForm::kWritten);
+  if (!x.ok()) return x.status();
+  return InterventionToProto(*x).SerializeAsString();
+}
+
 StatusOr<LoadedPlan> LoadRunPlan(const std::string& path) {
   auto parsed = LoadTextproto<pb::RunPlan>(path);
   if (!parsed.ok()) return parsed.status();

@@ -44,4 +44,10 @@ StatusOr<LoadedPlan> ParseRunPlan(const std::string& bytes, const std::string& w
 // Checks a plan; `map` locates its fields in errors.
 StatusOr<LoadedPlan> CheckRunPlan(const pb::RunPlan& proto, const SourceMap& map);
 
+// A live intervention as a person asks for it (written form: the delay as
+// text, what it leaves out the run's link), resolved on the run's swarm and
+// link into the bytes a run control carries; `where` names it in errors.
+StatusOr<std::string> LiveInterventionBytes(const LoadedPlan& plan, const pb::Intervention& written,
+                                            const std::string& where);
+
 }  // namespace flotilla::deploy

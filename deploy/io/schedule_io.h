@@ -16,6 +16,10 @@
 
 namespace flotilla::deploy {
 
+// The most an intervention's bytes on the bus may be (a delay's samples,
+// about 100,000 at most).
+inline constexpr size_t kMaxInterventionBytes = size_t{1} << 20;
+
 // How the list is written: by a person (a scenario or schedule file: the
 // delay as text, fields left out are the base link's), or resolved (a run
 // plan: every link field set, the delay typed).

@@ -16,6 +16,7 @@ add_library(flotilla_launch STATIC
   program_dir.cc
   received_files.cc
   remote_host.cc
+  run_control_client.cc
   run_observer.cc
   run_pace.cc
   run_once.cc

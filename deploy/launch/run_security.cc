@@ -181,7 +181,7 @@ std::vector<Access> AccessOf(const SecureProcess& p, int mailbox_group) {
       return {{true, {Topic::kRobotStatus}, {}},
               {true, {Topic::kLatchRequest, Topic::kRuleEvent, Topic::kLink, Topic::kTimeReport}, {world}},
               {true, {Topic::kLink}, {hosts}},
-              {false, {Topic::kClock, Topic::kRoster}, {}},
+              {false, {Topic::kClock, Topic::kRoster, Topic::kIntervention}, {}},
               {false, {Topic::kLatchState, Topic::kLink, Topic::kTimeGrant}, {mine}}};
     }
     case SecureRole::kMonitor:

@@ -153,6 +153,22 @@ struct AgentTotals {
 
 // Every process's end, and the agents' reports read defensively (the
 // summary must come out whatever a process left).
+// The processes that ended early, but for those an intervention killed
+// (every robot of theirs in world.json's killed_robots): those were meant to.
+std::vector<std::string> WithoutKilled(const std::vector<std::string>& early, const nlohmann::json& world,
+                                       int robots_per_process) {
+  std::set<int> killed;
+  for (const nlohmann::json& r : world.value("killed_robots", nlohmann::json::array())) {
+    if (r.is_number_integer()) killed.insert(r.get<int>());
+  }
+  std::vector<std::string> out;
+  for (const std::string& name : early) {
+    const int h = name.rfind("agent-", 0) == 0 ? std::atoi(name.c_str() + 6) : -1;
+    if (h < 0 || !killed.count(h * std::max(1, robots_per_process))) out.push_back(name);
+  }
+  return out;
+}
+
 nlohmann::json ProcessesOf(const RunFacts& f, AgentTotals& totals) {
   nlohmann::json procs = nlohmann::json::array();
   std::set<std::string> counted;
@@ -233,7 +249,7 @@ nlohmann::json Summarize(const RunFacts& f) {
   if (!f.machines.is_null()) sum["hosts"] = f.machines;
   rejected["agents"] = totals.refused;
   sum["rejected"] = rejected;
-  sum["ended_early"] = f.early;
+  sum["ended_early"] = WithoutKilled(f.early, sum.value("world", nlohmann::json::object()), f.robots_per_process);
   nlohmann::json agents = {{"controller", totals.controller}};
   for (const auto& [k, n] : totals.latches) agents[k] = n;
   sum["agents"] = agents;
@@ -278,7 +294,7 @@ void ReportWorld(const nlohmann::json& wj, double wall, std::ostream& out) {
   for (const nlohmann::json& r : wj["dead_robots"]) ++away[r.get<int>()];
   const nlohmann::json killed = wj.value("killed_robots", nlohmann::json::array());
   for (const nlohmann::json& r : killed) --away[r.get<int>()];
-  if (!killed.empty()) out << "  robots killed by the schedule: " << killed.dump() << "\n";
+  if (!killed.empty()) out << "  robots killed by interventions: " << killed.dump() << "\n";
   std::set<int> returned;
   for (const nlohmann::json& r : wj["revived_robots"]) {
     --away[r.get<int>()];

@@ -8,6 +8,7 @@ import { AssemblyView } from './assembly_view.js';
 import { drawYield, drawHistogram, seconds } from './plots.js';
 import { Tables } from './tables.js';
 import { Controls, ReplayBar } from './controls.js';
+import { Intervene } from './intervene.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -29,6 +30,7 @@ let dirty = true, lastPoseSerial = 0, socket = null, retry = 500;
 
 const tables = new Tables((i) => app.select(i));
 const controls = new Controls((m) => app.send(m));
+const intervene = new Intervene((m) => app.send(m));
 const replayBar = new ReplayBar((m) => app.send(m));
 
 function setView() {
@@ -190,6 +192,8 @@ function loop(now) {
     side();
     tables.update(app.state, app.selected);
     controls.update(app.state, app.connected);
+    intervene.fill(app.state, app.selected);
+    intervene.update(app.state, app.connected);
     replayBar.update(app.state);
     app.stats.slowMs += performance.now() - t0;
   }

@@ -6,6 +6,8 @@
 
 #include <google/protobuf/text_format.h>
 
+#include <filesystem>
+
 #include "deploy/io/history_io.h"
 #include "deploy/io/run_plan.h"
 #include "deploy/io/scenario_io.h"
@@ -148,6 +150,37 @@ TEST(ScheduleIoTest, TheAgentLevelInProcessTakesLinkChangesOnly) {
   EXPECT_NE(r.err.find("the microscopic model has neither"), std::string::npos) << r.err;
   r = Flotilla("sim " + micro + " --level agents --runs 2 --steps 2000");
   EXPECT_EQ(r.code, 0) << r.err;
+}
+
+// flotilla ctl refuses what cannot hold before it joins any domain, and
+// says when nobody answers (a run folder whose run is not going).
+TEST(ScheduleIoTest, FlotillaCtlRefusesBadInputAndSaysWhenNoWorldAnswers) {
+  Result r = Flotilla("ctl " + TempDir() + "/no_run_here pause");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("not a run folder (no plan.textproto)"), std::string::npos) << r.err;
+  auto s = deploy::LoadSimSetup(Scenario("ctl_plan.textproto", ""), {});
+  ASSERT_TRUE(s.ok()) << s.status();
+  const std::string dir = TempDir() + "/ctl_run";
+  std::filesystem::create_directories(dir);
+  std::string text;
+  ASSERT_TRUE(google::protobuf::TextFormat::PrintToString(deploy::MakeRunPlan(*s, 41, 0, dir), &text));
+  Write("ctl_run/plan.textproto", text);
+  r = Flotilla("ctl " + dir + " kill --robots 12");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("robot 12 is not in the swarm"), std::string::npos) << r.err;
+  r = Flotilla("ctl " + dir + " kill");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("a kill names its robots"), std::string::npos) << r.err;
+  r = Flotilla("ctl " + dir + " link --robots 1");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("say what changes"), std::string::npos) << r.err;
+  r = Flotilla("ctl " + dir + " pause");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("control.key"), std::string::npos) << "no key, no control: " << r.err;
+  Write("ctl_run/control.key", std::string(64, 'a') + "\n");
+  r = Flotilla("ctl " + dir + " pause --wait 1");
+  EXPECT_NE(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("no world of run 41 answers (has the run ended?)"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -7,7 +7,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
-import { mkdirSync, mkdtempSync, rmSync, existsSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, rmSync, existsSync, readFileSync } from 'node:fs';
 import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -112,6 +112,24 @@ test('a live tank swarm: robots drawn, the yield changes, select, pause, resume,
     await until('its row first in the table', () => page.evaluate(() =>
       document.querySelector('#robot-table tbody tr')?.dataset.robot === '5' &&
       document.querySelector('#robot-table tbody tr').className === 'selected'), 5000);
+    // An intervention from the page: robot 5's sub-assembly (the click
+    // filled it in) takes a 1 s link; the world carries it out and lists it.
+    const robots = await until('the robots of robot 5\'s sub-assembly', async () => {
+      const v = await page.inputValue('#iv-robots');
+      return /(^|[,-])5([,-]|$)|^\d+-\d+$/.test(v) ? v : null;
+    }, 5000);
+    await page.selectOption('#iv-action', 'link');
+    await page.fill('#iv-delay', 'const:1');
+    await page.click('#iv-apply');
+    const listed = await until('the intervention listed', () => page.evaluate(() =>
+      Array.from(document.querySelectorAll('#faults li[data-kind="intervention"]')).map((li) => li.textContent)
+        .find((t) => t.includes('delay const:1'))), 15000);
+    assert.ok(listed.includes(`link of robots ${robots}`), `${listed} names ${robots}`);
+    // A request that cannot hold is refused, and said.
+    await page.fill('#iv-robots', '99');
+    await page.click('#iv-apply');
+    await until('the refusal said', () => page.evaluate(() =>
+      /robot 99 is not in the swarm/.test(document.getElementById('iv-note').textContent)), 10000);
     await page.screenshot({ path: join(out, 'dashboard-paused.png') });
     // Resume: time goes on from where it stood.
     await page.click('#resume');
@@ -135,6 +153,12 @@ test('a live tank swarm: robots drawn, the yield changes, select, pause, resume,
     const end = await run.ended;
     assert.equal(end.code, 3, `the run ends stopped by request (exit 3); output:\n${run.output}`);
     assert.deepEqual(errors, [], 'no page errors');
+    // The page's intervention is in the run's history and report, and in its recording.
+    const world = JSON.parse(readFileSync(join(dir, 'run', 'world.json'), 'utf8'));
+    assert.equal(world.interventions.length, 1, JSON.stringify(world.interventions));
+    assert.match(world.interventions[0].what, /^link of robots .*: delay const:1$/);
+    const mcap = readFileSync(join(dir, 'run', 'recording.mcap'));
+    assert.ok(mcap.includes(Buffer.from('/flotilla/intervention')), 'the recording has the intervention channel');
   } finally {
     await ctx.close();
     run.kill('SIGTERM');

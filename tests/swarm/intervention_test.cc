@@ -2,7 +2,8 @@
 // schedule's link change and kill happen at their exact simulated times in
 // virtual time, two runs of one seed and one schedule give one history, and
 // every hop the recording holds took the link then in force; in real time a
-// killed process comes back fresh under --restart fresh.
+// killed process comes back fresh under --restart fresh; flotilla ctl acts
+// on a running swarm live, in real and in virtual time.
 #include <gtest/gtest.h>
 
 #include "deploy/io/history_io.h"
@@ -84,7 +85,7 @@ TEST(InterventionTest, AScheduleInVirtualTimeHappensAtItsTimesAndRunsAlike) {
     ASSERT_EQ(o.code, 0) << o.output;
     EXPECT_NE(o.output.find("intervention at 100 s: link of robots 0-3: delay const:3"), std::string::npos) << o.output;
     EXPECT_NE(o.output.find("intervention at 150 s: kill robots 5"), std::string::npos) << o.output;
-    EXPECT_NE(o.output.find("robots killed by the schedule: [5]"), std::string::npos) << o.output;
+    EXPECT_NE(o.output.find("robots killed by interventions: [5]"), std::string::npos) << o.output;
     EXPECT_EQ(o.output.find("ended early"), std::string::npos) << "a planned kill is not an early end\n" << o.output;
     histories.push_back(ReadText(run / "history.pb"));
     const Outcome check = Shell(kBin + " check " + (run / "history.pb").string());
@@ -96,7 +97,7 @@ TEST(InterventionTest, AScheduleInVirtualTimeHappensAtItsTimesAndRunsAlike) {
     EXPECT_DOUBLE_EQ(w["interventions"][0]["t"].get<double>(), 100.0);
     EXPECT_DOUBLE_EQ(w["interventions"][1]["t"].get<double>(), 150.0);
     EXPECT_EQ(w["killed_robots"], nlohmann::json::array({kKilled}));
-    EXPECT_NE(ReadText(run / ("agent-" + std::to_string(kKilled) + ".log")).find("killed by the run's schedule at 150.000 s"),
+    EXPECT_NE(ReadText(run / ("agent-" + std::to_string(kKilled) + ".log")).find("killed by an intervention at 150.000 s"),
               std::string::npos);
 
     // Every hop took the link in force when it was sent, at the sender.
@@ -160,14 +161,96 @@ TEST(InterventionTest, AKilledProcessStartedAgainLivesOn) {
   EXPECT_EQ(w["final_yield"], 2) << "the whole swarm's target: robot 2 came back";
   const std::string log = ReadText(run / "agent-2.log");
   size_t kills = 0;
-  for (size_t at = log.find("killed by the run's schedule"); at != std::string::npos;
-       at = log.find("killed by the run's schedule", at + 1)) {
+  for (size_t at = log.find("killed by an intervention"); at != std::string::npos;
+       at = log.find("killed by an intervention", at + 1)) {
     ++kills;
   }
   EXPECT_EQ(kills, 1u) << "the process started again killed itself too:\n" << log;
   const Outcome check = Shell(kBin + " check " + (run / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
   ExpectNoneLeft(run);
+  Done(dir);
+}
+
+// Live, from the command line (flotilla ctl), in real time: a link change,
+// a kill, pause, resume and stop, each answered with what the world did.
+TEST(InterventionTest, FlotillaCtlActsOnARunningSwarm) {
+  const fs::path dir = FreshDir("ctl");
+  deploy::ProcessGroup g;
+  ASSERT_TRUE(Launch(g, dir, kDomain, {"--rtf", "50", "--no-record"}));
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "launcher.log");
+  const std::string ctl = kBin + " ctl " + dir.string();
+  const Outcome link = Shell(ctl + " link --robots 0-11 --delay const:2 --loss 0.1");
+  EXPECT_EQ(link.code, 0) << link.output;
+  EXPECT_NE(link.output.find("flotilla ctl: intervention 0 at "), std::string::npos) << link.output;
+  EXPECT_NE(link.output.find("link of robots 0-11: delay const:2, loss 0.1"), std::string::npos) << link.output;
+  const Outcome kill = Shell(ctl + " kill --robots 3");
+  EXPECT_EQ(kill.code, 0) << kill.output;
+  EXPECT_NE(kill.output.find("intervention 1 at "), std::string::npos) << kill.output;
+  const Outcome pause = Shell(ctl + " pause");
+  EXPECT_EQ(pause.code, 0) << pause.output;
+  EXPECT_NE(pause.output.find("flotilla ctl: paused at "), std::string::npos) << pause.output;
+  EXPECT_EQ(Shell(ctl + " resume").code, 0);
+  // Bad input is refused before anything is sent.
+  const Outcome bad = Shell(ctl + " kill --robots 30");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("robot 30 is not in the swarm"), std::string::npos) << bad.output;
+  const Outcome nothing = Shell(ctl + " link --robots 1");
+  EXPECT_EQ(nothing.code, 2) << nothing.output;
+  const Outcome stop = Shell(ctl + " stop");
+  EXPECT_EQ(stop.code, 0) << stop.output;
+  const auto ended = g.WaitAll(30);
+  EXPECT_TRUE(ended) << ReadText(dir / "launcher.log");
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  ASSERT_EQ(w["interventions"].size(), 2u) << w.dump();
+  EXPECT_EQ(w["interventions"][0]["what"], "link of robots 0-11: delay const:2, loss 0.1");
+  EXPECT_EQ(w["interventions"][1]["what"], "kill robots 3");
+  EXPECT_LE(w["interventions"][0]["t"].get<double>(), w["interventions"][1]["t"].get<double>());
+  EXPECT_EQ(w["killed_robots"], nlohmann::json::array({3}));
+  EXPECT_NE(ReadText(dir / "agent-3.log").find("killed by an intervention"), std::string::npos);
+  EXPECT_NE(ReadText(dir / "agent-7.log").find("live intervention 0 at"), std::string::npos)
+      << "every agent takes a live link change";
+  const Outcome check = Shell(kBin + " check " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  // After its end: nobody answers.
+  const Outcome late = Shell(ctl + " pause --wait 2");
+  EXPECT_NE(late.code, 0) << late.output;
+  EXPECT_NE(late.output.find("has the run ended?"), std::string::npos) << late.output;
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
+// Live in virtual time: carried out between rounds, at the world's time;
+// every hop sent from then on takes the new link exactly.
+TEST(InterventionTest, ALiveInterventionInVirtualTimeHoldsFromItsTime) {
+  const fs::path dir = FreshDir("ctl-virtual");
+  deploy::ProcessGroup g;
+  ASSERT_TRUE(Launch(g, dir, kDomain, {"--virtual-time", "--link-delay", "const:1", "--record-links",
+                                       "--target-yield", "2"}));
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "launcher.log");
+  const Outcome link = Shell(kBin + " ctl " + dir.string() + " link --robots 0-5 --delay const:4");
+  ASSERT_EQ(link.code, 0) << link.output;
+  const Outcome kill = Shell(kBin + " ctl " + dir.string() + " kill --robots 9");
+  ASSERT_EQ(kill.code, 0) << kill.output;
+  EXPECT_TRUE(g.WaitAll(120)) << ReadText(dir / "launcher.log");
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  ASSERT_EQ(w["interventions"].size(), 2u) << w.dump();
+  const int64_t at = std::llround(w["interventions"][0]["t"].get<double>() * 1e9);
+  EXPECT_EQ(w["killed_robots"], nlohmann::json::array({9}));
+  int changed = 0;
+  for (const Hop& h : HopsRecorded(dir / "recording.mcap")) {
+    const bool named = h.src <= 5 || h.dst <= 5;
+    if (h.sent_ns >= at && named) {
+      EXPECT_EQ(h.delay_ns, 4'000'000'000) << h.src << " -> " << h.dst << " at " << h.sent_ns * 1e-9;
+      ++changed;
+    } else if (h.sent_ns < at) {
+      EXPECT_EQ(h.delay_ns, 1'000'000'000) << h.src << " -> " << h.dst << " at " << h.sent_ns * 1e-9;
+    }
+  }
+  EXPECT_GT(changed, 0) << "no hop after the change";
+  const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
+  EXPECT_EQ(check.code, 0) << check.output;
+  ExpectNoneLeft(dir);
   Done(dir);
 }
 
