@@ -184,7 +184,10 @@ bool Host::TakeClock() {
     if (on && !running_) {
       running_ = true;
       // Started again: the kills to come are its own, not the one before.
-      if (c_.restarted) kill_ns_ = KillNs(ToS(clock_.Now(WallNs())));
+      if (c_.restarted) {
+        started_ns_ = clock_.Now(WallNs());
+        kill_ns_ = KillNs(ToS(started_ns_));
+      }
       stats_.discovered_after_s = ToS(WallNs() - start_ns_);
       spdlog::info("clock running after {:.2f} s", stats_.discovered_after_s);
     }

@@ -343,6 +343,7 @@ class Host final : public RobotHost {
   int64_t vt_now_ = 0;
   LinkSchedule link_schedule_;
   int64_t kill_ns_ = INT64_MAX;  // the schedule kills this process then (simulated)
+  int64_t started_ns_ = 0;       // started again: when its clock first ran (simulated)
   std::set<uint32_t> live_seen_;  // live interventions taken (by index)
   uint32_t live_in_ = 0;
   std::vector<uint64_t> links_to_;

@@ -45,6 +45,9 @@ void Host::TakeInterventions() {
     spdlog::info("live intervention {} at {:.3f} s: {}", e.index, x->at_s, x->Describe());
     link_schedule_.Add(*x);
     if (x->kind != Intervention::Kind::kKill) return;
+    // A process started again hears the live kills before it (the topic is
+    // durable): the one that killed its predecessor is not its own.
+    if (c_.restarted && (!running_ || e.sim_time_ns <= started_ns_)) return;
     for (int i = 0; i < count_; ++i) {
       if (x->robots.Has(static_cast<uint32_t>(first_ + i))) kill_ns_ = std::min(kill_ns_, e.sim_time_ns);
     }

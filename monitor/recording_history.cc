@@ -32,15 +32,23 @@ namespace {
 
 // The interventions the recording heard, in time order: each the plan's at
 // its place (one that names no place in it is not this run's).
-Status InterventionsOf(const McapReader& r, const std::vector<agent::Intervention>& schedule, world::History& h) {
+Status InterventionsOf(const McapReader& r, const std::vector<agent::Intervention>& schedule, const LiveReader& live,
+                       world::History& h) {
   const auto ch = r.ChannelByTopic(topics::kIntervention);
   if (!ch) return Status::Ok();
   std::set<uint32_t> heard;
   Status st = r.ForEach([&](const mcap::Message& m) {
     pb::AppliedIntervention x;
     if (m.channel_id != *ch || !x.ParseFromArray(m.data.data(), static_cast<int>(m.data.size()))) return true;
-    if (x.index() >= schedule.size() || !std::isfinite(x.t()) || !heard.insert(x.index()).second) return true;
-    h.interventions.push_back({x.t(), static_cast<int>(x.index()), schedule[x.index()]});
+    if (!std::isfinite(x.t()) || !heard.insert(x.index()).second) return true;
+    if (x.index() < schedule.size()) {
+      h.interventions.push_back({x.t(), static_cast<int>(x.index()), schedule[x.index()]});
+    } else if (live) {
+      auto what = live(x.intervention());
+      if (!what.ok()) return true;  // not one a run would carry out
+      what->at_s = x.t();
+      h.interventions.push_back({x.t(), static_cast<int>(x.index()), *what});
+    }
     return true;
   });
   std::stable_sort(h.interventions.begin(), h.interventions.end(),
@@ -52,7 +60,8 @@ Status InterventionsOf(const McapReader& r, const std::vector<agent::Interventio
 
 StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::Ruleset& rules,
                                               const synth::Target& target, int modules,
-                                              const std::vector<agent::Intervention>& schedule) {
+                                              const std::vector<agent::Intervention>& schedule,
+                                              const LiveReader& live) {
   const auto ch = r.ChannelByTopic(topics::kRuleEvent);
   world::RunRecorder rec(rules, modules, true);
   // No bonds are known here: the stale-label count it keeps is not used.
@@ -115,7 +124,7 @@ StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::
                    [](const world::LabelReset& a, const world::LabelReset& b) { return a.t < b.t; });
   std::stable_sort(h.deaths.begin(), h.deaths.end(),
                    [](const world::RobotDeath& a, const world::RobotDeath& b) { return a.t < b.t; });
-  if (Status st = InterventionsOf(r, schedule, h); !st.ok()) return st;
+  if (Status st = InterventionsOf(r, schedule, live, h); !st.ok()) return st;
   return h;
 }
 

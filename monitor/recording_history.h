@@ -4,6 +4,7 @@
 // and `flotilla check` reads recordings as well as history files.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,9 +20,12 @@ namespace flotilla::monitor {
 // The run's plan, from the recording's first channel (/flotilla/run).
 StatusOr<pb::RunPlan> PlanOfRecording(const McapReader& r);
 // `schedule` is the plan's (resolved, in its order): the recording's
-// interventions (/flotilla/intervention) name theirs by its place there.
+// interventions (/flotilla/intervention) name theirs by its place there;
+// a live one (numbered after them) is read by `live` (none: left out).
+using LiveReader = std::function<StatusOr<agent::Intervention>(const pb::Intervention&)>;
 StatusOr<world::History> HistoryFromRecording(const McapReader& r, const synth::Ruleset& rules,
                                               const synth::Target& target, int modules,
-                                              const std::vector<agent::Intervention>& schedule = {});
+                                              const std::vector<agent::Intervention>& schedule = {},
+                                              const LiveReader& live = {});
 
 }  // namespace flotilla::monitor

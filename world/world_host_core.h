@@ -311,6 +311,7 @@ class Host final : public WorldHost {
     std::vector<uint64_t> links_to, latches_to;     // what each process must have received
     uint64_t latches_written = 0;
     uint32_t live_written = 0;  // live interventions written (every process takes them before a round)
+    int64_t last_grant_ns = -1;  // the time of the last round granted
     uint64_t delivered = 0;  // link messages and latch states granted, in all
     std::vector<uint64_t> requests_in, events_in;   // what each process's arrived
     std::vector<flotilla_dds_LatchRequest> requests;  // this round's, to apply at its end

@@ -49,7 +49,10 @@ WorldReport Host::RunVirtual(const std::atomic<bool>& stop) {
     const int target = TargetYield();
     if (target > 0 && table_.assemblies().yield() >= target) return Finish(WorldEnd::kTargetYield);
     if (more) continue;  // the world's own events go on first
-    CarryLive();  // live interventions at this round's time, before its grant (a kill's releases in it)
+    // Live interventions at this round's time, before its grant (a kill's
+    // releases in it); only at a time no round has run at yet, so that every
+    // hop sent at or after that time takes the new link.
+    if (sim_ > vt_.last_grant_ns) CarryLive();
     // The round.
     const int64_t granted = bus::MonotonicNs();
     Grant();
@@ -92,6 +95,7 @@ void Host::Grant() {
   g.round = vt_.round;
   g.time_ns = sim_;
   g.interventions = vt_.live_written;
+  vt_.last_grant_ns = sim_;
   g.links_to._buffer = vt_.links_to.data();
   g.links_to._length = g.links_to._maximum = static_cast<uint32_t>(vt_.links_to.size());
   g.latches_to._buffer = vt_.latches_to.data();

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "deploy/io/run_plan.h"
+#include "deploy/io/schedule_io.h"
 #include "monitor/mcap.h"
 #include "monitor/recording_history.h"
 
@@ -16,13 +17,21 @@ bool IsRecording(const std::string& path) {
   return in.gcount() == 8 && std::memcmp(magic, monitor::mcap::kMagic, 8) == 0;
 }
 
+monitor::LiveReader LiveInterventionReader(const LoadedPlan& plan) {
+  const int modules = static_cast<int>(plan.proto.modules());
+  return [modules](const pb::Intervention& x) {
+    return InterventionFromProto(x, "a recorded live intervention", modules, {}, ScheduleForm::kResolved);
+  };
+}
+
 StatusOr<LoadedHistory> LoadRecordingHistory(const monitor::McapReader& r, const std::string& path) {
   auto plan = monitor::PlanOfRecording(r);
   if (!plan.ok()) return plan.status().WithPrefix(path);
   auto loaded = CheckRunPlan(*plan, SourceMap(path + " (its run plan)", nullptr, nullptr));
   if (!loaded.ok()) return loaded.status();
   auto h = monitor::HistoryFromRecording(r, loaded->ruleset.ruleset, loaded->ruleset.target,
-                                         static_cast<int>(loaded->proto.modules()), loaded->interventions);
+                                         static_cast<int>(loaded->proto.modules()), loaded->interventions,
+                                         LiveInterventionReader(*loaded));
   if (!h.ok()) return h.status().WithPrefix(path);
   LoadedHistory out;
   out.ruleset = loaded->ruleset;

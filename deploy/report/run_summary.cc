@@ -17,6 +17,7 @@
 #include "deploy/io/exit_code.h"
 #include "deploy/io/history_io.h"
 #include "deploy/io/run_plan.h"
+#include "deploy/report/recording_history_io.h"
 #include "monitor/mcap_reader.h"
 #include "monitor/recording_history.h"
 #include "world/yield_stats.h"
@@ -66,7 +67,8 @@ nlohmann::json RecordingSummary(const RunFacts& f) {
                             : StatusOr<LoadedPlan>(plan.status());
     if (loaded.ok()) {
       auto h = monitor::HistoryFromRecording(**r, loaded->ruleset.ruleset, loaded->ruleset.target,
-                                             static_cast<int>(loaded->proto.modules()), loaded->interventions);
+                                             static_cast<int>(loaded->proto.modules()), loaded->interventions,
+                                             LiveInterventionReader(*loaded));
       if (h.ok() && WriteHistoryFile(history.string(), loaded->proto.ruleset(), {HistoryRun{0, *h}}).ok()) {
         j["history_from_recording"] = true;
       }

@@ -220,6 +220,31 @@ TEST(InterventionTest, FlotillaCtlActsOnARunningSwarm) {
   Done(dir);
 }
 
+// A live kill under --restart fresh: the process started again hears the
+// kill before it (the topic is durable) and lives on.
+TEST(InterventionTest, AProcessKilledLiveAndStartedAgainLivesOn) {
+  const fs::path dir = FreshDir("ctl-restart");
+  deploy::ProcessGroup g;
+  // Ends at a simulated time (15 s of wall time), whatever the assembly does.
+  ASSERT_TRUE(Launch(g, dir, kDomain, {"--rtf", "50", "--restart", "fresh", "--no-record", "--time-limit", "750"}));
+  ASSERT_TRUE(WaitForClock(dir)) << ReadText(dir / "launcher.log");
+  const Outcome kill = Shell(kBin + " ctl " + dir.string() + " kill --robots 2");
+  ASSERT_EQ(kill.code, 0) << kill.output;
+  EXPECT_TRUE(g.WaitAll(120)) << ReadText(dir / "launcher.log");
+  const nlohmann::json w = ReadJson(dir / "world.json");
+  EXPECT_EQ(w["killed_robots"], nlohmann::json::array({2}));
+  EXPECT_EQ(w["restarted_processes"], 1) << w.dump();
+  const std::string log = ReadText(dir / "agent-2.log");
+  size_t kills = 0;
+  for (size_t at = log.find("killed by an intervention"); at != std::string::npos;
+       at = log.find("killed by an intervention", at + 1)) {
+    ++kills;
+  }
+  EXPECT_EQ(kills, 1u) << "the process started again killed itself too:\n" << log;
+  ExpectNoneLeft(dir);
+  Done(dir);
+}
+
 // Live in virtual time: carried out between rounds, at the world's time;
 // every hop sent from then on takes the new link exactly.
 TEST(InterventionTest, ALiveInterventionInVirtualTimeHoldsFromItsTime) {
@@ -248,6 +273,16 @@ TEST(InterventionTest, ALiveInterventionInVirtualTimeHoldsFromItsTime) {
     }
   }
   EXPECT_GT(changed, 0) << "no hop after the change";
+  // The history rebuilt from the recording has the live ones too.
+  auto reader = monitor::McapReader::Open((dir / "recording.mcap").string());
+  ASSERT_TRUE(reader.ok()) << reader.status();
+  auto rebuilt = deploy::LoadRecordingHistory(**reader, "recording.mcap");
+  ASSERT_TRUE(rebuilt.ok()) << rebuilt.status();
+  const auto& live = rebuilt->runs.at(0).history.interventions;
+  ASSERT_EQ(live.size(), 2u);
+  EXPECT_EQ(live[0].what.Describe(), "link of robots 0-5: delay const:4");
+  EXPECT_EQ(live[1].what.Describe(), "kill robots 9");
+  EXPECT_EQ(std::llround(live[0].t * 1e9), at);
   const Outcome check = Shell(kBin + " check --max-disagreement 120 " + (dir / "history.pb").string());
   EXPECT_EQ(check.code, 0) << check.output;
   ExpectNoneLeft(dir);
